@@ -1,0 +1,43 @@
+//! Command-line interface: one subcommand per job, each in its own module.
+
+mod density;
+mod fit_sim2;
+mod metrics;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// Localize camera views on a floorplan drawing (SceneAligner method).
+#[derive(Debug, Parser)]
+#[command(name = "floorplan_localizer", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Project a point cloud to the top-down density map of SceneAligner (SPEC 1.3).
+    Density(density::DensityArgs),
+    /// Estimate a Sim(2) from 2D correspondences with RANSAC (SPEC 1.6).
+    FitSim2(fit_sim2::FitSim2Args),
+    /// Compute the evaluation metrics of SPEC 4 from per-view poses.
+    Metrics(metrics::MetricsArgs),
+}
+
+/// Parses the arguments, runs the subcommand and turns an error into one line on stderr.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Command::Density(args) => density::run(args),
+        Command::FitSim2(args) => fit_sim2::run(args),
+        Command::Metrics(args) => metrics::run(args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(err) => {
+            eprintln!("error: {err:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

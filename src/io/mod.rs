@@ -1,0 +1,3 @@
+//! File formats read and written at the edge of the library.
+
+pub mod ply;

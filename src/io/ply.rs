@@ -1,0 +1,1 @@
+//! Placeholder: PLY reading, filled in by the foundation work.
