@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# Every check CI runs, in order: formatting, lints, Rust tests (unit, integration, doc), then
+# the parity tests that compare the binary against independent numpy / OpenCV references.
+# Fails on the first failing step.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+step() { printf '\n==> %s\n' "$*" >&2; }
+
+step "python references (.venv)"
+scripts/setup_python.sh
+
+step "cargo fmt --check"
+cargo fmt --all -- --check
+
+step "cargo clippy --all-targets -- -D warnings"
+cargo clippy --all-targets -- -D warnings
+
+step "cargo test"
+cargo test
+
+step "parity tests against numpy / OpenCV (tests/python)"
+cargo build --bin floorplan_localizer
+.venv/bin/python -m pytest -q tests/python
