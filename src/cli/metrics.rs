@@ -10,7 +10,7 @@ use floorplan_localizer::core::metrics::{
 };
 use std::path::PathBuf;
 
-const LONG_ABOUT: &str = "\
+const LONG_HELP: &str = "\
 Compute the evaluation metrics of SceneAligner (SPEC 4) from per-view 2D poses.
 
 Per view: angular error (degrees, [0, 180]) between predicted and true viewing directions and
@@ -42,7 +42,7 @@ positions. Unknown fields are rejected.";
 
 /// Arguments of the subcommand.
 #[derive(Debug, clap::Args)]
-#[command(long_about = LONG_ABOUT)]
+#[command(after_long_help = LONG_HELP)]
 pub struct MetricsArgs {
     /// Views JSON: scenes with plan size, resolution, true and predicted poses (see --help).
     #[arg(long, value_name = "VIEWS.json")]

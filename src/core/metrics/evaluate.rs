@@ -120,7 +120,7 @@ fn checked_resolution(scene: &SceneInput, scene_index: usize) -> Result<Option<f
     }
     match scene.resolution_m_per_px {
         None => Ok(None),
-        Some(r) if r == 0.0 => Ok(None),
+        Some(0.0) => Ok(None),
         Some(r) if r.is_finite() && r > 0.0 => Ok(Some(r)),
         Some(value) => Err(MetricsError::InvalidResolution { scene_index, value }),
     }
