@@ -1,6 +1,8 @@
 //! Typed inputs of the metrics: per-scene plan size and resolution, per-view 2D poses, and
 //! optional correspondences (the schema of `floorplan_localizer metrics --input`).
 
+use crate::core::frames::Rigid3;
+use crate::core::poses::{PoseError, camera_heading};
 use nalgebra::{Point2, Vector2};
 use serde::{Deserialize, Serialize};
 
@@ -39,6 +41,18 @@ impl PlanPose {
             yaw_rad: Some(yaw_rad),
             direction: None,
         }
+    }
+
+    /// The 2D pose of a camera in the map frame (SPEC 3.2 `view_poses`): its centre's x, y
+    /// and the heading of its optical axis on the map plane; positions are then `map_m`.
+    pub fn from_map_camera(map_from_camera: &Rigid3) -> Result<Self, PoseError> {
+        let heading = camera_heading(map_from_camera)?;
+        let t = map_from_camera.translation.vector;
+        Ok(Self {
+            position: Point2::new(t.x, t.y),
+            yaw_rad: None,
+            direction: Some(heading.into_inner()),
+        })
     }
 
     /// The unit viewing direction; `Err` says what is malformed.
@@ -154,6 +168,19 @@ mod tests {
         assert_eq!(zero.heading(), Err("has a zero direction"));
         let nan = PlanPose::from_yaw(Point2::new(f64::NAN, 0.0), 0.0);
         assert!(nan.heading().is_err());
+    }
+
+    #[test]
+    fn from_map_camera_takes_centre_and_optical_axis() {
+        use nalgebra::{Isometry3, Vector3};
+        // Optical axis (camera z) turned to map +y by a rotation about map x by -90 deg.
+        let pose = Isometry3::new(
+            Vector3::new(1.0, 2.0, 1.5),
+            Vector3::x() * -std::f64::consts::FRAC_PI_2,
+        );
+        let p = PlanPose::from_map_camera(&pose).unwrap();
+        assert_eq!(p.position, Point2::new(1.0, 2.0));
+        assert!((p.heading().unwrap() - Vector2::new(0.0, 1.0)).norm() < 1e-12);
     }
 
     #[test]
