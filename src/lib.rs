@@ -3,7 +3,10 @@
 //!
 //! - [`core`]: the method, pure and deterministic (no ROS, DDS, async or ONNX).
 //! - [`io`]: file formats at the edge (PLY point clouds).
+//! - [`messages`]: ROS 2 message types and their one CDR codec.
+//! - [`bag`]: rosbag2 reading (MCAP, sqlite3) and MCAP writing.
 #![deny(missing_docs)]
 
 pub mod core;
 pub mod io;
+pub mod messages;

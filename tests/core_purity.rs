@@ -87,7 +87,8 @@ fn core_has_no_ros_dds_async_onnx_or_io() {
 
 #[test]
 fn the_checker_catches_forbidden_uses_and_ignores_comments() {
-    let bad = "use rustdds::DomainParticipant;\nasync fn f() { g().await }\nlet x = std::fs::read(p);";
+    let bad =
+        "use rustdds::DomainParticipant;\nasync fn f() { g().await }\nlet x = std::fs::read(p);";
     let found = violations("bad.rs", bad);
     assert!(found.iter().any(|v| v.contains("DDS")), "{found:?}");
     assert!(found.iter().any(|v| v.contains("async code")), "{found:?}");

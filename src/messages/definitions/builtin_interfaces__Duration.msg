@@ -1,0 +1,3 @@
+# Signed duration: seconds (may be negative) plus nanoseconds in [0, 1e9).
+int32 sec
+uint32 nanosec

@@ -1,0 +1,4 @@
+# Compressed image ("jpeg", "png", ...).
+std_msgs/Header header
+string format
+uint8[] data

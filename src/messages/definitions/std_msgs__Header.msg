@@ -1,0 +1,3 @@
+# Stamped data in a coordinate frame.
+builtin_interfaces/Time stamp
+string frame_id

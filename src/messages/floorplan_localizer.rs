@@ -1,0 +1,41 @@
+//! `floorplan_localizer/msg/ChunkAlignment`, field for field as `msg/ChunkAlignment.msg`
+//! (SPEC 3.2 `~/alignment`): one per processed chunk, rejected ones included.
+
+use super::geometry_msgs::PoseStamped;
+use super::ros_message;
+use super::std_msgs::Header;
+use serde::{Deserialize, Serialize};
+
+/// `floorplan_localizer/msg/ChunkAlignment`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct ChunkAlignment {
+    /// stamp = newest view of the chunk; frame_id = `frames.map`.
+    pub header: Header,
+    /// Counts up from 0 per node run.
+    pub chunk_id: u32,
+    /// Views in the chunk.
+    pub num_views: u32,
+    /// `"ok"` or the reason the chunk was rejected.
+    pub status: String,
+    /// Sim(2) `map_from_ground` scale: `p_map = scale * R(yaw) * p + t`.
+    pub scale: f64,
+    /// Sim(2) rotation (rad).
+    pub yaw: f64,
+    /// Sim(2) translation x (m, or floorplan pixels when the resolution is unknown).
+    pub tx: f64,
+    /// Sim(2) translation y.
+    pub ty: f64,
+    /// Matcher confidence of the chosen hypothesis.
+    pub score: f64,
+    /// RANSAC inliers of the chosen hypothesis.
+    pub num_inliers: u32,
+    /// Correspondences given to RANSAC.
+    pub num_correspondences: u32,
+    /// Matcher backend (`classical` | `learned`).
+    pub matcher: String,
+    /// Gravity source (`odom` | `imu` | `geocalib` | `upright`).
+    pub gravity_source: String,
+    /// Per view: camera optical frame in `frames.map`, stamp = image stamp.
+    pub view_poses: Vec<PoseStamped>,
+}
+ros_message!(ChunkAlignment, "floorplan_localizer", "ChunkAlignment");
