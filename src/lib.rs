@@ -7,6 +7,7 @@
 //! - [`bag`]: rosbag2 reading (MCAP, sqlite3) and MCAP writing.
 #![deny(missing_docs)]
 
+pub mod bag;
 pub mod core;
 pub mod io;
 pub mod messages;
