@@ -14,7 +14,11 @@ use std::process::ExitCode;
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let topics_only = args.iter().any(|a| a == "--topics");
-    let Some(path) = args.iter().find(|a| !a.starts_with("--")).map(PathBuf::from) else {
+    let Some(path) = args
+        .iter()
+        .find(|a| !a.starts_with("--"))
+        .map(PathBuf::from)
+    else {
         eprintln!("usage: bag_dump [--topics] BAG");
         return ExitCode::FAILURE;
     };

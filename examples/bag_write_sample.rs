@@ -11,8 +11,8 @@ use floorplan_localizer::bag::{BagWriter, TopicQos, WriterOptions};
 use floorplan_localizer::messages::builtin_interfaces::Time;
 use floorplan_localizer::messages::floorplan_localizer::ChunkAlignment;
 use floorplan_localizer::messages::geometry_msgs::{
-    Point, Pose, PoseStamped, PoseWithCovariance, PoseWithCovarianceStamped, Quaternion,
-    Transform, TransformStamped, Vector3,
+    Point, Pose, PoseStamped, PoseWithCovariance, PoseWithCovarianceStamped, Quaternion, Transform,
+    TransformStamped, Vector3,
 };
 use floorplan_localizer::messages::sensor_msgs::Image;
 use floorplan_localizer::messages::std_msgs::Header;
@@ -23,33 +23,60 @@ const START_NS: i64 = 1_700_000_000_000_000_000;
 const STEP_NS: i64 = 100_000_000;
 
 fn header(stamp_ns: i64, frame: &str) -> Header {
-    Header { stamp: Time::from_nanos(stamp_ns), frame_id: frame.into() }
+    Header {
+        stamp: Time::from_nanos(stamp_ns),
+        frame_id: frame.into(),
+    }
 }
 
 fn pose(k: f64) -> Pose {
     let half_yaw = 0.1 * k;
     Pose {
-        position: Point { x: 1.0 + k, y: 2.0 * k, z: 0.5 },
-        orientation: Quaternion { x: 0.0, y: 0.0, z: half_yaw.sin(), w: half_yaw.cos() },
+        position: Point {
+            x: 1.0 + k,
+            y: 2.0 * k,
+            z: 0.5,
+        },
+        orientation: Quaternion {
+            x: 0.0,
+            y: 0.0,
+            z: half_yaw.sin(),
+            w: half_yaw.cos(),
+        },
     }
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let out = std::env::args().nth(1).map(PathBuf::from).ok_or("usage: bag_write_sample OUT_DIR")?;
+    let out = std::env::args()
+        .nth(1)
+        .map(PathBuf::from)
+        .ok_or("usage: bag_write_sample OUT_DIR")?;
     let mut bag = BagWriter::create(&out, WriterOptions::default())?;
-    let alignment = bag.add_topic::<ChunkAlignment>("/floorplan_localizer/alignment", TopicQos::default())?;
-    let pose_topic = bag.add_topic::<PoseWithCovarianceStamped>("/floorplan_pose", TopicQos::latched())?;
+    let alignment =
+        bag.add_topic::<ChunkAlignment>("/floorplan_localizer/alignment", TopicQos::default())?;
+    let pose_topic =
+        bag.add_topic::<PoseWithCovarianceStamped>("/floorplan_pose", TopicQos::latched())?;
     let tf = bag.add_topic::<TFMessage>("/tf", TopicQos::default())?;
     let tf_static = bag.add_topic::<TFMessage>("/tf_static", TopicQos::latched())?;
-    let density = bag.add_topic::<Image>("/floorplan_localizer/density_map", TopicQos::default())?;
+    let density =
+        bag.add_topic::<Image>("/floorplan_localizer/density_map", TopicQos::default())?;
 
     let static_tf = TFMessage {
         transforms: vec![TransformStamped {
             header: header(START_NS, "base_link"),
             child_frame_id: "camera_optical".into(),
             transform: Transform {
-                translation: Vector3 { x: 0.1, y: 0.0, z: 1.2 },
-                rotation: Quaternion { x: -0.5, y: 0.5, z: -0.5, w: 0.5 },
+                translation: Vector3 {
+                    x: 0.1,
+                    y: 0.0,
+                    z: 1.2,
+                },
+                rotation: Quaternion {
+                    x: -0.5,
+                    y: 0.5,
+                    z: -0.5,
+                    w: 0.5,
+                },
             },
         }],
     };
@@ -62,13 +89,20 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         covariance[7] = 0.02 * (kf + 1.0);
         covariance[35] = 0.003;
         let views = (0..2)
-            .map(|v| PoseStamped { header: header(stamp - v * STEP_NS / 2, "map"), pose: pose(kf + v as f64) })
+            .map(|v| PoseStamped {
+                header: header(stamp - v * STEP_NS / 2, "map"),
+                pose: pose(kf + v as f64),
+            })
             .collect();
         let chunk = ChunkAlignment {
             header: header(stamp, "map"),
             chunk_id: k,
             num_views: 2,
-            status: if k == 1 { "too few inliers".into() } else { "ok".into() },
+            status: if k == 1 {
+                "too few inliers".into()
+            } else {
+                "ok".into()
+            },
             scale: 0.05 + 0.01 * kf,
             yaw: -0.3 * kf,
             tx: 12.5 + kf,
@@ -83,7 +117,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         bag.write(alignment, stamp, &chunk)?;
         let floorplan_pose = PoseWithCovarianceStamped {
             header: header(stamp, "map"),
-            pose: PoseWithCovariance { pose: pose(kf), covariance },
+            pose: PoseWithCovariance {
+                pose: pose(kf),
+                covariance,
+            },
         };
         bag.write(pose_topic, stamp, &floorplan_pose)?;
         let map_from_odom = TFMessage {
@@ -91,7 +128,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 header: header(stamp, "map"),
                 child_frame_id: "odom".into(),
                 transform: Transform {
-                    translation: Vector3 { x: kf, y: -kf, z: 0.0 },
+                    translation: Vector3 {
+                        x: kf,
+                        y: -kf,
+                        z: 0.0,
+                    },
                     rotation: Quaternion::default(),
                 },
             }],
@@ -105,7 +146,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         encoding: "mono8".into(),
         is_bigendian: 0,
         step: 4,
-        data: (0..3u8).flat_map(|r| (0..4u8).map(move |c| 10 * r + c)).collect(),
+        data: (0..3u8)
+            .flat_map(|r| (0..4u8).map(move |c| 10 * r + c))
+            .collect(),
     };
     bag.write(density, START_NS + 2 * STEP_NS, &image)?;
     let info = bag.finish()?;

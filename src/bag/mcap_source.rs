@@ -4,7 +4,8 @@
 //!
 //! Messages are delivered sorted by log time within each chunk (rosbag2 writes in receive
 //! order, which is log-time order up to small reorderings inside a chunk); the reader's k-way
-//! merge orders across files. CRCs of chunks are checked before a chunk's messages are used.
+//! merge orders across files. CRCs are checked when the file has them (0 = absent): each
+//! chunk's before its messages are used, the data section's and the summary's at their end.
 
 use super::{BagError, BagRecord, TopicInfo};
 use mcap::records::Record;
@@ -52,10 +53,14 @@ enum Failure {
 impl McapSource {
     /// Opens `path`; nothing is read yet.
     pub(crate) fn open(path: &Path) -> Result<Self, BagError> {
-        let file = File::open(path)
-            .map_err(|source| BagError::Io { path: path.to_path_buf(), source })?;
+        let file = File::open(path).map_err(|source| BagError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
         let options = LinearReaderOptions::default()
             .with_prevalidate_chunk_crcs(true)
+            .with_validate_data_section_crc(true)
+            .with_validate_summary_section_crc(true)
             .with_record_length_limit(RECORD_LENGTH_LIMIT);
         Ok(Self {
             path: path.to_path_buf(),
@@ -126,12 +131,14 @@ impl McapSource {
             }
             Record::Channel(channel) => self.add_channel(channel),
             Record::Message { header, data } => {
-                let entry = self.channels.get(&header.channel_id).cloned().ok_or(
-                    Failure::Mcap(mcap::McapError::UnknownChannel(
+                let entry = self
+                    .channels
+                    .get(&header.channel_id)
+                    .cloned()
+                    .ok_or(Failure::Mcap(mcap::McapError::UnknownChannel(
                         header.sequence,
                         header.channel_id,
-                    )),
-                )?;
+                    )))?;
                 self.batch_bytes += data.len();
                 self.batch.push(BagRecord {
                     topic: entry.topic,
@@ -150,8 +157,16 @@ impl McapSource {
     }
 
     fn add_channel(&mut self, channel: mcap::records::Channel) {
-        let type_name = self.schemas.get(&channel.schema_id).cloned().unwrap_or_default();
-        if !self.topics.iter().any(|t| t.name == channel.topic && t.type_name == type_name) {
+        let type_name = self
+            .schemas
+            .get(&channel.schema_id)
+            .cloned()
+            .unwrap_or_default();
+        if !self
+            .topics
+            .iter()
+            .any(|t| t.name == channel.topic && t.type_name == type_name)
+        {
             self.topics.push(TopicInfo {
                 name: channel.topic.clone(),
                 type_name: type_name.clone(),
@@ -164,7 +179,13 @@ impl McapSource {
                 message_count: None,
             });
         }
-        self.channels.insert(channel.id, ChannelEntry { topic: channel.topic, type_name });
+        self.channels.insert(
+            channel.id,
+            ChannelEntry {
+                topic: channel.topic,
+                type_name,
+            },
+        );
     }
 
     fn release_batch(&mut self) {
@@ -181,7 +202,10 @@ impl McapSource {
                 messages_read: self.delivered,
                 source,
             },
-            Failure::Io(source) => BagError::Io { path: self.path.clone(), source },
+            Failure::Io(source) => BagError::Io {
+                path: self.path.clone(),
+                source,
+            },
         }
     }
 }
@@ -225,7 +249,10 @@ pub(crate) fn mcap_topics(path: &Path) -> Result<Vec<TopicInfo>, BagError> {
 fn summary_topics(path: &Path) -> Result<Option<Vec<TopicInfo>>, BagError> {
     use mcap::sans_io::summary_reader::{SummaryReadEvent, SummaryReader};
     use std::io::Seek;
-    let io_error = |source| BagError::Io { path: path.to_path_buf(), source };
+    let io_error = |source| BagError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
     let mut file = File::open(path).map_err(io_error)?;
     let mut reader = SummaryReader::new();
     while let Some(event) = reader.next_event() {
@@ -244,14 +271,21 @@ fn summary_topics(path: &Path) -> Result<Option<Vec<TopicInfo>>, BagError> {
     let Some(summary) = reader.finish() else {
         return Ok(None);
     };
-    let counts = summary.stats.as_ref().map(|s| s.channel_message_counts.clone());
+    let counts = summary
+        .stats
+        .as_ref()
+        .map(|s| s.channel_message_counts.clone());
     let mut channels: Vec<_> = summary.channels.values().collect();
     channels.sort_by_key(|channel| channel.id);
     let topics = channels
         .into_iter()
         .map(|channel| TopicInfo {
             name: channel.topic.clone(),
-            type_name: channel.schema.as_ref().map(|s| s.name.clone()).unwrap_or_default(),
+            type_name: channel
+                .schema
+                .as_ref()
+                .map(|s| s.name.clone())
+                .unwrap_or_default(),
             serialization_format: channel.message_encoding.clone(),
             offered_qos_profiles: channel
                 .metadata

@@ -160,7 +160,10 @@ pub struct QosTime {
 
 impl QosTime {
     /// rmw's "infinite" duration as rosbag2 (Jazzy) writes it.
-    pub const INFINITE: QosTime = QosTime { sec: 9_223_372_036, nsec: 854_775_807 };
+    pub const INFINITE: QosTime = QosTime {
+        sec: 9_223_372_036,
+        nsec: 854_775_807,
+    };
 }
 
 /// The QoS choices a writer needs: reliability, durability and depth (SPEC 3.2).
@@ -177,19 +180,31 @@ pub struct TopicQos {
 impl Default for TopicQos {
     /// rclcpp's default: reliable, volatile, depth 10.
     fn default() -> Self {
-        Self { reliable: true, transient_local: false, depth: 10 }
+        Self {
+            reliable: true,
+            transient_local: false,
+            depth: 10,
+        }
     }
 }
 
 impl TopicQos {
     /// Reliable + transient local, depth 1: latched topics (`floorplan_pose`, `/tf_static`).
     pub fn latched() -> Self {
-        Self { reliable: true, transient_local: true, depth: 1 }
+        Self {
+            reliable: true,
+            transient_local: true,
+            depth: 1,
+        }
     }
 
     /// Best effort, volatile: sensor data.
     pub fn sensor_data(depth: u32) -> Self {
-        Self { reliable: false, transient_local: false, depth }
+        Self {
+            reliable: false,
+            transient_local: false,
+            depth,
+        }
     }
 
     /// The version 9 profile rosbag2 records for a publisher with this QoS.
@@ -198,8 +213,16 @@ impl TopicQos {
         QosProfile {
             history: name("keep_last"),
             depth: self.depth,
-            reliability: name(if self.reliable { "reliable" } else { "best_effort" }),
-            durability: name(if self.transient_local { "transient_local" } else { "volatile" }),
+            reliability: name(if self.reliable {
+                "reliable"
+            } else {
+                "best_effort"
+            }),
+            durability: name(if self.transient_local {
+                "transient_local"
+            } else {
+                "volatile"
+            }),
             deadline: QosTime::INFINITE,
             lifespan: QosTime::INFINITE,
             liveliness: name("automatic"),
@@ -221,13 +244,19 @@ mod tests {
         assert_eq!(info.relative_file_paths, ["a_0.db3"]);
         let topic = &info.topics_with_message_count[0];
         assert_eq!(topic.topic_metadata.type_name, "std_msgs/msg/String");
-        assert!(matches!(topic.topic_metadata.offered_qos_profiles, QosProfiles::Text(_)));
+        assert!(matches!(
+            topic.topic_metadata.offered_qos_profiles,
+            QosProfiles::Text(_)
+        ));
         assert_eq!(topic.message_count, 2);
     }
 
     #[test]
     fn version_9_profiles_round_trip() {
-        let profiles = vec![TopicQos::latched().profile(), TopicQos::sensor_data(5).profile()];
+        let profiles = vec![
+            TopicQos::latched().profile(),
+            TopicQos::sensor_data(5).profile(),
+        ];
         let text = serde_saphyr::to_string(&profiles).unwrap();
         assert!(text.contains("durability: transient_local"), "{text}");
         assert!(text.contains("reliability: best_effort"), "{text}");

@@ -81,7 +81,10 @@ impl BagReader {
                 reason: "no such file or directory".into(),
             });
         };
-        let sources = files.iter().map(|file| Source::open(file)).collect::<Result<Vec<_>, _>>()?;
+        let sources = files
+            .iter()
+            .map(|file| Source::open(file))
+            .collect::<Result<Vec<_>, _>>()?;
         let topics = match metadata_topics {
             Some(topics) => topics,
             None => storage_topics(&files, &sources)?,
@@ -179,7 +182,10 @@ fn directory_files(dir: &Path) -> Result<(Vec<PathBuf>, Option<Vec<TopicInfo>>),
     if !metadata_path.is_file() {
         // Without metadata (an interrupted recording): every storage file, by name.
         let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
-            .map_err(|source| BagError::Io { path: dir.to_path_buf(), source })?
+            .map_err(|source| BagError::Io {
+                path: dir.to_path_buf(),
+                source,
+            })?
             .filter_map(|entry| entry.ok().map(|e| e.path()))
             .filter(|p| matches!(extension(p).as_deref(), Some("mcap" | "db3")))
             .collect();
@@ -192,11 +198,15 @@ fn directory_files(dir: &Path) -> Result<(Vec<PathBuf>, Option<Vec<TopicInfo>>),
         }
         return Ok((files, None));
     }
-    let text = std::fs::read_to_string(&metadata_path)
-        .map_err(|source| BagError::Io { path: metadata_path.clone(), source })?;
-    let metadata: MetadataFile = serde_saphyr::from_str(&text).map_err(|err| {
-        BagError::Metadata { path: metadata_path.clone(), reason: err.to_string() }
+    let text = std::fs::read_to_string(&metadata_path).map_err(|source| BagError::Io {
+        path: metadata_path.clone(),
+        source,
     })?;
+    let metadata: MetadataFile =
+        serde_saphyr::from_str(&text).map_err(|err| BagError::Metadata {
+            path: metadata_path.clone(),
+            reason: err.to_string(),
+        })?;
     let info = metadata.rosbag2_bagfile_information;
     if !info.compression_mode.is_empty() && !info.compression_mode.eq_ignore_ascii_case("none") {
         return Err(BagError::NotABag {
@@ -213,7 +223,11 @@ fn directory_files(dir: &Path) -> Result<(Vec<PathBuf>, Option<Vec<TopicInfo>>),
             reason: "relative_file_paths is empty".into(),
         });
     }
-    let files = info.relative_file_paths.iter().map(|name| dir.join(name)).collect();
+    let files = info
+        .relative_file_paths
+        .iter()
+        .map(|name| dir.join(name))
+        .collect();
     let topics = info
         .topics_with_message_count
         .iter()
@@ -248,7 +262,9 @@ fn storage_topics(files: &[PathBuf], sources: &[Source]) -> Result<Vec<TopicInfo
             Source::Sqlite(sqlite) => sqlite.topics().to_vec(),
         };
         for topic in found {
-            match topics.iter_mut().find(|t| t.name == topic.name && t.type_name == topic.type_name)
+            match topics
+                .iter_mut()
+                .find(|t| t.name == topic.name && t.type_name == topic.type_name)
             {
                 Some(known) => {
                     known.message_count = match (known.message_count, topic.message_count) {
@@ -264,7 +280,9 @@ fn storage_topics(files: &[PathBuf], sources: &[Source]) -> Result<Vec<TopicInfo
 }
 
 fn extension(path: &Path) -> Option<String> {
-    path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase)
+    path.extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
 }
 
 /// MCAP or sqlite3, by extension, else by magic bytes.
@@ -277,9 +295,14 @@ fn storage_kind(path: &Path) -> Result<StorageKind, BagError> {
     let mut start = [0u8; 16];
     let read = {
         use std::io::Read;
-        let mut file = std::fs::File::open(path)
-            .map_err(|source| BagError::Io { path: path.to_path_buf(), source })?;
-        file.read(&mut start).map_err(|source| BagError::Io { path: path.to_path_buf(), source })?
+        let mut file = std::fs::File::open(path).map_err(|source| BagError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        file.read(&mut start).map_err(|source| BagError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?
     };
     let start = start.get(..read).unwrap_or_default();
     if start.starts_with(MCAP_MAGIC) {

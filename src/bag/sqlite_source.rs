@@ -5,6 +5,7 @@
 //! `messages(id, topic_id, timestamp, data)` with an index on `timestamp`. Records are read in
 //! pages by keyset (`(timestamp, id)` after the last one seen), so memory stays at one page and
 //! a damaged page still lets every earlier record through before the error.
+//! A truncated file is read through a repaired temporary copy (see `TruncatedCopy`).
 
 use super::{BagError, BagRecord, TopicInfo};
 use rusqlite::{Connection, OpenFlags};
@@ -18,6 +19,8 @@ const PAGE_ROWS: i64 = 256;
 pub(crate) struct SqliteSource {
     path: PathBuf,
     connection: Connection,
+    /// Kept alive (and deleted on drop) while a truncated file is read through a copy.
+    _copy: Option<TruncatedCopy>,
     topics: Vec<TopicInfo>,
     topic_by_id: HashMap<i64, usize>,
     /// `(timestamp, id)` of the last row fetched.
@@ -29,20 +32,42 @@ pub(crate) struct SqliteSource {
 }
 
 impl SqliteSource {
-    /// Opens `path` read-only and reads its topic table.
+    /// Opens `path` read-only and reads its topic table. A truncated file (shorter than its
+    /// header says, which sqlite refuses outright) is read through a repaired temporary copy,
+    /// so the records before the cut still come out.
     pub(crate) fn open(path: &Path) -> Result<Self, BagError> {
+        match Self::open_database(path, path, None) {
+            Err(BagError::Sqlite { source, .. }) if is_corrupt(&source) => {
+                let copy = TruncatedCopy::create(path)?;
+                let copy_path = copy.path.clone();
+                Self::open_database(path, &copy_path, Some(copy))
+            }
+            other => other,
+        }
+    }
+
+    fn open_database(
+        path: &Path,
+        database: &Path,
+        copy: Option<TruncatedCopy>,
+    ) -> Result<Self, BagError> {
         let sqlite_error = |source| BagError::Sqlite {
             path: path.to_path_buf(),
             message_index: 0,
             source,
         };
         let flags = OpenFlags::SQLITE_OPEN_READ_ONLY | OpenFlags::SQLITE_OPEN_NO_MUTEX;
-        let connection = Connection::open_with_flags(path, flags).map_err(sqlite_error)?;
+        let connection = Connection::open_with_flags(database, flags).map_err(sqlite_error)?;
         let (topics, ids) = read_topics(&connection).map_err(sqlite_error)?;
-        let topic_by_id = ids.into_iter().enumerate().map(|(index, id)| (id, index)).collect();
+        let topic_by_id = ids
+            .into_iter()
+            .enumerate()
+            .map(|(index, id)| (id, index))
+            .collect();
         Ok(Self {
             path: path.to_path_buf(),
             connection,
+            _copy: copy,
             topics,
             topic_by_id,
             cursor: None,
@@ -76,7 +101,10 @@ impl SqliteSource {
                 let id: i64 = row.get(3)?;
                 rows_read += 1;
                 self.cursor = Some((timestamp, id));
-                let topic = self.topic_by_id.get(&topic_id).and_then(|&i| self.topics.get(i));
+                let topic = self
+                    .topic_by_id
+                    .get(&topic_id)
+                    .and_then(|&i| self.topics.get(i));
                 self.ready.push_back(BagRecord {
                     topic: topic.map(|t| t.name.clone()).unwrap_or_default(),
                     type_name: topic.map(|t| t.type_name.clone()).unwrap_or_default(),
@@ -126,7 +154,11 @@ fn read_topics(connection: &Connection) -> rusqlite::Result<(Vec<TopicInfo>, Vec
         .collect::<rusqlite::Result<Vec<_>>>()?
         .iter()
         .any(|column| column == "offered_qos_profiles");
-    let qos_column = if has_qos { "t.offered_qos_profiles" } else { "''" };
+    let qos_column = if has_qos {
+        "offered_qos_profiles"
+    } else {
+        "''"
+    };
     let query = format!(
         "SELECT id, name, type, serialization_format, {qos_column} FROM topics ORDER BY id"
     );
@@ -157,7 +189,69 @@ fn message_counts(connection: &Connection) -> rusqlite::Result<HashMap<i64, u64>
     let mut statement =
         connection.prepare("SELECT topic_id, COUNT(*) FROM messages GROUP BY topic_id")?;
     let rows = statement.query_map([], |row| {
-        Ok((row.get::<_, i64>(0)?, u64::try_from(row.get::<_, i64>(1)?).unwrap_or(0)))
+        Ok((
+            row.get::<_, i64>(0)?,
+            u64::try_from(row.get::<_, i64>(1)?).unwrap_or(0),
+        ))
     })?;
     rows.collect()
+}
+
+fn is_corrupt(err: &rusqlite::Error) -> bool {
+    matches!(
+        err.sqlite_error_code(),
+        Some(rusqlite::ErrorCode::DatabaseCorrupt | rusqlite::ErrorCode::NotADatabase)
+    )
+}
+
+/// A temporary copy of a truncated database: whole pages only, with the header's page count
+/// (bytes 28..32, SQLite file format section 1.3) set to what is there. Deleted on drop.
+struct TruncatedCopy {
+    path: PathBuf,
+}
+
+impl TruncatedCopy {
+    fn create(original: &Path) -> Result<Self, BagError> {
+        let io_error = |source| BagError::Io {
+            path: original.to_path_buf(),
+            source,
+        };
+        let mut bytes = std::fs::read(original).map_err(io_error)?;
+        let page_size = match bytes.get(16..18) {
+            Some([1, 0]) => 65_536,
+            Some(&[high, low]) => usize::from(u16::from_be_bytes([high, low])),
+            _ => 0,
+        };
+        if page_size < 512 || bytes.len() < page_size {
+            return Err(BagError::NotABag {
+                path: original.to_path_buf(),
+                reason: "sqlite3 header unreadable".into(),
+            });
+        }
+        let pages = bytes.len() / page_size;
+        bytes.truncate(pages * page_size);
+        let count = u32::try_from(pages).unwrap_or(u32::MAX).to_be_bytes();
+        if let Some(field) = bytes.get_mut(28..32) {
+            field.copy_from_slice(&count);
+        }
+        static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+        let unique = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let name = format!(
+            "floorplan_localizer_salvage_{}_{unique}.db3",
+            std::process::id()
+        );
+        let path = std::env::temp_dir().join(name);
+        std::fs::write(&path, &bytes).map_err(|source| BagError::Io {
+            path: path.clone(),
+            source,
+        })?;
+        Ok(Self { path })
+    }
+}
+
+impl Drop for TruncatedCopy {
+    fn drop(&mut self) {
+        // Best effort: a leftover file in the temp directory is harmless.
+        let _ = std::fs::remove_file(&self.path);
+    }
 }

@@ -95,7 +95,11 @@ impl BagWriter {
             }
         }
         std::fs::create_dir_all(dir).map_err(io_error(dir))?;
-        let stem = dir.file_name().and_then(|n| n.to_str()).unwrap_or("bag").to_string();
+        let stem = dir
+            .file_name()
+            .and_then(|n| n.to_str())
+            .unwrap_or("bag")
+            .to_string();
         let file_name = format!("{stem}_0.mcap");
         let file_path = dir.join(&file_name);
         let file = File::create(&file_path).map_err(io_error(&file_path))?;
@@ -110,7 +114,10 @@ impl BagWriter {
             .compression_threads(0)
             .chunk_size(Some(options.chunk_size_bytes))
             .create(BufWriter::new(file))
-            .map_err(|source| BagError::McapWrite { path: file_path.clone(), source })?;
+            .map_err(|source| BagError::McapWrite {
+                path: file_path.clone(),
+                source,
+            })?;
         Ok(Self {
             dir: dir.to_path_buf(),
             file_name,
@@ -129,12 +136,19 @@ impl BagWriter {
     }
 
     fn writer_error(&self, reason: String) -> BagError {
-        BagError::Writer { path: self.dir.clone(), reason }
+        BagError::Writer {
+            path: self.dir.clone(),
+            reason,
+        }
     }
 
     /// Adds a topic of type `M` (schema from its definition); adding it again returns the
     /// same id.
-    pub fn add_topic<M: RosMessage>(&mut self, name: &str, qos: TopicQos) -> Result<TopicId, BagError> {
+    pub fn add_topic<M: RosMessage>(
+        &mut self,
+        name: &str,
+        qos: TopicQos,
+    ) -> Result<TopicId, BagError> {
         let schema = M::schema().map_err(|err| self.writer_error(err.to_string()))?;
         self.add_topic_raw(name, M::ROS_NAME, &schema, qos)
     }
@@ -148,7 +162,11 @@ impl BagWriter {
         qos: TopicQos,
     ) -> Result<TopicId, BagError> {
         if let Some(index) = self.topics.iter().position(|t| t.name == name) {
-            let known = self.topics.get(index).map(|t| t.type_name.clone()).unwrap_or_default();
+            let known = self
+                .topics
+                .get(index)
+                .map(|t| t.type_name.clone())
+                .unwrap_or_default();
             if known != type_name {
                 return Err(self.writer_error(format!(
                     "topic {name} already has type {known}, cannot add it as {type_name}"
@@ -163,7 +181,10 @@ impl BagWriter {
                 let id = self
                     .mcap
                     .add_schema(type_name, "ros2msg", schema_text.as_bytes())
-                    .map_err(|source| BagError::McapWrite { path: path.clone(), source })?;
+                    .map_err(|source| BagError::McapWrite {
+                        path: path.clone(),
+                        source,
+                    })?;
                 self.schemas.insert(type_name.to_string(), id);
                 id
             }
@@ -192,14 +213,20 @@ impl BagWriter {
         log_time_ns: i64,
         message: &M,
     ) -> Result<(), BagError> {
-        let type_name = self.topics.get(topic.0).map(|t| t.type_name.as_str()).unwrap_or_default();
+        let type_name = self
+            .topics
+            .get(topic.0)
+            .map(|t| t.type_name.as_str())
+            .unwrap_or_default();
         if type_name != M::ROS_NAME {
             return Err(self.writer_error(format!(
                 "cannot write a {} on a topic of type {type_name}",
                 M::ROS_NAME
             )));
         }
-        let payload = message.to_cdr().map_err(|err| self.writer_error(err.to_string()))?;
+        let payload = message
+            .to_cdr()
+            .map_err(|err| self.writer_error(err.to_string()))?;
         self.write_raw(topic, log_time_ns, &payload)
     }
 
@@ -218,14 +245,21 @@ impl BagWriter {
             return Err(self.writer_error(format!("unknown topic id {}", topic.0)));
         };
         let sequence = u32::try_from(entry.message_count).unwrap_or(u32::MAX);
-        let header =
-            MessageHeader { channel_id: entry.channel_id, sequence, log_time, publish_time: log_time };
+        let header = MessageHeader {
+            channel_id: entry.channel_id,
+            sequence,
+            log_time,
+            publish_time: log_time,
+        };
         self.mcap
             .write_to_known_channel(&header, payload)
             .map_err(|source| BagError::McapWrite { path, source })?;
         entry.message_count += 1;
         self.message_count += 1;
-        self.first_time_ns = Some(self.first_time_ns.map_or(log_time_ns, |t| t.min(log_time_ns)));
+        self.first_time_ns = Some(
+            self.first_time_ns
+                .map_or(log_time_ns, |t| t.min(log_time_ns)),
+        );
         self.last_time_ns = self.last_time_ns.max(log_time_ns);
         Ok(())
     }
@@ -233,13 +267,21 @@ impl BagWriter {
     /// The metadata that [`BagWriter::finish`] writes.
     fn bag_info(&self) -> BagInfo {
         let start = self.first_time_ns.unwrap_or(0);
-        let duration = if self.first_time_ns.is_some() { self.last_time_ns - start } else { 0 };
+        let duration = if self.first_time_ns.is_some() {
+            self.last_time_ns - start
+        } else {
+            0
+        };
         BagInfo {
             version: BAG_VERSION,
             storage_identifier: "mcap".into(),
             relative_file_paths: vec![self.file_name.clone()],
-            starting_time: StartingTime { nanoseconds_since_epoch: start },
-            duration: DurationNanos { nanoseconds: duration },
+            starting_time: StartingTime {
+                nanoseconds_since_epoch: start,
+            },
+            duration: DurationNanos {
+                nanoseconds: duration,
+            },
             message_count: self.message_count,
             topics_with_message_count: self
                 .topics
@@ -259,8 +301,12 @@ impl BagWriter {
             compression_mode: String::new(),
             files: vec![FileInfo {
                 path: self.file_name.clone(),
-                starting_time: StartingTime { nanoseconds_since_epoch: start },
-                duration: DurationNanos { nanoseconds: duration },
+                starting_time: StartingTime {
+                    nanoseconds_since_epoch: start,
+                },
+                duration: DurationNanos {
+                    nanoseconds: duration,
+                },
                 message_count: self.message_count,
             }],
             custom_data: None,
@@ -275,7 +321,9 @@ impl BagWriter {
         let path = self.file_path();
         let inner = serde_saphyr::to_string(&info)
             .map_err(|err| self.writer_error(format!("metadata YAML: {err}")))?;
-        let metadata = MetadataFile { rosbag2_bagfile_information: info.clone() };
+        let metadata = MetadataFile {
+            rosbag2_bagfile_information: info.clone(),
+        };
         let text = serde_saphyr::to_string(&metadata)
             .map_err(|err| self.writer_error(format!("metadata YAML: {err}")))?;
         let record = mcap::records::Metadata {
@@ -284,14 +332,24 @@ impl BagWriter {
         };
         self.mcap
             .write_metadata(&record)
-            .map_err(|source| BagError::McapWrite { path: path.clone(), source })?;
-        self.mcap.finish().map_err(|source| BagError::McapWrite { path: path.clone(), source })?;
+            .map_err(|source| BagError::McapWrite {
+                path: path.clone(),
+                source,
+            })?;
+        self.mcap.finish().map_err(|source| BagError::McapWrite {
+            path: path.clone(),
+            source,
+        })?;
         let mut buffered = self.mcap.into_inner();
-        std::io::Write::flush(&mut buffered)
-            .map_err(|source| BagError::Io { path: path.clone(), source })?;
+        std::io::Write::flush(&mut buffered).map_err(|source| BagError::Io {
+            path: path.clone(),
+            source,
+        })?;
         let metadata_path = self.dir.join("metadata.yaml");
-        std::fs::write(&metadata_path, text)
-            .map_err(|source| BagError::Io { path: metadata_path, source })?;
+        std::fs::write(&metadata_path, text).map_err(|source| BagError::Io {
+            path: metadata_path,
+            source,
+        })?;
         Ok(info)
     }
 }
