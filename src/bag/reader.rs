@@ -20,15 +20,15 @@ const SQLITE_MAGIC: &[u8] = b"SQLite format 3\0";
 
 /// A per-file record stream.
 enum Source {
-    Mcap(McapSource),
-    Sqlite(SqliteSource),
+    Mcap(Box<McapSource>),
+    Sqlite(Box<SqliteSource>),
 }
 
 impl Source {
     fn open(path: &Path) -> Result<Self, BagError> {
         match storage_kind(path)? {
-            StorageKind::Mcap => McapSource::open(path).map(Source::Mcap),
-            StorageKind::Sqlite => SqliteSource::open(path).map(Source::Sqlite),
+            StorageKind::Mcap => McapSource::open(path).map(|s| Source::Mcap(Box::new(s))),
+            StorageKind::Sqlite => SqliteSource::open(path).map(|s| Source::Sqlite(Box::new(s))),
         }
     }
 
