@@ -20,5 +20,5 @@ step "cargo test"
 cargo test
 
 step "parity tests against numpy / OpenCV (tests/python)"
-cargo build --bin floorplan_localizer
+cargo build --bins --examples
 .venv/bin/python -m pytest -q tests/python
