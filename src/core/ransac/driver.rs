@@ -48,7 +48,8 @@ pub fn adaptive_iterations(
     let denom = denom_linear.ln();
     // Usize-to-float conversion of an iteration count is exact far beyond any sane value.
     let max_f = max_iterations as f64;
-    if !(denom < 0.0) || -num >= max_f * -denom {
+    let shrinking = denom < 0.0;
+    if !shrinking || -num >= max_f * -denom {
         return max_iterations;
     }
     // In [0, max_iterations) here, so the cast cannot truncate.
@@ -232,7 +233,8 @@ impl Ransac {
             ws.inliers.extend(
                 data.iter()
                     .zip(&current.mask)
-                    .filter_map(|(d, &inlier)| inlier.then(|| d.clone())),
+                    .filter(|(_, inlier)| **inlier)
+                    .map(|(d, _)| d.clone()),
             );
             let Some(model) = estimator.refit(&ws.inliers) else {
                 break;
@@ -470,7 +472,7 @@ mod tests {
         #[test]
         fn any_similarity_is_recovered(
             log_scale in (0.1f64).ln()..(10.0f64).ln(),
-            rotation in -3.14159f64..3.14159,
+            rotation in -std::f64::consts::PI..std::f64::consts::PI,
             seed in 0u64..1000,
         ) {
             let spec = SceneSpec {

@@ -20,7 +20,8 @@ const NEGLIGIBLE_SQ: f64 = 1e-20;
 
 /// True when `len_sq` is negligible next to `reference_sq` (both squared lengths).
 pub(crate) fn negligible(len_sq: f64, reference_sq: f64) -> bool {
-    !(len_sq > NEGLIGIBLE_SQ * reference_sq.max(1.0))
+    let significant = len_sq > NEGLIGIBLE_SQ * reference_sq.max(1.0);
+    !significant
 }
 
 /// Weight of one correspondence under `weighting`: non-finite or negative confidences weigh 0.
