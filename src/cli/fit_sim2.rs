@@ -236,9 +236,15 @@ mod tests {
         let err = parse_matches("h\n1,2,3,4\n1,2,x,4\n").unwrap_err();
         assert!(format!("{err:#}").contains("line 3"), "{err:#}");
         let err = parse_matches("h\n1,2,3\n").unwrap_err();
-        assert!(format!("{err:#}").contains("line 2: expected 4 or 5"), "{err:#}");
+        assert!(
+            format!("{err:#}").contains("line 2: expected 4 or 5"),
+            "{err:#}"
+        );
         let err = parse_matches("h\n1,2,3,nan\n").unwrap_err();
-        assert!(format!("{err:#}").contains("not a finite number"), "{err:#}");
+        assert!(
+            format!("{err:#}").contains("not a finite number"),
+            "{err:#}"
+        );
         let err = parse_matches("h\n1,2,3,4,-1\n").unwrap_err();
         assert!(format!("{err:#}").contains("negative"), "{err:#}");
         assert!(parse_matches("").is_err());

@@ -9,20 +9,23 @@
 //!   `sum min(r^2, t^2)` rescaled to a soft inlier count. SceneAligner's threshold (20.48 px)
 //!   is many times the matcher's noise, so many hypotheses reach the same inlier count while
 //!   lying pixels apart; a count breaks those ties by sampling order, MSAC by closeness of fit.
-//! - **Local optimisation** (LO-RANSAC, Chum et al. 2003): each new best hypothesis is refined
-//!   at once (below), so its inlier ratio, and hence the adaptive stop, reflects the refined
-//!   model and later samples must beat the refined score.
+//! - **Local optimisation** (LO-RANSAC, Chum et al. 2003): a new best hypothesis is refined at
+//!   once (below) when its inlier ratio would shorten the search, so the adaptive stop reflects
+//!   the refined model and later samples must beat the refined score. The gate skips the
+//!   chance "bests" of the first samples (a handful of inliers), where refinement is wasted.
+//! - **Early bail-out**: scoring a hypothesis stops as soon as it cannot beat the best one.
+//!   It is exact (no decision changes) and halves the work on losing samples.
 //! - **Refinement**: least-squares refit on the inliers (`Estimator::refit`), re-selection of
 //!   the inliers under the refit, repeated until the inlier set no longer changes or
 //!   `refine_iterations` rounds ran. OpenCV refits once on the RANSAC inliers. For an unweighted
 //!   least-squares refit every round lowers (or keeps) the truncated cost: the refit minimises
 //!   the squared residuals of the old inliers, and re-selection can only truncate more.
 
+use super::RansacError;
 use super::config::RansacConfig;
 use super::estimator::Estimator;
 use super::result::RansacResult;
 use super::sampler::{Sampler, UniformSampler};
-use super::RansacError;
 
 /// Number of iterations needed to draw, with probability `confidence`, at least one sample of
 /// `sample_size` inliers when a fraction `inlier_ratio` of the data are inliers:
@@ -56,6 +59,39 @@ pub fn adaptive_iterations(
     (num / denom).round().max(0.0) as usize
 }
 
+/// Data scored between two bail-out checks of [`Ransac::evaluate`].
+const EVALUATION_BLOCK: usize = 512;
+
+/// Lanes of independent accumulators in [`msac_score`]: one running sum would serialise the
+/// loop on the floating-point add latency (it cannot be reassociated); eight let it vectorise.
+const SCORE_LANES: usize = 8;
+
+/// MSAC score of squared residuals under threshold `threshold_px`.
+fn msac_score(residuals_sq: &[f64], threshold_px: f64) -> Score {
+    let t_sq = threshold_px * threshold_px;
+    let inv_t_sq = 1.0 / t_sq;
+    let term = |r_sq: f64| {
+        if r_sq <= t_sq {
+            1.0 - r_sq * inv_t_sq
+        } else {
+            0.0
+        }
+    };
+    let mut lanes = [0.0; SCORE_LANES];
+    let chunks = residuals_sq.chunks_exact(SCORE_LANES);
+    let tail: f64 = chunks.remainder().iter().map(|&r_sq| term(r_sq)).sum();
+    for chunk in chunks {
+        for (lane, &r_sq) in lanes.iter_mut().zip(chunk) {
+            *lane += term(r_sq);
+        }
+    }
+    let count = residuals_sq.iter().filter(|&&r_sq| r_sq <= t_sq).count();
+    Score {
+        value: lanes.iter().sum::<f64>() + tail,
+        count,
+    }
+}
+
 /// The MSAC score of one hypothesis.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Score {
@@ -71,6 +107,8 @@ struct Hypothesis<M> {
     model: M,
     mask: Vec<bool>,
     score: Score,
+    /// Whether [`Ransac::polish`] has refined it.
+    polished: bool,
 }
 
 /// Reused buffers: one allocation per run, not per hypothesis.
@@ -130,11 +168,15 @@ impl Ransac {
         let mut iterations = 0;
         while iterations < limit {
             iterations += 1;
-            let Some(candidate) = self.try_sample(estimator, data, sampler, &mut ws, best.as_ref())
+            let Some(candidate) =
+                self.try_sample(estimator, data, sampler, &mut ws, best.as_ref(), limit)
             else {
                 continue;
             };
-            if best.as_ref().is_none_or(|b| candidate.score.value > b.score.value) {
+            if best
+                .as_ref()
+                .is_none_or(|b| candidate.score.value > b.score.value)
+            {
                 // usize -> f64 of a data count is exact for any realistic size.
                 let ratio = candidate.score.count as f64 / n as f64;
                 let needed = adaptive_iterations(self.config.confidence, ratio, m, limit);
@@ -145,7 +187,7 @@ impl Ransac {
         let Some(mut best) = best else {
             return RansacResult::empty(n, iterations);
         };
-        if !self.config.local_optimization {
+        if !best.polished {
             best = self.polish(estimator, data, &mut ws, best);
         }
         RansacResult {
@@ -165,25 +207,35 @@ impl Ransac {
         sampler: &mut S,
         ws: &mut Workspace<E::Datum>,
         best: Option<&Hypothesis<E::Model>>,
+        limit: usize,
     ) -> Option<Hypothesis<E::Model>> {
         let m = estimator.min_sample_size();
         if !sampler.sample(data.len(), m, &mut ws.sample_indices) {
             return None;
         }
         ws.sample.clear();
-        ws.sample
-            .extend(ws.sample_indices.iter().filter_map(|&i| data.get(i).cloned()));
+        ws.sample.extend(
+            ws.sample_indices
+                .iter()
+                .filter_map(|&i| data.get(i).cloned()),
+        );
         let model = estimator.fit(&ws.sample)?;
-        let score = self.evaluate(estimator, &model, data, ws);
-        if score.count < m || best.is_some_and(|b| score.value <= b.score.value) {
+        let best_value = best.map(|b| b.score.value);
+        let score = self.evaluate(estimator, &model, data, ws, best_value)?;
+        if score.count < m || best_value.is_some_and(|b| score.value <= b) {
             return None;
         }
         let candidate = Hypothesis {
             mask: self.mask(&ws.residuals_sq),
             model,
             score,
+            polished: false,
         };
-        Some(if self.config.local_optimization {
+        // Local optimisation only for a hypothesis good enough to shorten the search: it
+        // skips the many chance "bests" of the first samples, which have a few inliers.
+        let ratio = score.count as f64 / data.len() as f64;
+        let promising = adaptive_iterations(self.config.confidence, ratio, m, limit) < limit;
+        Some(if self.config.local_optimization && promising {
             self.polish(estimator, data, ws, candidate)
         } else {
             candidate
@@ -191,24 +243,38 @@ impl Ransac {
     }
 
     /// Squared residuals of `model` into the workspace and their MSAC score.
+    ///
+    /// With `to_beat`, evaluation stops early (`None`) once the score can no longer exceed
+    /// it even if every remaining datum were a perfect inlier (each adds at most 1). This
+    /// bail-out is exact: it changes no decision, only skips work on losing hypotheses.
     fn evaluate<E: Estimator>(
         &self,
         estimator: &E,
         model: &E::Model,
         data: &[E::Datum],
         ws: &mut Workspace<E::Datum>,
-    ) -> Score {
-        estimator.squared_residuals(model, data, &mut ws.residuals_sq);
-        let t_sq = self.config.threshold_px * self.config.threshold_px;
-        let inv_t_sq = 1.0 / t_sq;
-        let mut value = 0.0;
-        let mut count = 0;
-        for &r_sq in &ws.residuals_sq {
-            let inlier = r_sq <= t_sq;
-            value += if inlier { 1.0 - r_sq * inv_t_sq } else { 0.0 };
-            count += usize::from(inlier);
+        to_beat: Option<f64>,
+    ) -> Option<Score> {
+        let mut total = Score {
+            value: 0.0,
+            count: 0,
+        };
+        let mut remaining = data.len();
+        let blocks = data
+            .chunks(EVALUATION_BLOCK)
+            .zip(ws.residuals_sq.chunks_mut(EVALUATION_BLOCK));
+        for (block, residuals_sq) in blocks {
+            estimator.squared_residuals(model, block, residuals_sq);
+            let score = msac_score(residuals_sq, self.config.threshold_px);
+            total.value += score.value;
+            total.count += score.count;
+            remaining -= block.len();
+            // usize -> f64 of a data count is exact for any realistic size.
+            if to_beat.is_some_and(|b| total.value + remaining as f64 <= b) {
+                return None;
+            }
         }
-        Score { value, count }
+        Some(total)
     }
 
     /// Inlier mask of the residuals in the workspace.
@@ -227,6 +293,7 @@ impl Ransac {
         ws: &mut Workspace<E::Datum>,
         mut current: Hypothesis<E::Model>,
     ) -> Hypothesis<E::Model> {
+        current.polished = true;
         let m = estimator.min_sample_size();
         for _ in 0..self.config.refine_iterations {
             ws.inliers.clear();
@@ -239,13 +306,20 @@ impl Ransac {
             let Some(model) = estimator.refit(&ws.inliers) else {
                 break;
             };
-            let score = self.evaluate(estimator, &model, data, ws);
+            let Some(score) = self.evaluate(estimator, &model, data, ws, None) else {
+                break;
+            };
             if score.count < m {
                 break;
             }
             let mask = self.mask(&ws.residuals_sq);
             let stable = mask == current.mask;
-            current = Hypothesis { model, mask, score };
+            current = Hypothesis {
+                model,
+                mask,
+                score,
+                polished: true,
+            };
             if stable {
                 break;
             }
@@ -257,10 +331,10 @@ impl Ransac {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::core::ransac::sim2_estimator::{RefitWeighting, Sim2Estimator};
-    use crate::core::ransac::synthetic::{SceneSpec, grid_rms_error, recall_precision, scene};
     use crate::core::correspondence::Correspondence;
     use crate::core::frames::Sim2;
+    use crate::core::ransac::sim2_estimator::{RefitWeighting, Sim2Estimator};
+    use crate::core::ransac::synthetic::{SceneSpec, grid_rms_error, recall_precision, scene};
     use nalgebra::{Point2, Vector2};
     use proptest::prelude::*;
 
@@ -404,7 +478,9 @@ mod tests {
                 refine_iterations,
                 ..RansacConfig::default()
             };
-            Ransac::new(config).unwrap().run(&Sim2Estimator::free(), &s.data)
+            Ransac::new(config)
+                .unwrap()
+                .run(&Sim2Estimator::free(), &s.data)
         };
         assert_eq!(run(3, 10), run(3, 10));
         // Unrefined minimal-sample models reveal the sample drawn.
@@ -430,12 +506,19 @@ mod tests {
                     seed,
                     ..RansacConfig::default()
                 };
-                Ransac::new(config).unwrap().run(&Sim2Estimator::free(), &s.data)
+                Ransac::new(config)
+                    .unwrap()
+                    .run(&Sim2Estimator::free(), &s.data)
             };
             let raw = run(0, false);
             let refined = run(10, false);
             // Same samples, then monotone refinement.
-            assert!(refined.score >= raw.score - 1e-9, "{} < {}", refined.score, raw.score);
+            assert!(
+                refined.score >= raw.score - 1e-9,
+                "{} < {}",
+                refined.score,
+                raw.score
+            );
             let raw_err = grid_rms_error(&raw.model.unwrap(), &spec.truth);
             let refined_err = grid_rms_error(&refined.model.unwrap(), &spec.truth);
             refined_wins += usize::from(refined_err < raw_err);
@@ -464,7 +547,10 @@ mod tests {
         let weighted = ransac.run(&weighted_estimator, &s.data);
         let uniform_err = grid_rms_error(&uniform.model.unwrap(), &spec.truth);
         let weighted_err = grid_rms_error(&weighted.model.unwrap(), &spec.truth);
-        assert!(weighted_err < 0.5 * uniform_err, "{weighted_err} vs {uniform_err}");
+        assert!(
+            weighted_err < 0.5 * uniform_err,
+            "{weighted_err} vs {uniform_err}"
+        );
     }
 
     proptest! {

@@ -92,7 +92,11 @@ impl Sim2Estimator {
 /// rotation aligns the two difference vectors and the midpoints coincide, which is the
 /// least-squares solution for two points). `None` if either pair of points coincides or a
 /// value is not finite.
-pub fn two_point_sim2(a: &Correspondence, b: &Correspondence, scale_mode: ScaleMode) -> Option<Sim2> {
+pub fn two_point_sim2(
+    a: &Correspondence,
+    b: &Correspondence,
+    scale_mode: ScaleMode,
+) -> Option<Sim2> {
     let ds = b.source - a.source;
     let dt = b.target - a.target;
     let source_mid = (a.source.coords + b.source.coords) * 0.5;
@@ -177,7 +181,11 @@ mod tests {
         let (a, b) = (through(&truth, 10.0, 400.0), through(&truth, 300.0, 20.0));
         let fit = Sim2Estimator::free().fit(&[a, b]).unwrap();
         assert_relative_eq!(fit.scale, truth.scale, epsilon = 1e-12);
-        assert_relative_eq!(wrap_angle(fit.rotation_rad - truth.rotation_rad), 0.0, epsilon = 1e-12);
+        assert_relative_eq!(
+            wrap_angle(fit.rotation_rad - truth.rotation_rad),
+            0.0,
+            epsilon = 1e-12
+        );
         assert_relative_eq!(fit.translation, truth.translation, epsilon = 1e-9);
     }
 
@@ -191,7 +199,10 @@ mod tests {
         assert_relative_eq!(fit.rotation_rad, -1.2, epsilon = 1e-12);
         assert_relative_eq!(fit.translation, truth.translation, epsilon = 1e-9);
         // A wrong known scale still aligns directions and midpoints.
-        let wrong = Sim2Estimator::fixed_scale(0.5).unwrap().fit(&[a, b]).unwrap();
+        let wrong = Sim2Estimator::fixed_scale(0.5)
+            .unwrap()
+            .fit(&[a, b])
+            .unwrap();
         assert_relative_eq!(wrong.rotation_rad, -1.2, epsilon = 1e-12);
         let mid = Point2::new(50.0, 25.0);
         assert_relative_eq!(wrong.apply(&mid), truth.apply(&mid), epsilon = 1e-9);

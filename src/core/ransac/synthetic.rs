@@ -39,10 +39,19 @@ fn gaussian(rng: &mut ChaCha8Rng) -> f64 {
 /// targets are uniform over the truth-mapped frame's bounding box, widened to >= 512 px.
 pub fn scene(spec: &SceneSpec, seed: u64) -> Scene {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let corners = [(0.0, 0.0), (FRAME_PX, 0.0), (0.0, FRAME_PX), (FRAME_PX, FRAME_PX)]
-        .map(|(x, y)| spec.truth.apply(&Point2::new(x, y)));
-    let lo = corners.iter().fold(Vector2::repeat(f64::MAX), |a, c| a.inf(&c.coords));
-    let hi = corners.iter().fold(Vector2::repeat(f64::MIN), |a, c| a.sup(&c.coords));
+    let corners = [
+        (0.0, 0.0),
+        (FRAME_PX, 0.0),
+        (0.0, FRAME_PX),
+        (FRAME_PX, FRAME_PX),
+    ]
+    .map(|(x, y)| spec.truth.apply(&Point2::new(x, y)));
+    let lo = corners
+        .iter()
+        .fold(Vector2::repeat(f64::MAX), |a, c| a.inf(&c.coords));
+    let hi = corners
+        .iter()
+        .fold(Vector2::repeat(f64::MIN), |a, c| a.sup(&c.coords));
     let centre = (lo + hi) * 0.5;
     let half = (hi - lo).map(|s| s.max(FRAME_PX)) * 0.5;
     let outliers = (spec.count as f64 * spec.outlier_ratio).round() as usize;
@@ -86,7 +95,11 @@ pub fn grid_rms_error(estimate: &Sim2, truth: &Sim2) -> f64 {
 
 /// Recall and precision of an estimated inlier mask against the generated one.
 pub fn recall_precision(estimated: &[bool], truth: &[bool]) -> (f64, f64) {
-    let both = estimated.iter().zip(truth).filter(|(e, t)| **e && **t).count() as f64;
+    let both = estimated
+        .iter()
+        .zip(truth)
+        .filter(|(e, t)| **e && **t)
+        .count() as f64;
     let true_count = truth.iter().filter(|t| **t).count() as f64;
     let est_count = estimated.iter().filter(|e| **e).count() as f64;
     (both / true_count.max(1.0), both / est_count.max(1.0))

@@ -174,8 +174,16 @@ mod tests {
             let moved = [
                 Sim2::new(fit.scale * (1.0 + d), fit.rotation_rad, fit.translation),
                 Sim2::new(fit.scale, fit.rotation_rad + d, fit.translation),
-                Sim2::new(fit.scale, fit.rotation_rad, fit.translation + Vector2::new(d, 0.0)),
-                Sim2::new(fit.scale, fit.rotation_rad, fit.translation + Vector2::new(0.0, d)),
+                Sim2::new(
+                    fit.scale,
+                    fit.rotation_rad,
+                    fit.translation + Vector2::new(d, 0.0),
+                ),
+                Sim2::new(
+                    fit.scale,
+                    fit.rotation_rad,
+                    fit.translation + Vector2::new(0.0, d),
+                ),
             ];
             for m in &moved {
                 assert!(cost(m) > best, "{} <= {best}", cost(m));
@@ -208,8 +216,12 @@ mod tests {
             .iter()
             .map(|&(x, y)| pair(x, y, &truth, 1.0))
             .collect();
-        let fit = umeyama_sim2(&pairs, RefitWeighting::Uniform, ScaleMode::Fixed { scale: 3.0 })
-            .unwrap();
+        let fit = umeyama_sim2(
+            &pairs,
+            RefitWeighting::Uniform,
+            ScaleMode::Fixed { scale: 3.0 },
+        )
+        .unwrap();
         assert_eq!(fit.scale, 3.0);
         assert_relative_eq!(fit.rotation_rad, 1.0, epsilon = 1e-12);
         assert_relative_eq!(fit.translation, truth.translation, epsilon = 1e-9);
