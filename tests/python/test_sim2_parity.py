@@ -7,6 +7,7 @@ be at least as accurate as OpenCV's over the suite, and per scene within 5 % or 
 """
 
 import json
+import subprocess
 
 import cv2
 import numpy as np
@@ -85,8 +86,7 @@ def fit_opencv(src, dst, seed):
 
 @pytest.fixture(scope="module")
 def parity_results(tmp_path_factory, fpl_bin):
-    import subprocess
-
+    # Module-scoped (run_fpl is per test): every scene is fitted once, then checked thrice.
     rows = []
     tmp = tmp_path_factory.mktemp("sim2")
     for seed in SCENE_SEEDS:
@@ -170,7 +170,7 @@ def test_fixed_scale_keeps_the_known_scale(run_fpl, tmp_path):
     assert grid_rms_error(np.array(out["matrix"]), truth) < 2.0
 
 
-def test_bench_repeat_reports_timing(run_fpl, tmp_path, ):
+def test_bench_repeat_reports_timing(run_fpl, tmp_path):
     _, src, dst, _ = make_scene(1)
     path = tmp_path / "m.csv"
     write_matches(path, src, dst, confidence=np.full(len(src), 0.5))

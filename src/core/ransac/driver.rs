@@ -553,6 +553,73 @@ mod tests {
         );
     }
 
+    /// A 1-D location model: the driver is generic, and the default `squared_residuals` works.
+    struct Location;
+
+    impl Estimator for Location {
+        type Datum = f64;
+        type Model = f64;
+        fn min_sample_size(&self) -> usize {
+            1
+        }
+        fn fit(&self, sample: &[f64]) -> Option<f64> {
+            sample.first().copied().filter(|x| x.is_finite())
+        }
+        fn residual(&self, model: &f64, datum: &f64) -> f64 {
+            (datum - model).abs()
+        }
+        fn refit(&self, inliers: &[f64]) -> Option<f64> {
+            (!inliers.is_empty()).then(|| inliers.iter().sum::<f64>() / inliers.len() as f64)
+        }
+    }
+
+    #[test]
+    fn driver_is_generic_over_estimators() {
+        let mut data: Vec<f64> = (0..40).map(|i| 100.0 + f64::from(i % 5) - 2.0).collect();
+        data.extend((0..30).map(|i| f64::from(i) * 1000.0));
+        let config = RansacConfig {
+            threshold_px: 5.0,
+            ..RansacConfig::default()
+        };
+        let result = Ransac::new(config).unwrap().run(&Location, &data);
+        assert!((result.model.unwrap() - 100.0).abs() < 1e-12);
+        assert_eq!(result.inlier_count(), 40);
+    }
+
+    /// Replays fixed samples, to drive the loop deterministically.
+    struct Scripted(Vec<[usize; 2]>);
+
+    impl Sampler for Scripted {
+        fn sample(&mut self, _n: usize, _k: usize, out: &mut Vec<usize>) -> bool {
+            out.clear();
+            match self.0.pop() {
+                Some(pair) => {
+                    out.extend(pair);
+                    true
+                }
+                None => false,
+            }
+        }
+    }
+
+    #[test]
+    fn custom_sampler_and_degenerate_samples() {
+        let spec = SceneSpec {
+            truth: Sim2::new(2.0, 1.0, Vector2::new(0.0, 0.0)),
+            count: 100,
+            outlier_ratio: 0.5,
+            noise_px: 0.0,
+        };
+        let mut s = scene(&spec, 2);
+        s.data[99] = s.data[98];
+        // Popped last first: a duplicate (degenerate), then two inliers.
+        let mut sampler = Scripted(vec![[60, 70], [98, 99]]);
+        let result = default_ransac().run_with(&Sim2Estimator::free(), &s.data, &mut sampler);
+        assert!(grid_rms_error(&result.model.unwrap(), &spec.truth) < 1e-9);
+        assert_eq!(result.inliers[..50], [false; 50]);
+        assert_eq!(result.inlier_count(), 50);
+    }
+
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(24))]
         #[test]
