@@ -75,27 +75,29 @@ fn decode_gif_middle_frame(bytes: &[u8]) -> Result<RgbaImage, FloorplanError> {
 /// 8-bit images are composited exactly in integers (`round((a c + (255 - a) 255) / 255)`);
 /// 16-bit images are composited at 16 bits and then rounded to 8 bits (`/ 257`).
 pub fn composite_on_white(image: &DynamicImage) -> RgbImage {
-    if !image.color().has_alpha() {
-        return image.to_rgb8();
+    match image {
+        DynamicImage::ImageRgba8(rgba) => composite_rgba_on_white(rgba),
+        img if !img.color().has_alpha() => img.to_rgb8(),
+        img if img.color().bytes_per_pixel() / img.color().channel_count() > 1 => {
+            composite_rgba16_on_white(&img.to_rgba16())
+        }
+        img => composite_rgba_on_white(&img.to_rgba8()),
     }
-    if image.color().bytes_per_pixel() / image.color().channel_count() > 1 {
-        return composite_rgba16_on_white(&image.to_rgba16());
-    }
-    composite_rgba_on_white(&image.to_rgba8())
 }
 
-/// Composites an RGBA8 image on white.
+/// Composites an RGBA8 image on white (a tight loop over the raw bytes: this runs on
+/// drawings of 65 Mpx).
 fn composite_rgba_on_white(rgba: &RgbaImage) -> RgbImage {
-    let mut out = RgbImage::new(rgba.width(), rgba.height());
-    for (dst, src) in out.pixels_mut().zip(rgba.pixels()) {
-        let a = u32::from(src.0[3]);
-        for (d, &c) in dst.0.iter_mut().zip(&src.0[..3]) {
+    let mut out = vec![0u8; rgba.as_raw().len() / 4 * 3];
+    for (dst, src) in out.chunks_exact_mut(3).zip(rgba.as_raw().chunks_exact(4)) {
+        if let ([r, g, b], [sr, sg, sb, sa]) = (dst, src) {
+            let a = u32::from(*sa);
             // (x + 127) / 255 rounds x / 255 to nearest: the quotient is never exactly n + 0.5.
-            let x = a * u32::from(c) + (255 - a) * 255;
-            *d = ((x + 127) / 255) as u8;
+            let blend = |c: u8| ((a * u32::from(c) + (255 - a) * 255 + 127) / 255) as u8;
+            (*r, *g, *b) = (blend(*sr), blend(*sg), blend(*sb));
         }
     }
-    out
+    RgbImage::from_raw(rgba.width(), rgba.height(), out).unwrap_or_default()
 }
 
 /// Composites an RGBA16 image on white and rounds to 8 bits.
