@@ -24,7 +24,8 @@ fn darkest_around(img: &RgbImage, p: &Point2<f64>) -> Option<u8> {
     let mut darkest = None;
     for y in cy - 1..=cy + 1 {
         for x in cx - 1..=cx + 1 {
-            if (0..i64::from(img.width())).contains(&x) && (0..i64::from(img.height())).contains(&y) {
+            if (0..i64::from(img.width())).contains(&x) && (0..i64::from(img.height())).contains(&y)
+            {
                 let v = *img.get_pixel(x as u32, y as u32).0.iter().min().unwrap();
                 darkest = Some(darkest.map_or(v, |d: u8| d.min(v)));
             }
@@ -34,18 +35,35 @@ fn darkest_around(img: &RgbImage, p: &Point2<f64>) -> Option<u8> {
 }
 
 /// Midpoints of the edges of every wall rectangle of a floor, in original pixels.
-fn wall_edge_midpoints(fp: &serde_json::Value, floor_id: &str, scale: f64) -> Vec<Vec<Point2<f64>>> {
+fn wall_edge_midpoints(
+    fp: &serde_json::Value,
+    floor_id: &str,
+    scale: f64,
+) -> Vec<Vec<Point2<f64>>> {
     let rects = fp["rect"].as_object().unwrap();
     rects
         .values()
         .filter(|r| r["floorID"].to_string() == floor_id)
         .map(|r| {
-            let xs: Vec<f64> = r["x"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
-            let ys: Vec<f64> = r["y"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+            let xs: Vec<f64> = r["x"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|v| v.as_f64().unwrap())
+                .collect();
+            let ys: Vec<f64> = r["y"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|v| v.as_f64().unwrap())
+                .collect();
             (0..4)
                 .map(|i| {
                     let j = (i + 1) % 4;
-                    Point2::new((xs[i] + xs[j]) / 2.0 * scale, -(ys[i] + ys[j]) / 2.0 * scale)
+                    Point2::new(
+                        (xs[i] + xs[j]) / 2.0 * scale,
+                        -(ys[i] + ys[j]) / 2.0 * scale,
+                    )
                 })
                 .collect()
         })
@@ -71,18 +89,29 @@ fn check_floor(floor_id: &str) {
     // Padding is pure white.
     for y in (0..b.off_y).chain(b.off_y + b.resized_height..512) {
         for x in 0..512 {
-            assert_eq!(out.image.get_pixel(x, y).0, [255; 3], "padding at ({x}, {y})");
+            assert_eq!(
+                out.image.get_pixel(x, y).0,
+                [255; 3],
+                "padding at ({x}, {y})"
+            );
         }
     }
 
     // Round trips of the mapping, including the corners.
-    let corners = [(0.0, 0.0), (f64::from(w), 0.0), (0.0, f64::from(h)), (f64::from(w), f64::from(h))];
+    let corners = [
+        (0.0, 0.0),
+        (f64::from(w), 0.0),
+        (0.0, f64::from(h)),
+        (f64::from(w), f64::from(h)),
+    ];
     for (x, y) in corners {
         let p = Point2::new(x, y);
         let q = b.to_letterboxed(&p);
         assert!((b.to_original(&q) - p).norm() < 1e-9);
         assert!(q.x >= -1e-9 && q.x <= 512.0 + 1e-9);
-        assert!(q.y >= f64::from(b.off_y) - 1e-9 && q.y <= f64::from(b.off_y + b.resized_height) + 0.5);
+        assert!(
+            q.y >= f64::from(b.off_y) - 1e-9 && q.y <= f64::from(b.off_y + b.resized_height) + 0.5
+        );
     }
 
     // Walls land on dark-ish pixels; random points mostly on white paper.
@@ -90,21 +119,35 @@ fn check_floor(floor_id: &str) {
     let to_box = b.letterboxed_from_original();
     let dark: Vec<bool> = walls
         .iter()
-        .filter_map(|mids| mids.iter().filter_map(|m| darkest_around(&out.image, &to_box.apply(m))).min())
+        .filter_map(|mids| {
+            mids.iter()
+                .filter_map(|m| darkest_around(&out.image, &to_box.apply(m)))
+                .min()
+        })
         .map(|v| v < 248)
         .collect();
     let wall_rate = dark.iter().filter(|&&d| d).count() as f64 / dark.len() as f64;
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     let random_dark = (0..500)
         .filter(|_| {
-            let p = Point2::new(rng.random::<f64>() * f64::from(w), rng.random::<f64>() * f64::from(h));
+            let p = Point2::new(
+                rng.random::<f64>() * f64::from(w),
+                rng.random::<f64>() * f64::from(h),
+            );
             darkest_around(&out.image, &to_box.apply(&p)).is_some_and(|v| v < 248)
         })
         .count() as f64
         / 500.0;
-    assert!(dark.len() >= 20, "floor {floor_id}: only {} walls", dark.len());
+    assert!(
+        dark.len() >= 20,
+        "floor {floor_id}: only {} walls",
+        dark.len()
+    );
     assert!(wall_rate >= 0.95, "floor {floor_id}: wall rate {wall_rate}");
-    assert!(random_dark < 0.35 && random_dark < wall_rate - 0.5, "floor {floor_id}: random {random_dark}");
+    assert!(
+        random_dark < 0.35 && random_dark < wall_rate - 0.5,
+        "floor {floor_id}: random {random_dark}"
+    );
 }
 
 #[test]

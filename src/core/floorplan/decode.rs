@@ -180,12 +180,18 @@ mod tests {
         let words: [u16; 3] = [0, 257 * 100, 65535];
         let data: Vec<u8> = words.iter().flat_map(|w| w.to_ne_bytes()).collect();
         let bytes = encode_png(&data, 1, 1, ExtendedColorType::Rgb16);
-        assert_eq!(decode_floorplan(&bytes).unwrap().get_pixel(0, 0).0, [0, 100, 255]);
+        assert_eq!(
+            decode_floorplan(&bytes).unwrap().get_pixel(0, 0).0,
+            [0, 100, 255]
+        );
         // Rgba16 black at half alpha -> about 128.
         let words: [u16; 4] = [0, 0, 0, 32768];
         let data: Vec<u8> = words.iter().flat_map(|w| w.to_ne_bytes()).collect();
         let bytes = encode_png(&data, 1, 1, ExtendedColorType::Rgba16);
-        assert_eq!(decode_floorplan(&bytes).unwrap().get_pixel(0, 0).0, [127; 3]);
+        assert_eq!(
+            decode_floorplan(&bytes).unwrap().get_pixel(0, 0).0,
+            [127; 3]
+        );
     }
 
     #[test]
@@ -227,9 +233,9 @@ mod tests {
         let mut bytes = Vec::new();
         {
             let mut enc = GifEncoder::new(&mut bytes);
-            let frames = colours.iter().map(|c| {
-                Frame::new(RgbaImage::from_pixel(6, 4, Rgba([c[0], c[1], c[2], 255])))
-            });
+            let frames = colours
+                .iter()
+                .map(|c| Frame::new(RgbaImage::from_pixel(6, 4, Rgba([c[0], c[1], c[2], 255]))));
             enc.encode_frames(frames).unwrap();
         }
         bytes
@@ -241,7 +247,10 @@ mod tests {
         let rgb = decode_floorplan(&three_frame_gif(&colours)).unwrap();
         assert_eq!(rgb.dimensions(), (6, 4));
         let p = rgb.get_pixel(3, 2).0;
-        assert!(p[0] < 20 && p[1] > 180 && p[2] < 20, "middle frame colour {p:?}");
+        assert!(
+            p[0] < 20 && p[1] > 180 && p[2] < 20,
+            "middle frame colour {p:?}"
+        );
         // Two frames: index 2 // 2 = 1, the second frame.
         let rgb = decode_floorplan(&three_frame_gif(&colours[..2])).unwrap();
         assert!(rgb.get_pixel(0, 0).0[1] > 180);

@@ -146,7 +146,12 @@ pub fn letterbox(
     let placement = Letterbox::new(image.width(), image.height(), params.size_px)?;
     let mut canvas = RgbImage::from_pixel(params.size_px, params.size_px, Rgb([255; 3]));
     if image.dimensions() == (placement.resized_width, placement.resized_height) {
-        imageops::replace(&mut canvas, image, placement.off_x.into(), placement.off_y.into());
+        imageops::replace(
+            &mut canvas,
+            image,
+            placement.off_x.into(),
+            placement.off_y.into(),
+        );
     } else {
         let resized = imageops::resize(
             image,
@@ -154,7 +159,12 @@ pub fn letterbox(
             placement.resized_height,
             FilterType::CatmullRom,
         );
-        imageops::replace(&mut canvas, &resized, placement.off_x.into(), placement.off_y.into());
+        imageops::replace(
+            &mut canvas,
+            &resized,
+            placement.off_x.into(),
+            placement.off_y.into(),
+        );
     }
     Ok(LetterboxedFloorplan {
         image: canvas,
@@ -176,7 +186,10 @@ mod tests {
         assert!((b.scale - 512.0 / 9600.0).abs() < 1e-15);
         // Portrait, odd padding: 100 x 301 -> w' = round(170.08) = 170, off_x = 171.
         let b = Letterbox::new(100, 301, 512).unwrap();
-        assert_eq!((b.resized_width, b.resized_height, b.off_x, b.off_y), (170, 512, 171, 0));
+        assert_eq!(
+            (b.resized_width, b.resized_height, b.off_x, b.off_y),
+            (170, 512, 171, 0)
+        );
     }
 
     #[test]
@@ -189,7 +202,10 @@ mod tests {
 
     #[test]
     fn degenerate_inputs_are_errors() {
-        assert!(matches!(Letterbox::new(0, 5, 512), Err(FloorplanError::Empty { .. })));
+        assert!(matches!(
+            Letterbox::new(0, 5, 512),
+            Err(FloorplanError::Empty { .. })
+        ));
         assert!(matches!(
             LetterboxParams { size_px: 0 }.validate(),
             Err(FloorplanError::InvalidParams { .. })

@@ -47,7 +47,9 @@ pub enum FloorplanError {
         height: u32,
     },
     /// A raw image encoding this module does not read.
-    #[error("unsupported floorplan encoding {encoding:?} (expected rgb8, bgr8, rgba8, bgra8 or mono8)")]
+    #[error(
+        "unsupported floorplan encoding {encoding:?} (expected rgb8, bgr8, rgba8, bgra8 or mono8)"
+    )]
     UnknownEncoding {
         /// The encoding string as received.
         encoding: String,

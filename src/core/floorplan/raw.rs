@@ -188,15 +188,24 @@ mod tests {
         ));
         assert!(matches!(
             floorplan_from_raw(&raw(4, 1, "rgb8", 6, &[0; 12])),
-            Err(FloorplanError::StepTooSmall { step: 6, required: 12 })
+            Err(FloorplanError::StepTooSmall {
+                step: 6,
+                required: 12
+            })
         ));
         assert!(matches!(
             floorplan_from_raw(&raw(2, 2, "rgb8", 6, &[0; 11])),
-            Err(FloorplanError::BufferTooShort { got: 11, required: 12 })
+            Err(FloorplanError::BufferTooShort {
+                got: 11,
+                required: 12
+            })
         ));
         assert!(matches!(
             floorplan_from_raw(&raw(0, 2, "mono8", 0, &[])),
-            Err(FloorplanError::Empty { width: 0, height: 2 })
+            Err(FloorplanError::Empty {
+                width: 0,
+                height: 2
+            })
         ));
         assert!(matches!(
             floorplan_from_raw(&raw(2, u32::MAX, "rgb8", usize::MAX / 2, &[])),
