@@ -43,7 +43,7 @@ fn wall_edge_midpoints(
     let rects = fp["rect"].as_object().unwrap();
     rects
         .values()
-        .filter(|r| r["floorID"].to_string() == floor_id)
+        .filter(|r| r["floorID"].as_u64() == floor_id.parse().ok())
         .map(|r| {
             let xs: Vec<f64> = r["x"]
                 .as_array()
