@@ -15,7 +15,9 @@ use rand_chacha::ChaCha8Rng;
 use std::hint::black_box;
 
 fn random_map(rng: &mut ChaCha8Rng) -> FeatureMap {
-    let data = (0..32 * 32 * 768).map(|_| rng.random::<f32>() - 0.5).collect();
+    let data = (0..32 * 32 * 768)
+        .map(|_| rng.random::<f32>() - 0.5)
+        .collect();
     FeatureMap::new(32, 32, 768, data).unwrap()
 }
 
@@ -34,7 +36,12 @@ fn bench_matching(c: &mut Criterion) {
         })
     });
     let points: Vec<Point2<f64>> = (0..10_000)
-        .map(|_| Point2::new(rng.random::<f64>() * 2.0 - 1.0, rng.random::<f64>() * 2.0 - 1.0))
+        .map(|_| {
+            Point2::new(
+                rng.random::<f64>() * 2.0 - 1.0,
+                rng.random::<f64>() * 2.0 - 1.0,
+            )
+        })
         .collect();
     let descriptors = sample_descriptors(&density_features, &points);
     let unit_plan = plan.l2_normalized();
