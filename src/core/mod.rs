@@ -15,6 +15,7 @@
 //!   applied to the flipped point `(a, -b)`; [`flip_y`] is that flip.
 //! - The map frame follows REP-103 (x, y horizontal, z up), metres, radians.
 
+pub mod cloud;
 pub mod correspondence;
 pub mod density;
 pub mod floorplan;

@@ -1,1 +1,138 @@
-//! Placeholder: filled in by the foundation work.
+//! The top-down density map of SceneAligner (paper Sec. 3.1; SPEC 1.3).
+//!
+//! A reconstructed point cloud, expressed in the reconstruction's reference frame, is rotated
+//! into the gravity-aligned [`GroundFrame`], filtered (confidence, height band, horizontal
+//! percentile box), fitted into a square image and rendered as `255 - count^gamma` (dark =
+//! dense). The result matches the authors' numpy pipeline pixel for pixel; the parity tests in
+//! `tests/python/test_density_parity.py` check this against an independent numpy version.
+//!
+//! - [`params`]: the constants ([`DensityParams`]).
+//! - [`filter`]: the three filters and their counts.
+//! - [`projection`]: ground `(x, z)` <-> density pixel `(u, v)`, and the Sim(2) over `(x, -z)`.
+//! - [`render`]: counting and shading.
+
+pub mod filter;
+pub mod params;
+pub mod projection;
+pub mod render;
+
+pub use filter::{FilterCounts, FilterThresholds, FilteredPoints, HeightBand, filter_points};
+pub use params::DensityParams;
+pub use projection::{Extent, Projection};
+
+use crate::core::cloud::{CloudError, PointCloud};
+use crate::core::ground_frame::GroundFrame;
+use crate::core::stats::StatsError;
+use serde::{Deserialize, Serialize};
+use std::fmt;
+use thiserror::Error;
+
+/// A stage of the density pipeline, named in errors.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FilterStage {
+    /// Dropping points with a non-finite coordinate or confidence.
+    NonFinite,
+    /// The confidence percentile filter.
+    Confidence,
+    /// The height-band filter.
+    Height,
+    /// The horizontal percentile box.
+    Horizontal,
+}
+
+impl fmt::Display for FilterStage {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Self::NonFinite => "non-finite removal",
+            Self::Confidence => "confidence filter",
+            Self::Height => "height filter",
+            Self::Horizontal => "horizontal filter",
+        })
+    }
+}
+
+/// Why a density map could not be made.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum DensityError {
+    /// A parameter is out of range.
+    #[error("density parameter {name} = {value} must be {expected}")]
+    InvalidParam {
+        /// Field name in [`DensityParams`].
+        name: &'static str,
+        /// The value given.
+        value: f64,
+        /// The accepted range.
+        expected: &'static str,
+    },
+    /// The cloud's confidences do not match its points.
+    #[error(transparent)]
+    Cloud(#[from] CloudError),
+    /// A stage left no points.
+    #[error("no points left after the {stage}")]
+    EmptyAfter {
+        /// The stage that removed the last point.
+        stage: FilterStage,
+    },
+    /// A percentile failed (should not happen on finite inputs).
+    #[error("percentile in the {stage} failed: {source}")]
+    Percentile {
+        /// The stage.
+        stage: FilterStage,
+        /// What went wrong.
+        source: StatsError,
+    },
+    /// All filtered points share one x and one z: there is nothing to scale.
+    #[error("filtered points have no horizontal extent ({width_m} m x {height_m} m)")]
+    DegenerateExtent {
+        /// Extent along x, metres.
+        width_m: f64,
+        /// Extent along z, metres.
+        height_m: f64,
+    },
+    /// No filtered point fell inside the image.
+    #[error("no point fell inside the density map")]
+    NothingRendered,
+}
+
+/// A rendered density map and everything needed to map it back to the ground frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DensityMap {
+    /// Side in pixels.
+    pub size_px: u32,
+    /// Row-major 8-bit gray pixels (255 = empty, 0 = densest).
+    pub pixels: Vec<u8>,
+    /// Ground `(x, z)` <-> pixel `(u, v)`.
+    pub projection: Projection,
+    /// Points kept by each stage.
+    pub counts: FilterCounts,
+    /// Thresholds used by the filters (including the height band).
+    pub thresholds: FilterThresholds,
+    /// Number of filtered points that landed inside the image.
+    pub rendered: usize,
+}
+
+/// Makes the density map of `cloud` (reference frame) seen from above in `ground`.
+///
+/// Without confidences the confidence filter is skipped (every finite point passes it).
+/// Non-finite points are dropped first and counted in [`FilterCounts::non_finite`].
+pub fn density_map(
+    cloud: &PointCloud,
+    ground: &GroundFrame,
+    params: &DensityParams,
+) -> Result<DensityMap, DensityError> {
+    let filtered = filter_points(cloud, ground, params)?;
+    let projection = Projection::from_extent(&filtered.extent, params.size_px, params.margin)?;
+    let rendered = render::render(&filtered.x, &filtered.z, &projection, params.gamma)?;
+    Ok(DensityMap {
+        size_px: params.size_px,
+        pixels: rendered.pixels,
+        projection,
+        counts: filtered.counts,
+        thresholds: filtered.thresholds,
+        rendered: rendered.rendered,
+    })
+}
+
+#[cfg(test)]
+mod tests;

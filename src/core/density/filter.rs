@@ -1,0 +1,321 @@
+//! The three point filters of SPEC 1.3, in the authors' order, each a numpy-exact percentile
+//! threshold on the survivors of the previous one:
+//! 1. confidence: keep `conf > p(conf, 45)` (skipped when the cloud has no confidences);
+//! 2. height: keep `p(y, 5) <= y <= p(y, 80)` in the ground frame (+Y down);
+//! 3. horizontal: keep `p(x, 2.5) <= x <= p(x, 97.5)` and the same for z.
+//!
+//! Non-finite points are dropped first (and counted). The passes are written for speed on
+//! millions of points: branch-free compaction into structure-of-arrays buffers, with the
+//! ranges the percentile search needs computed in the same pass.
+
+use super::params::DensityParams;
+use super::projection::Extent;
+use super::{DensityError, FilterStage};
+use crate::core::cloud::PointCloud;
+use crate::core::ground_frame::GroundFrame;
+use crate::core::stats::{self, ValueRange};
+use serde::{Deserialize, Serialize};
+
+/// How many points each stage kept.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct FilterCounts {
+    /// Points in the input cloud.
+    pub input: usize,
+    /// Points dropped first because a coordinate or the confidence was not finite.
+    pub non_finite: usize,
+    /// Points kept by the confidence filter (all finite points when there are no confidences).
+    pub confidence: usize,
+    /// Points kept by the height filter.
+    pub height: usize,
+    /// Points kept by the horizontal filter.
+    pub horizontal: usize,
+}
+
+/// The thresholds the filters used.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct FilterThresholds {
+    /// Confidence threshold (kept: strictly above), `None` without confidences.
+    pub confidence: Option<f32>,
+    /// Kept height band of ground y, metres: `[low, high]` (+Y down, so `low` is near the ceiling).
+    pub height_band: HeightBand,
+    /// The horizontal percentile box (kept: inside, inclusive).
+    pub horizontal: Extent,
+}
+
+/// The band of ground y kept by the height filter, metres (+Y down).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct HeightBand {
+    /// Lower percentile of y (towards the ceiling).
+    pub low_m: f64,
+    /// Upper percentile of y (towards the floor).
+    pub high_m: f64,
+}
+
+/// The horizontal ground coordinates of the points that survived all filters.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FilteredPoints {
+    /// Ground x of each kept point.
+    pub x: Vec<f64>,
+    /// Ground z of each kept point.
+    pub z: Vec<f64>,
+    /// Bounding box of the kept points.
+    pub extent: Extent,
+    /// Points kept per stage.
+    pub counts: FilterCounts,
+    /// Thresholds used.
+    pub thresholds: FilterThresholds,
+}
+
+/// Running min and max, updated without branches.
+#[derive(Clone, Copy)]
+struct MinMax {
+    min: f64,
+    max: f64,
+}
+
+impl MinMax {
+    fn new() -> Self {
+        Self {
+            min: f64::INFINITY,
+            max: f64::NEG_INFINITY,
+        }
+    }
+
+    #[inline(always)]
+    fn add_if(&mut self, v: f64, keep: bool) {
+        self.min = if keep && v < self.min { v } else { self.min };
+        self.max = if keep && v > self.max { v } else { self.max };
+    }
+
+    fn range(self) -> ValueRange {
+        ValueRange {
+            min: self.min,
+            max: self.max,
+        }
+    }
+}
+
+/// Ground coordinates in structure-of-arrays form, compacted in place by each filter.
+struct GroundPoints {
+    x: Vec<f64>,
+    y: Vec<f64>,
+    z: Vec<f64>,
+    len: usize,
+}
+
+fn stats_error(stage: FilterStage) -> impl Fn(stats::StatsError) -> DensityError {
+    move |source| DensityError::Percentile { stage, source }
+}
+
+/// Runs the three filters on `cloud` (reference frame) after rotating it into `ground`.
+pub fn filter_points(
+    cloud: &PointCloud,
+    ground: &GroundFrame,
+    params: &DensityParams,
+) -> Result<FilteredPoints, DensityError> {
+    params.validate()?;
+    cloud.check()?;
+    match filter_finite(cloud, ground, params)? {
+        Some(filtered) => Ok(filtered),
+        None => {
+            // Slow path: some point or confidence is not finite. Drop those and start again.
+            let finite = cloud.without_non_finite()?;
+            let mut filtered =
+                filter_finite(&finite.cloud, ground, params)?.ok_or(DensityError::EmptyAfter {
+                    stage: FilterStage::NonFinite,
+                })?;
+            filtered.counts.input = cloud.len();
+            filtered.counts.non_finite = finite.dropped;
+            Ok(filtered)
+        }
+    }
+}
+
+/// The filters, assuming every value is finite; `Ok(None)` when that turns out to be false.
+fn filter_finite(
+    cloud: &PointCloud,
+    ground: &GroundFrame,
+    params: &DensityParams,
+) -> Result<Option<FilteredPoints>, DensityError> {
+    if cloud.is_empty() {
+        return Err(DensityError::EmptyAfter {
+            stage: FilterStage::NonFinite,
+        });
+    }
+    let threshold = match &cloud.confidence {
+        Some(conf) => match stats::percentile(conf, params.confidence_percentile) {
+            Ok(t) if t.is_finite() => Some(t),
+            Ok(_) | Err(stats::StatsError::NaN { .. }) => return Ok(None),
+            Err(e) => return Err(stats_error(FilterStage::Confidence)(e)),
+        },
+        None => None,
+    };
+    let Some((mut pts, y_range)) = rotate_confident(cloud, ground, threshold) else {
+        return Ok(None);
+    };
+    let mut counts = FilterCounts {
+        input: cloud.len(),
+        confidence: pts.len,
+        ..Default::default()
+    };
+    if pts.len == 0 {
+        return Err(DensityError::EmptyAfter {
+            stage: FilterStage::Confidence,
+        });
+    }
+    let y = pts.y.get(..pts.len).unwrap_or_default();
+    let band = stats::percentiles_in_range(
+        y,
+        &[params.height_low_percentile, params.height_high_percentile],
+        y_range,
+    )
+    .map_err(stats_error(FilterStage::Height))?;
+    let height_band = match band.as_slice() {
+        [low_m, high_m] => HeightBand {
+            low_m: *low_m,
+            high_m: *high_m,
+        },
+        _ => {
+            return Err(DensityError::EmptyAfter {
+                stage: FilterStage::Height,
+            });
+        }
+    };
+    let (x_range, z_range) = keep_height_band(&mut pts, height_band);
+    counts.height = pts.len;
+    if pts.len == 0 {
+        return Err(DensityError::EmptyAfter {
+            stage: FilterStage::Height,
+        });
+    }
+    let q = params.horizontal_percentile;
+    let bounds = horizontal_bounds(&pts, q, x_range, z_range)?;
+    let extent = keep_inside(&mut pts, &bounds);
+    counts.horizontal = pts.len;
+    if pts.len == 0 {
+        return Err(DensityError::EmptyAfter {
+            stage: FilterStage::Horizontal,
+        });
+    }
+    pts.x.truncate(pts.len);
+    pts.z.truncate(pts.len);
+    Ok(Some(FilteredPoints {
+        x: pts.x,
+        z: pts.z,
+        extent,
+        counts,
+        thresholds: FilterThresholds {
+            confidence: threshold,
+            height_band,
+            horizontal: bounds,
+        },
+    }))
+}
+
+/// Rotates the points with `conf > threshold` (all points without a threshold) into the
+/// ground frame. `None` if a point is not finite.
+fn rotate_confident(
+    cloud: &PointCloud,
+    ground: &GroundFrame,
+    threshold: Option<f32>,
+) -> Option<(GroundPoints, ValueRange)> {
+    let n = cloud.len();
+    let mut x = vec![0.0; n];
+    let mut y = vec![0.0; n];
+    let mut z = vec![0.0; n];
+    let mut k = 0usize;
+    let mut finite = true;
+    let mut y_range = MinMax::new();
+    let mut push = |p: &nalgebra::Point3<f64>, keep: bool, k: &mut usize| {
+        finite &= p.x.is_finite() & p.y.is_finite() & p.z.is_finite();
+        let g = ground.apply(p);
+        // `k < n` always holds; the writes below are unconditional (branch-free compaction).
+        if let (Some(xo), Some(yo), Some(zo)) = (x.get_mut(*k), y.get_mut(*k), z.get_mut(*k)) {
+            *xo = g.x;
+            *yo = g.y;
+            *zo = g.z;
+        }
+        y_range.add_if(g.y, keep);
+        *k += usize::from(keep);
+    };
+    match (threshold, &cloud.confidence) {
+        (Some(t), Some(conf)) => {
+            for (p, &c) in cloud.points.iter().zip(conf) {
+                push(p, c > t, &mut k);
+            }
+        }
+        _ => {
+            for p in &cloud.points {
+                push(p, true, &mut k);
+            }
+        }
+    }
+    finite.then_some((GroundPoints { x, y, z, len: k }, y_range.range()))
+}
+
+/// Keeps the points inside the height band; returns the ranges of the kept x and z.
+fn keep_height_band(pts: &mut GroundPoints, band: HeightBand) -> (ValueRange, ValueRange) {
+    let mut k = 0usize;
+    let (mut xr, mut zr) = (MinMax::new(), MinMax::new());
+    let len = pts.len.min(pts.x.len()).min(pts.y.len()).min(pts.z.len());
+    for i in 0..len {
+        let (xi, yi, zi) = (pts.x[i], pts.y[i], pts.z[i]);
+        let keep = band.low_m <= yi && yi <= band.high_m;
+        // k <= i < len: in bounds.
+        pts.x[k] = xi;
+        pts.z[k] = zi;
+        xr.add_if(xi, keep);
+        zr.add_if(zi, keep);
+        k += usize::from(keep);
+    }
+    pts.len = k;
+    (xr.range(), zr.range())
+}
+
+/// The percentile box `[p(q), p(100 - q)]` of x and z.
+fn horizontal_bounds(
+    pts: &GroundPoints,
+    q: f64,
+    x_range: ValueRange,
+    z_range: ValueRange,
+) -> Result<Extent, DensityError> {
+    let err = stats_error(FilterStage::Horizontal);
+    let x = pts.x.get(..pts.len).unwrap_or_default();
+    let z = pts.z.get(..pts.len).unwrap_or_default();
+    let px = stats::percentiles_in_range(x, &[q, 100.0 - q], x_range).map_err(&err)?;
+    let pz = stats::percentiles_in_range(z, &[q, 100.0 - q], z_range).map_err(&err)?;
+    match (px.as_slice(), pz.as_slice()) {
+        ([min_x, max_x], [min_z, max_z]) => Ok(Extent {
+            min_x: *min_x,
+            max_x: *max_x,
+            min_z: *min_z,
+            max_z: *max_z,
+        }),
+        _ => Err(DensityError::EmptyAfter {
+            stage: FilterStage::Horizontal,
+        }),
+    }
+}
+
+/// Keeps the points inside the box; returns the bounding box of the kept points.
+fn keep_inside(pts: &mut GroundPoints, b: &Extent) -> Extent {
+    let mut k = 0usize;
+    let (mut xr, mut zr) = (MinMax::new(), MinMax::new());
+    let len = pts.len.min(pts.x.len()).min(pts.z.len());
+    for i in 0..len {
+        let (xi, zi) = (pts.x[i], pts.z[i]);
+        let keep = b.min_x <= xi && xi <= b.max_x && b.min_z <= zi && zi <= b.max_z;
+        pts.x[k] = xi;
+        pts.z[k] = zi;
+        xr.add_if(xi, keep);
+        zr.add_if(zi, keep);
+        k += usize::from(keep);
+    }
+    pts.len = k;
+    Extent {
+        min_x: xr.min,
+        max_x: xr.max,
+        min_z: zr.min,
+        max_z: zr.max,
+    }
+}
