@@ -32,22 +32,22 @@ pub struct DensityArgs {
     #[arg(long, default_value_t = DensityParams::default().size_px)]
     pub size: u32,
     /// Empty margin on each side of the longer extent, as a fraction of the side.
-    #[arg(long, default_value_t = DensityParams::default().margin)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = DensityParams::default().margin)]
     pub margin: f64,
     /// Keep points whose confidence is above this percentile (ignored without confidences).
-    #[arg(long, default_value_t = DensityParams::default().confidence_percentile)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = DensityParams::default().confidence_percentile)]
     pub confidence_percentile: f64,
     /// Lower percentile of the kept height band (ground +Y is down: drops the ceiling).
-    #[arg(long, default_value_t = DensityParams::default().height_low_percentile)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = DensityParams::default().height_low_percentile)]
     pub height_low_percentile: f64,
     /// Upper percentile of the kept height band (drops the floor).
-    #[arg(long, default_value_t = DensityParams::default().height_high_percentile)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = DensityParams::default().height_high_percentile)]
     pub height_high_percentile: f64,
     /// Keep x and z between this percentile and 100 minus it.
-    #[arg(long, default_value_t = DensityParams::default().horizontal_percentile)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = DensityParams::default().horizontal_percentile)]
     pub horizontal_percentile: f64,
     /// Exponent applied to the per-pixel point counts.
-    #[arg(long, default_value_t = DensityParams::default().gamma)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = DensityParams::default().gamma)]
     pub gamma: f64,
     /// Also time the in-memory computation (ground frame through rendering) this many times,
     /// single-threaded, and write `timing_ms` into the metadata.
