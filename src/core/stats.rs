@@ -10,10 +10,10 @@
 //!   in the dtype of the data when `q` is a Python float (f32 data: `t` and `1 - t` are rounded
 //!   to f32 and the arithmetic is f32).
 //!
-//! Order statistics are found without sorting: a histogram pass over a monotone binning of the
-//! values finds the bins holding the needed ranks, one more pass gathers those bins, and the
-//! search recurses into them (exact `select_nth_unstable` once they are small). A few passes
-//! over the data instead of one selection per rank.
+//! Order statistics are found without sorting (Floyd & Rivest 1975): a sorted regular sample
+//! brackets the needed ranks, one pass over the data counts the values below each bracket and
+//! gathers the few inside, and exact selection runs on those. One pass for all the percentiles
+//! of an array instead of one selection on a full copy per rank, and exact in every case.
 
 use thiserror::Error;
 
@@ -39,6 +39,10 @@ pub enum StatsError {
 
 /// A floating-point sample type with numpy's interpolation rule (implemented for f32 and f64).
 pub trait Sample: Copy + PartialOrd + private::Sealed {
+    /// Negative infinity.
+    const LOWEST: Self;
+    /// Positive infinity.
+    const HIGHEST: Self;
     /// The value as f64 (exact).
     fn to_f64(self) -> f64;
     /// numpy's `_lerp(a, b, t)` in the precision of `Self` (see the module documentation).
@@ -56,6 +60,8 @@ mod private {
 }
 
 impl Sample for f64 {
+    const LOWEST: f64 = f64::NEG_INFINITY;
+    const HIGHEST: f64 = f64::INFINITY;
     fn to_f64(self) -> f64 {
         self
     }
@@ -76,6 +82,8 @@ impl Sample for f64 {
 }
 
 impl Sample for f32 {
+    const LOWEST: f32 = f32::NEG_INFINITY;
+    const HIGHEST: f32 = f32::INFINITY;
     fn to_f64(self) -> f64 {
         f64::from(self)
     }
@@ -145,17 +153,17 @@ pub fn percentile<T: Sample>(values: &[T], q_percent: f64) -> Result<T, StatsErr
 /// Several percentiles of one set of values, each equal to `np.percentile(values, q)`.
 /// Returns them in the order of `q_percents`.
 pub fn percentiles<T: Sample>(values: &[T], q_percents: &[f64]) -> Result<Vec<T>, StatsError> {
-    let range = value_range(values)?;
-    percentiles_in_range(values, q_percents, range)
+    if let Some(index) = values.iter().position(|v| v.is_nan_value()) {
+        return Err(StatsError::NaN { index });
+    }
+    percentiles_without_nan(values, q_percents)
 }
 
-/// Like [`percentiles`] when the caller already knows the range of `values` and that none is
-/// NaN (for pipelines that compute the range while producing the values). A wrong `range` gives
-/// wrong results but never panics.
-pub fn percentiles_in_range<T: Sample>(
+/// Like [`percentiles`] for callers that know no value is NaN (pipelines whose values come
+/// from finite inputs), saving one pass. A NaN gives an unspecified value, never a panic.
+pub fn percentiles_without_nan<T: Sample>(
     values: &[T],
     q_percents: &[f64],
-    range: ValueRange,
 ) -> Result<Vec<T>, StatsError> {
     if values.is_empty() {
         return Err(StatsError::Empty);
@@ -167,7 +175,7 @@ pub fn percentiles_in_range<T: Sample>(
     let mut ranks: Vec<usize> = indices.iter().flat_map(|v| [v.prev, v.next]).collect();
     ranks.sort_unstable();
     ranks.dedup();
-    let selected = select_ranks(values, &ranks, range, 0);
+    let selected = select_ranks(values, &ranks);
     let lookup = |rank: usize| -> Result<T, StatsError> {
         let pos = ranks.binary_search(&rank).map_err(|_| StatsError::Empty)?;
         selected.get(pos).copied().ok_or(StatsError::Empty)
@@ -199,92 +207,170 @@ pub fn value_range<T: Sample>(values: &[T]) -> Result<ValueRange, StatsError> {
     Ok(ValueRange { min, max })
 }
 
-/// Number of histogram bins per level.
-const BINS: usize = 1 << 14;
 /// Below this many values, select directly.
-const DIRECT_SELECT_MAX: usize = 4096;
-/// Recursion depth after which we select directly (skewed or adversarial data).
-const MAX_DEPTH: usize = 4;
+const DIRECT_SELECT_MAX: usize = 16_384;
+/// Size of the regular sample that brackets the wanted ranks.
+const SAMPLE_SIZE: usize = 8_192;
+
+/// A value interval `[lo, hi]` (either end open when `None`) expected to hold some ranks.
+#[derive(Clone, Copy)]
+struct Bracket<T> {
+    lo: Option<T>,
+    hi: Option<T>,
+    first_rank: usize,
+    last_rank: usize,
+}
 
 /// The values of the given ranks (sorted, distinct, each `< values.len()`) in sorted order.
-fn select_ranks<T: Sample>(
-    values: &[T],
-    ranks: &[usize],
-    range: ValueRange,
-    depth: usize,
-) -> Vec<T> {
-    let width = range.max - range.min;
-    let inv_bin_width = BINS as f64 / width;
-    if range.min == range.max {
-        if let Some(&first) = values.first() {
-            return vec![first; ranks.len()];
-        }
-    }
-    if values.len() <= DIRECT_SELECT_MAX || depth >= MAX_DEPTH || !inv_bin_width.is_finite() {
+///
+/// Floyd & Rivest (1975) style: a regular sample is sorted, each rank is bracketed by sample
+/// values a few standard deviations around its expected position, one pass counts the values
+/// below each bracket and gathers those inside, and the ranks are selected exactly among the
+/// gathered values. A bracket that misses its rank (rare, e.g. on adversarial orderings)
+/// falls back to exact selection on the whole input, so the result is always exact.
+fn select_ranks<T: Sample>(values: &[T], ranks: &[usize]) -> Vec<T> {
+    let n = values.len();
+    if n <= DIRECT_SELECT_MAX {
         return select_direct(values, ranks);
     }
-    // `(x - min) * c` is monotone non-decreasing in x under IEEE rounding, so bins are ordered.
-    let bin_of = |x: T| -> usize {
-        let b = (x.to_f64() - range.min) * inv_bin_width;
-        (b as usize).min(BINS - 1)
+    let brackets = brackets_from_sample(values, ranks);
+    let (below, inside) = match brackets.as_slice() {
+        [a] => {
+            let (c, v) = gather_one(values, a);
+            (vec![c], vec![v])
+        }
+        _ => gather_many(values, &brackets),
     };
-    let mut counts = vec![0usize; BINS];
-    for &v in values {
-        counts[bin_of(v)] += 1;
-    }
-    let targets = locate_bins(&counts, ranks);
-    let mut slot_of_bin = vec![u32::MAX; BINS];
-    let mut buckets: Vec<Vec<T>> = Vec::new();
-    for target in &targets {
-        if slot_of_bin[target.bin] == u32::MAX {
-            slot_of_bin[target.bin] = buckets.len() as u32;
-            buckets.push(Vec::with_capacity(counts[target.bin]));
-        }
-    }
-    for &v in values {
-        let slot = slot_of_bin[bin_of(v)];
-        if let Some(bucket) = buckets.get_mut(slot as usize) {
-            bucket.push(v);
-        }
-    }
     let mut out = Vec::with_capacity(ranks.len());
-    for (slot, bucket) in buckets.iter().enumerate() {
-        let local: Vec<usize> = targets
+    for ((b, &count), bucket) in brackets.iter().zip(&below).zip(&inside) {
+        let local: Vec<usize> = ranks
             .iter()
-            .filter(|t| slot_of_bin[t.bin] as usize == slot)
-            .map(|t| t.rank_in_bin)
+            .filter(|&&r| r >= b.first_rank && r <= b.last_rank)
+            .map(|&r| r.wrapping_sub(count))
             .collect();
-        let sub_range = match value_range(bucket) {
-            Ok(r) => r,
-            Err(_) => continue,
-        };
-        out.extend(select_ranks(bucket, &local, sub_range, depth + 1));
+        if local.iter().any(|&r| r >= bucket.len()) || b.first_rank < count {
+            return select_direct(values, ranks);
+        }
+        out.extend(select_direct(bucket, &local));
     }
     out
 }
 
-/// A rank located in a histogram: its bin and its rank among the values of that bin.
-struct BinTarget {
-    bin: usize,
-    rank_in_bin: usize,
+/// The lower of two bracket ends, `None` meaning unbounded.
+fn lower<T: Sample>(a: Option<T>, b: Option<T>) -> Option<T> {
+    match (a, b) {
+        (Some(x), Some(y)) => Some(if y < x { y } else { x }),
+        _ => None,
+    }
 }
 
-/// Walks the cumulative counts once to find the bin of each sorted rank.
-fn locate_bins(counts: &[usize], ranks: &[usize]) -> Vec<BinTarget> {
-    let mut targets = Vec::with_capacity(ranks.len());
-    let mut start = 0usize;
-    let mut bin = 0usize;
-    for &rank in ranks {
-        while bin < counts.len() && start + counts[bin] <= rank {
-            start += counts[bin];
-            bin += 1;
-        }
-        targets.push(BinTarget {
-            bin: bin.min(counts.len() - 1),
-            rank_in_bin: rank - start,
-        });
+/// The upper of two bracket ends, `None` meaning unbounded.
+fn upper<T: Sample>(a: Option<T>, b: Option<T>) -> Option<T> {
+    match (a, b) {
+        (Some(x), Some(y)) => Some(if y > x { y } else { x }),
+        _ => None,
     }
-    targets
+}
+
+/// Values handled per block by the branch-free gather.
+const GATHER_BLOCK: usize = 512;
+
+/// Counts the values below the bracket and gathers those inside (the common single-bracket
+/// case). Branch-free: each block is compacted into a stack buffer, then appended.
+fn gather_one<T: Sample>(values: &[T], b: &Bracket<T>) -> (usize, Vec<T>) {
+    let lo = b.lo.unwrap_or(T::LOWEST);
+    let hi = b.hi.unwrap_or(T::HIGHEST);
+    let mut below = 0usize;
+    let mut inside = Vec::with_capacity(expected_inside(b, values.len()));
+    let mut buf = [T::LOWEST; GATHER_BLOCK];
+    for block in values.chunks(GATHER_BLOCK) {
+        let mut j = 0usize;
+        for (&v, _) in block.iter().zip(0..GATHER_BLOCK) {
+            below += usize::from(v < lo);
+            // j < GATHER_BLOCK: at most one write per value of a block of that size.
+            if let Some(slot) = buf.get_mut(j) {
+                *slot = v;
+            }
+            j += usize::from(v >= lo && v <= hi);
+        }
+        inside.extend_from_slice(buf.get(..j).unwrap_or_default());
+    }
+    (below, inside)
+}
+
+/// [`gather_one`] for several brackets in one pass (branch-free per bracket and block).
+fn gather_many<T: Sample>(values: &[T], brackets: &[Bracket<T>]) -> (Vec<usize>, Vec<Vec<T>>) {
+    let bounds: Vec<(T, T)> = brackets
+        .iter()
+        .map(|b| (b.lo.unwrap_or(T::LOWEST), b.hi.unwrap_or(T::HIGHEST)))
+        .collect();
+    let mut below = vec![0usize; brackets.len()];
+    let mut inside: Vec<Vec<T>> = brackets
+        .iter()
+        .map(|b| Vec::with_capacity(expected_inside(b, values.len())))
+        .collect();
+    let mut buf = vec![[T::LOWEST; GATHER_BLOCK]; brackets.len()];
+    for block in values.chunks(GATHER_BLOCK) {
+        for ((((lo, hi), count), bucket), buf) in bounds
+            .iter()
+            .zip(below.iter_mut())
+            .zip(inside.iter_mut())
+            .zip(buf.iter_mut())
+        {
+            let (lo, hi) = (*lo, *hi);
+            let mut j = 0usize;
+            let mut n_below = 0usize;
+            for &v in block {
+                n_below += usize::from(v < lo);
+                if let Some(slot) = buf.get_mut(j) {
+                    *slot = v;
+                }
+                j += usize::from(v >= lo && v <= hi);
+            }
+            *count += n_below;
+            bucket.extend_from_slice(buf.get(..j).unwrap_or_default());
+        }
+    }
+    (below, inside)
+}
+
+/// Rough number of values inside a bracket (capacity hint).
+fn expected_inside<T>(b: &Bracket<T>, n: usize) -> usize {
+    (b.last_rank - b.first_rank + n / 16).min(n)
+}
+
+/// Sorts a regular sample and brackets each group of nearby ranks by sample values.
+fn brackets_from_sample<T: Sample>(values: &[T], ranks: &[usize]) -> Vec<Bracket<T>> {
+    let n = values.len();
+    let stride = n / SAMPLE_SIZE;
+    let mut sample: Vec<T> = values.iter().step_by(stride.max(1)).copied().collect();
+    sample.sort_unstable_by(T::total_cmp_value);
+    let m = sample.len();
+    let mut brackets: Vec<Bracket<T>> = Vec::new();
+    for &rank in ranks {
+        let f = rank as f64 / (n - 1) as f64;
+        let centre = f * (m - 1) as f64;
+        let spread = 3.5 * (m as f64 * f * (1.0 - f)).sqrt() + 6.0;
+        let lo_i = (centre - spread).floor();
+        let hi_i = (centre + spread).ceil();
+        let lo = (lo_i >= 0.0).then(|| sample.get(lo_i as usize).copied()).flatten();
+        let hi = (hi_i < m as f64).then(|| sample.get(hi_i as usize).copied()).flatten();
+        // Merge with the previous bracket when they overlap.
+        if let Some(prev) = brackets.last_mut() {
+            let overlaps = match (prev.hi, lo) {
+                (Some(ph), Some(l)) => l <= ph,
+                _ => true,
+            };
+            if overlaps {
+                prev.lo = lower(prev.lo, lo);
+                prev.hi = upper(prev.hi, hi);
+                prev.last_rank = rank;
+                continue;
+            }
+        }
+        brackets.push(Bracket { lo, hi, first_rank: rank, last_rank: rank });
+    }
+    brackets
 }
 
 /// Exact selection on a scratch copy: successive `select_nth_unstable` on shrinking tails.
@@ -414,6 +500,25 @@ mod tests {
                 let want = sorted_reference(&values, q);
                 assert_eq!(got[i].to_bits(), want.to_bits(), "case {case} q {q}");
                 assert_eq!(base[i].to_bits(), want.to_bits(), "case {case} q {q}");
+            }
+        }
+    }
+
+    #[test]
+    fn sorted_periodic_and_tied_orders_match_sorting() {
+        let n = 50_000usize;
+        let qs = [0.0, 2.5, 45.0, 50.0, 97.5, 100.0];
+        let orders: Vec<Vec<f64>> = vec![
+            (0..n).map(|i| i as f64).collect(),
+            (0..n).rev().map(|i| i as f64 * 1e-3).collect(),
+            // period equal to the sample stride: a strided sample sees one value only.
+            (0..n).map(|i| ((i % (n / 8192)) as f64) * 7.0 + (i as f64) * 1e-9).collect(),
+            (0..n).map(|i| if i % 3 == 0 { -0.0 } else { 1.0 }).collect(),
+        ];
+        for (k, values) in orders.iter().enumerate() {
+            let got = percentiles(values, &qs).unwrap();
+            for (i, &q) in qs.iter().enumerate() {
+                assert_eq!(got[i], sorted_reference(values, q), "order {k} q {q}");
             }
         }
     }

@@ -5,15 +5,15 @@
 //! 3. horizontal: keep `p(x, 2.5) <= x <= p(x, 97.5)` and the same for z.
 //!
 //! Non-finite points are dropped first (and counted). The passes are written for speed on
-//! millions of points: branch-free compaction into structure-of-arrays buffers, with the
-//! ranges the percentile search needs computed in the same pass.
+//! millions of points: branch-free compaction into structure-of-arrays buffers, compacted in
+//! place by each later filter, the last one also computing the extent.
 
 use super::params::DensityParams;
 use super::projection::Extent;
 use super::{DensityError, FilterStage};
 use crate::core::cloud::PointCloud;
 use crate::core::ground_frame::GroundFrame;
-use crate::core::stats::{self, ValueRange};
+use crate::core::stats;
 use serde::{Deserialize, Serialize};
 
 /// How many points each stage kept.
@@ -86,13 +86,6 @@ impl MinMax {
         self.min = if keep && v < self.min { v } else { self.min };
         self.max = if keep && v > self.max { v } else { self.max };
     }
-
-    fn range(self) -> ValueRange {
-        ValueRange {
-            min: self.min,
-            max: self.max,
-        }
-    }
 }
 
 /// Ground coordinates in structure-of-arrays form, compacted in place by each filter.
@@ -150,7 +143,7 @@ fn filter_finite(
         },
         None => None,
     };
-    let Some((mut pts, y_range)) = rotate_confident(cloud, ground, threshold) else {
+    let Some(mut pts) = rotate_confident(cloud, ground, threshold) else {
         return Ok(None);
     };
     let mut counts = FilterCounts {
@@ -164,10 +157,9 @@ fn filter_finite(
         });
     }
     let y = pts.y.get(..pts.len).unwrap_or_default();
-    let band = stats::percentiles_in_range(
+    let band = stats::percentiles_without_nan(
         y,
         &[params.height_low_percentile, params.height_high_percentile],
-        y_range,
     )
     .map_err(stats_error(FilterStage::Height))?;
     let height_band = match band.as_slice() {
@@ -181,7 +173,7 @@ fn filter_finite(
             });
         }
     };
-    let (x_range, z_range) = keep_height_band(&mut pts, height_band);
+    keep_height_band(&mut pts, height_band);
     counts.height = pts.len;
     if pts.len == 0 {
         return Err(DensityError::EmptyAfter {
@@ -189,7 +181,7 @@ fn filter_finite(
         });
     }
     let q = params.horizontal_percentile;
-    let bounds = horizontal_bounds(&pts, q, x_range, z_range)?;
+    let bounds = horizontal_bounds(&pts, q)?;
     let extent = keep_inside(&mut pts, &bounds);
     counts.horizontal = pts.len;
     if pts.len == 0 {
@@ -218,45 +210,47 @@ fn rotate_confident(
     cloud: &PointCloud,
     ground: &GroundFrame,
     threshold: Option<f32>,
-) -> Option<(GroundPoints, ValueRange)> {
-    let n = cloud.len();
-    let mut x = vec![0.0; n];
-    let mut y = vec![0.0; n];
-    let mut z = vec![0.0; n];
-    let mut k = 0usize;
+) -> Option<GroundPoints> {
+    // Exact output size: fewer fresh pages to fault in than sizing for every point.
+    let n = match (threshold, &cloud.confidence) {
+        (Some(t), Some(conf)) => conf.iter().filter(|&&c| c > t).count(),
+        _ => cloud.len(),
+    };
+    let mut pts = GroundPoints {
+        x: vec![0.0; n],
+        y: vec![0.0; n],
+        z: vec![0.0; n],
+        len: 0,
+    };
     let mut finite = true;
-    let mut y_range = MinMax::new();
-    let mut push = |p: &nalgebra::Point3<f64>, keep: bool, k: &mut usize| {
+    let mut k = 0usize;
+    let mut push = |p: &nalgebra::Point3<f64>, keep: bool| {
         finite &= p.x.is_finite() & p.y.is_finite() & p.z.is_finite();
         let g = ground.apply(p);
-        // `k < n` always holds; the writes below are unconditional (branch-free compaction).
-        if let (Some(xo), Some(yo), Some(zo)) = (x.get_mut(*k), y.get_mut(*k), z.get_mut(*k)) {
+        // Unconditional writes (branch-free compaction); only the write after the last kept
+        // point can fall outside, and `get_mut` skips it.
+        if let (Some(xo), Some(yo), Some(zo)) = (pts.x.get_mut(k), pts.y.get_mut(k), pts.z.get_mut(k)) {
             *xo = g.x;
             *yo = g.y;
             *zo = g.z;
         }
-        y_range.add_if(g.y, keep);
-        *k += usize::from(keep);
+        k += usize::from(keep);
     };
     match (threshold, &cloud.confidence) {
         (Some(t), Some(conf)) => {
             for (p, &c) in cloud.points.iter().zip(conf) {
-                push(p, c > t, &mut k);
+                push(p, c > t);
             }
         }
-        _ => {
-            for p in &cloud.points {
-                push(p, true, &mut k);
-            }
-        }
+        _ => cloud.points.iter().for_each(|p| push(p, true)),
     }
-    finite.then_some((GroundPoints { x, y, z, len: k }, y_range.range()))
+    pts.len = k;
+    finite.then_some(pts)
 }
 
-/// Keeps the points inside the height band; returns the ranges of the kept x and z.
-fn keep_height_band(pts: &mut GroundPoints, band: HeightBand) -> (ValueRange, ValueRange) {
+/// Keeps the points inside the height band (compacting x and z in place).
+fn keep_height_band(pts: &mut GroundPoints, band: HeightBand) {
     let mut k = 0usize;
-    let (mut xr, mut zr) = (MinMax::new(), MinMax::new());
     let len = pts.len.min(pts.x.len()).min(pts.y.len()).min(pts.z.len());
     for i in 0..len {
         let (xi, yi, zi) = (pts.x[i], pts.y[i], pts.z[i]);
@@ -264,26 +258,18 @@ fn keep_height_band(pts: &mut GroundPoints, band: HeightBand) -> (ValueRange, Va
         // k <= i < len: in bounds.
         pts.x[k] = xi;
         pts.z[k] = zi;
-        xr.add_if(xi, keep);
-        zr.add_if(zi, keep);
         k += usize::from(keep);
     }
     pts.len = k;
-    (xr.range(), zr.range())
 }
 
 /// The percentile box `[p(q), p(100 - q)]` of x and z.
-fn horizontal_bounds(
-    pts: &GroundPoints,
-    q: f64,
-    x_range: ValueRange,
-    z_range: ValueRange,
-) -> Result<Extent, DensityError> {
+fn horizontal_bounds(pts: &GroundPoints, q: f64) -> Result<Extent, DensityError> {
     let err = stats_error(FilterStage::Horizontal);
     let x = pts.x.get(..pts.len).unwrap_or_default();
     let z = pts.z.get(..pts.len).unwrap_or_default();
-    let px = stats::percentiles_in_range(x, &[q, 100.0 - q], x_range).map_err(&err)?;
-    let pz = stats::percentiles_in_range(z, &[q, 100.0 - q], z_range).map_err(&err)?;
+    let px = stats::percentiles_without_nan(x, &[q, 100.0 - q]).map_err(&err)?;
+    let pz = stats::percentiles_without_nan(z, &[q, 100.0 - q]).map_err(&err)?;
     match (px.as_slice(), pz.as_slice()) {
         ([min_x, max_x], [min_z, max_z]) => Ok(Extent {
             min_x: *min_x,
