@@ -63,11 +63,17 @@ fn parse_gravity(text: &str) -> Result<Gravity, String> {
     let parts: Vec<&str> = text.split(',').map(str::trim).collect();
     let values: Vec<f64> = parts
         .iter()
-        .map(|p| p.parse::<f64>().map_err(|_| format!("'{p}' is not a number")))
+        .map(|p| {
+            p.parse::<f64>()
+                .map_err(|_| format!("'{p}' is not a number"))
+        })
         .collect::<Result<_, _>>()?;
     match values.as_slice() {
         [x, y, z] => Ok(Gravity([*x, *y, *z])),
-        _ => Err(format!("expected three comma-separated numbers, got {}", values.len())),
+        _ => Err(format!(
+            "expected three comma-separated numbers, got {}",
+            values.len()
+        )),
     }
 }
 
@@ -127,11 +133,20 @@ pub fn run(args: &DensityArgs) -> Result<()> {
     let cloud = ply::read_ply(&args.points)?;
     let map = density::density_map(&cloud, &ground, &params)
         .with_context(|| format!("{}", args.points.display()))?;
+    // Repeated runs reuse their buffers, as the node does from one chunk to the next.
+    let mut workspace = density::DensityWorkspace::default();
     let timing = (args.bench_repeat > 0)
-        .then(|| time_repeats(args.bench_repeat, || {
-            let ground = GroundFrame::from_gravity(Vector3::from(g))?;
-            Ok(density::density_map(&cloud, &ground, &params)?)
-        }))
+        .then(|| {
+            time_repeats(args.bench_repeat, || {
+                let ground = GroundFrame::from_gravity(Vector3::from(g))?;
+                Ok(density::density_map_in(
+                    &mut workspace,
+                    &cloud,
+                    &ground,
+                    &params,
+                )?)
+            })
+        })
         .transpose()?;
     write_png(&args.out, &map)?;
     if let Some(meta_path) = &args.meta {
@@ -160,7 +175,10 @@ fn build_meta<'a>(
         ground_from_reference: ground.rows(),
         params,
         projection: &map.projection,
-        counts: Counts { stages: map.counts, rendered: map.rendered },
+        counts: Counts {
+            stages: map.counts,
+            rendered: map.rendered,
+        },
         thresholds: &map.thresholds,
         height_band: &map.thresholds.height_band,
         density_from_ground_xz: map.projection.density_from_ground_affine(),
@@ -170,7 +188,7 @@ fn build_meta<'a>(
 }
 
 /// Runs `f` `repeats` times and returns the median and minimum wall time in milliseconds.
-fn time_repeats(repeats: usize, f: impl Fn() -> Result<DensityMap>) -> Result<Timing> {
+fn time_repeats(repeats: usize, mut f: impl FnMut() -> Result<DensityMap>) -> Result<Timing> {
     let mut times = Vec::with_capacity(repeats);
     for _ in 0..repeats {
         let start = Instant::now();
@@ -182,7 +200,11 @@ fn time_repeats(repeats: usize, f: impl Fn() -> Result<DensityMap>) -> Result<Ti
     let (Some(&min), Some(&median)) = (times.first(), times.get(times.len() / 2)) else {
         bail!("no timing runs");
     };
-    Ok(Timing { median, min, repeats })
+    Ok(Timing {
+        median,
+        min,
+        repeats,
+    })
 }
 
 fn create_parent(path: &Path) -> Result<()> {

@@ -272,7 +272,7 @@ fn upper<T: Sample>(a: Option<T>, b: Option<T>) -> Option<T> {
     }
 }
 
-/// Values handled per block by the branch-free gather.
+/// Values handled per block by the branch-free gather (a power of two).
 const GATHER_BLOCK: usize = 512;
 
 /// Counts the values below the bracket and gathers those inside (the common single-bracket
@@ -285,13 +285,12 @@ fn gather_one<T: Sample>(values: &[T], b: &Bracket<T>) -> (usize, Vec<T>) {
     let mut buf = [T::LOWEST; GATHER_BLOCK];
     for block in values.chunks(GATHER_BLOCK) {
         let mut j = 0usize;
-        for (&v, _) in block.iter().zip(0..GATHER_BLOCK) {
+        for &v in block {
             below += usize::from(v < lo);
-            // j < GATHER_BLOCK: at most one write per value of a block of that size.
-            if let Some(slot) = buf.get_mut(j) {
-                *slot = v;
-            }
-            j += usize::from(v >= lo && v <= hi);
+            // j < GATHER_BLOCK (one write per value of the block); the mask keeps the index
+            // provably in bounds without a branch.
+            buf[j & (GATHER_BLOCK - 1)] = v;
+            j += usize::from((v >= lo) & (v <= hi));
         }
         inside.extend_from_slice(buf.get(..j).unwrap_or_default());
     }
@@ -322,10 +321,8 @@ fn gather_many<T: Sample>(values: &[T], brackets: &[Bracket<T>]) -> (Vec<usize>,
             let mut n_below = 0usize;
             for &v in block {
                 n_below += usize::from(v < lo);
-                if let Some(slot) = buf.get_mut(j) {
-                    *slot = v;
-                }
-                j += usize::from(v >= lo && v <= hi);
+                buf[j & (GATHER_BLOCK - 1)] = v;
+                j += usize::from((v >= lo) & (v <= hi));
             }
             *count += n_below;
             bucket.extend_from_slice(buf.get(..j).unwrap_or_default());
@@ -353,8 +350,12 @@ fn brackets_from_sample<T: Sample>(values: &[T], ranks: &[usize]) -> Vec<Bracket
         let spread = 3.5 * (m as f64 * f * (1.0 - f)).sqrt() + 6.0;
         let lo_i = (centre - spread).floor();
         let hi_i = (centre + spread).ceil();
-        let lo = (lo_i >= 0.0).then(|| sample.get(lo_i as usize).copied()).flatten();
-        let hi = (hi_i < m as f64).then(|| sample.get(hi_i as usize).copied()).flatten();
+        let lo = (lo_i >= 0.0)
+            .then(|| sample.get(lo_i as usize).copied())
+            .flatten();
+        let hi = (hi_i < m as f64)
+            .then(|| sample.get(hi_i as usize).copied())
+            .flatten();
         // Merge with the previous bracket when they overlap.
         if let Some(prev) = brackets.last_mut() {
             let overlaps = match (prev.hi, lo) {
@@ -368,7 +369,12 @@ fn brackets_from_sample<T: Sample>(values: &[T], ranks: &[usize]) -> Vec<Bracket
                 continue;
             }
         }
-        brackets.push(Bracket { lo, hi, first_rank: rank, last_rank: rank });
+        brackets.push(Bracket {
+            lo,
+            hi,
+            first_rank: rank,
+            last_rank: rank,
+        });
     }
     brackets
 }
@@ -512,8 +518,12 @@ mod tests {
             (0..n).map(|i| i as f64).collect(),
             (0..n).rev().map(|i| i as f64 * 1e-3).collect(),
             // period equal to the sample stride: a strided sample sees one value only.
-            (0..n).map(|i| ((i % (n / 8192)) as f64) * 7.0 + (i as f64) * 1e-9).collect(),
-            (0..n).map(|i| if i % 3 == 0 { -0.0 } else { 1.0 }).collect(),
+            (0..n)
+                .map(|i| ((i % (n / 8192)) as f64) * 7.0 + (i as f64) * 1e-9)
+                .collect(),
+            (0..n)
+                .map(|i| if i % 3 == 0 { -0.0 } else { 1.0 })
+                .collect(),
         ];
         for (k, values) in orders.iter().enumerate() {
             let got = percentiles(values, &qs).unwrap();

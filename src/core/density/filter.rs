@@ -88,13 +88,51 @@ impl MinMax {
     }
 }
 
-/// Ground coordinates in structure-of-arrays form, compacted in place by each filter.
-struct GroundPoints {
+/// Reusable ground-coordinate buffers (structure of arrays), compacted in place by each
+/// filter. Keeping one across calls (a node processing chunk after chunk) avoids faulting in
+/// fresh memory pages for every map.
+#[derive(Debug, Clone, Default)]
+pub struct FilterBuffers {
     x: Vec<f64>,
     y: Vec<f64>,
     z: Vec<f64>,
     len: usize,
 }
+
+impl FilterBuffers {
+    /// Ground x of the points kept by the last run.
+    pub fn kept_x(&self) -> &[f64] {
+        self.x.get(..self.len).unwrap_or_default()
+    }
+
+    /// Ground z of the points kept by the last run.
+    pub fn kept_z(&self) -> &[f64] {
+        self.z.get(..self.len).unwrap_or_default()
+    }
+
+    /// Makes room for `n` points without clearing (every slot is written before it is read).
+    fn reserve_points(&mut self, n: usize) {
+        for v in [&mut self.x, &mut self.y, &mut self.z] {
+            if v.len() < n {
+                v.resize(n, 0.0);
+            }
+        }
+        self.len = 0;
+    }
+}
+
+/// What the filters found, besides the kept points themselves.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FilterSummary {
+    /// Bounding box of the kept points.
+    pub extent: Extent,
+    /// Points kept per stage.
+    pub counts: FilterCounts,
+    /// Thresholds used.
+    pub thresholds: FilterThresholds,
+}
+
+type GroundPoints = FilterBuffers;
 
 fn stats_error(stage: FilterStage) -> impl Fn(stats::StatsError) -> DensityError {
     move |source| DensityError::Percentile { stage, source }
@@ -106,30 +144,53 @@ pub fn filter_points(
     ground: &GroundFrame,
     params: &DensityParams,
 ) -> Result<FilteredPoints, DensityError> {
+    let mut buffers = FilterBuffers::default();
+    let summary = filter_points_in(&mut buffers, cloud, ground, params)?;
+    buffers.x.truncate(buffers.len);
+    buffers.z.truncate(buffers.len);
+    Ok(FilteredPoints {
+        x: buffers.x,
+        z: buffers.z,
+        extent: summary.extent,
+        counts: summary.counts,
+        thresholds: summary.thresholds,
+    })
+}
+
+/// [`filter_points`] into reusable buffers: the kept points are `buffers.kept_x()` and
+/// `buffers.kept_z()`.
+pub fn filter_points_in(
+    buffers: &mut FilterBuffers,
+    cloud: &PointCloud,
+    ground: &GroundFrame,
+    params: &DensityParams,
+) -> Result<FilterSummary, DensityError> {
     params.validate()?;
     cloud.check()?;
-    match filter_finite(cloud, ground, params)? {
-        Some(filtered) => Ok(filtered),
+    match filter_finite(buffers, cloud, ground, params)? {
+        Some(summary) => Ok(summary),
         None => {
             // Slow path: some point or confidence is not finite. Drop those and start again.
             let finite = cloud.without_non_finite()?;
-            let mut filtered =
-                filter_finite(&finite.cloud, ground, params)?.ok_or(DensityError::EmptyAfter {
+            let mut summary = filter_finite(buffers, &finite.cloud, ground, params)?.ok_or(
+                DensityError::EmptyAfter {
                     stage: FilterStage::NonFinite,
-                })?;
-            filtered.counts.input = cloud.len();
-            filtered.counts.non_finite = finite.dropped;
-            Ok(filtered)
+                },
+            )?;
+            summary.counts.input = cloud.len();
+            summary.counts.non_finite = finite.dropped;
+            Ok(summary)
         }
     }
 }
 
 /// The filters, assuming every value is finite; `Ok(None)` when that turns out to be false.
 fn filter_finite(
+    pts: &mut GroundPoints,
     cloud: &PointCloud,
     ground: &GroundFrame,
     params: &DensityParams,
-) -> Result<Option<FilteredPoints>, DensityError> {
+) -> Result<Option<FilterSummary>, DensityError> {
     if cloud.is_empty() {
         return Err(DensityError::EmptyAfter {
             stage: FilterStage::NonFinite,
@@ -143,9 +204,9 @@ fn filter_finite(
         },
         None => None,
     };
-    let Some(mut pts) = rotate_confident(cloud, ground, threshold) else {
+    if !rotate_confident(pts, cloud, ground, threshold) {
         return Ok(None);
-    };
+    }
     let mut counts = FilterCounts {
         input: cloud.len(),
         confidence: pts.len,
@@ -173,7 +234,7 @@ fn filter_finite(
             });
         }
     };
-    keep_height_band(&mut pts, height_band);
+    keep_height_band(pts, height_band);
     counts.height = pts.len;
     if pts.len == 0 {
         return Err(DensityError::EmptyAfter {
@@ -181,19 +242,15 @@ fn filter_finite(
         });
     }
     let q = params.horizontal_percentile;
-    let bounds = horizontal_bounds(&pts, q)?;
-    let extent = keep_inside(&mut pts, &bounds);
+    let bounds = horizontal_bounds(pts, q)?;
+    let extent = keep_inside(pts, &bounds);
     counts.horizontal = pts.len;
     if pts.len == 0 {
         return Err(DensityError::EmptyAfter {
             stage: FilterStage::Horizontal,
         });
     }
-    pts.x.truncate(pts.len);
-    pts.z.truncate(pts.len);
-    Ok(Some(FilteredPoints {
-        x: pts.x,
-        z: pts.z,
+    Ok(Some(FilterSummary {
         extent,
         counts,
         thresholds: FilterThresholds {
@@ -205,23 +262,24 @@ fn filter_finite(
 }
 
 /// Rotates the points with `conf > threshold` (all points without a threshold) into the
-/// ground frame. `None` if a point is not finite.
+/// ground frame. `false` if a point is not finite.
 fn rotate_confident(
+    pts: &mut GroundPoints,
     cloud: &PointCloud,
     ground: &GroundFrame,
     threshold: Option<f32>,
-) -> Option<GroundPoints> {
+) -> bool {
     // Exact output size: fewer fresh pages to fault in than sizing for every point.
     let n = match (threshold, &cloud.confidence) {
         (Some(t), Some(conf)) => conf.iter().filter(|&&c| c > t).count(),
         _ => cloud.len(),
     };
-    let mut pts = GroundPoints {
-        x: vec![0.0; n],
-        y: vec![0.0; n],
-        z: vec![0.0; n],
-        len: 0,
-    };
+    pts.reserve_points(n);
+    let (xs, ys, zs) = (
+        pts.x.get_mut(..n).unwrap_or_default(),
+        pts.y.get_mut(..n).unwrap_or_default(),
+        pts.z.get_mut(..n).unwrap_or_default(),
+    );
     let mut finite = true;
     let mut k = 0usize;
     let mut push = |p: &nalgebra::Point3<f64>, keep: bool| {
@@ -229,7 +287,7 @@ fn rotate_confident(
         let g = ground.apply(p);
         // Unconditional writes (branch-free compaction); only the write after the last kept
         // point can fall outside, and `get_mut` skips it.
-        if let (Some(xo), Some(yo), Some(zo)) = (pts.x.get_mut(k), pts.y.get_mut(k), pts.z.get_mut(k)) {
+        if let (Some(xo), Some(yo), Some(zo)) = (xs.get_mut(k), ys.get_mut(k), zs.get_mut(k)) {
             *xo = g.x;
             *yo = g.y;
             *zo = g.z;
@@ -245,7 +303,7 @@ fn rotate_confident(
         _ => cloud.points.iter().for_each(|p| push(p, true)),
     }
     pts.len = k;
-    finite.then_some(pts)
+    finite
 }
 
 /// Keeps the points inside the height band (compacting x and z in place).

@@ -16,7 +16,10 @@ pub mod params;
 pub mod projection;
 pub mod render;
 
-pub use filter::{FilterCounts, FilterThresholds, FilteredPoints, HeightBand, filter_points};
+pub use filter::{
+    FilterBuffers, FilterCounts, FilterSummary, FilterThresholds, FilteredPoints, HeightBand,
+    filter_points, filter_points_in,
+};
 pub use params::DensityParams;
 pub use projection::{Extent, Projection};
 
@@ -121,16 +124,36 @@ pub fn density_map(
     ground: &GroundFrame,
     params: &DensityParams,
 ) -> Result<DensityMap, DensityError> {
-    let filtered = filter_points(cloud, ground, params)?;
-    let projection = Projection::from_extent(&filtered.extent, params.size_px, params.margin)?;
-    let rendered = render::render(&filtered.x, &filtered.z, &projection, params.gamma)?;
+    density_map_in(&mut DensityWorkspace::default(), cloud, ground, params)
+}
+
+/// Buffers reused across [`density_map_in`] calls (same results as [`density_map`], without
+/// faulting in tens of megabytes of fresh memory per map on large clouds).
+#[derive(Debug, Clone, Default)]
+pub struct DensityWorkspace {
+    filter: FilterBuffers,
+    counts: Vec<u32>,
+}
+
+/// [`density_map`] with reusable buffers.
+pub fn density_map_in(
+    workspace: &mut DensityWorkspace,
+    cloud: &PointCloud,
+    ground: &GroundFrame,
+    params: &DensityParams,
+) -> Result<DensityMap, DensityError> {
+    let summary = filter_points_in(&mut workspace.filter, cloud, ground, params)?;
+    let projection = Projection::from_extent(&summary.extent, params.size_px, params.margin)?;
+    let (x, z) = (workspace.filter.kept_x(), workspace.filter.kept_z());
+    let rendered = render::count_pixels_into(&mut workspace.counts, x, z, &projection);
+    let pixels = render::shade(&workspace.counts, params.gamma)?;
     Ok(DensityMap {
         size_px: params.size_px,
-        pixels: rendered.pixels,
+        pixels,
         projection,
-        counts: filtered.counts,
-        thresholds: filtered.thresholds,
-        rendered: rendered.rendered,
+        counts: summary.counts,
+        thresholds: summary.thresholds,
+        rendered,
     })
 }
 

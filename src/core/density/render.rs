@@ -32,8 +32,21 @@ fn pixel_index(coord: f64, size: usize) -> Option<usize> {
 
 /// Counts the points `(x[i], z[i])` per pixel.
 pub fn count_pixels(x: &[f64], z: &[f64], projection: &Projection) -> (Vec<u32>, usize) {
+    let mut counts = Vec::new();
+    let rendered = count_pixels_into(&mut counts, x, z, projection);
+    (counts, rendered)
+}
+
+/// [`count_pixels`] into a reusable buffer (resized and zeroed); returns the points counted.
+pub fn count_pixels_into(
+    counts: &mut Vec<u32>,
+    x: &[f64],
+    z: &[f64],
+    projection: &Projection,
+) -> usize {
     let size = projection.size_px as usize;
-    let mut counts = vec![0u32; size * size];
+    counts.clear();
+    counts.resize(size * size, 0);
     let last = f64::from(projection.size_px) - 1.0;
     let (scale, min_x, min_z) = (projection.scale, projection.min_x, projection.min_z);
     let (cx, cz) = (projection.cx, projection.cz);
@@ -48,7 +61,7 @@ pub fn count_pixels(x: &[f64], z: &[f64], projection: &Projection) -> (Vec<u32>,
             }
         }
     }
-    (counts, rendered)
+    rendered
 }
 
 /// `count ^ gamma` in f32, with numpy's exact fast paths for gamma 0.5, 1 and 2.

@@ -185,3 +185,15 @@ fn map_is_deterministic_and_close_under_a_global_rotation() {
     let band = (c.thresholds.height_band.low_m - a.thresholds.height_band.low_m).abs();
     assert!(band < 1e-9, "height band moved by {band}");
 }
+
+#[test]
+fn reused_workspace_gives_the_same_maps() {
+    let mut workspace = DensityWorkspace::default();
+    let params = DensityParams::default();
+    for (seed, n) in [(7, 20_000), (8, 3_000), (9, 12_000)] {
+        let (cloud, ground, _) = tilted_room(seed, n);
+        let fresh = density_map(&cloud, &ground, &params).unwrap();
+        let reused = density_map_in(&mut workspace, &cloud, &ground, &params).unwrap();
+        assert_eq!(fresh, reused, "seed {seed}");
+    }
+}
