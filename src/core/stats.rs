@@ -1,1 +1,562 @@
-//! Placeholder: filled in by the foundation work.
+//! Exact numpy-compatible percentiles (numpy's default method "linear", Hyndman & Fan type 7).
+//!
+//! The density-map filters of SPEC 1.3 are thresholds at percentiles of millions of values;
+//! for the density map to match the authors' numpy pipeline pixel for pixel, the thresholds
+//! must match numpy bit for bit. numpy 2.x (`numpy/lib/_function_base_impl.py`) computes
+//! - `q = q / 100`, virtual index `vi = (n - 1) * q` in f64;
+//! - `prev = floor(vi)`, `next = prev + 1`, both clamped to the last element when
+//!   `vi >= n - 1`; `t = vi - prev`;
+//! - `_lerp(a, b, t)`: `a + (b - a) * t`, replaced by `b - (b - a) * (1 - t)` when `t >= 0.5`,
+//!   in the dtype of the data when `q` is a Python float (f32 data: `t` and `1 - t` are rounded
+//!   to f32 and the arithmetic is f32).
+//!
+//! Order statistics are found without sorting (Floyd & Rivest 1975): a sorted regular sample
+//! brackets the needed ranks, one pass over the data counts the values below each bracket and
+//! gathers the few inside, and exact selection runs on those. One pass for all the percentiles
+//! of an array instead of one selection on a full copy per rank, and exact in every case.
+
+use thiserror::Error;
+
+/// Why a percentile could not be computed.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum StatsError {
+    /// The input has no values.
+    #[error("percentile of an empty set of values")]
+    Empty,
+    /// A value is NaN (numpy would return NaN; we refuse).
+    #[error("value at index {index} is NaN")]
+    NaN {
+        /// Index of the first NaN found.
+        index: usize,
+    },
+    /// The requested percentile is outside [0, 100] or NaN.
+    #[error("percentile {q_percent} is outside [0, 100]")]
+    PercentileOutOfRange {
+        /// The requested percentile.
+        q_percent: f64,
+    },
+}
+
+/// A floating-point sample type with numpy's interpolation rule (implemented for f32 and f64).
+pub trait Sample: Copy + PartialOrd + private::Sealed {
+    /// Negative infinity.
+    const LOWEST: Self;
+    /// Positive infinity.
+    const HIGHEST: Self;
+    /// The value as f64 (exact).
+    fn to_f64(self) -> f64;
+    /// numpy's `_lerp(a, b, t)` in the precision of `Self` (see the module documentation).
+    fn lerp(a: Self, b: Self, t: f64) -> Self;
+    /// True for NaN.
+    fn is_nan_value(self) -> bool;
+    /// IEEE total order, used for the exact final selection.
+    fn total_cmp_value(&self, other: &Self) -> std::cmp::Ordering;
+}
+
+mod private {
+    pub trait Sealed {}
+    impl Sealed for f32 {}
+    impl Sealed for f64 {}
+}
+
+impl Sample for f64 {
+    const LOWEST: f64 = f64::NEG_INFINITY;
+    const HIGHEST: f64 = f64::INFINITY;
+    fn to_f64(self) -> f64 {
+        self
+    }
+    fn lerp(a: f64, b: f64, t: f64) -> f64 {
+        let diff = b - a;
+        if t >= 0.5 {
+            b - diff * (1.0 - t)
+        } else {
+            a + diff * t
+        }
+    }
+    fn is_nan_value(self) -> bool {
+        self.is_nan()
+    }
+    fn total_cmp_value(&self, other: &Self) -> std::cmp::Ordering {
+        self.total_cmp(other)
+    }
+}
+
+impl Sample for f32 {
+    const LOWEST: f32 = f32::NEG_INFINITY;
+    const HIGHEST: f32 = f32::INFINITY;
+    fn to_f64(self) -> f64 {
+        f64::from(self)
+    }
+    fn lerp(a: f32, b: f32, t: f64) -> f32 {
+        let diff = b - a;
+        if t >= 0.5 {
+            b - diff * ((1.0 - t) as f32)
+        } else {
+            a + diff * (t as f32)
+        }
+    }
+    fn is_nan_value(self) -> bool {
+        self.is_nan()
+    }
+    fn total_cmp_value(&self, other: &Self) -> std::cmp::Ordering {
+        self.total_cmp(other)
+    }
+}
+
+/// The smallest and largest of a set of values (no NaN among them).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ValueRange {
+    /// Smallest value.
+    pub min: f64,
+    /// Largest value.
+    pub max: f64,
+}
+
+/// Where a percentile falls in the sorted values.
+#[derive(Debug, Clone, Copy)]
+struct VirtualIndex {
+    prev: usize,
+    next: usize,
+    t: f64,
+}
+
+fn virtual_index(n: usize, q_percent: f64) -> Result<VirtualIndex, StatsError> {
+    if !(0.0..=100.0).contains(&q_percent) {
+        return Err(StatsError::PercentileOutOfRange { q_percent });
+    }
+    let last = n.saturating_sub(1);
+    let vi = (q_percent / 100.0) * last as f64;
+    let floor = vi.floor();
+    let t = vi - floor;
+    if vi >= last as f64 {
+        return Ok(VirtualIndex {
+            prev: last,
+            next: last,
+            t,
+        });
+    }
+    // 0 <= floor < last here, so the cast is exact.
+    let prev = floor as usize;
+    Ok(VirtualIndex {
+        prev,
+        next: prev + 1,
+        t,
+    })
+}
+
+/// numpy's `np.percentile(values, q_percent)` (method "linear"), exactly.
+pub fn percentile<T: Sample>(values: &[T], q_percent: f64) -> Result<T, StatsError> {
+    let all = percentiles(values, &[q_percent])?;
+    all.first().copied().ok_or(StatsError::Empty)
+}
+
+/// Several percentiles of one set of values, each equal to `np.percentile(values, q)`.
+/// Returns them in the order of `q_percents`.
+pub fn percentiles<T: Sample>(values: &[T], q_percents: &[f64]) -> Result<Vec<T>, StatsError> {
+    if let Some(index) = values.iter().position(|v| v.is_nan_value()) {
+        return Err(StatsError::NaN { index });
+    }
+    percentiles_without_nan(values, q_percents)
+}
+
+/// Like [`percentiles`] for callers that know no value is NaN (pipelines whose values come
+/// from finite inputs), saving one pass. A NaN gives an unspecified value, never a panic.
+pub fn percentiles_without_nan<T: Sample>(
+    values: &[T],
+    q_percents: &[f64],
+) -> Result<Vec<T>, StatsError> {
+    if values.is_empty() {
+        return Err(StatsError::Empty);
+    }
+    let indices = q_percents
+        .iter()
+        .map(|&q| virtual_index(values.len(), q))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut ranks: Vec<usize> = indices.iter().flat_map(|v| [v.prev, v.next]).collect();
+    ranks.sort_unstable();
+    ranks.dedup();
+    let selected = select_ranks(values, &ranks);
+    let lookup = |rank: usize| -> Result<T, StatsError> {
+        let pos = ranks.binary_search(&rank).map_err(|_| StatsError::Empty)?;
+        selected.get(pos).copied().ok_or(StatsError::Empty)
+    };
+    indices
+        .iter()
+        .map(|v| Ok(T::lerp(lookup(v.prev)?, lookup(v.next)?, v.t)))
+        .collect()
+}
+
+/// The range of the values; an error for empty input or a NaN.
+pub fn value_range<T: Sample>(values: &[T]) -> Result<ValueRange, StatsError> {
+    if values.is_empty() {
+        return Err(StatsError::Empty);
+    }
+    let mut min = f64::INFINITY;
+    let mut max = f64::NEG_INFINITY;
+    let mut nan = false;
+    for &v in values {
+        let x = v.to_f64();
+        nan |= x.is_nan();
+        min = if x < min { x } else { min };
+        max = if x > max { x } else { max };
+    }
+    if nan {
+        let index = values.iter().position(|v| v.is_nan_value()).unwrap_or(0);
+        return Err(StatsError::NaN { index });
+    }
+    Ok(ValueRange { min, max })
+}
+
+/// Below this many values, select directly.
+const DIRECT_SELECT_MAX: usize = 16_384;
+/// Size of the regular sample that brackets the wanted ranks.
+const SAMPLE_SIZE: usize = 8_192;
+
+/// A value interval `[lo, hi]` (either end open when `None`) expected to hold some ranks.
+#[derive(Clone, Copy)]
+struct Bracket<T> {
+    lo: Option<T>,
+    hi: Option<T>,
+    first_rank: usize,
+    last_rank: usize,
+}
+
+/// The values of the given ranks (sorted, distinct, each `< values.len()`) in sorted order.
+///
+/// Floyd & Rivest (1975) style: a regular sample is sorted, each rank is bracketed by sample
+/// values a few standard deviations around its expected position, one pass counts the values
+/// below each bracket and gathers those inside, and the ranks are selected exactly among the
+/// gathered values. A bracket that misses its rank (rare, e.g. on adversarial orderings)
+/// falls back to exact selection on the whole input, so the result is always exact.
+fn select_ranks<T: Sample>(values: &[T], ranks: &[usize]) -> Vec<T> {
+    let n = values.len();
+    if n <= DIRECT_SELECT_MAX {
+        return select_direct(values, ranks);
+    }
+    let brackets = brackets_from_sample(values, ranks);
+    let (below, inside) = match brackets.as_slice() {
+        [a] => {
+            let (c, v) = gather_one(values, a);
+            (vec![c], vec![v])
+        }
+        _ => gather_many(values, &brackets),
+    };
+    let mut out = Vec::with_capacity(ranks.len());
+    for ((b, &count), bucket) in brackets.iter().zip(&below).zip(&inside) {
+        let local: Vec<usize> = ranks
+            .iter()
+            .filter(|&&r| r >= b.first_rank && r <= b.last_rank)
+            .map(|&r| r.wrapping_sub(count))
+            .collect();
+        if local.iter().any(|&r| r >= bucket.len()) || b.first_rank < count {
+            return select_direct(values, ranks);
+        }
+        out.extend(select_direct(bucket, &local));
+    }
+    out
+}
+
+/// The lower of two bracket ends, `None` meaning unbounded.
+fn lower<T: Sample>(a: Option<T>, b: Option<T>) -> Option<T> {
+    match (a, b) {
+        (Some(x), Some(y)) => Some(if y < x { y } else { x }),
+        _ => None,
+    }
+}
+
+/// The upper of two bracket ends, `None` meaning unbounded.
+fn upper<T: Sample>(a: Option<T>, b: Option<T>) -> Option<T> {
+    match (a, b) {
+        (Some(x), Some(y)) => Some(if y > x { y } else { x }),
+        _ => None,
+    }
+}
+
+/// Values handled per block by the branch-free gather (a power of two).
+const GATHER_BLOCK: usize = 512;
+
+/// Counts the values below the bracket and gathers those inside (the common single-bracket
+/// case). Branch-free: each block is compacted into a stack buffer, then appended.
+fn gather_one<T: Sample>(values: &[T], b: &Bracket<T>) -> (usize, Vec<T>) {
+    let lo = b.lo.unwrap_or(T::LOWEST);
+    let hi = b.hi.unwrap_or(T::HIGHEST);
+    let mut below = 0usize;
+    let mut inside = Vec::with_capacity(expected_inside(b, values.len()));
+    let mut buf = [T::LOWEST; GATHER_BLOCK];
+    for block in values.chunks(GATHER_BLOCK) {
+        let mut j = 0usize;
+        for &v in block {
+            below += usize::from(v < lo);
+            // j < GATHER_BLOCK (one write per value of the block); the mask keeps the index
+            // provably in bounds without a branch.
+            buf[j & (GATHER_BLOCK - 1)] = v;
+            j += usize::from((v >= lo) & (v <= hi));
+        }
+        inside.extend_from_slice(buf.get(..j).unwrap_or_default());
+    }
+    (below, inside)
+}
+
+/// [`gather_one`] for several brackets in one pass (branch-free per bracket and block).
+fn gather_many<T: Sample>(values: &[T], brackets: &[Bracket<T>]) -> (Vec<usize>, Vec<Vec<T>>) {
+    let bounds: Vec<(T, T)> = brackets
+        .iter()
+        .map(|b| (b.lo.unwrap_or(T::LOWEST), b.hi.unwrap_or(T::HIGHEST)))
+        .collect();
+    let mut below = vec![0usize; brackets.len()];
+    let mut inside: Vec<Vec<T>> = brackets
+        .iter()
+        .map(|b| Vec::with_capacity(expected_inside(b, values.len())))
+        .collect();
+    let mut buf = vec![[T::LOWEST; GATHER_BLOCK]; brackets.len()];
+    for block in values.chunks(GATHER_BLOCK) {
+        for ((((lo, hi), count), bucket), buf) in bounds
+            .iter()
+            .zip(below.iter_mut())
+            .zip(inside.iter_mut())
+            .zip(buf.iter_mut())
+        {
+            let (lo, hi) = (*lo, *hi);
+            let mut j = 0usize;
+            let mut n_below = 0usize;
+            for &v in block {
+                n_below += usize::from(v < lo);
+                buf[j & (GATHER_BLOCK - 1)] = v;
+                j += usize::from((v >= lo) & (v <= hi));
+            }
+            *count += n_below;
+            bucket.extend_from_slice(buf.get(..j).unwrap_or_default());
+        }
+    }
+    (below, inside)
+}
+
+/// Rough number of values inside a bracket (capacity hint).
+fn expected_inside<T>(b: &Bracket<T>, n: usize) -> usize {
+    (b.last_rank - b.first_rank + n / 16).min(n)
+}
+
+/// Sorts a regular sample and brackets each group of nearby ranks by sample values.
+fn brackets_from_sample<T: Sample>(values: &[T], ranks: &[usize]) -> Vec<Bracket<T>> {
+    let n = values.len();
+    let stride = n / SAMPLE_SIZE;
+    let mut sample: Vec<T> = values.iter().step_by(stride.max(1)).copied().collect();
+    sample.sort_unstable_by(T::total_cmp_value);
+    let m = sample.len();
+    let mut brackets: Vec<Bracket<T>> = Vec::new();
+    for &rank in ranks {
+        let f = rank as f64 / (n - 1) as f64;
+        let centre = f * (m - 1) as f64;
+        let spread = 3.5 * (m as f64 * f * (1.0 - f)).sqrt() + 6.0;
+        let lo_i = (centre - spread).floor();
+        let hi_i = (centre + spread).ceil();
+        let lo = (lo_i >= 0.0)
+            .then(|| sample.get(lo_i as usize).copied())
+            .flatten();
+        let hi = (hi_i < m as f64)
+            .then(|| sample.get(hi_i as usize).copied())
+            .flatten();
+        // Merge with the previous bracket when they overlap.
+        if let Some(prev) = brackets.last_mut() {
+            let overlaps = match (prev.hi, lo) {
+                (Some(ph), Some(l)) => l <= ph,
+                _ => true,
+            };
+            if overlaps {
+                prev.lo = lower(prev.lo, lo);
+                prev.hi = upper(prev.hi, hi);
+                prev.last_rank = rank;
+                continue;
+            }
+        }
+        brackets.push(Bracket {
+            lo,
+            hi,
+            first_rank: rank,
+            last_rank: rank,
+        });
+    }
+    brackets
+}
+
+/// Exact selection on a scratch copy: successive `select_nth_unstable` on shrinking tails.
+fn select_direct<T: Sample>(values: &[T], ranks: &[usize]) -> Vec<T> {
+    let mut scratch = values.to_vec();
+    let mut out = Vec::with_capacity(ranks.len());
+    let mut offset = 0usize;
+    for &rank in ranks {
+        let Some(tail) = scratch.get_mut(offset..) else {
+            break;
+        };
+        if rank < offset || rank - offset >= tail.len() {
+            break;
+        }
+        let (_, nth, _) = tail.select_nth_unstable_by(rank - offset, T::total_cmp_value);
+        out.push(*nth);
+        offset = rank;
+    }
+    out
+}
+
+/// The baseline: numpy's percentile by one exact selection per needed rank on a scratch copy.
+/// Kept public as the reference for tests and benchmarks of [`percentiles`].
+pub fn percentiles_by_selection<T: Sample>(
+    values: &[T],
+    q_percents: &[f64],
+) -> Result<Vec<T>, StatsError> {
+    value_range(values)?;
+    q_percents
+        .iter()
+        .map(|&q| {
+            let vi = virtual_index(values.len(), q)?;
+            let got = select_direct(values, &[vi.prev, vi.next]);
+            let (a, b) = match got.as_slice() {
+                [a] => (*a, *a),
+                [a, b, ..] => (*a, *b),
+                [] => return Err(StatsError::Empty),
+            };
+            Ok(T::lerp(a, b, vi.t))
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn sorted_reference(values: &[f64], q: f64) -> f64 {
+        let mut s = values.to_vec();
+        s.sort_by(f64::total_cmp);
+        let vi = virtual_index(s.len(), q).unwrap();
+        f64::lerp(s[vi.prev], s[vi.next], vi.t)
+    }
+
+    #[test]
+    fn known_numpy_values() {
+        // np.percentile([1, 2, 3, 4], [0, 25, 50, 90, 100]) = [1, 1.75, 2.5, 3.7, 4]
+        let v = [4.0, 1.0, 3.0, 2.0];
+        let got = percentiles(&v, &[0.0, 25.0, 50.0, 90.0, 100.0]).unwrap();
+        assert_eq!(got, vec![1.0, 1.75, 2.5, 3.7, 4.0]);
+        // np.percentile(np.float32([0.1, 0.7, 0.3]), 45.0) = np.float32(0.28)
+        let f = [0.1f32, 0.7, 0.3];
+        assert_eq!(percentile(&f, 45.0).unwrap(), 0.28f32);
+    }
+
+    #[test]
+    fn lerp_uses_numpy_upper_branch() {
+        // With t >= 0.5 numpy computes b - (b - a) * (1 - t).
+        let (a, b, t) = (0.1f64, 0.7f64, 0.7f64);
+        assert_eq!(f64::lerp(a, b, t), b - (b - a) * (1.0 - t));
+        assert_eq!(f64::lerp(a, b, 0.2), a + (b - a) * 0.2);
+    }
+
+    #[test]
+    fn errors() {
+        assert_eq!(percentile::<f64>(&[], 50.0), Err(StatsError::Empty));
+        assert_eq!(
+            percentile(&[1.0, f64::NAN], 50.0),
+            Err(StatsError::NaN { index: 1 })
+        );
+        assert!(matches!(
+            percentile(&[1.0], 100.5),
+            Err(StatsError::PercentileOutOfRange { .. })
+        ));
+        assert!(matches!(
+            percentile(&[1.0], f64::NAN),
+            Err(StatsError::PercentileOutOfRange { .. })
+        ));
+    }
+
+    #[test]
+    fn single_value_and_constant() {
+        assert_eq!(percentile(&[3.5], 37.0).unwrap(), 3.5);
+        let v = vec![2.0; 10_000];
+        assert_eq!(percentiles(&v, &[0.0, 50.0, 100.0]).unwrap(), vec![2.0; 3]);
+    }
+
+    #[test]
+    fn large_inputs_match_sorting() {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let qs = [0.0, 2.5, 5.0, 45.0, 80.0, 97.5, 100.0, 33.3];
+        for case in 0..6 {
+            let n = 20_000 + 3_001 * case;
+            let values: Vec<f64> = (0..n)
+                .map(|_| match case {
+                    // heavy outliers: most values fall in one histogram bin
+                    0 => {
+                        if rng.random::<f64>() < 0.001 {
+                            1e9
+                        } else {
+                            rng.random::<f64>()
+                        }
+                    }
+                    // many ties
+                    1 => f64::from(rng.random_range(0..5u8)),
+                    // tiny and huge magnitudes
+                    2 => rng.random::<f64>().powi(40) * 1e300,
+                    _ => rng.random::<f64>() * 10.0 - 5.0,
+                })
+                .collect();
+            let got = percentiles(&values, &qs).unwrap();
+            let base = percentiles_by_selection(&values, &qs).unwrap();
+            for (i, &q) in qs.iter().enumerate() {
+                let want = sorted_reference(&values, q);
+                assert_eq!(got[i].to_bits(), want.to_bits(), "case {case} q {q}");
+                assert_eq!(base[i].to_bits(), want.to_bits(), "case {case} q {q}");
+            }
+        }
+    }
+
+    #[test]
+    fn sorted_periodic_and_tied_orders_match_sorting() {
+        let n = 50_000usize;
+        let qs = [0.0, 2.5, 45.0, 50.0, 97.5, 100.0];
+        let orders: Vec<Vec<f64>> = vec![
+            (0..n).map(|i| i as f64).collect(),
+            (0..n).rev().map(|i| i as f64 * 1e-3).collect(),
+            // period equal to the sample stride: a strided sample sees one value only.
+            (0..n)
+                .map(|i| ((i % (n / 8192)) as f64) * 7.0 + (i as f64) * 1e-9)
+                .collect(),
+            (0..n)
+                .map(|i| if i % 3 == 0 { -0.0 } else { 1.0 })
+                .collect(),
+        ];
+        for (k, values) in orders.iter().enumerate() {
+            let got = percentiles(values, &qs).unwrap();
+            for (i, &q) in qs.iter().enumerate() {
+                assert_eq!(got[i], sorted_reference(values, q), "order {k} q {q}");
+            }
+        }
+    }
+
+    #[test]
+    fn infinite_values_are_ordered() {
+        let mut v: Vec<f64> = (0..10_000).map(f64::from).collect();
+        v.push(f64::INFINITY);
+        v.push(f64::NEG_INFINITY);
+        let got = percentiles(&v, &[50.0]).unwrap();
+        assert_eq!(got[0], sorted_reference(&v, 50.0));
+    }
+
+    proptest! {
+        #[test]
+        fn matches_sorted_f32(values in proptest::collection::vec(-1e6f32..1e6, 1..6000), q in 0.0f64..=100.0) {
+            let mut s = values.clone();
+            s.sort_by(f32::total_cmp);
+            let vi = virtual_index(s.len(), q).unwrap();
+            let want = f32::lerp(s[vi.prev], s[vi.next], vi.t);
+            prop_assert_eq!(percentile(&values, q).unwrap().to_bits(), want.to_bits());
+        }
+
+        #[test]
+        fn lies_between_min_and_max(values in proptest::collection::vec(-1e3f64..1e3, 1..500), q in 0.0f64..=100.0) {
+            let p = percentile(&values, q).unwrap();
+            let r = value_range(&values).unwrap();
+            prop_assert!(r.min <= p && p <= r.max);
+        }
+    }
+}
