@@ -155,11 +155,9 @@ fn palette_png_drawing_1058() {
     check_floor("1058");
 }
 
-/// The other drawings, RGBA 302 included: each is about 65 Mpx and takes about a minute in a
-/// debug build (mostly the `image` crate's resize), so they run on demand:
-/// `cargo test --release --test floorplan -- --ignored`.
+/// The other drawings, RGBA 302 included: each is about 65 Mpx, about a second each with the
+/// optimised test profile of Cargo.toml.
 #[test]
-#[ignore]
 fn all_other_drawings() {
     for id in ["302", "1059", "748", "848", "966"] {
         check_floor(id);
