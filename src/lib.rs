@@ -5,9 +5,13 @@
 //! - [`io`]: file formats at the edge (PLY point clouds).
 //! - [`messages`]: ROS 2 message types and their one CDR codec.
 //! - [`bag`]: rosbag2 reading (MCAP, sqlite3) and MCAP writing.
+//! - [`params`]: the node's typed parameters, params files and `--ros-args`.
+//! - [`engine`]: the message-driven engine's pure parts (TF buffer, chunker).
 #![deny(missing_docs)]
 
 pub mod bag;
 pub mod core;
+pub mod engine;
 pub mod io;
 pub mod messages;
+pub mod params;

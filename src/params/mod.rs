@@ -1,0 +1,312 @@
+//! The node's parameters as one typed struct, loaded as ROS 2 loads them (SPEC 3.3, 3.4).
+//!
+//! [`Params`] nests one struct per group (`frames`, `topics`, `floorplan`, ...) with
+//! `#[serde(deny_unknown_fields)]`; `Default` is `config/floorplan_localizer.yaml`. Values come
+//! from ROS 2 params files ([`file`]), then `-p name:=value` overrides in command-line order
+//! (rcl keeps files and `-p` in one ordered list), then [`Params::validate`] checks ranges and
+//! cross-field rules once, at the end. Every parameter is reachable by its dotted name, with a
+//! "did you mean" for typos, and [`Params::descriptors`] lists name, type, default and doc (for
+//! `--help`-like output and a future `ros2 param` service). STYLE: "Errors and configuration".
+//! [`ros_args`] parses the `--ros-args` part of a command line, [`names`] resolves topic names.
+
+pub mod choices;
+pub mod error;
+pub mod file;
+mod groups;
+pub mod names;
+pub mod ros_args;
+mod suggest;
+mod validate;
+pub mod value;
+
+pub use choices::{GravitySource, MatcherBackend, ReconstructionBackend};
+pub use error::ParamsError;
+pub use groups::{
+    AlignmentParams, ChunkParams, DensityParams, FloorplanParams, FrameParams, GravityParams,
+    MatcherParams, RansacParams, ReconstructionParams, TfParams, TopicParams,
+};
+pub use validate::MAX_VIEWS_PER_CHUNK;
+pub use value::ParamValue;
+
+use file::ParamsFile;
+use groups::{FieldInfo, SetError, set_typed};
+use names::NodeIdentity;
+use ros_args::{ParamSource, RosArgs};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+use value::ParamField;
+
+/// The node name params files are matched against when none is given.
+pub const DEFAULT_NODE_NAME: &str = "/floorplan_localizer";
+
+/// One parameter as listed: dotted name, type, default and doc line.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParamDescriptor {
+    /// Dotted name (`chunk.max_views`).
+    pub name: String,
+    /// The expected type (`integer (>= 0)`, `string (depth | pi3 | vggt)`).
+    pub type_name: &'static str,
+    /// The built-in default.
+    pub default: ParamValue,
+    /// One line saying what it does.
+    pub doc: String,
+}
+
+/// Declares [`Params`]: its groups, its top-level scalars and the by-name dispatch.
+macro_rules! params_root {
+    (
+        groups { $( $(#[doc = $gdoc:literal])+ $group:ident : $gty:ty, )+ }
+        scalars { $( $(#[doc = $sdoc:literal])+ $scalar:ident : $sty:ty = $sdefault:expr, )+ }
+    ) => {
+        /// Every parameter of the node (SPEC 3.3), grouped as the params file nests them.
+        #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+        #[serde(deny_unknown_fields, default)]
+        pub struct Params {
+            $( $(#[doc = $gdoc])+ pub $group: $gty, )+
+            $( $(#[doc = $sdoc])+ pub $scalar: $sty, )+
+        }
+
+        impl Default for Params {
+            fn default() -> Self {
+                Self {
+                    $( $group: <$gty>::default(), )+
+                    $( $scalar: $sdefault, )+
+                }
+            }
+        }
+
+        impl Params {
+            /// The groups with their fields, in declaration order.
+            const GROUPS: &'static [(&'static str, &'static [FieldInfo])] =
+                &[ $( (stringify!($group), <$gty>::FIELDS), )+ ];
+
+            /// The top-level parameters.
+            const SCALARS: &'static [FieldInfo] = &[
+                $( FieldInfo {
+                    name: stringify!($scalar),
+                    type_name: <$sty as ParamField>::TYPE,
+                    doc: concat!($($sdoc),+),
+                }, )+
+            ];
+
+            /// The value of a dotted name, `None` when there is no such parameter.
+            fn lookup(&self, name: &str) -> Option<ParamValue> {
+                match name.split_once('.') {
+                    $( Some((stringify!($group), field)) => self.$group.get_field(field), )+
+                    $( None if name == stringify!($scalar) => Some(self.$scalar.to_param()), )+
+                    _ => None,
+                }
+            }
+
+            /// Stores a value by dotted name.
+            fn store(&mut self, name: &str, value: &ParamValue) -> Result<(), SetError> {
+                match name.split_once('.') {
+                    $( Some((stringify!($group), field)) => self.$group.set_field(field, value), )+
+                    $( None if name == stringify!($scalar) => set_typed(&mut self.$scalar, value), )+
+                    _ => Err(SetError::Unknown),
+                }
+            }
+        }
+    };
+}
+
+params_root! {
+    groups {
+        /// Frame ids.
+        frames: FrameParams,
+        /// Input topic names.
+        topics: TopicParams,
+        /// The floorplan drawing.
+        floorplan: FloorplanParams,
+        /// The 3D reconstruction backend.
+        reconstruction: ReconstructionParams,
+        /// The gravity source.
+        gravity: GravityParams,
+        /// The correspondence matcher.
+        matcher: MatcherParams,
+        /// The Sim(2) alignment and chunk rejection.
+        alignment: AlignmentParams,
+        /// Chunking of the view stream.
+        chunk: ChunkParams,
+        /// Density-map constants.
+        density: DensityParams,
+        /// The Sim(2) RANSAC.
+        ransac: RansacParams,
+        /// The TF buffer.
+        tf: TfParams,
+    }
+    scalars {
+        /// Seed from which every random choice derives (replay is reproducible).
+        random_seed: u64 = 0,
+        /// Take time from /clock (rosgraph_msgs/Clock) instead of the wall clock.
+        use_sim_time: bool = false,
+    }
+}
+
+impl Params {
+    /// Every parameter with its type, default and doc, in declaration order.
+    pub fn descriptors() -> Vec<ParamDescriptor> {
+        let defaults = Self::default();
+        let grouped = Self::GROUPS.iter().flat_map(|(group, fields)| {
+            fields.iter().map(move |f| (format!("{group}.{}", f.name), f))
+        });
+        let scalars = Self::SCALARS.iter().map(|f| (f.name.to_string(), f));
+        grouped
+            .chain(scalars)
+            .filter_map(|(name, field)| {
+                let default = defaults.lookup(&name)?;
+                Some(ParamDescriptor {
+                    name,
+                    type_name: field.type_name,
+                    default,
+                    doc: field.doc.trim().to_string(),
+                })
+            })
+            .collect()
+    }
+
+    /// Every dotted parameter name.
+    pub fn names() -> Vec<String> {
+        Self::descriptors().into_iter().map(|d| d.name).collect()
+    }
+
+    /// The unknown-name error for `name`, with the closest known name.
+    fn unknown(name: &str) -> ParamsError {
+        let names = Self::names();
+        ParamsError::UnknownParameter {
+            name: name.to_string(),
+            suggestion: suggest::closest(name, names.iter().map(String::as_str))
+                .map(str::to_string),
+        }
+    }
+
+    /// The value of the parameter `name`.
+    pub fn get(&self, name: &str) -> Result<ParamValue, ParamsError> {
+        self.lookup(name).ok_or_else(|| Self::unknown(name))
+    }
+
+    /// Sets the parameter `name` (no range checks: call [`Params::validate`] when done).
+    pub fn set(&mut self, name: &str, value: &ParamValue) -> Result<(), ParamsError> {
+        self.store(name, value).map_err(|err| match err {
+            SetError::Unknown => Self::unknown(name),
+            SetError::WrongType(expected) => ParamsError::WrongType {
+                name: name.to_string(),
+                expected,
+                got_type: value.type_name(),
+                got: value.to_string(),
+            },
+        })
+    }
+
+    /// Applies `name:=value` (the value in YAML scalar syntax, as `-p` takes it).
+    pub fn apply_override(&mut self, text: &str) -> Result<(), ParamsError> {
+        let Some((name, value_text)) = text.split_once(":=") else {
+            return Err(ParamsError::BadOverride {
+                text: text.to_string(),
+                reason: "expected `name:=value`".to_string(),
+            });
+        };
+        let value = ParamValue::parse_yaml(value_text).map_err(|reason| {
+            ParamsError::BadOverride {
+                text: text.to_string(),
+                reason,
+            }
+        })?;
+        self.set(name.trim(), &value)
+    }
+
+    /// The defaults overlaid with the sections of `text` that apply to `node_name`
+    /// (`floorplan_localizer`, `/robot1/floorplan_localizer`). Not validated.
+    pub fn from_yaml_str(text: &str, node_name: &str) -> Result<Self, ParamsError> {
+        let mut params = Self::default();
+        params.apply_yaml_str(text, node_name, "<string>")?;
+        Ok(params)
+    }
+
+    /// Overlays the sections of a params file's text that apply to `node_name`.
+    pub fn apply_yaml_str(
+        &mut self,
+        text: &str,
+        node_name: &str,
+        origin: &str,
+    ) -> Result<(), ParamsError> {
+        let file = ParamsFile::parse(text, origin)?;
+        for (name, value) in file.values_for(node_name)? {
+            self.set(&name, &value).map_err(|err| in_file(origin, err))?;
+        }
+        Ok(())
+    }
+
+    /// The defaults overlaid with a params file, for the node `/floorplan_localizer`.
+    /// Not validated.
+    pub fn from_file(path: &Path) -> Result<Self, ParamsError> {
+        let mut params = Self::default();
+        params.apply_file(path, DEFAULT_NODE_NAME)?;
+        Ok(params)
+    }
+
+    /// Overlays a params file for the node `node_name`.
+    pub fn apply_file(&mut self, path: &Path, node_name: &str) -> Result<(), ParamsError> {
+        let origin = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|err| ParamsError::Io {
+            path: origin.clone(),
+            message: err.to_string(),
+        })?;
+        self.apply_yaml_str(&text, node_name, &origin)
+    }
+
+    /// The parameters a node started with `args` gets: defaults, then the params files and
+    /// `-p` overrides that apply to `node` in command-line order, then validation.
+    pub fn from_ros_args(args: &RosArgs, node: &NodeIdentity) -> Result<Self, ParamsError> {
+        let mut params = Self::default();
+        let fqn = node.fully_qualified_name();
+        for source in &args.param_sources {
+            match source {
+                ParamSource::File(path) => params.apply_file(path, &fqn)?,
+                ParamSource::Override(rule) if rule.applies_to(&node.name) => {
+                    params.apply_override(&format!("{}:={}", rule.name, rule.value))?;
+                }
+                ParamSource::Override(_) => {}
+            }
+        }
+        params.validate()?;
+        Ok(params)
+    }
+
+    /// The parameters as a params file for `node_name`, one `name: value  # doc` per line.
+    pub fn to_yaml(&self, node_name: &str) -> String {
+        let mut text = format!("{node_name}:\n  ros__parameters:\n");
+        let mut current_group = String::new();
+        for d in Self::descriptors() {
+            let value = self.lookup(&d.name).unwrap_or(d.default);
+            let (indent, key) = match d.name.split_once('.') {
+                Some((group, field)) => {
+                    if group != current_group {
+                        text.push_str(&format!("    {group}:\n"));
+                        current_group = group.to_string();
+                    }
+                    ("      ", field)
+                }
+                None => ("    ", d.name.as_str()),
+            };
+            text.push_str(&format!("{indent}{key}: {value}  # {}\n", d.doc));
+        }
+        text
+    }
+}
+
+/// Prefixes a name-level error with the file it came from.
+fn in_file(origin: &str, err: ParamsError) -> ParamsError {
+    match err {
+        ParamsError::UnknownParameter { .. } | ParamsError::WrongType { .. } => {
+            ParamsError::InFile {
+                origin: origin.to_string(),
+                source: Box::new(err),
+            }
+        }
+        other => other,
+    }
+}
+
+#[cfg(test)]
+mod tests;
