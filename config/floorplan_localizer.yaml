@@ -1,5 +1,6 @@
 # Default parameters of the floorplan_localizer node (ROS 2 params-file layout).
-# Names are a contract (SPEC 3.3); every value here is the built-in default.
+# Names are a contract (SPEC 3.3); every value here is the built-in default
+# (tests/config_files.rs checks that this file equals `Params::default()`).
 floorplan_localizer:
   ros__parameters:
     frames:
@@ -22,11 +23,33 @@ floorplan_localizer:
       model_path: ""
     gravity:
       source: odom          # odom | imu | geocalib | upright
+      model_path: ""        # GeoCalib network (gravity.source: geocalib)
     matcher:
       backend: classical    # classical | learned
       model_path: ""
     alignment:
       known_scale: false
+      min_score: 0.0        # reject a chunk whose inlier fraction is below this
+      min_inliers: 10       # reject a chunk with fewer RANSAC inliers
     chunk:
-      max_views: 10
+      max_views: 10         # 1..=150 (SPEC 1.1)
+      min_translation_m: 0.25  # skip a view that moved less than this ...
+      min_rotation_deg: 10.0   # ... and turned less than this since the last kept view
+      max_time_span_s: 30.0    # close a chunk before it spans more; 0 = no limit
+    density:                # SPEC 1.3 constants
+      size_px: 512
+      margin_fraction: 0.1
+      confidence_percentile: 45.0
+      height_percentile_min: 5.0
+      height_percentile_max: 80.0
+      horizontal_percentile: 2.5
+      gamma: 0.5
+    ransac:                 # SPEC 1.6
+      threshold_px: 20.48   # 0.04 * 512
+      max_iterations: 2000
+      confidence: 0.99
+    tf:
+      buffer_duration_s: 10.0
+      tolerance_s: 0.05     # lookups this far past the stored stamps use the nearest one
     random_seed: 0
+    use_sim_time: false

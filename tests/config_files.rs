@@ -1,0 +1,70 @@
+//! Every params file in `config/` loads and validates (STYLE: "A test loads every file in
+//! `config/`"); the directory is iterated, so a new file is covered automatically. The
+//! defaults file must equal `Params::default()` and list every parameter.
+
+use floorplan_localizer::params::file::ParamsFile;
+use floorplan_localizer::params::{DEFAULT_NODE_NAME, Params};
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
+
+fn config_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("config")
+}
+
+fn config_files() -> Vec<PathBuf> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(config_dir())
+        .unwrap()
+        .map(|entry| entry.unwrap().path())
+        .filter(|p| matches!(p.extension().and_then(|e| e.to_str()), Some("yaml" | "yml")))
+        .collect();
+    files.sort();
+    files
+}
+
+#[test]
+fn every_config_file_loads_and_validates() {
+    let files = config_files();
+    assert!(files.len() >= 3, "expected the default and example files, got {files:?}");
+    for path in files {
+        let params = Params::from_file(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        params
+            .validate()
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        // Namespaced robots load the same file through the wildcard or their own section.
+        let text = std::fs::read_to_string(&path).unwrap();
+        let file = ParamsFile::parse(&text, &path.display().to_string()).unwrap();
+        assert!(!file.sections.is_empty(), "{}", path.display());
+    }
+}
+
+#[test]
+fn defaults_file_equals_the_built_in_defaults() {
+    let path = config_dir().join("floorplan_localizer.yaml");
+    let loaded = Params::from_file(&path).unwrap();
+    assert_eq!(loaded, Params::default());
+}
+
+#[test]
+fn defaults_file_lists_every_parameter() {
+    let path = config_dir().join("floorplan_localizer.yaml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let file = ParamsFile::parse(&text, "defaults").unwrap();
+    let listed: BTreeSet<String> = file
+        .values_for(DEFAULT_NODE_NAME)
+        .unwrap()
+        .into_iter()
+        .map(|(name, _)| name)
+        .collect();
+    let known: BTreeSet<String> = Params::names().into_iter().collect();
+    assert_eq!(listed, known);
+}
+
+#[test]
+fn examples_differ_from_the_defaults_where_they_say_so() {
+    let robot = Params::from_file(&config_dir().join("robot_depth.yaml")).unwrap();
+    assert!(robot.use_sim_time && robot.alignment.known_scale);
+    assert_eq!(robot.chunk.max_views, 12);
+    let photos = Params::from_file(&config_dir().join("photos_pi3.yaml")).unwrap();
+    assert_eq!(photos.reconstruction.backend.as_str(), "pi3");
+    assert_eq!(photos.chunk.max_time_span_s, 0.0);
+}
