@@ -24,7 +24,10 @@ fn config_files() -> Vec<PathBuf> {
 #[test]
 fn every_config_file_loads_and_validates() {
     let files = config_files();
-    assert!(files.len() >= 3, "expected the default and example files, got {files:?}");
+    assert!(
+        files.len() >= 3,
+        "expected the default and example files, got {files:?}"
+    );
     for path in files {
         let params = Params::from_file(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         params

@@ -53,7 +53,12 @@ impl ParamsFile {
         match root {
             YamlNode::Map(entries) => collect_sections(origin, "", entries, &mut sections)?,
             YamlNode::Null => {}
-            _ => return Err(layout(origin, "the top level must map node names to parameters")),
+            _ => {
+                return Err(layout(
+                    origin,
+                    "the top level must map node names to parameters",
+                ));
+            }
         }
         Ok(Self {
             origin: origin.to_string(),
@@ -74,7 +79,11 @@ impl ParamsFile {
             return Err(ParamsError::NoSection {
                 origin: self.origin.clone(),
                 node,
-                sections: self.sections.iter().map(|s| s.node_pattern.clone()).collect(),
+                sections: self
+                    .sections
+                    .iter()
+                    .map(|s| s.node_pattern.clone())
+                    .collect(),
             });
         }
         let wildcards = matching.iter().filter(|s| s.is_wildcard());
@@ -236,15 +245,30 @@ mod tests {
     fn patterns_follow_rclcpp() {
         assert!(pattern_matches("/**", "/floorplan_localizer"));
         assert!(pattern_matches("/**", "/robot1/floorplan_localizer"));
-        assert!(pattern_matches("/floorplan_localizer", "/floorplan_localizer"));
+        assert!(pattern_matches(
+            "/floorplan_localizer",
+            "/floorplan_localizer"
+        ));
         assert!(!pattern_matches(
             "/floorplan_localizer",
             "/robot1/floorplan_localizer"
         ));
-        assert!(pattern_matches("/*/floorplan_localizer", "/robot1/floorplan_localizer"));
-        assert!(!pattern_matches("/*/floorplan_localizer", "/floorplan_localizer"));
-        assert!(pattern_matches("/**/floorplan_localizer", "/floorplan_localizer"));
-        assert!(pattern_matches("/**/floorplan_localizer", "/a/b/floorplan_localizer"));
+        assert!(pattern_matches(
+            "/*/floorplan_localizer",
+            "/robot1/floorplan_localizer"
+        ));
+        assert!(!pattern_matches(
+            "/*/floorplan_localizer",
+            "/floorplan_localizer"
+        ));
+        assert!(pattern_matches(
+            "/**/floorplan_localizer",
+            "/floorplan_localizer"
+        ));
+        assert!(pattern_matches(
+            "/**/floorplan_localizer",
+            "/a/b/floorplan_localizer"
+        ));
         assert!(pattern_matches("/robot1/*", "/robot1/floorplan_localizer"));
         assert!(!pattern_matches("/robot2/*", "/robot1/floorplan_localizer"));
     }

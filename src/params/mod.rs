@@ -148,7 +148,9 @@ impl Params {
     pub fn descriptors() -> Vec<ParamDescriptor> {
         let defaults = Self::default();
         let grouped = Self::GROUPS.iter().flat_map(|(group, fields)| {
-            fields.iter().map(move |f| (format!("{group}.{}", f.name), f))
+            fields
+                .iter()
+                .map(move |f| (format!("{group}.{}", f.name), f))
         });
         let scalars = Self::SCALARS.iter().map(|f| (f.name.to_string(), f));
         grouped
@@ -206,12 +208,11 @@ impl Params {
                 reason: "expected `name:=value`".to_string(),
             });
         };
-        let value = ParamValue::parse_yaml(value_text).map_err(|reason| {
-            ParamsError::BadOverride {
+        let value =
+            ParamValue::parse_yaml(value_text).map_err(|reason| ParamsError::BadOverride {
                 text: text.to_string(),
                 reason,
-            }
-        })?;
+            })?;
         self.set(name.trim(), &value)
     }
 
@@ -232,7 +233,8 @@ impl Params {
     ) -> Result<(), ParamsError> {
         let file = ParamsFile::parse(text, origin)?;
         for (name, value) in file.values_for(node_name)? {
-            self.set(&name, &value).map_err(|err| in_file(origin, err))?;
+            self.set(&name, &value)
+                .map_err(|err| in_file(origin, err))?;
         }
         Ok(())
     }

@@ -316,10 +316,7 @@ mod tests {
     #[test]
     fn invalid_names() {
         let n = node("n", "/");
-        assert!(matches!(
-            expand_name("", &n),
-            Err(NameError::Empty { .. })
-        ));
+        assert!(matches!(expand_name("", &n), Err(NameError::Empty { .. })));
         assert!(matches!(
             expand_name("~ping", &n),
             Err(NameError::BadTilde { .. })

@@ -27,7 +27,9 @@ pub enum RosArgsError {
         flag: String,
     },
     /// Not a ROS argument.
-    #[error("unknown ROS argument `{argument}` (end the ROS section with `--` before other arguments)")]
+    #[error(
+        "unknown ROS argument `{argument}` (end the ROS section with `--` before other arguments)"
+    )]
     UnknownArgument {
         /// The argument.
         argument: String,
@@ -204,7 +206,10 @@ pub fn parse_command_line<S: AsRef<str>>(args: &[S]) -> Result<CommandLine, RosA
 }
 
 /// The value after `flag`.
-fn value_of<'a>(flag: &str, iter: &mut impl Iterator<Item = &'a str>) -> Result<&'a str, RosArgsError> {
+fn value_of<'a>(
+    flag: &str,
+    iter: &mut impl Iterator<Item = &'a str>,
+) -> Result<&'a str, RosArgsError> {
     iter.next().ok_or_else(|| RosArgsError::MissingValue {
         flag: flag.to_string(),
     })
@@ -230,7 +235,8 @@ impl RosArgs {
             "-p" | "--param" => self.parse_param(value_of(flag, iter)?),
             "--params-file" => {
                 let path = value_of(flag, iter)?;
-                self.param_sources.push(ParamSource::File(PathBuf::from(path)));
+                self.param_sources
+                    .push(ParamSource::File(PathBuf::from(path)));
                 Ok(())
             }
             "--log-level" => self.parse_log_level(value_of(flag, iter)?),
@@ -298,7 +304,9 @@ impl RosArgs {
                 } else {
                     (RemapKind::Any, from)
                 };
-                let check = |name: &str| validate_topic_name(name).map_err(|e: NameError| bad(e.to_string()));
+                let check = |name: &str| {
+                    validate_topic_name(name).map_err(|e: NameError| bad(e.to_string()))
+                };
                 check(from)?;
                 check(to)?;
                 self.remaps.push(RemapRule {
@@ -336,11 +344,12 @@ impl RosArgs {
             return Err(bad(format!("`{name}` is not a parameter name")));
         }
         ParamValue::parse_yaml(value).map_err(bad)?;
-        self.param_sources.push(ParamSource::Override(ParamOverride {
-            node: node.map(str::to_string),
-            name: name.to_string(),
-            value: value.to_string(),
-        }));
+        self.param_sources
+            .push(ParamSource::Override(ParamOverride {
+                node: node.map(str::to_string),
+                name: name.to_string(),
+                value: value.to_string(),
+            }));
         Ok(())
     }
 

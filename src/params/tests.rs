@@ -42,7 +42,8 @@ fn overrides_of_each_type() {
     p.apply_override("chunk.max_views:=3").unwrap();
     p.apply_override("floorplan.resolution:=0.05").unwrap();
     p.apply_override("floorplan.resolution:=1").unwrap(); // integer widened to double
-    p.apply_override("floorplan.origin:=[1.0, 2.0, 0.0]").unwrap();
+    p.apply_override("floorplan.origin:=[1.0, 2.0, 0.0]")
+        .unwrap();
     p.apply_override("frames.map:=world").unwrap();
     p.apply_override("reconstruction.backend:=pi3").unwrap();
     p.apply_override("topics.image:='123'").unwrap();
@@ -66,7 +67,9 @@ fn unknown_names_come_with_a_suggestion() {
         err.to_string(),
         "unknown parameter `chunk.max_view`; did you mean `chunk.max_views`?"
     );
-    let err = Params::default().apply_override("bogus_thing:=1").unwrap_err();
+    let err = Params::default()
+        .apply_override("bogus_thing:=1")
+        .unwrap_err();
     assert_eq!(
         err,
         ParamsError::UnknownParameter {
@@ -77,7 +80,8 @@ fn unknown_names_come_with_a_suggestion() {
     let in_file = "/**:\n  ros__parameters:\n    ransac:\n      treshold_px: 3.0\n";
     let err = Params::from_yaml_str(in_file, "floorplan_localizer").unwrap_err();
     assert!(
-        err.to_string().ends_with("did you mean `ransac.threshold_px`?"),
+        err.to_string()
+            .ends_with("did you mean `ransac.threshold_px`?"),
         "{err}"
     );
 }
@@ -92,12 +96,19 @@ fn type_errors_name_parameter_type_and_value() {
     );
     let err = p.apply_override("chunk.max_views:=-1").unwrap_err();
     assert!(matches!(err, ParamsError::WrongType { .. }), "{err}");
-    let err = p.apply_override("reconstruction.backend:=colmap").unwrap_err();
+    let err = p
+        .apply_override("reconstruction.backend:=colmap")
+        .unwrap_err();
     assert!(err.to_string().contains("depth | pi3 | vggt"), "{err}");
-    let err = p.apply_override("floorplan.origin:=[1.0, 2.0]").unwrap_err();
+    let err = p
+        .apply_override("floorplan.origin:=[1.0, 2.0]")
+        .unwrap_err();
     assert!(err.to_string().contains("3 values"), "{err}");
     let err = p.apply_override("use_sim_time:=1").unwrap_err();
-    assert!(err.to_string().contains("expects bool, got integer 1"), "{err}");
+    assert!(
+        err.to_string().contains("expects bool, got integer 1"),
+        "{err}"
+    );
     let err = p.apply_override("frames.map:=3").unwrap_err();
     assert!(matches!(err, ParamsError::WrongType { .. }));
     assert!(matches!(
@@ -132,13 +143,31 @@ fn defaults_validate() {
 fn range_rules() {
     assert_eq!(invalid_name(&["chunk.max_views:=0"]), "chunk.max_views");
     assert_eq!(invalid_name(&["chunk.max_views:=151"]), "chunk.max_views");
-    assert_eq!(invalid_name(&["floorplan.resolution:=-0.1"]), "floorplan.resolution");
-    assert_eq!(invalid_name(&["chunk.min_rotation_deg:=181"]), "chunk.min_rotation_deg");
-    assert_eq!(invalid_name(&["ransac.confidence:=1.0"]), "ransac.confidence");
+    assert_eq!(
+        invalid_name(&["floorplan.resolution:=-0.1"]),
+        "floorplan.resolution"
+    );
+    assert_eq!(
+        invalid_name(&["chunk.min_rotation_deg:=181"]),
+        "chunk.min_rotation_deg"
+    );
+    assert_eq!(
+        invalid_name(&["ransac.confidence:=1.0"]),
+        "ransac.confidence"
+    );
     assert_eq!(invalid_name(&["density.gamma:=0"]), "density.gamma");
-    assert_eq!(invalid_name(&["tf.buffer_duration_s:=0"]), "tf.buffer_duration_s");
-    assert_eq!(invalid_name(&["alignment.min_score:=1.5"]), "alignment.min_score");
-    assert_eq!(invalid_name(&["topics.image:=camera//image"]), "topics.image");
+    assert_eq!(
+        invalid_name(&["tf.buffer_duration_s:=0"]),
+        "tf.buffer_duration_s"
+    );
+    assert_eq!(
+        invalid_name(&["alignment.min_score:=1.5"]),
+        "alignment.min_score"
+    );
+    assert_eq!(
+        invalid_name(&["topics.image:=camera//image"]),
+        "topics.image"
+    );
     assert_eq!(invalid_name(&["frames.odom:=map"]), "frames.odom");
     assert_eq!(invalid_name(&["frames.map:=''"]), "frames.map");
     let mut p = Params::default();
@@ -148,7 +177,10 @@ fn range_rules() {
 
 #[test]
 fn cross_field_rules() {
-    assert_eq!(invalid_name(&["alignment.known_scale:=true"]), "alignment.known_scale");
+    assert_eq!(
+        invalid_name(&["alignment.known_scale:=true"]),
+        "alignment.known_scale"
+    );
     assert_eq!(
         invalid_name(&[
             "alignment.known_scale:=true",
@@ -158,9 +190,18 @@ fn cross_field_rules() {
         ]),
         "alignment.known_scale"
     );
-    assert_eq!(invalid_name(&["reconstruction.backend:=vggt"]), "reconstruction.model_path");
-    assert_eq!(invalid_name(&["matcher.backend:=learned"]), "matcher.model_path");
-    assert_eq!(invalid_name(&["gravity.source:=geocalib"]), "gravity.model_path");
+    assert_eq!(
+        invalid_name(&["reconstruction.backend:=vggt"]),
+        "reconstruction.model_path"
+    );
+    assert_eq!(
+        invalid_name(&["matcher.backend:=learned"]),
+        "matcher.model_path"
+    );
+    assert_eq!(
+        invalid_name(&["gravity.source:=geocalib"]),
+        "gravity.model_path"
+    );
     assert_eq!(
         invalid_name(&["density.height_percentile_min:=90"]),
         "density.height_percentile_max"
@@ -191,7 +232,10 @@ fn descriptors_list_every_parameter_once() {
     assert_eq!(max_views.default, ParamValue::Integer(10));
     assert_eq!(max_views.type_name, "integer (>= 0)");
     assert!(!max_views.doc.is_empty());
-    let ransac = all.iter().find(|d| d.name == "ransac.threshold_px").unwrap();
+    let ransac = all
+        .iter()
+        .find(|d| d.name == "ransac.threshold_px")
+        .unwrap();
     assert_eq!(ransac.default, ParamValue::Double(20.48));
     for d in &all {
         assert!(!d.doc.is_empty() && !d.doc.starts_with(' '), "{}", d.name);
@@ -203,7 +247,8 @@ fn descriptors_list_every_parameter_once() {
 fn to_yaml_reads_back() {
     let mut p = Params::default();
     p.apply_override("reconstruction.backend:=pi3").unwrap();
-    p.apply_override("floorplan.origin:=[1.5, -2.0, 0.25]").unwrap();
+    p.apply_override("floorplan.origin:=[1.5, -2.0, 0.25]")
+        .unwrap();
     p.apply_override("topics.image:=\"true\"").unwrap();
     let text = p.to_yaml("floorplan_localizer");
     let back = Params::from_yaml_str(&text, "floorplan_localizer").unwrap();
@@ -250,8 +295,9 @@ fn ros_args_order_files_and_overrides() {
         Params::from_ros_args(&bad.ros_args, &node),
         Err(ParamsError::Invalid { .. })
     ));
-    let missing = ros_args::parse_command_line(&["--ros-args", "--params-file", "/nonexistent/p.yaml"])
-        .unwrap();
+    let missing =
+        ros_args::parse_command_line(&["--ros-args", "--params-file", "/nonexistent/p.yaml"])
+            .unwrap();
     assert!(matches!(
         Params::from_ros_args(&missing.ros_args, &node),
         Err(ParamsError::Io { .. })

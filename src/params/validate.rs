@@ -3,9 +3,9 @@
 //! parameter, its value and the rule. STYLE "Errors and configuration": the typed struct makes
 //! nav2_amcl's string-compare tautology impossible.
 
+use super::Params;
 use super::error::ParamsError;
 use super::names::validate_topic_name;
-use super::Params;
 
 /// The most views one reconstruction takes (SPEC 1.1).
 pub const MAX_VIEWS_PER_CHUNK: usize = 150;
@@ -38,14 +38,30 @@ impl Params {
 
     fn validate_frames(&self) -> Result<(), ParamsError> {
         let f = &self.frames;
-        for (name, id) in [("frames.map", &f.map), ("frames.odom", &f.odom), ("frames.base", &f.base)] {
+        for (name, id) in [
+            ("frames.map", &f.map),
+            ("frames.odom", &f.odom),
+            ("frames.base", &f.base),
+        ] {
             let bare = id.trim_start_matches('/');
             let ok = !bare.is_empty() && !bare.chars().any(char::is_whitespace);
             self.rule(ok, name, "a frame id must be non-empty without spaces")?;
         }
-        self.rule(f.odom != f.map, "frames.odom", "must differ from frames.map")?;
-        self.rule(f.base != f.map, "frames.base", "must differ from frames.map")?;
-        self.rule(f.base != f.odom, "frames.base", "must differ from frames.odom")
+        self.rule(
+            f.odom != f.map,
+            "frames.odom",
+            "must differ from frames.map",
+        )?;
+        self.rule(
+            f.base != f.map,
+            "frames.base",
+            "must differ from frames.map",
+        )?;
+        self.rule(
+            f.base != f.odom,
+            "frames.base",
+            "must differ from frames.odom",
+        )
     }
 
     fn validate_topics(&self) -> Result<(), ParamsError> {
@@ -196,7 +212,11 @@ impl Params {
             "ransac.threshold_px",
             "must be > 0",
         )?;
-        self.rule(r.max_iterations >= 1, "ransac.max_iterations", "must be >= 1")?;
+        self.rule(
+            r.max_iterations >= 1,
+            "ransac.max_iterations",
+            "must be >= 1",
+        )?;
         self.rule(
             r.confidence > 0.0 && r.confidence < 1.0,
             "ransac.confidence",
@@ -207,12 +227,16 @@ impl Params {
     fn validate_tf(&self) -> Result<(), ParamsError> {
         let t = &self.tf;
         self.rule(
-            t.buffer_duration_s.is_finite() && t.buffer_duration_s > 0.0 && t.buffer_duration_s <= 3600.0,
+            t.buffer_duration_s.is_finite()
+                && t.buffer_duration_s > 0.0
+                && t.buffer_duration_s <= 3600.0,
             "tf.buffer_duration_s",
             "must be in (0, 3600] seconds",
         )?;
         self.rule(
-            t.tolerance_s.is_finite() && t.tolerance_s >= 0.0 && t.tolerance_s <= t.buffer_duration_s,
+            t.tolerance_s.is_finite()
+                && t.tolerance_s >= 0.0
+                && t.tolerance_s <= t.buffer_duration_s,
             "tf.tolerance_s",
             "must be in [0, tf.buffer_duration_s]",
         )

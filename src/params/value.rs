@@ -58,7 +58,11 @@ impl ParamValue {
 
 /// The first line of an error message (YAML errors carry a multi-line source excerpt).
 pub(crate) fn first_line(err: &dyn fmt::Display) -> String {
-    err.to_string().lines().next().unwrap_or_default().to_string()
+    err.to_string()
+        .lines()
+        .next()
+        .unwrap_or_default()
+        .to_string()
 }
 
 /// Writes a double so that YAML reads it back as a double (`1.0`, not `1`).
@@ -387,7 +391,10 @@ mod tests {
             ParamValue::parse_yaml("'3'"),
             Ok(ParamValue::String("3".into()))
         );
-        assert_eq!(ParamValue::parse_yaml(""), Ok(ParamValue::String("".into())));
+        assert_eq!(
+            ParamValue::parse_yaml(""),
+            Ok(ParamValue::String("".into()))
+        );
         assert_eq!(
             ParamValue::parse_yaml("[1.0, 2, 0.0]"),
             Ok(ParamValue::DoubleArray(vec![1.0, 2.0, 0.0]))

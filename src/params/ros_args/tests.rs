@@ -10,7 +10,15 @@ fn ros(args: &[&str]) -> RosArgs {
 #[test]
 fn sections_and_other_arguments() {
     let line = parse_command_line(&[
-        "replay", "--ros-args", "-r", "a:=b", "--", "bag", "--ros-args", "-p", "x:=1",
+        "replay",
+        "--ros-args",
+        "-r",
+        "a:=b",
+        "--",
+        "bag",
+        "--ros-args",
+        "-p",
+        "x:=1",
     ])
     .unwrap();
     assert_eq!(line.other_args, vec!["replay", "bag"]);
@@ -24,17 +32,38 @@ fn sections_and_other_arguments() {
 #[test]
 fn docs_examples() {
     // ros2 run demo_nodes_cpp talker --ros-args --remap __ns:=/demo --remap chatter:=my_topic
-    let args = ros(&["--ros-args", "--remap", "__ns:=/demo", "--remap", "chatter:=my_topic"]);
+    let args = ros(&[
+        "--ros-args",
+        "--remap",
+        "__ns:=/demo",
+        "--remap",
+        "chatter:=my_topic",
+    ]);
     let node = args.node_identity("talker", "/").unwrap();
     assert_eq!(node.fully_qualified_name(), "/demo/talker");
-    assert_eq!(args.resolve_topic("chatter", &node).unwrap(), "/demo/my_topic");
+    assert_eq!(
+        args.resolve_topic("chatter", &node).unwrap(),
+        "/demo/my_topic"
+    );
     // ros2 run demo_nodes_cpp talker --ros-args -r __node:=my_talker -r talker:__ns:=/x
-    let args = ros(&["--ros-args", "-r", "__node:=my_talker", "-r", "talker:__ns:=/x"]);
+    let args = ros(&[
+        "--ros-args",
+        "-r",
+        "__node:=my_talker",
+        "-r",
+        "talker:__ns:=/x",
+    ]);
     let node = args.node_identity("talker", "/").unwrap();
     assert_eq!(node.name, "my_talker");
     assert_eq!(node.namespace, "/x");
     // ros2 run package_name executable_name --ros-args -p param_name:=param_value
-    let args = ros(&["--ros-args", "-p", "param_name:=param_value", "--param", "n:x.y:=[1, 2]"]);
+    let args = ros(&[
+        "--ros-args",
+        "-p",
+        "param_name:=param_value",
+        "--param",
+        "n:x.y:=[1, 2]",
+    ]);
     assert_eq!(
         args.param_sources,
         vec![
@@ -57,7 +86,13 @@ fn docs_examples() {
         vec![ParamSource::File(PathBuf::from("demo_params.yaml"))]
     );
     // ros2 run demo_nodes_cpp talker --ros-args --log-level talker:=DEBUG --log-level WARN
-    let args = ros(&["--ros-args", "--log-level", "talker:=DEBUG", "--log-level", "WARN"]);
+    let args = ros(&[
+        "--ros-args",
+        "--log-level",
+        "talker:=DEBUG",
+        "--log-level",
+        "WARN",
+    ]);
     assert_eq!(
         args.log_levels[0],
         LogLevelRule {
@@ -84,12 +119,17 @@ fn private_and_typed_remaps() {
         "--log-config-file",
         "log.cfg",
     ]);
-    let node = args.node_identity("floorplan_localizer", "/robot1").unwrap();
+    let node = args
+        .node_identity("floorplan_localizer", "/robot1")
+        .unwrap();
     assert_eq!(
         args.resolve_topic("~/alignment", &node).unwrap(),
         "/fleet/alignment"
     );
-    assert_eq!(args.resolve_topic("floorplan", &node).unwrap(), "/shared/floorplan");
+    assert_eq!(
+        args.resolve_topic("floorplan", &node).unwrap(),
+        "/shared/floorplan"
+    );
     assert_eq!(
         args.resolve_service("floorplan", &node).unwrap(),
         "/robot1/floorplan"
@@ -118,9 +158,15 @@ fn clear_errors() {
         err(&["--ros-args", "extra"]),
         RosArgsError::UnknownArgument { .. }
     ));
-    assert!(matches!(err(&["--ros-args", "-r", "a=b"]), RosArgsError::BadRemap { .. }));
+    assert!(matches!(
+        err(&["--ros-args", "-r", "a=b"]),
+        RosArgsError::BadRemap { .. }
+    ));
     let relative_ns = err(&["--ros-args", "-r", "__ns:=demo"]);
-    assert!(relative_ns.to_string().contains("must start with `/`"), "{relative_ns}");
+    assert!(
+        relative_ns.to_string().contains("must start with `/`"),
+        "{relative_ns}"
+    );
     assert!(matches!(
         err(&["--ros-args", "-r", "__node:=my-node"]),
         RosArgsError::BadRemap { .. }
@@ -129,7 +175,10 @@ fn clear_errors() {
         err(&["--ros-args", "-r", "a:=b//c"]),
         RosArgsError::BadRemap { .. }
     ));
-    assert!(matches!(err(&["--ros-args", "-p", "x"]), RosArgsError::BadParam { .. }));
+    assert!(matches!(
+        err(&["--ros-args", "-p", "x"]),
+        RosArgsError::BadParam { .. }
+    ));
     assert!(matches!(
         err(&["--ros-args", "-p", "a..b:=1"]),
         RosArgsError::BadParam { .. }
