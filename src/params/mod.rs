@@ -2,7 +2,7 @@
 //!
 //! [`Params`] nests one struct per group (`frames`, `topics`, `floorplan`, ...) with
 //! `#[serde(deny_unknown_fields)]`; `Default` is `config/floorplan_localizer.yaml`. Values come
-//! from ROS 2 params files ([`file`]), then `-p name:=value` overrides in command-line order
+//! from ROS 2 params files ([`mod@file`]), then `-p name:=value` overrides in command-line order
 //! (rcl keeps files and `-p` in one ordered list), then [`Params::validate`] checks ranges and
 //! cross-field rules once, at the end. Every parameter is reachable by its dotted name, with a
 //! "did you mean" for typos, and [`Params::descriptors`] lists name, type, default and doc (for

@@ -4,7 +4,7 @@
 //! rcl parses both params files and `-p name:=value` with YAML rules (rcl_yaml_param_parser),
 //! so a value here comes from YAML too: `true` is a bool, `3` an integer, `0.05` a double,
 //! `[1.0, 2.0]` a double array and anything else a string. The typed fields of
-//! [`super::Params`] convert from these through [`ParamField`].
+//! [`super::Params`] convert from these through `ParamField`.
 
 use serde::de::{Deserializer, MapAccess, SeqAccess, Visitor};
 use std::fmt;
