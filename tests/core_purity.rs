@@ -1,6 +1,8 @@
 //! The pure method in `src/core` must not depend on ROS, DDS, async runtimes, ONNX or file and
-//! network I/O (STYLE.md: "the algorithm is a pure library; ROS is a thin adapter"). This test
-//! reads every source file under `src/core` and fails on any forbidden path or keyword.
+//! network I/O (STYLE.md: "the algorithm is a pure library; ROS is a thin adapter"), and the
+//! message-driven engine in `src/engine` (shared by the live node and bag replay) must not
+//! depend on DDS, async runtimes or the wall clock. This test reads every source file under
+//! those folders and fails on any forbidden path or keyword.
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -25,6 +27,20 @@ const FORBIDDEN: &[(&str, &str)] = &[
     ("Instant::now", "wall-clock time"),
 ];
 
+/// What the engine must not use: it is fed messages with their stamps and returns outputs.
+const FORBIDDEN_IN_ENGINE: &[(&str, &str)] = &[
+    ("ros2_client", "ROS 2 client library"),
+    ("rustdds", "DDS implementation"),
+    ("tokio", "async runtime"),
+    ("futures", "async runtime"),
+    ("async ", "async code"),
+    (".await", "async code"),
+    ("std::net", "network I/O"),
+    ("std::time::SystemTime", "wall-clock time"),
+    ("Instant::now", "wall-clock time"),
+    ("crate::cli", "an adapter module"),
+];
+
 /// Strips `//` comments (doc comments included) and string literals' contents are kept: a
 /// forbidden name inside a string is still suspicious in core code.
 fn code_of(line: &str) -> &str {
@@ -35,11 +51,11 @@ fn code_of(line: &str) -> &str {
 }
 
 /// Returns `file:line: reason (text)` for every forbidden use in `source`.
-fn violations(file: &str, source: &str) -> Vec<String> {
+fn violations(file: &str, source: &str, forbidden: &[(&str, &str)]) -> Vec<String> {
     let mut found = Vec::new();
     for (number, line) in source.lines().enumerate() {
         let code = code_of(line);
-        for (needle, reason) in FORBIDDEN {
+        for (needle, reason) in forbidden {
             if code.contains(needle) {
                 found.push(format!(
                     "{file}:{}: {reason} (`{needle}`): {}",
@@ -64,35 +80,44 @@ fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
     }
 }
 
-#[test]
-fn core_has_no_ros_dds_async_onnx_or_io() {
-    let core = Path::new(env!("CARGO_MANIFEST_DIR")).join("src/core");
+fn check_folder(folder: &str, min_files: usize, forbidden: &[(&str, &str)]) {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join(folder);
     let mut files = Vec::new();
-    rust_files(&core, &mut files);
+    rust_files(&dir, &mut files);
     assert!(
-        files.len() >= 5,
-        "expected the core modules under {core:?}, found {files:?}"
+        files.len() >= min_files,
+        "expected the modules under {dir:?}, found {files:?}"
     );
     let mut all = Vec::new();
     for file in &files {
         let source = fs::read_to_string(file).expect("readable source");
-        all.extend(violations(&file.display().to_string(), &source));
+        all.extend(violations(&file.display().to_string(), &source, forbidden));
     }
     assert!(
         all.is_empty(),
-        "src/core must stay pure:\n{}",
+        "{folder} must stay pure:\n{}",
         all.join("\n")
     );
+}
+
+#[test]
+fn core_has_no_ros_dds_async_onnx_or_io() {
+    check_folder("src/core", 20, FORBIDDEN);
+}
+
+#[test]
+fn engine_has_no_dds_async_or_wall_clock() {
+    check_folder("src/engine", 3, FORBIDDEN_IN_ENGINE);
 }
 
 #[test]
 fn the_checker_catches_forbidden_uses_and_ignores_comments() {
     let bad =
         "use rustdds::DomainParticipant;\nasync fn f() { g().await }\nlet x = std::fs::read(p);";
-    let found = violations("bad.rs", bad);
+    let found = violations("bad.rs", bad, FORBIDDEN);
     assert!(found.iter().any(|v| v.contains("DDS")), "{found:?}");
     assert!(found.iter().any(|v| v.contains("async code")), "{found:?}");
     assert!(found.iter().any(|v| v.contains("file I/O")), "{found:?}");
     let fine = "//! Unlike tokio, this is pure.\nlet sorted = values; // no ort:: here";
-    assert!(violations("fine.rs", fine).is_empty());
+    assert!(violations("fine.rs", fine, FORBIDDEN).is_empty());
 }
