@@ -20,5 +20,6 @@ step "cargo test"
 cargo test
 
 step "parity tests against numpy / OpenCV (tests/python)"
-cargo build --bins --examples
+# The test profile (optimised, see Cargo.toml) shares its build with `cargo test` above.
+cargo build --profile test --bins --examples
 .venv/bin/python -m pytest -q tests/python

@@ -25,7 +25,8 @@ TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 def build_examples() -> None:
     """Builds the example binaries (a no-op when they are up to date)."""
     subprocess.run(
-        ["cargo", "build", "--quiet", "--example", "bag_dump", "--example", "bag_write_sample"],
+        ["cargo", "build", "--quiet", "--profile", "test",
+         "--example", "bag_dump", "--example", "bag_write_sample"],
         cwd=REPO,
         check=True,
         timeout=900,
