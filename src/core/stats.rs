@@ -49,6 +49,8 @@ pub trait Sample: Copy + PartialOrd + private::Sealed {
     fn lerp(a: Self, b: Self, t: f64) -> Self;
     /// True for NaN.
     fn is_nan_value(self) -> bool;
+    /// An unsigned key in the IEEE total order of `total_cmp` (for branch-light range tests).
+    fn order_key(self) -> u64;
     /// IEEE total order, used for the exact final selection.
     fn total_cmp_value(&self, other: &Self) -> std::cmp::Ordering;
 }
@@ -76,6 +78,12 @@ impl Sample for f64 {
     fn is_nan_value(self) -> bool {
         self.is_nan()
     }
+    #[inline(always)]
+    fn order_key(self) -> u64 {
+        let bits = self.to_bits();
+        // Negative values: flip every bit; others: set the sign bit (as `total_cmp` orders).
+        bits ^ ((((bits as i64) >> 63) as u64) | (1 << 63))
+    }
     fn total_cmp_value(&self, other: &Self) -> std::cmp::Ordering {
         self.total_cmp(other)
     }
@@ -97,6 +105,11 @@ impl Sample for f32 {
     }
     fn is_nan_value(self) -> bool {
         self.is_nan()
+    }
+    #[inline(always)]
+    fn order_key(self) -> u64 {
+        let bits = self.to_bits();
+        u64::from(bits ^ ((((bits as i32) >> 31) as u32) | (1 << 31)))
     }
     fn total_cmp_value(&self, other: &Self) -> std::cmp::Ordering {
         self.total_cmp(other)
@@ -234,7 +247,7 @@ fn select_ranks<T: Sample>(values: &[T], ranks: &[usize]) -> Vec<T> {
         return select_direct(values, ranks);
     }
     let brackets = brackets_from_sample(values, ranks);
-    let (below, inside) = match brackets.as_slice() {
+    let (below, mut inside) = match brackets.as_slice() {
         [a] => {
             let (c, v) = gather_one(values, a);
             (vec![c], vec![v])
@@ -242,7 +255,7 @@ fn select_ranks<T: Sample>(values: &[T], ranks: &[usize]) -> Vec<T> {
         _ => gather_many(values, &brackets),
     };
     let mut out = Vec::with_capacity(ranks.len());
-    for ((b, &count), bucket) in brackets.iter().zip(&below).zip(&inside) {
+    for ((b, &count), bucket) in brackets.iter().zip(&below).zip(inside.iter_mut()) {
         let local: Vec<usize> = ranks
             .iter()
             .filter(|&&r| r >= b.first_rank && r <= b.last_rank)
@@ -251,7 +264,7 @@ fn select_ranks<T: Sample>(values: &[T], ranks: &[usize]) -> Vec<T> {
         if local.iter().any(|&r| r >= bucket.len()) || b.first_rank < count {
             return select_direct(values, ranks);
         }
-        out.extend(select_direct(bucket, &local));
+        out.extend(select_in_place(bucket, &local));
     }
     out
 }
@@ -272,32 +285,41 @@ fn upper<T: Sample>(a: Option<T>, b: Option<T>) -> Option<T> {
     }
 }
 
-/// Values handled per block by the branch-free gather (a power of two).
-const GATHER_BLOCK: usize = 512;
+/// Values handled per block by the gather (small enough to stay in L1 between its passes).
+const GATHER_BLOCK: usize = 1024;
+
+/// Counts the values below `[lo, hi]` (in the total order) and appends those inside to
+/// `inside`, one block. One unsigned comparison of order keys tests the bracket, so the
+/// only branch is the rarely taken push (brackets hold a few percent of the values).
+#[inline(always)]
+fn gather_block<T: Sample>(block: &[T], lo: T, hi: T, inside: &mut Vec<T>) -> usize {
+    let (key_lo, key_hi) = (lo.order_key(), hi.order_key());
+    let span = key_hi.wrapping_sub(key_lo);
+    let mut below = 0usize;
+    for &v in block {
+        let key = v.order_key();
+        below += usize::from(key < key_lo);
+        if key.wrapping_sub(key_lo) <= span {
+            inside.push(v);
+        }
+    }
+    below
+}
 
 /// Counts the values below the bracket and gathers those inside (the common single-bracket
-/// case). Branch-free: each block is compacted into a stack buffer, then appended.
+/// case).
 fn gather_one<T: Sample>(values: &[T], b: &Bracket<T>) -> (usize, Vec<T>) {
     let lo = b.lo.unwrap_or(T::LOWEST);
     let hi = b.hi.unwrap_or(T::HIGHEST);
-    let mut below = 0usize;
     let mut inside = Vec::with_capacity(expected_inside(b, values.len()));
-    let mut buf = [T::LOWEST; GATHER_BLOCK];
-    for block in values.chunks(GATHER_BLOCK) {
-        let mut j = 0usize;
-        for &v in block {
-            below += usize::from(v < lo);
-            // j < GATHER_BLOCK (one write per value of the block); the mask keeps the index
-            // provably in bounds without a branch.
-            buf[j & (GATHER_BLOCK - 1)] = v;
-            j += usize::from((v >= lo) & (v <= hi));
-        }
-        inside.extend_from_slice(buf.get(..j).unwrap_or_default());
-    }
+    let below = values
+        .chunks(GATHER_BLOCK)
+        .map(|block| gather_block(block, lo, hi, &mut inside))
+        .sum();
     (below, inside)
 }
 
-/// [`gather_one`] for several brackets in one pass (branch-free per bracket and block).
+/// [`gather_one`] for several brackets in one pass over the values (block by block).
 fn gather_many<T: Sample>(values: &[T], brackets: &[Bracket<T>]) -> (Vec<usize>, Vec<Vec<T>>) {
     let bounds: Vec<(T, T)> = brackets
         .iter()
@@ -308,24 +330,11 @@ fn gather_many<T: Sample>(values: &[T], brackets: &[Bracket<T>]) -> (Vec<usize>,
         .iter()
         .map(|b| Vec::with_capacity(expected_inside(b, values.len())))
         .collect();
-    let mut buf = vec![[T::LOWEST; GATHER_BLOCK]; brackets.len()];
     for block in values.chunks(GATHER_BLOCK) {
-        for ((((lo, hi), count), bucket), buf) in bounds
-            .iter()
-            .zip(below.iter_mut())
-            .zip(inside.iter_mut())
-            .zip(buf.iter_mut())
+        for (((lo, hi), count), bucket) in
+            bounds.iter().zip(below.iter_mut()).zip(inside.iter_mut())
         {
-            let (lo, hi) = (*lo, *hi);
-            let mut j = 0usize;
-            let mut n_below = 0usize;
-            for &v in block {
-                n_below += usize::from(v < lo);
-                buf[j & (GATHER_BLOCK - 1)] = v;
-                j += usize::from((v >= lo) & (v <= hi));
-            }
-            *count += n_below;
-            bucket.extend_from_slice(buf.get(..j).unwrap_or_default());
+            *count += gather_block(block, *lo, *hi, bucket);
         }
     }
     (below, inside)
@@ -381,7 +390,11 @@ fn brackets_from_sample<T: Sample>(values: &[T], ranks: &[usize]) -> Vec<Bracket
 
 /// Exact selection on a scratch copy: successive `select_nth_unstable` on shrinking tails.
 fn select_direct<T: Sample>(values: &[T], ranks: &[usize]) -> Vec<T> {
-    let mut scratch = values.to_vec();
+    select_in_place(&mut values.to_vec(), ranks)
+}
+
+/// The values of `ranks` (sorted) among `scratch`, which is reordered.
+fn select_in_place<T: Sample>(scratch: &mut [T], ranks: &[usize]) -> Vec<T> {
     let mut out = Vec::with_capacity(ranks.len());
     let mut offset = 0usize;
     for &rank in ranks {

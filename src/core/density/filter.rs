@@ -119,6 +119,11 @@ impl FilterBuffers {
         }
         self.len = 0;
     }
+
+    /// True when `n` points fit without growing the buffers.
+    fn fits(&self, n: usize) -> bool {
+        self.x.len() >= n && self.y.len() >= n && self.z.len() >= n
+    }
 }
 
 /// What the filters found, besides the kept points themselves.
@@ -197,11 +202,12 @@ fn filter_finite(
         });
     }
     let threshold = match &cloud.confidence {
-        Some(conf) => match stats::percentile(conf, params.confidence_percentile) {
-            Ok(t) if t.is_finite() => Some(t),
-            Ok(_) | Err(stats::StatsError::NaN { .. }) => return Ok(None),
-            Err(e) => return Err(stats_error(FilterStage::Confidence)(e)),
-        },
+        // A NaN confidence makes this value meaningless, but the rotation pass then reports
+        // a non-finite confidence and the filters restart without it.
+        Some(conf) => stats::percentiles_without_nan(conf, &[params.confidence_percentile])
+            .map_err(stats_error(FilterStage::Confidence))?
+            .first()
+            .copied(),
         None => None,
     };
     if !rotate_confident(pts, cloud, ground, threshold) {
@@ -262,17 +268,28 @@ fn filter_finite(
 }
 
 /// Rotates the points with `conf > threshold` (all points without a threshold) into the
-/// ground frame. `false` if a point is not finite.
+/// ground frame. `false` if a point or a confidence is not finite.
 fn rotate_confident(
     pts: &mut GroundPoints,
     cloud: &PointCloud,
     ground: &GroundFrame,
     threshold: Option<f32>,
 ) -> bool {
-    // Exact output size: fewer fresh pages to fault in than sizing for every point.
-    let n = match (threshold, &cloud.confidence) {
-        (Some(t), Some(conf)) => conf.iter().filter(|&&c| c > t).count(),
-        _ => cloud.len(),
+    // Fresh buffers get the exact output size (fewer new pages to fault in than sizing for
+    // every point); buffers already large enough for every point are reused as they are.
+    let (n, mut finite) = match (threshold, &cloud.confidence) {
+        (Some(t), Some(conf)) => {
+            let (above, finite) = count_above(conf, t);
+            (
+                if pts.fits(cloud.len()) {
+                    cloud.len()
+                } else {
+                    above
+                },
+                finite,
+            )
+        }
+        _ => (cloud.len(), true),
     };
     pts.reserve_points(n);
     let (xs, ys, zs) = (
@@ -280,7 +297,6 @@ fn rotate_confident(
         pts.y.get_mut(..n).unwrap_or_default(),
         pts.z.get_mut(..n).unwrap_or_default(),
     );
-    let mut finite = true;
     let mut k = 0usize;
     let mut push = |p: &nalgebra::Point3<f64>, keep: bool| {
         finite &= p.x.is_finite() & p.y.is_finite() & p.z.is_finite();
@@ -304,6 +320,17 @@ fn rotate_confident(
     }
     pts.len = k;
     finite
+}
+
+/// How many confidences are above `t`, and whether all are finite (vectorised block folds).
+fn count_above(conf: &[f32], t: f32) -> (usize, bool) {
+    let mut above = 0usize;
+    let mut finite = true;
+    for block in conf.chunks(1024) {
+        above += block.iter().fold(0usize, |n, &c| n + usize::from(c > t));
+        finite &= block.iter().fold(true, |f, &c| f & c.is_finite());
+    }
+    (above, finite)
 }
 
 /// Keeps the points inside the height band (compacting x and z in place).

@@ -18,8 +18,9 @@ pub struct Rendered {
     pub rendered: usize,
 }
 
-/// The pixel index of one coordinate: f64 -> f32 -> truncation toward zero, or `None` outside.
-#[inline]
+/// The pixel index of one coordinate: f64 -> f32 -> truncation toward zero, or `None` outside
+/// (the rule [`pixel_slot`] implements without branches, kept as its test reference).
+#[cfg(test)]
 fn pixel_index(coord: f64, size: usize) -> Option<usize> {
     // `as i64` truncates toward zero and saturates; an f32 never exceeds i64's range badly.
     let i = (coord as f32) as i64;
@@ -50,18 +51,46 @@ pub fn count_pixels_into(
     let last = f64::from(projection.size_px) - 1.0;
     let (scale, min_x, min_z) = (projection.scale, projection.min_x, projection.min_z);
     let (cx, cz) = (projection.cx, projection.cz);
+    let side = i32::try_from(projection.size_px).unwrap_or(i32::MAX);
     let mut rendered = 0usize;
-    for (&px, &pz) in x.iter().zip(z) {
-        let u = (px - min_x) * scale + cx;
-        let v = last - ((pz - min_z) * scale + cz);
-        if let (Some(iu), Some(iv)) = (pixel_index(u, size), pixel_index(v, size)) {
-            if let Some(c) = counts.get_mut(iv * size + iu) {
+    // Pixel indices are computed a block at a time (a vectorisable loop without stores to
+    // the grid), then counted: interleaving the float work with the scattered increments
+    // stalls every increment behind its index computation.
+    let mut block = [OUTSIDE; RENDER_BLOCK];
+    for (xs, zs) in x.chunks(RENDER_BLOCK).zip(z.chunks(RENDER_BLOCK)) {
+        for ((slot, &px), &pz) in block.iter_mut().zip(xs).zip(zs) {
+            let u = (px - min_x) * scale + cx;
+            let v = last - ((pz - min_z) * scale + cz);
+            *slot = pixel_slot(u, v, side);
+        }
+        let n = xs.len().min(zs.len());
+        for &slot in block.get(..n).unwrap_or_default() {
+            if let Some(c) = counts.get_mut(slot as usize) {
                 *c = c.saturating_add(1);
                 rendered += 1;
             }
         }
     }
     rendered
+}
+
+/// Points whose pixel index is computed per block by [`count_pixels_into`].
+const RENDER_BLOCK: usize = 512;
+/// Slot of a point outside the image (beyond any grid).
+const OUTSIDE: u32 = u32::MAX;
+
+/// The row-major slot of continuous pixel `(u, v)` in a `side x side` grid, or [`OUTSIDE`]:
+/// the same rule as [`pixel_index`] (f64 -> f32 -> truncation toward zero), written without
+/// branches. The i32 cast saturates, and every saturated value is outside `[0, side)`.
+#[inline(always)]
+fn pixel_slot(u: f64, v: f64, side: i32) -> u32 {
+    let iu = (u as f32) as i32;
+    let iv = (v as f32) as i32;
+    let inside = (iu >= 0) & (iu < side) & (iv >= 0) & (iv < side);
+    let slot = (iv as u32)
+        .wrapping_mul(side as u32)
+        .wrapping_add(iu as u32);
+    if inside { slot } else { OUTSIDE }
 }
 
 /// `count ^ gamma` in f32, with numpy's exact fast paths for gamma 0.5, 1 and 2.
@@ -86,13 +115,28 @@ pub fn shade(counts: &[u32], gamma: f64) -> Result<Vec<u8>, DensityError> {
         return Err(DensityError::NothingRendered);
     }
     let max_d = power(max_count as f32, gamma);
-    Ok(counts
+    // The exponent is dispatched once, so each loop is a plain vectorisable map.
+    Ok(if gamma == 0.5 {
+        shade_with(counts, max_d, f32::sqrt)
+    } else if gamma == 1.0 {
+        shade_with(counts, max_d, |c| c)
+    } else if gamma == 2.0 {
+        shade_with(counts, max_d, |c| c * c)
+    } else {
+        shade_with(counts, max_d, |c| c.powf(gamma))
+    })
+}
+
+/// `255 - power(count) / max_d * 255`, clipped and truncated, per pixel.
+#[inline(always)]
+fn shade_with(counts: &[u32], max_d: f32, power: impl Fn(f32) -> f32) -> Vec<u8> {
+    counts
         .iter()
         .map(|&c| {
-            let d = power(c as f32, gamma) / max_d * 255.0;
+            let d = power(c as f32) / max_d * 255.0;
             (255.0 - d).clamp(0.0, 255.0) as u8
         })
-        .collect())
+        .collect()
 }
 
 /// Counts and shades in one go.
@@ -132,6 +176,21 @@ mod tests {
         assert_eq!(pixel_index(4.0, 4), None);
         // 3.99999999 rounds to 4.0 in f32 and is dropped.
         assert_eq!(pixel_index(3.999_999_99, 4), None);
+        for (u, v) in [
+            (-0.5, 0.0),
+            (-1.0, 2.0),
+            (3.999, 3.999),
+            (4.0, 1.0),
+            (3.999_999_99, 1.0),
+        ] {
+            let want = match (pixel_index(u, 4), pixel_index(v, 4)) {
+                (Some(iu), Some(iv)) => (iv * 4 + iu) as u32,
+                _ => OUTSIDE,
+            };
+            assert_eq!(pixel_slot(u, v, 4), want, "({u}, {v})");
+        }
+        assert_eq!(pixel_slot(f64::NAN, 1e300, 4), OUTSIDE);
+        assert_eq!(pixel_slot(f64::NAN, 0.5, 4), 0);
     }
 
     #[test]

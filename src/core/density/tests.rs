@@ -82,6 +82,28 @@ fn without_confidence_the_filter_is_skipped() {
 }
 
 #[test]
+fn non_finite_confidences_are_dropped_and_counted() {
+    // Large enough for the sampled percentile path of `stats`.
+    let (cloud, ground, _) = tilted_room(4, 30_000);
+    let mut dirty = cloud.clone();
+    dirty.points.push(Point3::new(1.0, 0.0, 1.0));
+    dirty.points.insert(7, Point3::new(2.0, 0.0, 1.0));
+    let conf = dirty.confidence.as_mut().unwrap();
+    conf.push(f32::INFINITY);
+    conf.insert(7, f32::NAN);
+    let clean = density_map(&cloud, &ground, &DensityParams::default()).unwrap();
+    let mut workspace = DensityWorkspace::default();
+    for _ in 0..2 {
+        let got =
+            density_map_in(&mut workspace, &dirty, &ground, &DensityParams::default()).unwrap();
+        assert_eq!(got.counts.non_finite, 2);
+        assert_eq!(got.counts.confidence, clean.counts.confidence);
+        assert_eq!(got.pixels, clean.pixels);
+        assert_eq!(got.thresholds, clean.thresholds);
+    }
+}
+
+#[test]
 fn non_finite_points_are_dropped_and_counted() {
     let (cloud, ground, _) = tilted_room(3, 5_000);
     let mut dirty = cloud.clone();
