@@ -178,17 +178,29 @@ pub fn percentiles_without_nan<T: Sample>(
     values: &[T],
     q_percents: &[f64],
 ) -> Result<Vec<T>, StatsError> {
-    if values.is_empty() {
+    percentiles_selected_by(values.len(), q_percents, |ranks| {
+        select_ranks(values, ranks)
+    })
+}
+
+/// The percentiles of `n` values whose order statistics come from `select` (given the sorted,
+/// distinct ranks needed, it returns their values in the same order).
+fn percentiles_selected_by<T: Sample>(
+    n: usize,
+    q_percents: &[f64],
+    select: impl FnOnce(&[usize]) -> Vec<T>,
+) -> Result<Vec<T>, StatsError> {
+    if n == 0 {
         return Err(StatsError::Empty);
     }
     let indices = q_percents
         .iter()
-        .map(|&q| virtual_index(values.len(), q))
+        .map(|&q| virtual_index(n, q))
         .collect::<Result<Vec<_>, _>>()?;
     let mut ranks: Vec<usize> = indices.iter().flat_map(|v| [v.prev, v.next]).collect();
     ranks.sort_unstable();
     ranks.dedup();
-    let selected = select_ranks(values, &ranks);
+    let selected = select(&ranks);
     let lookup = |rank: usize| -> Result<T, StatsError> {
         let pos = ranks.binary_search(&rank).map_err(|_| StatsError::Empty)?;
         selected.get(pos).copied().ok_or(StatsError::Empty)
@@ -224,168 +236,160 @@ pub fn value_range<T: Sample>(values: &[T]) -> Result<ValueRange, StatsError> {
 const DIRECT_SELECT_MAX: usize = 16_384;
 /// Size of the regular sample that brackets the wanted ranks.
 const SAMPLE_SIZE: usize = 8_192;
-
-/// A value interval `[lo, hi]` (either end open when `None`) expected to hold some ranks.
-#[derive(Clone, Copy)]
-struct Bracket<T> {
-    lo: Option<T>,
-    hi: Option<T>,
-    first_rank: usize,
-    last_rank: usize,
-}
+/// Values handled per block by the gather of [`select_ranks`] (stays in L1).
+const GATHER_BLOCK: usize = 1024;
 
 /// The values of the given ranks (sorted, distinct, each `< values.len()`) in sorted order.
 ///
-/// Floyd & Rivest (1975) style: a regular sample is sorted, each rank is bracketed by sample
-/// values a few standard deviations around its expected position, one pass counts the values
-/// below each bracket and gathers those inside, and the ranks are selected exactly among the
-/// gathered values. A bracket that misses its rank (rare, e.g. on adversarial orderings)
-/// falls back to exact selection on the whole input, so the result is always exact.
+/// Floyd & Rivest (1975) style: a regular sample brackets each rank by sample values a few
+/// standard deviations around its expected position ([`RankBrackets`]), one pass counts the
+/// values below each bracket and gathers those inside, and the ranks are selected exactly
+/// among the gathered values. A bracket that misses its rank (rare, e.g. on adversarial
+/// orderings) falls back to exact selection on the whole input, so the result is always exact.
 fn select_ranks<T: Sample>(values: &[T], ranks: &[usize]) -> Vec<T> {
     let n = values.len();
     if n <= DIRECT_SELECT_MAX {
         return select_direct(values, ranks);
     }
-    let brackets = brackets_from_sample(values, ranks);
-    let (below, mut inside) = match brackets.as_slice() {
-        [a] => {
-            let (c, v) = gather_one(values, a);
-            (vec![c], vec![v])
-        }
-        _ => gather_many(values, &brackets),
-    };
-    let mut out = Vec::with_capacity(ranks.len());
-    for ((b, &count), bucket) in brackets.iter().zip(&below).zip(inside.iter_mut()) {
-        let local: Vec<usize> = ranks
-            .iter()
-            .filter(|&&r| r >= b.first_rank && r <= b.last_rank)
-            .map(|&r| r.wrapping_sub(count))
-            .collect();
-        if local.iter().any(|&r| r >= bucket.len()) || b.first_rank < count {
-            return select_direct(values, ranks);
-        }
-        out.extend(select_in_place(bucket, &local));
-    }
-    out
-}
-
-/// The lower of two bracket ends, `None` meaning unbounded.
-fn lower<T: Sample>(a: Option<T>, b: Option<T>) -> Option<T> {
-    match (a, b) {
-        (Some(x), Some(y)) => Some(if y < x { y } else { x }),
-        _ => None,
-    }
-}
-
-/// The upper of two bracket ends, `None` meaning unbounded.
-fn upper<T: Sample>(a: Option<T>, b: Option<T>) -> Option<T> {
-    match (a, b) {
-        (Some(x), Some(y)) => Some(if y > x { y } else { x }),
-        _ => None,
-    }
-}
-
-/// Values handled per block by the gather (small enough to stay in L1 between its passes).
-const GATHER_BLOCK: usize = 1024;
-
-/// Counts the values below `[lo, hi]` (in the total order) and appends those inside to
-/// `inside`, one block. One unsigned comparison of order keys tests the bracket, so the
-/// only branch is the rarely taken push (brackets hold a few percent of the values).
-#[inline(always)]
-fn gather_block<T: Sample>(block: &[T], lo: T, hi: T, inside: &mut Vec<T>) -> usize {
-    let (key_lo, key_hi) = (lo.order_key(), hi.order_key());
-    let span = key_hi.wrapping_sub(key_lo);
-    let mut below = 0usize;
-    for &v in block {
-        let key = v.order_key();
-        below += usize::from(key < key_lo);
-        if key.wrapping_sub(key_lo) <= span {
-            inside.push(v);
-        }
-    }
-    below
-}
-
-/// Counts the values below the bracket and gathers those inside (the common single-bracket
-/// case).
-fn gather_one<T: Sample>(values: &[T], b: &Bracket<T>) -> (usize, Vec<T>) {
-    let lo = b.lo.unwrap_or(T::LOWEST);
-    let hi = b.hi.unwrap_or(T::HIGHEST);
-    let mut inside = Vec::with_capacity(expected_inside(b, values.len()));
-    let below = values
-        .chunks(GATHER_BLOCK)
-        .map(|block| gather_block(block, lo, hi, &mut inside))
-        .sum();
-    (below, inside)
-}
-
-/// [`gather_one`] for several brackets in one pass over the values (block by block).
-fn gather_many<T: Sample>(values: &[T], brackets: &[Bracket<T>]) -> (Vec<usize>, Vec<Vec<T>>) {
-    let bounds: Vec<(T, T)> = brackets
-        .iter()
-        .map(|b| (b.lo.unwrap_or(T::LOWEST), b.hi.unwrap_or(T::HIGHEST)))
-        .collect();
-    let mut below = vec![0usize; brackets.len()];
-    let mut inside: Vec<Vec<T>> = brackets
-        .iter()
-        .map(|b| Vec::with_capacity(expected_inside(b, values.len())))
-        .collect();
+    let stride = (n / SAMPLE_SIZE).max(1);
+    let mut sample: Vec<T> = values.iter().step_by(stride).copied().collect();
+    let fractions: Vec<f64> = ranks.iter().map(|&r| r as f64 / (n - 1) as f64).collect();
+    let mut brackets = RankBrackets::from_sample(&mut sample, &fractions);
     for block in values.chunks(GATHER_BLOCK) {
-        for (((lo, hi), count), bucket) in
-            bounds.iter().zip(below.iter_mut()).zip(inside.iter_mut())
-        {
-            *count += gather_block(block, *lo, *hi, bucket);
-        }
-    }
-    (below, inside)
-}
-
-/// Rough number of values inside a bracket (capacity hint).
-fn expected_inside<T>(b: &Bracket<T>, n: usize) -> usize {
-    (b.last_rank - b.first_rank + n / 16).min(n)
-}
-
-/// Sorts a regular sample and brackets each group of nearby ranks by sample values.
-fn brackets_from_sample<T: Sample>(values: &[T], ranks: &[usize]) -> Vec<Bracket<T>> {
-    let n = values.len();
-    let stride = n / SAMPLE_SIZE;
-    let mut sample: Vec<T> = values.iter().step_by(stride.max(1)).copied().collect();
-    sample.sort_unstable_by(T::total_cmp_value);
-    let m = sample.len();
-    let mut brackets: Vec<Bracket<T>> = Vec::new();
-    for &rank in ranks {
-        let f = rank as f64 / (n - 1) as f64;
-        let centre = f * (m - 1) as f64;
-        let spread = 3.5 * (m as f64 * f * (1.0 - f)).sqrt() + 6.0;
-        let lo_i = (centre - spread).floor();
-        let hi_i = (centre + spread).ceil();
-        let lo = (lo_i >= 0.0)
-            .then(|| sample.get(lo_i as usize).copied())
-            .flatten();
-        let hi = (hi_i < m as f64)
-            .then(|| sample.get(hi_i as usize).copied())
-            .flatten();
-        // Merge with the previous bracket when they overlap.
-        if let Some(prev) = brackets.last_mut() {
-            let overlaps = match (prev.hi, lo) {
-                (Some(ph), Some(l)) => l <= ph,
-                _ => true,
-            };
-            if overlaps {
-                prev.lo = lower(prev.lo, lo);
-                prev.hi = upper(prev.hi, hi);
-                prev.last_rank = rank;
-                continue;
-            }
-        }
-        brackets.push(Bracket {
-            lo,
-            hi,
-            first_rank: rank,
-            last_rank: rank,
-        });
+        brackets.observe_block(block);
     }
     brackets
+        .select(ranks)
+        .unwrap_or_else(|| select_direct(values, ranks))
+}
+
+/// One value interval of [`RankBrackets`], as order keys, with what was seen of it.
+#[derive(Debug, Clone)]
+struct Bracket<T> {
+    key_lo: u64,
+    span: u64,
+    below: usize,
+    inside: Vec<T>,
+}
+
+impl<T: Sample> Bracket<T> {
+    /// Counts the values of `block` below the bracket and keeps those inside. The counters
+    /// live in registers; one unsigned comparison of order keys tests the bracket, so the
+    /// only branch is the rarely taken push (brackets hold a few percent of the values).
+    #[inline(always)]
+    fn observe_block(&mut self, block: &[T]) {
+        let (key_lo, span) = (self.key_lo, self.span);
+        let mut below = 0usize;
+        for &v in block {
+            let key = v.order_key();
+            below += usize::from(key < key_lo);
+            if key.wrapping_sub(key_lo) <= span {
+                self.inside.push(v);
+            }
+        }
+        self.below += below;
+    }
+}
+
+/// Value brackets expected to hold given order statistics of a set of values streamed past
+/// them once, block by block.
+///
+/// Built from a regular sample of the values and the wanted rank fractions `rank / (n - 1)`;
+/// each value seen is counted if below a bracket and kept if inside it. [`Self::select`] then
+/// finds the exact order statistics among the kept values, or says that a bracket missed
+/// (the caller then selects on the full values): exact in every case.
+#[derive(Debug, Clone)]
+struct RankBrackets<T> {
+    brackets: Vec<Bracket<T>>,
+}
+
+impl<T: Sample> RankBrackets<T> {
+    /// Brackets for the rank fractions (ascending, in `[0, 1]`) from a regular sample of the
+    /// values (reordered). An empty sample gives one bracket holding everything.
+    fn from_sample(sample: &mut [T], fractions: &[f64]) -> Self {
+        let m = sample.len();
+        // The sample positions bounding each bracket (`None`: unbounded on that side).
+        let ends: Vec<(Option<usize>, Option<usize>)> = fractions
+            .iter()
+            .map(|&f| {
+                let centre = f * m.saturating_sub(1) as f64;
+                let spread = 3.5 * (m as f64 * f * (1.0 - f)).max(0.0).sqrt() + 6.0;
+                let lo_i = (centre - spread).floor();
+                let hi_i = (centre + spread).ceil();
+                (
+                    (lo_i >= 0.0).then_some(lo_i as usize),
+                    (hi_i < m as f64).then_some(hi_i as usize),
+                )
+            })
+            .collect();
+        // Only those order statistics of the sample are needed: select them, do not sort.
+        let mut positions: Vec<usize> = ends.iter().flat_map(|&(a, b)| [a, b]).flatten().collect();
+        positions.sort_unstable();
+        positions.dedup();
+        let picked = select_in_place(sample, &positions);
+        let key_at = |i: Option<usize>, unbounded: u64| -> u64 {
+            i.and_then(|i| positions.binary_search(&i).ok())
+                .and_then(|pos| picked.get(pos))
+                .map_or(unbounded, |v| v.order_key())
+        };
+        let mut intervals: Vec<(u64, u64)> = Vec::new();
+        for &(lo_i, hi_i) in &ends {
+            let (lo, hi) = (key_at(lo_i, 0), key_at(hi_i, u64::MAX));
+            match intervals.last_mut() {
+                // Merge with the previous bracket when they overlap.
+                Some(prev) if lo <= prev.1 => *prev = (prev.0.min(lo), prev.1.max(hi)),
+                _ => intervals.push((lo, hi)),
+            }
+        }
+        if intervals.is_empty() {
+            intervals.push((0, u64::MAX));
+        }
+        Self {
+            brackets: intervals
+                .into_iter()
+                .map(|(lo, hi)| Bracket {
+                    key_lo: lo,
+                    span: hi.wrapping_sub(lo),
+                    below: 0,
+                    inside: Vec::new(),
+                })
+                .collect(),
+        }
+    }
+
+    /// Sees every value of `block` (bracket by bracket, so the block is best kept small
+    /// enough to stay in L1, e.g. the values just produced by a pipeline stage).
+    fn observe_block(&mut self, block: &[T]) {
+        for b in &mut self.brackets {
+            b.observe_block(block);
+        }
+    }
+
+    /// The values of `ranks` (sorted, distinct, counted among the kept values seen) in
+    /// order, or `None` when some rank fell outside every bracket.
+    fn select(&mut self, ranks: &[usize]) -> Option<Vec<T>> {
+        let mut out = Vec::with_capacity(ranks.len());
+        let mut rest = ranks;
+        for b in &mut self.brackets {
+            let end = b.below + b.inside.len();
+            let split = rest.iter().position(|&r| r >= end).unwrap_or(rest.len());
+            let (mine, later) = rest.split_at(split);
+            rest = later;
+            if mine.is_empty() {
+                continue;
+            }
+            let local: Vec<usize> = mine
+                .iter()
+                .map(|&r| r.checked_sub(b.below))
+                .collect::<Option<_>>()?;
+            let got = select_in_place(&mut b.inside, &local);
+            if got.len() != local.len() {
+                return None;
+            }
+            out.extend(got);
+        }
+        rest.is_empty().then_some(out)
+    }
 }
 
 /// Exact selection on a scratch copy: successive `select_nth_unstable` on shrinking tails.
