@@ -21,11 +21,14 @@ floorplan_localizer:
     reconstruction:
       backend: depth        # depth | pi3 | vggt
       model_path: ""
+      depth_stride_px: 2    # depth backend: every n-th pixel in both directions
+      min_depth_m: 0.1
+      max_depth_m: 20.0
     gravity:
       source: odom          # odom | imu | geocalib | upright
       model_path: ""        # GeoCalib network (gravity.source: geocalib)
     matcher:
-      backend: classical    # classical | learned
+      backend: classical    # classical | learned | ground_truth (test instrument)
       model_path: ""
     alignment:
       known_scale: false
@@ -51,5 +54,6 @@ floorplan_localizer:
     tf:
       buffer_duration_s: 10.0
       tolerance_s: 0.05     # lookups this far past the stored stamps use the nearest one
+      message_wait_s: 0.5   # an image waits this long (receive time) for its transform
     random_seed: 0
     use_sim_time: false

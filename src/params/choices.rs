@@ -89,11 +89,14 @@ choice_enum! {
 
 choice_enum! {
     /// How density-map pixels are matched to floorplan pixels (`matcher.backend`, SPEC 1.5).
-    MatcherBackend, "string (classical | learned)" {
+    MatcherBackend, "string (classical | learned | ground_truth)" {
         /// A weight-free classical matcher.
         Classical = "classical",
         /// DINOv3 with LoRA (the paper's matcher; needs a model file).
         Learned = "learned",
+        /// TEST INSTRUMENT: correspondences made from the ground-truth poses of a bag
+        /// (`topics.ground_truth`); it measures everything but the matcher.
+        GroundTruth = "ground_truth",
     }
 }
 
@@ -136,6 +139,11 @@ mod tests {
             assert_eq!(GravitySource::from_name(&g.to_string()), Some(*g));
         }
         assert_eq!(MatcherBackend::from_name("Learned"), None);
+        assert_eq!(
+            MatcherBackend::from_name("ground_truth"),
+            Some(MatcherBackend::GroundTruth)
+        );
+        assert!(!MatcherBackend::GroundTruth.needs_model());
         assert_eq!(
             serde_json::to_string(&GravitySource::Geocalib).unwrap(),
             "\"geocalib\""

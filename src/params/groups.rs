@@ -135,6 +135,12 @@ param_group! {
         backend: ReconstructionBackend = ReconstructionBackend::Depth,
         /// ONNX model file of the pi3 / vggt backend.
         model_path: String = String::new(),
+        /// Depth backend: back-project every n-th pixel in both directions (1 = all).
+        depth_stride_px: usize = 2,
+        /// Depth backend: ignore depths below this (metres).
+        min_depth_m: f64 = 0.1,
+        /// Depth backend: ignore depths above this (metres).
+        max_depth_m: f64 = 20.0,
     }
 }
 
@@ -223,5 +229,7 @@ param_group! {
         buffer_duration_s: f64 = 10.0,
         /// A lookup this far outside an edge's stored stamps uses the nearest stamp.
         tolerance_s: f64 = 0.05,
+        /// How long (receive time) an image waits for its transform before it is dropped.
+        message_wait_s: f64 = 0.5,
     }
 }

@@ -17,6 +17,7 @@ impl Params {
         self.validate_topics()?;
         self.validate_floorplan()?;
         self.validate_models()?;
+        self.validate_depth()?;
         self.validate_alignment()?;
         self.validate_chunk()?;
         self.validate_density()?;
@@ -114,6 +115,25 @@ impl Params {
             !m.backend.needs_model() || !m.model_path.is_empty(),
             "matcher.model_path",
             format!("matcher.backend `{}` needs a model file", m.backend),
+        )
+    }
+
+    fn validate_depth(&self) -> Result<(), ParamsError> {
+        let r = &self.reconstruction;
+        self.rule(
+            (1..=64).contains(&r.depth_stride_px),
+            "reconstruction.depth_stride_px",
+            "must be in 1..=64",
+        )?;
+        self.rule(
+            r.min_depth_m.is_finite() && r.min_depth_m >= 0.0,
+            "reconstruction.min_depth_m",
+            "must be >= 0",
+        )?;
+        self.rule(
+            r.max_depth_m.is_finite() && r.max_depth_m > r.min_depth_m,
+            "reconstruction.max_depth_m",
+            "must be finite and above reconstruction.min_depth_m",
         )
     }
 
@@ -238,6 +258,13 @@ impl Params {
                 && t.tolerance_s >= 0.0
                 && t.tolerance_s <= t.buffer_duration_s,
             "tf.tolerance_s",
+            "must be in [0, tf.buffer_duration_s]",
+        )?;
+        self.rule(
+            t.message_wait_s.is_finite()
+                && t.message_wait_s >= 0.0
+                && t.message_wait_s <= t.buffer_duration_s,
+            "tf.message_wait_s",
             "must be in [0, tf.buffer_duration_s]",
         )
     }

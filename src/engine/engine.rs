@@ -1,0 +1,426 @@
+//! The message-driven engine: typed messages in, publications out, one call per message
+//! (STYLE: "the node, the bag replayer and the CLI feed the same message-driven engine").
+//!
+//! A state machine with no DDS, no async, no wall clock and no file I/O: time comes from
+//! message stamps and from the receive time the caller passes with each input. Per depth
+//! image: [`ViewIntake`] pairs it with the latest CameraInfo and `odom_from_camera` from the
+//! [`TfBuffer`]; the view goes into the [`Chunker`]; a closed chunk runs
+//! [`pipeline::run_chunk`] and [`publish::chunk_outputs`] turns the outcome into messages,
+//! followed by diagnostics. Problems with inputs become rate-limited `Log` warnings naming the
+//! topic and the reason, never panics. Memory is bounded: the chunk holds at most
+//! `chunk.max_views` views, the TF buffer, IMU and ground-truth buffers are pruned by time and
+//! capped, the waiting queue is capped.
+
+use super::chunker::{ChunkEvent, Chunker, ChunkerConfig, DropReason, View};
+use super::convert::rigid_from_pose;
+use super::diagnostics::{EngineStats, diagnostics};
+use super::error::EngineError;
+use super::floorplan_store::{self, StoredFloorplan};
+use super::gravity_step::ImuSample;
+use super::inputs::Input;
+use super::outputs::{LogLevel, Output};
+use super::pipeline::{ChunkContext, ChunkOutcome, PlanRef, run_chunk};
+use super::publish::chunk_outputs;
+use super::stamped_buffer::StampedBuffer;
+use super::tf_buffer::{TfBuffer, TfBufferConfig, TfInsert, TfKind};
+use super::view_intake::{IntakeEvent, ViewIntake, ViewPayload};
+use super::warnings::RateLimitedWarnings;
+use super::Chunk;
+use crate::core::frames::rigid::Rigid3;
+use crate::matcher::{GroundTruthMatcher, Matcher};
+use crate::messages::diagnostic_msgs::DiagnosticStatus;
+use crate::messages::sensor_msgs::Image;
+use crate::messages::tf2_msgs::TFMessage;
+use crate::params::{GravitySource, MatcherBackend, Params, ReconstructionBackend};
+use nalgebra::Vector3;
+
+const NANOS_PER_SEC: f64 = 1e9;
+/// Most IMU samples kept (about 100 s at 200 Hz).
+const MAX_IMU_SAMPLES: usize = 20_000;
+/// Most ground-truth poses kept.
+const MAX_TRUTH_POSES: usize = 10_000;
+/// Side streams are kept this much longer than a chunk may span.
+const SIDE_STREAM_MARGIN_NS: i64 = 2_000_000_000;
+
+/// The engine.
+pub struct Engine {
+    params: Params,
+    tf: TfBuffer,
+    chunker: Chunker<ViewPayload>,
+    intake: ViewIntake,
+    floorplan: Option<StoredFloorplan>,
+    floorplan_from_file: bool,
+    imu: StampedBuffer<ImuSample>,
+    truth: StampedBuffer<Rigid3>,
+    last_image: Option<Image>,
+    matcher: Box<dyn Matcher>,
+    warnings: RateLimitedWarnings,
+    stats: EngineStats,
+    clock_ns: Option<i64>,
+    last_receive_ns: i64,
+}
+
+/// Refuses a backend that does not exist yet.
+fn check_implemented(params: &Params) -> Result<(), EngineError> {
+    if params.reconstruction.backend != ReconstructionBackend::Depth {
+        return Err(EngineError::NotImplemented {
+            parameter: "reconstruction.backend",
+            value: params.reconstruction.backend.to_string(),
+            available: "depth",
+        });
+    }
+    if params.gravity.source == GravitySource::Geocalib {
+        return Err(EngineError::NotImplemented {
+            parameter: "gravity.source",
+            value: params.gravity.source.to_string(),
+            available: "odom, imu, upright",
+        });
+    }
+    if params.matcher.backend != MatcherBackend::GroundTruth {
+        return Err(EngineError::NotImplemented {
+            parameter: "matcher.backend",
+            value: params.matcher.backend.to_string(),
+            available: "ground_truth (a test instrument that needs ground-truth poses)",
+        });
+    }
+    Ok(())
+}
+
+/// The window of the IMU and ground-truth buffers.
+fn side_stream_window_ns(params: &Params) -> i64 {
+    let span = params.chunk.max_time_span_s.max(params.tf.buffer_duration_s);
+    ((span * NANOS_PER_SEC).round() as i64).saturating_add(SIDE_STREAM_MARGIN_NS)
+}
+
+impl Engine {
+    /// An engine for validated `params` with implemented backends.
+    pub fn new(params: Params) -> Result<Self, EngineError> {
+        params.validate()?;
+        check_implemented(&params)?;
+        let tf = TfBuffer::new(TfBufferConfig::from_params(&params.tf))?;
+        let chunker = Chunker::new(ChunkerConfig::from_params(&params.chunk))?;
+        let wait_ns = (params.tf.message_wait_s * NANOS_PER_SEC).round() as i64;
+        let window_ns = side_stream_window_ns(&params);
+        Ok(Self {
+            intake: ViewIntake::new(&params.frames.odom, wait_ns),
+            tf,
+            chunker,
+            floorplan: None,
+            floorplan_from_file: false,
+            imu: StampedBuffer::new(window_ns, MAX_IMU_SAMPLES),
+            truth: StampedBuffer::new(window_ns, MAX_TRUTH_POSES),
+            last_image: None,
+            matcher: Box::new(GroundTruthMatcher::default()),
+            warnings: RateLimitedWarnings::default(),
+            stats: EngineStats::default(),
+            clock_ns: None,
+            last_receive_ns: 0,
+            params,
+        })
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &Params {
+        &self.params
+    }
+
+    /// Counts so far.
+    pub fn stats(&self) -> &EngineStats {
+        &self.stats
+    }
+
+    /// The floorplan in use, if any.
+    pub fn floorplan(&self) -> Option<&StoredFloorplan> {
+        self.floorplan.as_ref()
+    }
+
+    /// The latest colour image (stored, unused by the depth backend).
+    pub fn last_image(&self) -> Option<&Image> {
+        self.last_image.as_ref()
+    }
+
+    /// The latest `/clock` time, if any arrived.
+    pub fn clock_ns(&self) -> Option<i64> {
+        self.clock_ns
+    }
+
+    /// A processing time measured by the caller, reported in the next diagnostics.
+    pub fn set_processing_time_ms(&mut self, ms: f64) {
+        self.stats.processing_time_ms = Some(ms);
+    }
+
+    /// Feeds one message received at `receive_time_ns`; returns what to publish and log.
+    pub fn feed(&mut self, input: Input, receive_time_ns: i64) -> Vec<Output> {
+        self.stats.inputs += 1;
+        self.last_receive_ns = receive_time_ns;
+        let mut out = Vec::new();
+        let events = match input {
+            Input::Depth(image) => {
+                self.stats.depth_images += 1;
+                self.intake.push_depth(&image, receive_time_ns, &self.tf)
+            }
+            Input::Tf(msg) => {
+                self.insert_tf(&msg, TfKind::Dynamic, &mut out);
+                self.intake.resolve(receive_time_ns, &self.tf, false)
+            }
+            Input::TfStatic(msg) => {
+                self.insert_tf(&msg, TfKind::Static, &mut out);
+                self.intake.resolve(receive_time_ns, &self.tf, false)
+            }
+            other => {
+                self.feed_side(other, &mut out);
+                self.intake.resolve(receive_time_ns, &self.tf, false)
+            }
+        };
+        self.handle_intake(events, &mut out);
+        out
+    }
+
+    /// Ends the input: resolves or drops waiting images, flushes the open chunk, reports the
+    /// repeated warnings and the final diagnostics.
+    pub fn finish(&mut self) -> Vec<Output> {
+        let mut out = Vec::new();
+        let events = self.intake.resolve(self.last_receive_ns, &self.tf, true);
+        self.handle_intake(events, &mut out);
+        if let Some(chunk) = self.chunker.flush() {
+            self.process_chunk(chunk, &mut out);
+        }
+        for line in self.warnings.repeat_summary() {
+            out.push(log(LogLevel::Warn, line));
+        }
+        self.stats.warnings_suppressed = self.warnings.suppressed();
+        let stamp = self.last_receive_ns;
+        out.push(Output::Diagnostics(diagnostics(&self.stats, stamp, self.level())));
+        out
+    }
+
+    /// Inputs that do not make views.
+    fn feed_side(&mut self, input: Input, out: &mut Vec<Output>) {
+        match input {
+            Input::Image(image) => self.last_image = Some(image),
+            Input::CameraInfo(info) => self.intake.set_camera_info(info),
+            Input::Imu(imu) => {
+                let a = &imu.linear_acceleration;
+                self.imu.insert(
+                    imu.header.stamp.as_nanos(),
+                    ImuSample {
+                        frame_id: imu.header.frame_id.trim_start_matches('/').to_string(),
+                        linear_acceleration_mps2: Vector3::new(a.x, a.y, a.z),
+                    },
+                );
+            }
+            Input::Clock(clock) => self.clock_ns = Some(clock.clock.as_nanos()),
+            Input::GroundTruth(pose) => match rigid_from_pose(&pose.pose) {
+                Ok(map_from_camera) => self.truth.insert(pose.header.stamp.as_nanos(), map_from_camera),
+                Err(e) => self.warn(out, &self.params.topics.ground_truth.clone(), "bad pose", format!(
+                    "{}: ground-truth pose skipped: {e}",
+                    self.params.topics.ground_truth
+                )),
+            },
+            Input::Floorplan(image) => {
+                let topic = self.params.topics.floorplan.clone();
+                let result = floorplan_store::from_image(&image, &self.params.floorplan, &topic);
+                self.set_floorplan(result, false, out);
+            }
+            Input::FloorplanGrid(grid) => {
+                let topic = self.params.topics.floorplan.clone();
+                self.set_floorplan(floorplan_store::from_grid(&grid, &topic), false, out);
+            }
+            Input::FloorplanFile(file) => {
+                let result = floorplan_store::from_file(&file, &self.params.floorplan);
+                self.set_floorplan(result, true, out);
+            }
+            Input::Depth(_) | Input::Tf(_) | Input::TfStatic(_) => {}
+        }
+    }
+
+    /// Stores a new floorplan, or logs why it was refused. A file given by `floorplan.path`
+    /// wins over the topic (SPEC 3.3: "used instead of the topic").
+    fn set_floorplan(
+        &mut self,
+        result: Result<StoredFloorplan, floorplan_store::FloorplanStoreError>,
+        from_file: bool,
+        out: &mut Vec<Output>,
+    ) {
+        let topic = self.params.topics.floorplan.clone();
+        if self.floorplan_from_file && !from_file {
+            self.warn(out, &topic, "ignored", format!(
+                "{topic}: floorplan message ignored: floorplan.path is set"
+            ));
+            return;
+        }
+        match result {
+            Ok(stored) => {
+                let g = &stored.geometry;
+                out.push(log(LogLevel::Info, format!(
+                    "floorplan from {}: {} x {} px, resolution {} m/px, origin [{}, {}, {}]",
+                    stored.source, g.width_px, g.height_px, g.resolution_m_per_px,
+                    g.origin[0], g.origin[1], g.origin[2]
+                )));
+                self.floorplan = Some(stored);
+                self.floorplan_from_file |= from_file;
+            }
+            Err(e) => {
+                let source = if from_file { "floorplan.path" } else { topic.as_str() };
+                let source = source.to_string();
+                self.warn(out, &source, "bad floorplan", format!("{source}: floorplan refused: {e}"));
+            }
+        }
+    }
+
+    /// Inserts the transforms of a TF message; refused ones are warned about.
+    fn insert_tf(&mut self, msg: &TFMessage, kind: TfKind, out: &mut Vec<Output>) {
+        let topic = match kind {
+            TfKind::Dynamic => "/tf",
+            TfKind::Static => "/tf_static",
+        };
+        for result in self.tf.insert_all(&msg.transforms, kind) {
+            match result {
+                Ok(TfInsert::Stored) | Ok(TfInsert::TooOld { .. }) => {}
+                Ok(TfInsert::Replaced { child, old_parent, new_parent }) => self.warn(
+                    out,
+                    topic,
+                    "parent changed",
+                    format!("{topic}: frame {child} changed parent from {old_parent} to {new_parent}"),
+                ),
+                Err(e) => self.warn(out, topic, "invalid transform", format!("{topic}: transform ignored: {e}")),
+            }
+        }
+    }
+
+    /// Views into the chunker, skipped images into warnings, closed chunks into outputs.
+    fn handle_intake(&mut self, events: Vec<IntakeEvent>, out: &mut Vec<Output>) {
+        let topic = self.params.topics.depth.clone();
+        for event in events {
+            match event {
+                IntakeEvent::Ready(view) => {
+                    self.stats.views += 1;
+                    let stamp_ns = view.stamp_ns;
+                    let chunk_events = self.chunker.push(View {
+                        stamp_ns,
+                        odom_from_camera: view.odom_from_camera,
+                        payload: view.payload,
+                    });
+                    self.handle_chunk_events(chunk_events, stamp_ns, out);
+                }
+                IntakeEvent::Skipped { stamp_ns, error } => {
+                    self.stats.views_skipped += 1;
+                    let message = format!(
+                        "{topic}: depth image at {:.3} s skipped: {error}",
+                        stamp_ns as f64 / NANOS_PER_SEC
+                    );
+                    self.warn(out, &topic, error.reason_key(), message);
+                }
+            }
+        }
+    }
+
+    /// Chunker events: closed chunks run the pipeline; a stopped robot closes stale chunks.
+    fn handle_chunk_events(
+        &mut self,
+        events: Vec<ChunkEvent<ViewPayload>>,
+        stamp_ns: i64,
+        out: &mut Vec<Output>,
+    ) {
+        let topic = self.params.topics.depth.clone();
+        for event in events {
+            match event {
+                ChunkEvent::Closed(chunk) => self.process_chunk(chunk, out),
+                ChunkEvent::Skipped { .. } => {
+                    if let Some(chunk) = self.chunker.close_stale(stamp_ns) {
+                        self.process_chunk(chunk, out);
+                    }
+                }
+                ChunkEvent::Dropped { reason, .. } => {
+                    let why = match reason {
+                        DropReason::OutOfOrder { .. } => "stamped before the previous view",
+                        DropReason::RepeatedStamp => "stamped at the previous view's stamp",
+                    };
+                    self.warn(out, &topic, why, format!("{topic}: view dropped: {why}"));
+                }
+                ChunkEvent::Kept { .. } => {}
+            }
+        }
+    }
+
+    /// Runs a chunk and publishes its outcome and the diagnostics.
+    fn process_chunk(&mut self, chunk: Chunk<ViewPayload>, out: &mut Vec<Output>) {
+        let metric_map = self
+            .floorplan
+            .as_ref()
+            .is_some_and(|f| f.geometry.has_metric_scale());
+        let outcome = {
+            let ctx = ChunkContext {
+                params: &self.params,
+                floorplan: self.floorplan.as_ref().map(|f| PlanRef {
+                    image: &f.image,
+                    geometry: &f.geometry,
+                }),
+                tf: &self.tf,
+                imu: &self.imu,
+                truth: &self.truth,
+                matcher: self.matcher.as_ref(),
+            };
+            run_chunk(chunk, &ctx)
+        };
+        out.extend(chunk_outputs(&outcome, &self.params, &self.tf, metric_map));
+        self.record(&outcome, out);
+        out.push(Output::Diagnostics(diagnostics(
+            &self.stats,
+            outcome.views.stamps_ns.last().copied().unwrap_or(0),
+            self.level(),
+        )));
+    }
+
+    /// Updates the statistics with a chunk's outcome and logs a rejection.
+    fn record(&mut self, outcome: &ChunkOutcome, out: &mut Vec<Output>) {
+        let stamps = &outcome.views.stamps_ns;
+        let (first, last) = (
+            stamps.first().copied().unwrap_or(0),
+            stamps.last().copied().unwrap_or(0),
+        );
+        self.stats.last_chunk_span_s = (last - first) as f64 / NANOS_PER_SEC;
+        self.stats.last_chunk_latency_s = (self.last_receive_ns - last) as f64 / NANOS_PER_SEC;
+        self.stats.warnings_suppressed = self.warnings.suppressed();
+        match &outcome.result {
+            Ok(_) => {
+                self.stats.chunks_ok += 1;
+                self.stats.last_status = super::publish::STATUS_OK.into();
+            }
+            Err(rejection) => {
+                self.stats.chunks_rejected += 1;
+                let status = rejection.to_string();
+                self.stats.last_status = status.clone();
+                self.stats.last_error = status.clone();
+                let level = if rejection.is_quality() { LogLevel::Warn } else { LogLevel::Error };
+                out.push(log(level, format!(
+                    "chunk {} ({} views) rejected: {status}",
+                    outcome.views.chunk_id,
+                    stamps.len()
+                )));
+            }
+        }
+    }
+
+    /// The diagnostics level: OK after an accepted chunk, WARN otherwise.
+    fn level(&self) -> u8 {
+        if self.stats.last_status == super::publish::STATUS_OK {
+            DiagnosticStatus::OK
+        } else {
+            DiagnosticStatus::WARN
+        }
+    }
+
+    /// A rate-limited warning about `topic`.
+    fn warn(&mut self, out: &mut Vec<Output>, topic: &str, reason: &str, message: String) {
+        self.stats.last_error = message.clone();
+        if let Some(line) = self.warnings.warn(topic, reason, message) {
+            out.push(log(LogLevel::Warn, line));
+        }
+    }
+}
+
+/// A log output.
+fn log(level: LogLevel, message: String) -> Output {
+    Output::Log { level, message }
+}

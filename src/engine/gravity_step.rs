@@ -1,0 +1,185 @@
+//! The gravity direction of a chunk in its reference frame (camera 0), from the source that
+//! `gravity.source` names (SPEC 1.2):
+//! - `odom`: the odometry frame's -z (REP-105), `reference_from_odom = inv(odom_from_camera_0)`;
+//! - `imu`: the accelerometer samples stamped within the chunk's window (widened by
+//!   [`IMU_WINDOW_MARGIN_NS`] on each side, so a one-view chunk has samples), each rotated
+//!   into odom by TF at its own stamp (`frames.odom` <- the IMU's frame), then averaged; a
+//!   sample whose transform is missing is left out;
+//! - `upright`: the consensus of the cameras' down axes.
+//!
+//! `geocalib` needs a model and is refused by [`super::Engine::new`] until it exists.
+
+use super::stamped_buffer::StampedBuffer;
+use super::tf_buffer::TfBuffer;
+use crate::core::frames::rigid::Rigid3;
+use crate::core::gravity::{
+    GravityError, ImuParams, UprightParams, down_from_imu, down_from_odometry,
+    down_from_upright_cameras,
+};
+use crate::params::GravitySource;
+use nalgebra::{Rotation3, UnitVector3, Vector3};
+
+/// IMU samples this long before the first and after the last view count for a chunk.
+pub const IMU_WINDOW_MARGIN_NS: i64 = 500_000_000;
+
+/// One accelerometer sample as received.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ImuSample {
+    /// The IMU's frame (`header.frame_id`, without a leading `/`).
+    pub frame_id: String,
+    /// Specific force in that frame, m/s^2 (points up at rest).
+    pub linear_acceleration_mps2: Vector3<f64>,
+}
+
+/// What the gravity step needs of a chunk.
+#[derive(Debug, Clone, Copy)]
+pub struct GravityInput<'a> {
+    /// The source.
+    pub source: GravitySource,
+    /// Each view's camera in odom, in view order (at least one).
+    pub odom_from_cameras: &'a [Rigid3],
+    /// Each view's camera in the reference frame.
+    pub reference_from_cameras: &'a [Rigid3],
+    /// First and last view stamps.
+    pub window_ns: (i64, i64),
+    /// The odometry frame id.
+    pub odom_frame: &'a str,
+}
+
+/// The down direction in the reference frame.
+pub fn chunk_gravity(
+    input: &GravityInput<'_>,
+    imu: &StampedBuffer<ImuSample>,
+    tf: &TfBuffer,
+) -> Result<UnitVector3<f64>, String> {
+    let odom_from_reference = input
+        .odom_from_cameras
+        .first()
+        .ok_or_else(|| "no views".to_string())?;
+    let reference_from_odom = odom_from_reference.rotation.inverse().to_rotation_matrix();
+    match input.source {
+        GravitySource::Odom => down_from_odometry(&reference_from_odom).map_err(text),
+        GravitySource::Imu => imu_gravity(input, &reference_from_odom, imu, tf),
+        GravitySource::Upright => {
+            let rotations: Vec<Rotation3<f64>> = input
+                .reference_from_cameras
+                .iter()
+                .map(|p| p.rotation.to_rotation_matrix())
+                .collect();
+            down_from_upright_cameras(&rotations, &UprightParams::default()).map_err(text)
+        }
+        GravitySource::Geocalib => Err("gravity.source geocalib is not implemented yet".into()),
+    }
+}
+
+fn text(e: GravityError) -> String {
+    e.to_string()
+}
+
+/// IMU gravity: samples in the window, rotated into odom, then into the reference frame.
+fn imu_gravity(
+    input: &GravityInput<'_>,
+    reference_from_odom: &Rotation3<f64>,
+    imu: &StampedBuffer<ImuSample>,
+    tf: &TfBuffer,
+) -> Result<UnitVector3<f64>, String> {
+    let (first, last) = input.window_ns;
+    let from = first.saturating_sub(IMU_WINDOW_MARGIN_NS);
+    let to = last.saturating_add(IMU_WINDOW_MARGIN_NS);
+    let mut in_window = 0usize;
+    let mut last_error = None;
+    let mut samples_in_odom = Vec::new();
+    for (stamp_ns, sample) in imu.range(from, to) {
+        in_window += 1;
+        match tf.lookup(input.odom_frame, &sample.frame_id, stamp_ns) {
+            Ok(odom_from_imu) => {
+                samples_in_odom.push(odom_from_imu.rotation * sample.linear_acceleration_mps2)
+            }
+            Err(e) => last_error = Some(e.to_string()),
+        }
+    }
+    if samples_in_odom.is_empty() {
+        return Err(match last_error {
+            Some(e) if in_window > 0 => {
+                format!("none of {in_window} IMU samples in the chunk window has a transform: {e}")
+            }
+            _ => "no IMU samples in the chunk window".to_string(),
+        });
+    }
+    down_from_imu(&samples_in_odom, reference_from_odom, &ImuParams::default()).map_err(text)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::engine::tf_buffer::{TfBufferConfig, TfKind};
+    use crate::messages::geometry_msgs::TransformStamped;
+    use approx::assert_relative_eq;
+
+    /// A camera looking along odom +x, level: optical z = odom x, optical y = odom -z.
+    fn level_camera() -> Rigid3 {
+        let r = Rotation3::from_matrix_unchecked(nalgebra::Matrix3::new(
+            0.0, 0.0, 1.0, //
+            -1.0, 0.0, 0.0, //
+            0.0, -1.0, 0.0,
+        ));
+        Rigid3::from_parts(
+            nalgebra::Translation3::new(1.0, 2.0, 0.5),
+            nalgebra::UnitQuaternion::from_rotation_matrix(&r),
+        )
+    }
+
+    fn input<'a>(source: GravitySource, odom: &'a [Rigid3], reference: &'a [Rigid3]) -> GravityInput<'a> {
+        GravityInput {
+            source,
+            odom_from_cameras: odom,
+            reference_from_cameras: reference,
+            window_ns: (1_000_000_000, 2_000_000_000),
+            odom_frame: "odom",
+        }
+    }
+
+    #[test]
+    fn odom_down_is_camera_plus_y_for_a_level_camera() {
+        let odom = [level_camera()];
+        let reference = [Rigid3::identity()];
+        let tf = TfBuffer::new(TfBufferConfig::default()).unwrap();
+        let imu = StampedBuffer::new(1, 1);
+        let down = chunk_gravity(&input(GravitySource::Odom, &odom, &reference), &imu, &tf).unwrap();
+        assert_relative_eq!(down.into_inner(), Vector3::y(), epsilon = 1e-12);
+        let up = chunk_gravity(&input(GravitySource::Upright, &odom, &reference), &imu, &tf).unwrap();
+        assert_relative_eq!(up.into_inner(), Vector3::y(), epsilon = 1e-12);
+    }
+
+    #[test]
+    fn imu_samples_through_tf() {
+        let odom = [level_camera()];
+        let reference = [Rigid3::identity()];
+        let mut tf = TfBuffer::new(TfBufferConfig::default()).unwrap();
+        let mut t = TransformStamped::default();
+        t.header.frame_id = "odom".into();
+        t.child_frame_id = "imu".into();
+        tf.insert(&t, TfKind::Static).unwrap();
+        let mut imu = StampedBuffer::new(10_000_000_000, 100);
+        let no_samples = chunk_gravity(&input(GravitySource::Imu, &odom, &reference), &imu, &tf);
+        assert!(no_samples.unwrap_err().contains("no IMU samples"));
+        imu.insert(
+            1_500_000_000,
+            ImuSample {
+                frame_id: "imu".into(),
+                linear_acceleration_mps2: Vector3::new(0.0, 0.0, 9.81),
+            },
+        );
+        let down = chunk_gravity(&input(GravitySource::Imu, &odom, &reference), &imu, &tf).unwrap();
+        assert_relative_eq!(down.into_inner(), Vector3::y(), epsilon = 1e-9);
+        imu.insert(
+            1_600_000_000,
+            ImuSample {
+                frame_id: "elsewhere".into(),
+                linear_acceleration_mps2: Vector3::new(0.0, 0.0, 9.81),
+            },
+        );
+        // The sample without a transform is left out.
+        assert!(chunk_gravity(&input(GravitySource::Imu, &odom, &reference), &imu, &tf).is_ok());
+    }
+}

@@ -1,0 +1,112 @@
+//! The resolved names of the subscribed topics (SPEC 3.1): the `topics.*` parameters expanded
+//! in the node's namespace and remapped, plus the fixed `/tf`, `/tf_static` and `/clock`. The
+//! replayer routes bag records by these names; the live node subscribes to them.
+
+use crate::params::TopicParams;
+use crate::params::names::{NameError, NodeIdentity, RemapKind, RemapRule, resolve_name};
+
+/// What a subscribed topic carries.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum InputTopic {
+    /// `topics.image`.
+    Image,
+    /// `topics.depth`.
+    Depth,
+    /// `topics.camera_info`.
+    CameraInfo,
+    /// `topics.floorplan`.
+    Floorplan,
+    /// `topics.imu`.
+    Imu,
+    /// `topics.ground_truth`.
+    GroundTruth,
+    /// `/tf`.
+    Tf,
+    /// `/tf_static`.
+    TfStatic,
+    /// `/clock`.
+    Clock,
+}
+
+/// The resolved name of each subscribed topic.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct InputTopics {
+    /// `(kind, fully qualified name)`, in [`InputTopic`] order.
+    pub names: Vec<(InputTopic, String)>,
+}
+
+impl InputTopics {
+    /// The names of `topics` for `node` after the remap `rules`.
+    pub fn resolve(
+        topics: &TopicParams,
+        node: &NodeIdentity,
+        rules: &[RemapRule],
+    ) -> Result<Self, NameError> {
+        let entries = [
+            (InputTopic::Image, topics.image.as_str()),
+            (InputTopic::Depth, topics.depth.as_str()),
+            (InputTopic::CameraInfo, topics.camera_info.as_str()),
+            (InputTopic::Floorplan, topics.floorplan.as_str()),
+            (InputTopic::Imu, topics.imu.as_str()),
+            (InputTopic::GroundTruth, topics.ground_truth.as_str()),
+            (InputTopic::Tf, "/tf"),
+            (InputTopic::TfStatic, "/tf_static"),
+            (InputTopic::Clock, "/clock"),
+        ];
+        let names = entries
+            .into_iter()
+            .map(|(kind, name)| Ok((kind, resolve_name(name, node, rules, RemapKind::Topic)?)))
+            .collect::<Result<Vec<_>, NameError>>()?;
+        Ok(Self { names })
+    }
+
+    /// What `topic` carries; `None` for a topic the node does not subscribe to. When two
+    /// parameters resolve to one name, the first in [`InputTopic`] order wins.
+    pub fn kind_of(&self, topic: &str) -> Option<InputTopic> {
+        self.names
+            .iter()
+            .find(|(_, name)| name == topic)
+            .map(|(kind, _)| *kind)
+    }
+
+    /// The resolved name of `kind`.
+    pub fn name(&self, kind: InputTopic) -> &str {
+        self.names
+            .iter()
+            .find(|(k, _)| *k == kind)
+            .map_or("", |(_, name)| name.as_str())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_resolve_in_the_root_namespace() {
+        let node = NodeIdentity::new("floorplan_localizer", "/").unwrap();
+        let topics = InputTopics::resolve(&TopicParams::default(), &node, &[]).unwrap();
+        assert_eq!(
+            topics.kind_of("/camera/depth/image_raw"),
+            Some(InputTopic::Depth)
+        );
+        assert_eq!(topics.kind_of("/tf_static"), Some(InputTopic::TfStatic));
+        assert_eq!(topics.kind_of("camera/depth/image_raw"), None);
+        assert_eq!(topics.name(InputTopic::Floorplan), "/floorplan");
+    }
+
+    #[test]
+    fn namespaced_and_remapped() {
+        let node = NodeIdentity::new("floorplan_localizer", "/robot1").unwrap();
+        let rules = vec![RemapRule {
+            node: None,
+            from: "camera/camera_info".into(),
+            to: "/cam/info".into(),
+            kind: RemapKind::Topic,
+        }];
+        let topics = InputTopics::resolve(&TopicParams::default(), &node, &rules).unwrap();
+        assert_eq!(topics.name(InputTopic::Depth), "/robot1/camera/depth/image_raw");
+        assert_eq!(topics.kind_of("/cam/info"), Some(InputTopic::CameraInfo));
+        assert_eq!(topics.name(InputTopic::Tf), "/tf");
+    }
+}

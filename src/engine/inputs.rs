@@ -1,0 +1,74 @@
+//! What the engine is fed: one typed message per call, already decoded (STYLE: "parse at the
+//! edge"; SPEC 3.1 lists the topics). The live node and the bag replayer build the same
+//! [`Input`]s, so both run the same code from here on.
+
+use crate::messages::geometry_msgs::PoseStamped;
+use crate::messages::nav_msgs::OccupancyGrid;
+use crate::messages::rosgraph_msgs::Clock;
+use crate::messages::sensor_msgs::{CameraInfo, Image, Imu};
+use crate::messages::tf2_msgs::TFMessage;
+use image::RgbImage;
+
+/// A floorplan drawing read from a file by the caller (`floorplan.path`, SPEC 3.3): the
+/// engine does no file I/O. A map_server YAML gives the resolution and origin, which then
+/// override the parameters.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FloorplanFile {
+    /// The decoded drawing (RGB8, alpha composited on white).
+    pub image: RgbImage,
+    /// Metres per pixel from a map_server YAML, overriding `floorplan.resolution`.
+    pub resolution_m_per_px: Option<f64>,
+    /// `[x, y, yaw]` of the bottom-left corner from a map_server YAML, overriding
+    /// `floorplan.origin`.
+    pub origin: Option<[f64; 3]>,
+    /// Where it came from, for logs.
+    pub source: String,
+}
+
+/// One input message.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Input {
+    /// Colour image (`topics.image`): kept (latest only), unused by the depth backend.
+    Image(Image),
+    /// Depth image (`topics.depth`): 32FC1 metres or 16UC1 millimetres; one view each.
+    Depth(Image),
+    /// Camera intrinsics (`topics.camera_info`); the latest is used.
+    CameraInfo(CameraInfo),
+    /// `/tf`.
+    Tf(TFMessage),
+    /// `/tf_static`.
+    TfStatic(TFMessage),
+    /// IMU (`topics.imu`), for `gravity.source: imu`.
+    Imu(Imu),
+    /// Floorplan image on `topics.floorplan` (rgb8, bgr8, rgba8, bgra8, mono8).
+    Floorplan(Image),
+    /// Floorplan occupancy grid on `topics.floorplan`: free = white, occupied = black,
+    /// unknown = grey; its resolution and origin override the parameters.
+    FloorplanGrid(OccupancyGrid),
+    /// A floorplan file loaded by the caller from `floorplan.path`.
+    FloorplanFile(FloorplanFile),
+    /// `/clock` (with `use_sim_time`).
+    Clock(Clock),
+    /// Ground truth (`topics.ground_truth`): the camera optical frame in the map, stamped
+    /// with the image stamp. Used only by `matcher.backend: ground_truth` and reports.
+    GroundTruth(PoseStamped),
+}
+
+impl Input {
+    /// A short name of the input kind, for logs.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Self::Image(_) => "image",
+            Self::Depth(_) => "depth",
+            Self::CameraInfo(_) => "camera_info",
+            Self::Tf(_) => "tf",
+            Self::TfStatic(_) => "tf_static",
+            Self::Imu(_) => "imu",
+            Self::Floorplan(_) => "floorplan",
+            Self::FloorplanGrid(_) => "floorplan_grid",
+            Self::FloorplanFile(_) => "floorplan_file",
+            Self::Clock(_) => "clock",
+            Self::GroundTruth(_) => "ground_truth",
+        }
+    }
+}

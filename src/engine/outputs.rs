@@ -1,0 +1,223 @@
+//! What the engine publishes (SPEC 3.2) and on which topic: [`Output`] is one message for one
+//! topic, [`OutputTopics`] the resolved topic names, so the live node and the replayer write
+//! the same messages to the same names.
+
+use crate::bag::TopicQos;
+use crate::messages::diagnostic_msgs::DiagnosticArray;
+use crate::messages::floorplan_localizer::ChunkAlignment;
+use crate::messages::geometry_msgs::PoseWithCovarianceStamped;
+use crate::messages::sensor_msgs::Image;
+use crate::messages::tf2_msgs::TFMessage;
+use crate::params::names::{NameError, NodeIdentity, RemapKind, RemapRule, resolve_name};
+use std::fmt;
+
+/// The node name of SPEC 3.
+pub const NODE_NAME: &str = "floorplan_localizer";
+
+/// Severity of a [`Output::Log`] line (rcl's levels).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum LogLevel {
+    /// Debug detail.
+    Debug,
+    /// Normal operation.
+    Info,
+    /// Something was skipped or degraded.
+    Warn,
+    /// Something failed.
+    Error,
+}
+
+impl fmt::Display for LogLevel {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Self::Debug => "DEBUG",
+            Self::Info => "INFO",
+            Self::Warn => "WARN",
+            Self::Error => "ERROR",
+        })
+    }
+}
+
+/// One thing the engine publishes or logs.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Output {
+    /// `~/alignment`: one per chunk, rejected ones included.
+    Alignment(ChunkAlignment),
+    /// `floorplan_pose`: `frames.base` (or the camera) in `frames.map`.
+    FloorplanPose(PoseWithCovarianceStamped),
+    /// `~/density_map`: the chunk's density map (mono8) as matched.
+    DensityMap(Image),
+    /// `/tf`: map -> odom.
+    Tf(TFMessage),
+    /// `/diagnostics`.
+    Diagnostics(DiagnosticArray),
+    /// A log line (the node's logger; the replayer prints it).
+    Log {
+        /// Severity.
+        level: LogLevel,
+        /// One line.
+        message: String,
+    },
+}
+
+/// Which published topic an output goes to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum OutputTopic {
+    /// `floorplan_pose`.
+    FloorplanPose,
+    /// `~/alignment`.
+    Alignment,
+    /// `~/density_map`.
+    DensityMap,
+    /// `/tf`.
+    Tf,
+    /// `/diagnostics`.
+    Diagnostics,
+}
+
+impl OutputTopic {
+    /// Every published topic.
+    pub const ALL: [OutputTopic; 5] = [
+        Self::FloorplanPose,
+        Self::Alignment,
+        Self::DensityMap,
+        Self::Tf,
+        Self::Diagnostics,
+    ];
+
+    /// The unresolved name of SPEC 3.2.
+    pub fn default_name(self) -> &'static str {
+        match self {
+            Self::FloorplanPose => "floorplan_pose",
+            Self::Alignment => "~/alignment",
+            Self::DensityMap => "~/density_map",
+            Self::Tf => "/tf",
+            Self::Diagnostics => "/diagnostics",
+        }
+    }
+
+    /// The publisher QoS of SPEC 3.2: `floorplan_pose` reliable + transient local depth 1,
+    /// the rest reliable and volatile (`/tf` depth 100 as tf2's broadcaster).
+    pub fn qos(self) -> TopicQos {
+        match self {
+            Self::FloorplanPose => TopicQos::latched(),
+            Self::Tf => TopicQos {
+                depth: 100,
+                ..TopicQos::default()
+            },
+            Self::Alignment | Self::DensityMap | Self::Diagnostics => TopicQos::default(),
+        }
+    }
+}
+
+impl Output {
+    /// The topic of a publishable output; `None` for a log line.
+    pub fn topic(&self) -> Option<OutputTopic> {
+        match self {
+            Self::Alignment(_) => Some(OutputTopic::Alignment),
+            Self::FloorplanPose(_) => Some(OutputTopic::FloorplanPose),
+            Self::DensityMap(_) => Some(OutputTopic::DensityMap),
+            Self::Tf(_) => Some(OutputTopic::Tf),
+            Self::Diagnostics(_) => Some(OutputTopic::Diagnostics),
+            Self::Log { .. } => None,
+        }
+    }
+}
+
+/// The resolved names of the published topics.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct OutputTopics {
+    /// `floorplan_pose`.
+    pub floorplan_pose: String,
+    /// `~/alignment`.
+    pub alignment: String,
+    /// `~/density_map`.
+    pub density_map: String,
+    /// `/tf`.
+    pub tf: String,
+    /// `/diagnostics`.
+    pub diagnostics: String,
+}
+
+impl OutputTopics {
+    /// The names for `node` after the remap `rules` (rcl's resolution).
+    pub fn resolve(node: &NodeIdentity, rules: &[RemapRule]) -> Result<Self, NameError> {
+        let r = |t: OutputTopic| resolve_name(t.default_name(), node, rules, RemapKind::Topic);
+        Ok(Self {
+            floorplan_pose: r(OutputTopic::FloorplanPose)?,
+            alignment: r(OutputTopic::Alignment)?,
+            density_map: r(OutputTopic::DensityMap)?,
+            tf: r(OutputTopic::Tf)?,
+            diagnostics: r(OutputTopic::Diagnostics)?,
+        })
+    }
+
+    /// The names of the node `floorplan_localizer` in the root namespace, without remaps.
+    pub fn root() -> Self {
+        let names = |t: OutputTopic| match t {
+            OutputTopic::FloorplanPose => "/floorplan_pose",
+            OutputTopic::Alignment => "/floorplan_localizer/alignment",
+            OutputTopic::DensityMap => "/floorplan_localizer/density_map",
+            OutputTopic::Tf => "/tf",
+            OutputTopic::Diagnostics => "/diagnostics",
+        };
+        Self {
+            floorplan_pose: names(OutputTopic::FloorplanPose).into(),
+            alignment: names(OutputTopic::Alignment).into(),
+            density_map: names(OutputTopic::DensityMap).into(),
+            tf: names(OutputTopic::Tf).into(),
+            diagnostics: names(OutputTopic::Diagnostics).into(),
+        }
+    }
+
+    /// The resolved name of `topic`.
+    pub fn name(&self, topic: OutputTopic) -> &str {
+        match topic {
+            OutputTopic::FloorplanPose => &self.floorplan_pose,
+            OutputTopic::Alignment => &self.alignment,
+            OutputTopic::DensityMap => &self.density_map,
+            OutputTopic::Tf => &self.tf,
+            OutputTopic::Diagnostics => &self.diagnostics,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn root_names_equal_the_resolved_defaults() {
+        let node = NodeIdentity::new(NODE_NAME, "/").unwrap();
+        assert_eq!(OutputTopics::resolve(&node, &[]).unwrap(), OutputTopics::root());
+    }
+
+    #[test]
+    fn namespace_and_remaps_apply() {
+        let node = NodeIdentity::new(NODE_NAME, "/robot1").unwrap();
+        let rules = vec![RemapRule {
+            node: None,
+            from: "floorplan_pose".into(),
+            to: "/global_pose".into(),
+            kind: RemapKind::Any,
+        }];
+        let topics = OutputTopics::resolve(&node, &rules).unwrap();
+        assert_eq!(topics.floorplan_pose, "/global_pose");
+        assert_eq!(topics.alignment, "/robot1/floorplan_localizer/alignment");
+        assert_eq!(topics.tf, "/tf");
+        assert_eq!(topics.name(OutputTopic::Diagnostics), "/diagnostics");
+    }
+
+    #[test]
+    fn floorplan_pose_is_latched() {
+        let qos = OutputTopic::FloorplanPose.qos();
+        assert!(qos.reliable && qos.transient_local);
+        assert_eq!(qos.depth, 1);
+        assert!(!OutputTopic::Alignment.qos().transient_local);
+        let log = Output::Log {
+            level: LogLevel::Warn,
+            message: "x".into(),
+        };
+        assert_eq!(log.topic(), None);
+    }
+}
