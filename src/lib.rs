@@ -7,11 +7,15 @@
 //! - [`bag`]: rosbag2 reading (MCAP, sqlite3) and MCAP writing.
 //! - [`params`]: the node's typed parameters, params files and `--ros-args`.
 //! - [`engine`]: the message-driven engine's pure parts (TF buffer, chunker).
+//! - [`reconstruction`]: reconstruction backends (`depth`: depth images + odometry -> cloud).
+//! - [`matcher`]: density map -> floorplan correspondence backends (`ground_truth` test instrument).
 #![deny(missing_docs)]
 
 pub mod bag;
 pub mod core;
 pub mod engine;
 pub mod io;
+pub mod matcher;
 pub mod messages;
 pub mod params;
+pub mod reconstruction;

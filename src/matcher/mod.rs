@@ -1,0 +1,1 @@
+//! Matchers (placeholder, filled in below).

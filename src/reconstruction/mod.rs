@@ -1,0 +1,31 @@
+//! Reconstruction backends: a chunk of views to a 3D point cloud in the reference frame.
+//!
+//! SceneAligner reconstructs each chunk of photos with pi3 (paper Sec. 3.1; SPEC 1.1) and
+//! re-expresses everything in camera 0's frame. Robots with a depth camera and odometry need no
+//! network for this step: the `depth` backend ([`reconstruct_depth`]) back-projects registered
+//! depth images (REP-118 encodings) through the pinhole intrinsics of their `CameraInfo` and
+//! chains the odometry poses into camera 0's frame, producing the same [`Reconstruction`] a
+//! learned backend (`pi3`, `vggt`) will. Pure: it decodes message bytes but does no I/O.
+//!
+//! - [`intrinsics`]: `CameraInfo` -> [`PinholeIntrinsics`].
+//! - [`depth_image`]: `sensor_msgs/Image` (`16UC1`, `32FC1`) -> [`DepthImage`] in metres.
+//! - [`view`]: [`DepthView`], one image with its calibration and pose.
+//! - [`params`]: [`DepthParams`].
+//! - [`backproject`]: [`reconstruct_depth`] and [`Reconstruction`].
+
+pub mod backproject;
+pub mod depth_image;
+mod error;
+pub mod intrinsics;
+pub mod params;
+pub mod view;
+
+#[cfg(test)]
+pub(crate) mod synthetic;
+
+pub use backproject::{Reconstruction, reconstruct_depth};
+pub use depth_image::{DepthImage, depth_from_image};
+pub use error::{ReconstructionError, SUPPORTED_DEPTH_ENCODINGS};
+pub use intrinsics::{PinholeIntrinsics, intrinsics_from_camera_info};
+pub use params::DepthParams;
+pub use view::DepthView;
