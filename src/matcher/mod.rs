@@ -1,1 +1,20 @@
-//! Matchers (placeholder, filled in below).
+//! Correspondence backends: density map + floorplan -> density px -> floorplan px matches.
+//!
+//! SceneAligner's alignment (paper Sec. 3.2-3.3; SPEC 1.5, 1.6) matches the chunk's density
+//! map against the floorplan and fits a Sim(2) to the matches with RANSAC. The engine holds
+//! one backend behind the [`Matcher`] trait (`matcher.backend`, SPEC 3.3), so every backend
+//! feeds the same RANSAC and pose chain:
+//! - [`GroundTruthMatcher`] (`ground_truth`): a TEST INSTRUMENT that fabricates
+//!   correspondences from the true alignment, with [`truth_map_from_ground`] computing that
+//!   alignment from ground-truth camera poses;
+//! - `classical` and `learned` (SPEC 1.5): to come, behind the same trait.
+
+mod error;
+pub mod ground_truth;
+pub mod truth;
+pub mod types;
+
+pub use error::MatcherError;
+pub use ground_truth::{GROUND_TRUTH_BACKEND, GroundTruthMatcher, GroundTruthParams};
+pub use truth::truth_map_from_ground;
+pub use types::{Hypothesis, MatchInput, MatchResult, Matcher};

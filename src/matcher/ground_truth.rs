@@ -1,0 +1,259 @@
+//! `ground_truth`: a TEST INSTRUMENT that fabricates correspondences from the known answer.
+//!
+//! It is not a localization method: it needs the true `map_from_ground` of the chunk
+//! (from ground-truth camera poses, [`truth_map_from_ground`](super::truth_map_from_ground))
+//! and returns what a perfect matcher with controlled noise and outliers would. It exists so
+//! that the engine, the Sim(2) RANSAC, the pose chain, the replay and the reports can be tested
+//! end to end before (and independently of) the learned matcher of SPEC 1.5.
+//!
+//! Procedure, all draws from one `ChaCha8Rng` seeded with [`MatchInput::seed`]:
+//! 1. density pixels are drawn with replacement in proportion to their darkness `255 - gray`,
+//!    weights below `min_weight` set to 0 (the learned matcher's query sampling, SPEC 1.5);
+//! 2. each pixel centre `(col + 0.5, row + 0.5)` goes density px -> ground `(x, z)`
+//!    ([`Projection::ground_from_pixel`](crate::core::density::Projection::ground_from_pixel))
+//!    -> map (the truth) -> original floorplan px ([`MapGeometry::map_to_plan_px`]), plus
+//!    isotropic Gaussian noise of `noise_px` per axis on the target;
+//! 3. `round(outlier_fraction * n)` of them get instead a target drawn uniformly in the
+//!    floorplan image; the list is shuffled so outliers are not at the end.
+//!
+//! Targets of inliers may fall outside the floorplan image where the scene extends beyond the
+//! drawing; they are kept, as the truth puts them there. The score is `1 - outlier_fraction`.
+
+use super::{MatchInput, MatchResult, Matcher, MatcherError};
+use crate::core::correspondence::Correspondence;
+use crate::core::density::DensityMap;
+use crate::core::frames::Sim2;
+use nalgebra::{Point2, Vector2};
+use rand::seq::SliceRandom;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+/// The backend name of [`GroundTruthMatcher`].
+pub const GROUND_TRUTH_BACKEND: &str = "ground_truth";
+
+/// Noise and outliers of the ground-truth test instrument.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct GroundTruthParams {
+    /// Correspondences to produce (>= 1).
+    pub num_correspondences: usize,
+    /// Standard deviation of the Gaussian noise on each target coordinate, floorplan px (>= 0).
+    pub noise_px: f64,
+    /// Fraction of correspondences whose target is uniform in the floorplan image, in [0, 1].
+    pub outlier_fraction: f64,
+    /// Density pixels with darkness `255 - gray` below this are never sampled (SPEC 1.5: 20).
+    pub min_weight: u8,
+}
+
+impl Default for GroundTruthParams {
+    /// 500 correspondences, 1 px noise, 20 % outliers, darkness >= 20.
+    fn default() -> Self {
+        Self {
+            num_correspondences: 500,
+            noise_px: 1.0,
+            outlier_fraction: 0.2,
+            min_weight: 20,
+        }
+    }
+}
+
+impl GroundTruthParams {
+    /// Checks the ranges.
+    pub fn validate(&self) -> Result<(), MatcherError> {
+        if self.num_correspondences == 0 {
+            return Err(MatcherError::InvalidParam {
+                name: "num_correspondences",
+                value: 0.0,
+                expected: ">= 1",
+            });
+        }
+        if !(self.noise_px.is_finite() && self.noise_px >= 0.0) {
+            return Err(MatcherError::InvalidParam {
+                name: "noise_px",
+                value: self.noise_px,
+                expected: "finite and >= 0",
+            });
+        }
+        if !(0.0..=1.0).contains(&self.outlier_fraction) {
+            return Err(MatcherError::InvalidParam {
+                name: "outlier_fraction",
+                value: self.outlier_fraction,
+                expected: "in [0, 1]",
+            });
+        }
+        if self.min_weight == 0 {
+            return Err(MatcherError::InvalidParam {
+                name: "min_weight",
+                value: 0.0,
+                expected: "in [1, 255] (empty pixels have weight 0)",
+            });
+        }
+        Ok(())
+    }
+
+    /// Number of outliers among `num_correspondences`.
+    pub fn num_outliers(&self) -> usize {
+        let n = self.num_correspondences as f64;
+        ((n * self.outlier_fraction).round() as usize).min(self.num_correspondences)
+    }
+}
+
+/// TEST INSTRUMENT: correspondences made from the true `map_from_ground` (module doc).
+#[derive(Debug, Clone, PartialEq)]
+pub struct GroundTruthMatcher {
+    params: GroundTruthParams,
+}
+
+impl GroundTruthMatcher {
+    /// A matcher with checked parameters.
+    pub fn new(params: GroundTruthParams) -> Result<Self, MatcherError> {
+        params.validate()?;
+        Ok(Self { params })
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &GroundTruthParams {
+        &self.params
+    }
+}
+
+impl Matcher for GroundTruthMatcher {
+    fn name(&self) -> &'static str {
+        GROUND_TRUTH_BACKEND
+    }
+
+    fn find(&self, input: &MatchInput) -> Result<MatchResult, MatcherError> {
+        let truth = checked_truth(input)?;
+        check_floorplan(input)?;
+        let cumulative = cumulative_darkness(input.density, self.params.min_weight)?;
+        let mut rng = ChaCha8Rng::seed_from_u64(input.seed);
+        let n = self.params.num_correspondences;
+        let outliers = self.params.num_outliers();
+        let mut correspondences = Vec::with_capacity(n);
+        for i in 0..n {
+            let source = draw_pixel_centre(&cumulative, input.density.size_px, &mut rng);
+            let target = if i < n - outliers {
+                let plan = plan_px_of(input, &truth, &source);
+                plan + gaussian_pair(&mut rng) * self.params.noise_px
+            } else {
+                uniform_in_floorplan(input, &mut rng)
+            };
+            correspondences.push(Correspondence {
+                source,
+                target,
+                confidence: 1.0,
+            });
+        }
+        correspondences.shuffle(&mut rng);
+        Ok(MatchResult {
+            correspondences,
+            score: 1.0 - self.params.outlier_fraction,
+            alternatives: Vec::new(),
+            backend: GROUND_TRUTH_BACKEND,
+        })
+    }
+}
+
+/// The truth, which must be present and valid.
+fn checked_truth(input: &MatchInput) -> Result<Sim2, MatcherError> {
+    let truth = input
+        .truth_map_from_ground
+        .ok_or(MatcherError::MissingTruth {
+            backend: GROUND_TRUTH_BACKEND,
+        })?;
+    if !truth.is_valid() {
+        return Err(MatcherError::InvalidTruth {
+            scale: truth.scale,
+            rotation_rad: truth.rotation_rad,
+        });
+    }
+    let scale = input.density.projection.scale;
+    if !(scale.is_finite() && scale > 0.0) {
+        return Err(MatcherError::InvalidProjection { scale });
+    }
+    Ok(truth)
+}
+
+/// The floorplan must be non-empty and match its geometry.
+fn check_floorplan(input: &MatchInput) -> Result<(), MatcherError> {
+    let (width, height) = input.floorplan.dimensions();
+    if width == 0 || height == 0 {
+        return Err(MatcherError::EmptyFloorplan { width, height });
+    }
+    input.geometry.validate()?;
+    let g = input.geometry;
+    if (g.width_px, g.height_px) != (width, height) {
+        return Err(MatcherError::GeometryMismatch {
+            image_width: width,
+            image_height: height,
+            geometry_width: g.width_px,
+            geometry_height: g.height_px,
+        });
+    }
+    Ok(())
+}
+
+/// Running sums of the darkness weights, row-major (see the module doc); errors when the
+/// buffer has the wrong size or no pixel carries weight.
+fn cumulative_darkness(density: &DensityMap, min_weight: u8) -> Result<Vec<u64>, MatcherError> {
+    let side = density.size_px as usize;
+    if side == 0 || density.pixels.len() != side * side {
+        return Err(MatcherError::DensitySize {
+            pixels: density.pixels.len(),
+            size_px: density.size_px,
+        });
+    }
+    let mut sum = 0u64;
+    let cumulative: Vec<u64> = density
+        .pixels
+        .iter()
+        .map(|&gray| {
+            let weight = 255 - gray;
+            if weight >= min_weight {
+                sum += u64::from(weight);
+            }
+            sum
+        })
+        .collect();
+    if sum == 0 {
+        return Err(MatcherError::NoDarkPixels { min_weight });
+    }
+    Ok(cumulative)
+}
+
+/// Draws a pixel in proportion to its weight; returns its centre `(col + 0.5, row + 0.5)`.
+fn draw_pixel_centre(cumulative: &[u64], size_px: u32, rng: &mut ChaCha8Rng) -> Point2<f64> {
+    let total = cumulative.last().copied().unwrap_or(0).max(1);
+    let u = rng.random_range(0..total);
+    let index = cumulative.partition_point(|&c| c <= u);
+    let side = (size_px as usize).max(1);
+    let (row, col) = (index / side, index % side);
+    Point2::new(col as f64 + 0.5, row as f64 + 0.5)
+}
+
+/// Density pixel -> ground `(x, z)` -> map -> original floorplan pixel.
+fn plan_px_of(input: &MatchInput, truth: &Sim2, density_px: &Point2<f64>) -> Point2<f64> {
+    let ground = input.density.projection.ground_from_pixel(density_px);
+    input.geometry.map_to_plan_px(&truth.apply(&ground))
+}
+
+/// Two independent standard normal values (Box-Muller).
+fn gaussian_pair(rng: &mut ChaCha8Rng) -> Vector2<f64> {
+    // 1 - [0, 1) is in (0, 1]: the logarithm is finite.
+    let radius = (-2.0 * (1.0 - rng.random::<f64>()).ln()).sqrt();
+    let angle = std::f64::consts::TAU * rng.random::<f64>();
+    Vector2::new(radius * angle.cos(), radius * angle.sin())
+}
+
+/// A point uniform in the floorplan image `[0, W) x [0, H)`.
+fn uniform_in_floorplan(input: &MatchInput, rng: &mut ChaCha8Rng) -> Point2<f64> {
+    let (width, height) = input.floorplan.dimensions();
+    Point2::new(
+        rng.random::<f64>() * f64::from(width),
+        rng.random::<f64>() * f64::from(height),
+    )
+}
+
+#[cfg(test)]
+mod tests;
