@@ -7,6 +7,7 @@
 //! - [`bag`]: rosbag2 reading (MCAP, sqlite3) and MCAP writing.
 //! - [`params`]: the node's typed parameters, params files and `--ros-args`.
 //! - [`engine`]: the message-driven engine's pure parts (TF buffer, chunker).
+//! - [`report`]: the replay report (SPEC 4 metrics as JSON, Markdown and PNG plots).
 #![deny(missing_docs)]
 
 pub mod bag;
@@ -15,3 +16,4 @@ pub mod engine;
 pub mod io;
 pub mod messages;
 pub mod params;
+pub mod report;
