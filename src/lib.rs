@@ -6,9 +6,11 @@
 //! - [`messages`]: ROS 2 message types and their one CDR codec.
 //! - [`bag`]: rosbag2 reading (MCAP, sqlite3) and MCAP writing.
 //! - [`params`]: the node's typed parameters, params files and `--ros-args`.
-//! - [`engine`]: the message-driven engine's pure parts (TF buffer, chunker).
+//! - [`engine`]: the message-driven engine the node and the replayer share.
 //! - [`reconstruction`]: reconstruction backends (`depth`: depth images + odometry -> cloud).
 //! - [`matcher`]: density map -> floorplan correspondence backends (`ground_truth` test instrument).
+//! - [`report`]: the replay report (SPEC 4 metrics as JSON, Markdown and PNG plots).
+//! - [`replay`]: `replay BAG`: a bag through the engine into an output bag (SPEC 3.4).
 #![deny(missing_docs)]
 
 pub mod bag;
@@ -19,3 +21,5 @@ pub mod matcher;
 pub mod messages;
 pub mod params;
 pub mod reconstruction;
+pub mod replay;
+pub mod report;

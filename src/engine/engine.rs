@@ -27,7 +27,7 @@ use super::view_intake::{IntakeEvent, ViewIntake, ViewPayload};
 use super::warnings::RateLimitedWarnings;
 use super::Chunk;
 use crate::core::frames::rigid::Rigid3;
-use crate::matcher::{GroundTruthMatcher, Matcher};
+use crate::matcher::{GroundTruthMatcher, GroundTruthParams, Matcher};
 use crate::messages::diagnostic_msgs::DiagnosticStatus;
 use crate::messages::sensor_msgs::Image;
 use crate::messages::tf2_msgs::TFMessage;
@@ -110,7 +110,10 @@ impl Engine {
             imu: StampedBuffer::new(window_ns, MAX_IMU_SAMPLES),
             truth: StampedBuffer::new(window_ns, MAX_TRUTH_POSES),
             last_image: None,
-            matcher: Box::new(GroundTruthMatcher::default()),
+            matcher: Box::new(
+                GroundTruthMatcher::new(GroundTruthParams::default())
+                    .map_err(|e| EngineError::Matcher(e.to_string()))?,
+            ),
             warnings: RateLimitedWarnings::default(),
             stats: EngineStats::default(),
             clock_ns: None,

@@ -24,6 +24,9 @@ pub enum EngineError {
     /// The chunker configuration is invalid.
     #[error("chunker: {0}")]
     Chunker(#[from] ChunkerError),
+    /// The matcher could not be made.
+    #[error("matcher: {0}")]
+    Matcher(String),
     /// The TF buffer configuration is invalid.
     #[error("TF buffer: {0}")]
     Tf(#[from] TfError),
