@@ -3,6 +3,7 @@
 mod density;
 mod fit_sim2;
 mod metrics;
+mod replay;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -23,6 +24,8 @@ enum Command {
     FitSim2(fit_sim2::FitSim2Args),
     /// Compute the evaluation metrics of SPEC 4 from per-view poses.
     Metrics(metrics::MetricsArgs),
+    /// Replay a rosbag2 through the engine and write what the node would publish (SPEC 3.4).
+    Replay(replay::ReplayArgs),
 }
 
 /// Parses the arguments, runs the subcommand and turns an error into one line on stderr.
@@ -32,6 +35,7 @@ pub fn main() -> ExitCode {
         Command::Density(args) => density::run(args),
         Command::FitSim2(args) => fit_sim2::run(args),
         Command::Metrics(args) => metrics::run(args),
+        Command::Replay(args) => replay::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

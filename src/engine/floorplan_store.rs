@@ -127,7 +127,7 @@ pub fn from_file(
 /// The grey of one occupancy value (-1 unknown, 0 free ... 100 occupied).
 fn cell_grey(value: i8) -> u8 {
     match value {
-        v if v < 0 || v > 100 => UNKNOWN_GREY,
+        v if !(0..=100).contains(&v) => UNKNOWN_GREY,
         v => {
             let occupied = f64::from(v) / 100.0;
             (f64::from(FREE_GREY) * (1.0 - occupied)).round() as u8

@@ -65,7 +65,7 @@ pub enum ViewError {
         /// The camera frame.
         camera: String,
         /// What the TF buffer said.
-        source: TfError,
+        source: Box<TfError>,
     },
     /// Too many images wait for transforms: the oldest is dropped.
     #[error("more than {MAX_WAITING_IMAGES} images wait for transforms")]
@@ -200,7 +200,7 @@ impl ViewIntake {
                             error: ViewError::NoTransform {
                                 odom: self.odom_frame.clone(),
                                 camera,
-                                source,
+                                source: Box::new(source),
                             },
                         });
                     }

@@ -407,6 +407,7 @@ fn config_from_params_and_validation() {
     let config = TfBufferConfig::from_params(&TfParams {
         buffer_duration_s: 2.5,
         tolerance_s: 0.01,
+        ..TfParams::default()
     });
     assert_eq!(config.buffer_duration_ns, 2_500_000_000);
     assert_eq!(config.tolerance_ns, 10_000_000);
