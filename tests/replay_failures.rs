@@ -1,0 +1,207 @@
+//! What a replay says when the input is incomplete or damaged: a missing CameraInfo, a missing
+//! floorplan, a wrong depth encoding, an unimplemented backend, a truncated bag. Each reason
+//! must appear in the output (Log line, ChunkAlignment status, diagnostics, exit error).
+
+mod replay_scene;
+
+use floorplan_localizer::engine::{Engine, EngineError, LogLevel};
+use floorplan_localizer::params::Params;
+use floorplan_localizer::replay::{self, ReplayError, ReplayOptions, ReplaySummary};
+use replay_scene::*;
+use std::path::Path;
+use std::process::Command;
+
+fn replay_scene(dir: &Path, scene: &SceneOptions, extra: &str) -> Result<ReplaySummary, ReplayError> {
+    let bag = dir.join("run");
+    write_bag(&bag, scene);
+    let params = dir.join("params.yaml");
+    std::fs::write(&params, params_yaml(extra)).unwrap();
+    replay::run(&ReplayOptions {
+        bag,
+        params_file: params,
+        output: dir.join("out"),
+        ..ReplayOptions::default()
+    })
+}
+
+fn warnings(summary: &ReplaySummary) -> Vec<&str> {
+    summary
+        .logs
+        .iter()
+        .filter(|l| l.level >= LogLevel::Warn)
+        .map(|l| l.message.as_str())
+        .collect()
+}
+
+#[test]
+fn missing_camera_info_is_said_once_and_counted() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = SceneOptions {
+        camera_info: false,
+        ..SceneOptions::default()
+    };
+    let summary = replay_scene(dir.path(), &scene, "").unwrap();
+    assert_eq!(summary.views, 0);
+    assert_eq!(summary.chunks_ok + summary.chunks_rejected, 0);
+    let w = warnings(&summary);
+    let first: Vec<_> = w.iter().filter(|m| m.contains("no CameraInfo received yet")).collect();
+    // Said once with the topic, then counted in a summary line at the end.
+    assert_eq!(first.len(), 2, "{w:?}");
+    assert!(first[0].contains("camera/depth/image_raw"), "{}", first[0]);
+    assert!(first[1].contains("12 times"), "{}", first[1]);
+    let published = read_published(&dir.path().join("out"));
+    assert!(published.alignments.is_empty());
+    let status = &published.diagnostics.last().unwrap().1.status[0];
+    let last_error = status.values.iter().find(|v| v.key == "last_error").unwrap();
+    assert!(last_error.value.contains("no CameraInfo"), "{}", last_error.value);
+}
+
+#[test]
+fn missing_floorplan_rejects_every_chunk_without_pose_or_tf() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = SceneOptions {
+        floorplan_topic: false,
+        ..SceneOptions::default()
+    };
+    let summary = replay_scene(dir.path(), &scene, "").unwrap();
+    assert_eq!((summary.chunks_ok, summary.chunks_rejected), (0, 3));
+    let published = read_published(&dir.path().join("out"));
+    assert_eq!(published.alignments.len(), 3);
+    for (_, a) in &published.alignments {
+        assert_eq!(a.status, "no floorplan yet");
+        assert!(a.view_poses.is_empty());
+    }
+    assert!(published.poses.is_empty());
+    assert!(published.tf.is_empty());
+    // The density map is still published: it was made before the floorplan was needed.
+    assert_eq!(published.density_maps.len(), 3);
+    assert!(warnings(&summary).iter().any(|m| m.contains("rejected: no floorplan yet")));
+}
+
+#[test]
+fn wrong_depth_encoding_names_the_encoding() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = SceneOptions {
+        depth_encoding: "rgba8".into(),
+        ..SceneOptions::default()
+    };
+    let summary = replay_scene(dir.path(), &scene, "").unwrap();
+    assert_eq!(summary.views, 0);
+    let w = warnings(&summary);
+    assert!(
+        w.iter().any(|m| m.contains("unsupported depth encoding") && m.contains("rgba8")),
+        "{w:?}"
+    );
+}
+
+#[test]
+fn too_few_inliers_is_a_status() {
+    let dir = tempfile::tempdir().unwrap();
+    let summary = replay_scene(
+        dir.path(),
+        &SceneOptions::default(),
+        "    alignment.min_inliers: 100000\n",
+    )
+    .unwrap();
+    assert_eq!(summary.chunks_rejected, 3);
+    let published = read_published(&dir.path().join("out"));
+    assert!(published.alignments[0].1.status.starts_with("too few inliers"));
+    assert!(published.poses.is_empty());
+}
+
+#[test]
+fn unimplemented_backends_are_refused_clearly() {
+    let err = Engine::new(Params::default()).err().unwrap();
+    assert!(matches!(err, EngineError::NotImplemented { parameter: "matcher.backend", .. }));
+    assert!(err.to_string().contains("classical"), "{err}");
+    let mut p = Params::default();
+    p.matcher.backend = floorplan_localizer::params::MatcherBackend::GroundTruth;
+    p.gravity.source = floorplan_localizer::params::GravitySource::Geocalib;
+    p.gravity.model_path = "g.onnx".into();
+    let err = Engine::new(p).err().unwrap();
+    assert!(err.to_string().contains("gravity.source"), "{err}");
+}
+
+/// Writes the scene with small MCAP chunks and cuts the file at 60 %.
+fn truncated_bag(dir: &Path) -> std::path::PathBuf {
+    let bag = dir.join("run");
+    let scene = SceneOptions {
+        chunk_size_bytes: 4096,
+        ..SceneOptions::default()
+    };
+    write_bag(&bag, &scene);
+    let mcap = bag.join("run_0.mcap");
+    let bytes = std::fs::read(&mcap).unwrap();
+    std::fs::write(&mcap, &bytes[..bytes.len() * 6 / 10]).unwrap();
+    mcap
+}
+
+#[test]
+fn truncated_bag_processes_what_it_can_then_fails() {
+    let dir = tempfile::tempdir().unwrap();
+    let mcap = truncated_bag(dir.path());
+    let params = dir.path().join("params.yaml");
+    std::fs::write(&params, params_yaml("")).unwrap();
+    let out = dir.path().join("out");
+    let err = replay::run(&ReplayOptions {
+        bag: mcap,
+        params_file: params,
+        output: out.clone(),
+        ..ReplayOptions::default()
+    })
+    .unwrap_err();
+    let ReplayError::BagRead { reason, summary } = &err else {
+        panic!("{err}");
+    };
+    assert!(reason.contains("truncated") || reason.contains("corrupt"), "{reason}");
+    assert!(summary.messages_read > 0);
+    // The records before the damage went through the engine and into a closed output bag.
+    let published = read_published(&out);
+    assert!(summary.views >= 4, "{}", summary.views);
+    assert_eq!(
+        published.alignments.len() as u64,
+        summary.chunks_ok + summary.chunks_rejected
+    );
+    assert!(!published.alignments.is_empty());
+    assert!(out.join("metadata.yaml").is_file());
+}
+
+#[test]
+fn cli_exit_status_and_one_line_reason() {
+    let bin = env!("CARGO_BIN_EXE_floorplan_localizer");
+    let dir = tempfile::tempdir().unwrap();
+    let mcap = truncated_bag(dir.path());
+    let params = dir.path().join("params.yaml");
+    std::fs::write(&params, params_yaml("")).unwrap();
+    let run = |bag: &Path, out: &str, extra: &[&str]| {
+        Command::new(bin)
+            .arg("replay")
+            .arg(bag)
+            .arg("--params")
+            .arg(&params)
+            .args(extra)
+            .arg("--output")
+            .arg(dir.path().join(out))
+            .output()
+            .unwrap()
+    };
+    let failed = run(&mcap, "out_truncated", &[]);
+    assert!(!failed.status.success());
+    let stderr = String::from_utf8_lossy(&failed.stderr);
+    let error_lines: Vec<_> = stderr.lines().filter(|l| l.starts_with("error: ")).collect();
+    assert_eq!(error_lines.len(), 1, "{stderr}");
+    assert!(error_lines[0].contains("bag read failed"), "{stderr}");
+    assert!(dir.path().join("out_truncated").join("metadata.yaml").is_file());
+
+    let good = dir.path().join("good");
+    write_bag(&good, &SceneOptions::default());
+    let ok = run(&good, "out_ok", &["-p", "random_seed:=5"]);
+    assert!(ok.status.success(), "{}", String::from_utf8_lossy(&ok.stderr));
+    let stdout = String::from_utf8_lossy(&ok.stdout);
+    assert!(stdout.contains("3 chunks (3 ok, 0 rejected)"), "{stdout}");
+
+    let bad_param = run(&good, "out_bad", &["-p", "chunk.max_view:=3"]);
+    assert!(!bad_param.status.success());
+    let stderr = String::from_utf8_lossy(&bad_param.stderr);
+    assert!(stderr.contains("did you mean `chunk.max_views`"), "{stderr}");
+}
