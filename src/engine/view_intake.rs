@@ -235,3 +235,133 @@ impl ViewIntake {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::engine::tf_buffer::{TfBufferConfig, TfKind};
+    use crate::messages::builtin_interfaces::Time;
+    use crate::messages::geometry_msgs::TransformStamped;
+
+    const WAIT_NS: i64 = 100;
+
+    fn info() -> CameraInfo {
+        CameraInfo {
+            width: 2,
+            height: 2,
+            k: [1.0, 0.0, 1.0, 0.0, 1.0, 1.0, 0.0, 0.0, 1.0],
+            ..CameraInfo::default()
+        }
+    }
+
+    fn depth(stamp_ns: i64, encoding: &str) -> Image {
+        let mut image = Image {
+            width: 2,
+            height: 2,
+            encoding: encoding.into(),
+            step: 8,
+            data: [1.0f32; 4].iter().flat_map(|d| d.to_le_bytes()).collect(),
+            ..Image::default()
+        };
+        image.header.stamp = Time::from_nanos(stamp_ns);
+        image.header.frame_id = "/cam".into();
+        image
+    }
+
+    fn odom_to_cam(tf: &mut TfBuffer, stamp_ns: i64, x: f64) {
+        let mut t = TransformStamped::default();
+        t.header.frame_id = "odom".into();
+        t.header.stamp = Time::from_nanos(stamp_ns);
+        t.child_frame_id = "cam".into();
+        t.transform.translation.x = x;
+        tf.insert(&t, TfKind::Dynamic).unwrap();
+    }
+
+    fn stamps(events: &[IntakeEvent]) -> Vec<(i64, bool)> {
+        events
+            .iter()
+            .map(|e| match e {
+                IntakeEvent::Ready(v) => (v.stamp_ns, true),
+                IntakeEvent::Skipped { stamp_ns, .. } => (*stamp_ns, false),
+            })
+            .collect()
+    }
+
+    #[test]
+    fn images_wait_for_late_transforms_in_order() {
+        const S: i64 = 1_000_000_000;
+        let mut tf = TfBuffer::new(TfBufferConfig::default()).unwrap();
+        let mut intake = ViewIntake::new("odom", 10 * S);
+        intake.set_camera_info(info());
+        assert!(intake.push_depth(&depth(S, "32FC1"), S, &tf).is_empty());
+        assert!(intake.push_depth(&depth(2 * S, "32FC1"), 2 * S, &tf).is_empty());
+        assert_eq!(intake.waiting_len(), 2);
+        odom_to_cam(&mut tf, S, 1.0);
+        // Only the first image has its transform (the second is 1 s past the newest).
+        assert_eq!(stamps(&intake.resolve(2 * S, &tf, false)), vec![(S, true)]);
+        odom_to_cam(&mut tf, 2 * S, 2.0);
+        let events = intake.resolve(3 * S, &tf, false);
+        match events.as_slice() {
+            [IntakeEvent::Ready(v)] => {
+                assert_eq!(v.stamp_ns, 2 * S);
+                assert_eq!(v.odom_from_camera.translation.x, 2.0);
+                assert_eq!(v.payload.camera_frame, "cam");
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn waiting_expires_and_end_of_input_gives_up() {
+        let tf = TfBuffer::new(TfBufferConfig::default()).unwrap();
+        let mut intake = ViewIntake::new("odom", WAIT_NS);
+        intake.set_camera_info(info());
+        intake.push_depth(&depth(10, "32FC1"), 10, &tf);
+        assert!(intake.resolve(10 + WAIT_NS, &tf, false).is_empty());
+        let expired = intake.resolve(11 + WAIT_NS, &tf, false);
+        assert!(matches!(
+            expired.as_slice(),
+            [IntakeEvent::Skipped { error: ViewError::NoTransform { .. }, .. }]
+        ));
+        intake.push_depth(&depth(20, "32FC1"), 20, &tf);
+        assert_eq!(stamps(&intake.resolve(20, &tf, true)), vec![(20, false)]);
+    }
+
+    #[test]
+    fn decode_errors_are_immediate_and_keyed() {
+        let tf = TfBuffer::new(TfBufferConfig::default()).unwrap();
+        let mut intake = ViewIntake::new("odom", WAIT_NS);
+        let none = intake.push_depth(&depth(10, "32FC1"), 10, &tf);
+        let [IntakeEvent::Skipped { error, .. }] = none.as_slice() else {
+            panic!("{none:?}");
+        };
+        assert_eq!(error.reason_key(), "no camera info");
+        intake.set_camera_info(info());
+        let bad = intake.push_depth(&depth(10, "bgr8"), 10, &tf);
+        let [IntakeEvent::Skipped { error, .. }] = bad.as_slice() else {
+            panic!("{bad:?}");
+        };
+        assert_eq!(error.reason_key(), "depth encoding");
+        let mut nameless = depth(10, "32FC1");
+        nameless.header.frame_id.clear();
+        let e = intake.push_depth(&nameless, 10, &tf);
+        assert!(matches!(e.as_slice(), [IntakeEvent::Skipped { error: ViewError::NoFrameId, .. }]));
+    }
+
+    #[test]
+    fn queue_is_bounded() {
+        let tf = TfBuffer::new(TfBufferConfig::default()).unwrap();
+        let mut intake = ViewIntake::new("odom", i64::MAX / 4);
+        intake.set_camera_info(info());
+        let mut dropped = 0;
+        for i in 0..(MAX_WAITING_IMAGES as i64 + 3) {
+            dropped += intake
+                .push_depth(&depth(i, "32FC1"), i, &tf)
+                .iter()
+                .filter(|e| matches!(e, IntakeEvent::Skipped { error: ViewError::QueueFull, .. }))
+                .count();
+        }
+        assert_eq!(dropped, 3);
+        assert_eq!(intake.waiting_len(), MAX_WAITING_IMAGES);
+    }
+}

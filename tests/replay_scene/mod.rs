@@ -216,7 +216,7 @@ pub fn params_yaml(extra: &str) -> String {
     )
 }
 
-fn header(stamp_ns: i64, frame: &str) -> Header {
+pub fn header(stamp_ns: i64, frame: &str) -> Header {
     Header {
         stamp: Time::from_nanos(stamp_ns),
         frame_id: frame.into(),
@@ -232,7 +232,7 @@ fn quaternion(q: &UnitQuaternion<f64>) -> Quaternion {
     }
 }
 
-fn transform(stamp_ns: i64, parent: &str, child: &str, pose: &Rigid3) -> TransformStamped {
+pub fn transform(stamp_ns: i64, parent: &str, child: &str, pose: &Rigid3) -> TransformStamped {
     let t = &pose.translation;
     TransformStamped {
         header: header(stamp_ns, parent),
@@ -261,7 +261,7 @@ pub fn pose(p: &Rigid3) -> Pose {
     }
 }
 
-fn camera_info(stamp_ns: i64) -> CameraInfo {
+pub fn camera_info(stamp_ns: i64) -> CameraInfo {
     let (cx, cy) = (f64::from(WIDTH) / 2.0, f64::from(HEIGHT) / 2.0);
     CameraInfo {
         header: header(stamp_ns, CAMERA_FRAME),
@@ -276,7 +276,7 @@ fn camera_info(stamp_ns: i64) -> CameraInfo {
     }
 }
 
-fn depth_image(stamp_ns: i64, depth: &[f32], encoding: &str) -> Image {
+pub fn depth_image(stamp_ns: i64, depth: &[f32], encoding: &str) -> Image {
     Image {
         header: header(stamp_ns, CAMERA_FRAME),
         height: HEIGHT,
@@ -288,7 +288,7 @@ fn depth_image(stamp_ns: i64, depth: &[f32], encoding: &str) -> Image {
     }
 }
 
-fn floorplan_msg(stamp_ns: i64) -> Image {
+pub fn floorplan_msg(stamp_ns: i64) -> Image {
     let img = floorplan_image();
     Image {
         header: header(stamp_ns, "map"),
