@@ -45,7 +45,12 @@ fn view_inputs(i: usize, imu: bool) -> Vec<Input> {
 
 fn statics() -> Input {
     Input::TfStatic(TFMessage {
-        transforms: vec![transform(T0_NS, "base_link", CAMERA_FRAME, &base_from_camera())],
+        transforms: vec![transform(
+            T0_NS,
+            "base_link",
+            CAMERA_FRAME,
+            &base_from_camera(),
+        )],
     })
 }
 
@@ -114,7 +119,11 @@ fn occupancy_grid_floorplan_sets_resolution_and_origin() {
     let mut data = Vec::with_capacity((w * h) as usize);
     for row in (0..h).rev() {
         for col in 0..w {
-            data.push(if img.get_pixel(col, row).0[0] < 128 { 100 } else { 0 });
+            data.push(if img.get_pixel(col, row).0[0] < 128 {
+                100
+            } else {
+                0
+            });
         }
     }
     let o = floorplan_origin();

@@ -11,7 +11,11 @@ use replay_scene::*;
 use std::path::Path;
 use std::process::Command;
 
-fn replay_scene(dir: &Path, scene: &SceneOptions, extra: &str) -> Result<ReplaySummary, ReplayError> {
+fn replay_scene(
+    dir: &Path,
+    scene: &SceneOptions,
+    extra: &str,
+) -> Result<ReplaySummary, ReplayError> {
     let bag = dir.join("run");
     write_bag(&bag, scene);
     let params = dir.join("params.yaml");
@@ -44,7 +48,10 @@ fn missing_camera_info_is_said_once_and_counted() {
     assert_eq!(summary.views, 0);
     assert_eq!(summary.chunks_ok + summary.chunks_rejected, 0);
     let w = warnings(&summary);
-    let first: Vec<_> = w.iter().filter(|m| m.contains("no CameraInfo received yet")).collect();
+    let first: Vec<_> = w
+        .iter()
+        .filter(|m| m.contains("no CameraInfo received yet"))
+        .collect();
     // Said once with the topic, then counted in a summary line at the end.
     assert_eq!(first.len(), 2, "{w:?}");
     assert!(first[0].contains("camera/depth/image_raw"), "{}", first[0]);
@@ -52,8 +59,16 @@ fn missing_camera_info_is_said_once_and_counted() {
     let published = read_published(&dir.path().join("out"));
     assert!(published.alignments.is_empty());
     let status = &published.diagnostics.last().unwrap().1.status[0];
-    let last_error = status.values.iter().find(|v| v.key == "last_error").unwrap();
-    assert!(last_error.value.contains("no CameraInfo"), "{}", last_error.value);
+    let last_error = status
+        .values
+        .iter()
+        .find(|v| v.key == "last_error")
+        .unwrap();
+    assert!(
+        last_error.value.contains("no CameraInfo"),
+        "{}",
+        last_error.value
+    );
 }
 
 #[test]
@@ -75,7 +90,11 @@ fn missing_floorplan_rejects_every_chunk_without_pose_or_tf() {
     assert!(published.tf.is_empty());
     // The density map is still published: it was made before the floorplan was needed.
     assert_eq!(published.density_maps.len(), 3);
-    assert!(warnings(&summary).iter().any(|m| m.contains("rejected: no floorplan yet")));
+    assert!(
+        warnings(&summary)
+            .iter()
+            .any(|m| m.contains("rejected: no floorplan yet"))
+    );
 }
 
 #[test]
@@ -89,7 +108,8 @@ fn wrong_depth_encoding_names_the_encoding() {
     assert_eq!(summary.views, 0);
     let w = warnings(&summary);
     assert!(
-        w.iter().any(|m| m.contains("unsupported depth encoding") && m.contains("rgba8")),
+        w.iter()
+            .any(|m| m.contains("unsupported depth encoding") && m.contains("rgba8")),
         "{w:?}"
     );
 }
@@ -105,14 +125,25 @@ fn too_few_inliers_is_a_status() {
     .unwrap();
     assert_eq!(summary.chunks_rejected, 3);
     let published = read_published(&dir.path().join("out"));
-    assert!(published.alignments[0].1.status.starts_with("too few inliers"));
+    assert!(
+        published.alignments[0]
+            .1
+            .status
+            .starts_with("too few inliers")
+    );
     assert!(published.poses.is_empty());
 }
 
 #[test]
 fn unimplemented_backends_are_refused_clearly() {
     let err = Engine::new(Params::default()).err().unwrap();
-    assert!(matches!(err, EngineError::NotImplemented { parameter: "matcher.backend", .. }));
+    assert!(matches!(
+        err,
+        EngineError::NotImplemented {
+            parameter: "matcher.backend",
+            ..
+        }
+    ));
     assert!(err.to_string().contains("classical"), "{err}");
     let mut p = Params::default();
     p.matcher.backend = floorplan_localizer::params::MatcherBackend::GroundTruth;
@@ -153,7 +184,10 @@ fn truncated_bag_processes_what_it_can_then_fails() {
     let ReplayError::BagRead { reason, summary } = &err else {
         panic!("{err}");
     };
-    assert!(reason.contains("truncated") || reason.contains("corrupt"), "{reason}");
+    assert!(
+        reason.contains("truncated") || reason.contains("corrupt"),
+        "{reason}"
+    );
     assert!(summary.messages_read > 0);
     // The records before the damage went through the engine and into a closed output bag.
     let published = read_published(&out);
@@ -188,20 +222,35 @@ fn cli_exit_status_and_one_line_reason() {
     let failed = run(&mcap, "out_truncated", &[]);
     assert!(!failed.status.success());
     let stderr = String::from_utf8_lossy(&failed.stderr);
-    let error_lines: Vec<_> = stderr.lines().filter(|l| l.starts_with("error: ")).collect();
+    let error_lines: Vec<_> = stderr
+        .lines()
+        .filter(|l| l.starts_with("error: "))
+        .collect();
     assert_eq!(error_lines.len(), 1, "{stderr}");
     assert!(error_lines[0].contains("bag read failed"), "{stderr}");
-    assert!(dir.path().join("out_truncated").join("metadata.yaml").is_file());
+    assert!(
+        dir.path()
+            .join("out_truncated")
+            .join("metadata.yaml")
+            .is_file()
+    );
 
     let good = dir.path().join("good");
     write_bag(&good, &SceneOptions::default());
     let ok = run(&good, "out_ok", &["-p", "random_seed:=5"]);
-    assert!(ok.status.success(), "{}", String::from_utf8_lossy(&ok.stderr));
+    assert!(
+        ok.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ok.stderr)
+    );
     let stdout = String::from_utf8_lossy(&ok.stdout);
     assert!(stdout.contains("3 chunks (3 ok, 0 rejected)"), "{stdout}");
 
     let bad_param = run(&good, "out_bad", &["-p", "chunk.max_view:=3"]);
     assert!(!bad_param.status.success());
     let stderr = String::from_utf8_lossy(&bad_param.stderr);
-    assert!(stderr.contains("did you mean `chunk.max_views`"), "{stderr}");
+    assert!(
+        stderr.contains("did you mean `chunk.max_views`"),
+        "{stderr}"
+    );
 }

@@ -35,7 +35,12 @@ fn replay_recovers_poses_floorplan_pose_and_map_to_odom() {
     let out = dir.path().join("out");
     let summary = replay::run(&options(&bag, &params, &out)).unwrap();
     assert_eq!(summary.views, 12, "{:?}", summary.logs);
-    assert_eq!((summary.chunks_ok, summary.chunks_rejected), (3, 0), "{:?}", summary.logs);
+    assert_eq!(
+        (summary.chunks_ok, summary.chunks_rejected),
+        (3, 0),
+        "{:?}",
+        summary.logs
+    );
     let published = read_published(&out);
 
     // One ChunkAlignment per chunk, in order, each with its 4 views.
@@ -60,7 +65,10 @@ fn replay_recovers_poses_floorplan_pose_and_map_to_odom() {
             let truth = map_from_camera(i);
             let d = got.translation.vector - truth.translation.vector;
             let dr = got.rotation.angle_to(&truth.rotation).to_degrees();
-            assert!(d.xy().norm() < 0.05 && dr < 1.0, "view {i}: {d:?} m, {dr} deg");
+            assert!(
+                d.xy().norm() < 0.05 && dr < 1.0,
+                "view {i}: {d:?} m, {dr} deg"
+            );
             // Heights come from the density map's height band (its floor-side 80th percentile
             // of y, not the floor itself): only loosely checked.
             assert!(d.z.abs() < 0.4, "view {i}: height off by {} m", d.z);
@@ -76,8 +84,15 @@ fn replay_recovers_poses_floorplan_pose_and_map_to_odom() {
         let truth = map_from_base(i);
         let d = got.translation.vector - truth.translation.vector;
         let dr = got.rotation.angle_to(&truth.rotation).to_degrees();
-        assert!(d.xy().norm() < 0.05 && dr < 1.0, "floorplan_pose {k}: {d:?} m, {dr} deg");
-        assert!(d.z.abs() < 0.4, "floorplan_pose {k}: height off by {} m", d.z);
+        assert!(
+            d.xy().norm() < 0.05 && dr < 1.0,
+            "floorplan_pose {k}: {d:?} m, {dr} deg"
+        );
+        assert!(
+            d.z.abs() < 0.4,
+            "floorplan_pose {k}: height off by {} m",
+            d.z
+        );
         let c = &p.pose.covariance;
         assert!(c[0] > 0.0 && c[0] < 0.01 && c[35] > 0.0, "{c:?}");
     }
@@ -86,7 +101,10 @@ fn replay_recovers_poses_floorplan_pose_and_map_to_odom() {
     assert_eq!(published.tf.len(), 3);
     for (k, (_, tf)) in published.tf.iter().enumerate() {
         let t = &tf.transforms[0];
-        assert_eq!((t.header.frame_id.as_str(), t.child_frame_id.as_str()), ("map", "odom"));
+        assert_eq!(
+            (t.header.frame_id.as_str(), t.child_frame_id.as_str()),
+            ("map", "odom")
+        );
         assert_eq!(t.header.stamp.as_nanos(), stamp_ns(4 * k + 3));
         let got = rigid(&floorplan_localizer::messages::geometry_msgs::Pose {
             position: floorplan_localizer::messages::geometry_msgs::Point {
@@ -107,7 +125,11 @@ fn replay_recovers_poses_floorplan_pose_and_map_to_odom() {
     assert_eq!(published.diagnostics.len(), 4);
     let last = &published.diagnostics[3].1.status[0];
     assert_eq!(last.level, DiagnosticStatus::OK);
-    assert!(last.values.iter().any(|v| v.key == "chunks_ok" && v.value == "3"));
+    assert!(
+        last.values
+            .iter()
+            .any(|v| v.key == "chunks_ok" && v.value == "3")
+    );
 
     // floorplan_pose is latched (reliable, transient local, depth 1).
     let (_, ty, qos) = published
@@ -116,7 +138,10 @@ fn replay_recovers_poses_floorplan_pose_and_map_to_odom() {
         .find(|(name, _, _)| name == "/floorplan_pose")
         .unwrap();
     assert_eq!(ty, "geometry_msgs/msg/PoseWithCovarianceStamped");
-    assert!(qos.contains("transient_local") && qos.contains("reliable"), "{qos}");
+    assert!(
+        qos.contains("transient_local") && qos.contains("reliable"),
+        "{qos}"
+    );
 }
 
 #[test]

@@ -49,7 +49,10 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
         }
         Err(ReplayError::BagRead { reason, summary }) => {
             println!("{}", summary.line());
-            bail!("bag read failed after {} messages: {reason}", summary.messages_read)
+            bail!(
+                "bag read failed after {} messages: {reason}",
+                summary.messages_read
+            )
         }
         Err(other) => Err(other.into()),
     }

@@ -47,7 +47,10 @@ pub fn rigid_from_pose(pose: &Pose) -> Result<Rigid3, ConvertError> {
         return Err(ConvertError::NonFinite);
     }
     let rotation = rotation_from_msg(&pose.orientation)?;
-    Ok(Rigid3::from_parts(Translation3::new(p.x, p.y, p.z), rotation))
+    Ok(Rigid3::from_parts(
+        Translation3::new(p.x, p.y, p.z),
+        rotation,
+    ))
 }
 
 /// A message quaternion of a rotation.
@@ -122,7 +125,11 @@ mod tests {
     fn pose_round_trips() {
         let pose = Rigid3::new(V3::new(1.0, -2.0, 0.5), V3::new(0.3, -0.2, 1.1));
         let back = rigid_from_pose(&pose_msg(&pose)).unwrap();
-        assert_relative_eq!(back.to_homogeneous(), pose.to_homogeneous(), epsilon = 1e-12);
+        assert_relative_eq!(
+            back.to_homogeneous(),
+            pose.to_homogeneous(),
+            epsilon = 1e-12
+        );
         let t = transform_msg(&pose);
         assert_relative_eq!(t.translation.y, -2.0);
         assert_relative_eq!(t.rotation.w, pose.rotation.quaternion().w);

@@ -23,8 +23,8 @@ pub const MIN_VARIANCE: f64 = 1e-6;
 pub fn pose_covariance(residuals: &[Vector2<f64>], targets: &[Point2<f64>]) -> [f64; 36] {
     let mut covariance = [0.0; 36];
     let n = residuals.len().max(1) as f64;
-    let var_xy = (residuals.iter().map(|r| r.norm_squared()).sum::<f64>() / (2.0 * n))
-        .max(MIN_VARIANCE);
+    let var_xy =
+        (residuals.iter().map(|r| r.norm_squared()).sum::<f64>() / (2.0 * n)).max(MIN_VARIANCE);
     let count = targets.len().max(1) as f64;
     let centroid = targets.iter().fold(Vector2::zeros(), |a, p| a + p.coords) / count;
     let spread2 = targets

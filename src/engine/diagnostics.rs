@@ -55,7 +55,10 @@ pub fn diagnostics(stats: &EngineStats, stamp_ns: i64, level: u8) -> DiagnosticA
         kv("last_status", stats.last_status.clone()),
         kv("last_error", stats.last_error.clone()),
         kv("chunk_span_s", format!("{:.3}", stats.last_chunk_span_s)),
-        kv("chunk_latency_s", format!("{:.3}", stats.last_chunk_latency_s)),
+        kv(
+            "chunk_latency_s",
+            format!("{:.3}", stats.last_chunk_latency_s),
+        ),
         kv("warnings_suppressed", stats.warnings_suppressed.to_string()),
     ];
     if let Some(ms) = stats.processing_time_ms {
@@ -92,11 +95,20 @@ mod tests {
         let d = diagnostics(&stats, 5, DiagnosticStatus::OK);
         let s = &d.status[0];
         assert_eq!(s.message, "ok");
-        assert!(s.values.iter().any(|v| v.key == "chunks_ok" && v.value == "2"));
+        assert!(
+            s.values
+                .iter()
+                .any(|v| v.key == "chunks_ok" && v.value == "2")
+        );
         assert!(!s.values.iter().any(|v| v.key == "processing_time_ms"));
         stats.processing_time_ms = Some(12.0);
         let d = diagnostics(&stats, 5, DiagnosticStatus::WARN);
-        assert!(d.status[0].values.iter().any(|v| v.key == "processing_time_ms"));
+        assert!(
+            d.status[0]
+                .values
+                .iter()
+                .any(|v| v.key == "processing_time_ms")
+        );
         assert_eq!(d.status[0].level, DiagnosticStatus::WARN);
     }
 }

@@ -11,6 +11,7 @@
 //! `chunk.max_views` views, the TF buffer, IMU and ground-truth buffers are pruned by time and
 //! capped, the waiting queue is capped.
 
+use super::Chunk;
 use super::chunker::{ChunkEvent, Chunker, ChunkerConfig, DropReason, View};
 use super::convert::rigid_from_pose;
 use super::diagnostics::{EngineStats, diagnostics};
@@ -25,7 +26,6 @@ use super::stamped_buffer::StampedBuffer;
 use super::tf_buffer::{TfBuffer, TfBufferConfig, TfInsert, TfKind};
 use super::view_intake::{IntakeEvent, ViewIntake, ViewPayload};
 use super::warnings::RateLimitedWarnings;
-use super::Chunk;
 use crate::core::frames::rigid::Rigid3;
 use crate::matcher::{GroundTruthMatcher, GroundTruthParams, Matcher};
 use crate::messages::diagnostic_msgs::DiagnosticStatus;
@@ -88,7 +88,10 @@ fn check_implemented(params: &Params) -> Result<(), EngineError> {
 
 /// The window of the IMU and ground-truth buffers.
 fn side_stream_window_ns(params: &Params) -> i64 {
-    let span = params.chunk.max_time_span_s.max(params.tf.buffer_duration_s);
+    let span = params
+        .chunk
+        .max_time_span_s
+        .max(params.tf.buffer_duration_s);
     ((span * NANOS_PER_SEC).round() as i64).saturating_add(SIDE_STREAM_MARGIN_NS)
 }
 
@@ -193,7 +196,11 @@ impl Engine {
         }
         self.stats.warnings_suppressed = self.warnings.suppressed();
         let stamp = self.last_receive_ns;
-        out.push(Output::Diagnostics(diagnostics(&self.stats, stamp, self.level())));
+        out.push(Output::Diagnostics(diagnostics(
+            &self.stats,
+            stamp,
+            self.level(),
+        )));
         out
     }
 
@@ -214,11 +221,18 @@ impl Engine {
             }
             Input::Clock(clock) => self.clock_ns = Some(clock.clock.as_nanos()),
             Input::GroundTruth(pose) => match rigid_from_pose(&pose.pose) {
-                Ok(map_from_camera) => self.truth.insert(pose.header.stamp.as_nanos(), map_from_camera),
-                Err(e) => self.warn(out, &self.params.topics.ground_truth.clone(), "bad pose", format!(
-                    "{}: ground-truth pose skipped: {e}",
-                    self.params.topics.ground_truth
-                )),
+                Ok(map_from_camera) => self
+                    .truth
+                    .insert(pose.header.stamp.as_nanos(), map_from_camera),
+                Err(e) => self.warn(
+                    out,
+                    &self.params.topics.ground_truth.clone(),
+                    "bad pose",
+                    format!(
+                        "{}: ground-truth pose skipped: {e}",
+                        self.params.topics.ground_truth
+                    ),
+                ),
             },
             Input::Floorplan(image) => {
                 let topic = self.params.topics.floorplan.clone();
@@ -247,26 +261,46 @@ impl Engine {
     ) {
         let topic = self.params.topics.floorplan.clone();
         if self.floorplan_from_file && !from_file {
-            self.warn(out, &topic, "ignored", format!(
-                "{topic}: floorplan message ignored: floorplan.path is set"
-            ));
+            self.warn(
+                out,
+                &topic,
+                "ignored",
+                format!("{topic}: floorplan message ignored: floorplan.path is set"),
+            );
             return;
         }
         match result {
             Ok(stored) => {
                 let g = &stored.geometry;
-                out.push(log(LogLevel::Info, format!(
-                    "floorplan from {}: {} x {} px, resolution {} m/px, origin [{}, {}, {}]",
-                    stored.source, g.width_px, g.height_px, g.resolution_m_per_px,
-                    g.origin[0], g.origin[1], g.origin[2]
-                )));
+                out.push(log(
+                    LogLevel::Info,
+                    format!(
+                        "floorplan from {}: {} x {} px, resolution {} m/px, origin [{}, {}, {}]",
+                        stored.source,
+                        g.width_px,
+                        g.height_px,
+                        g.resolution_m_per_px,
+                        g.origin[0],
+                        g.origin[1],
+                        g.origin[2]
+                    ),
+                ));
                 self.floorplan = Some(stored);
                 self.floorplan_from_file |= from_file;
             }
             Err(e) => {
-                let source = if from_file { "floorplan.path" } else { topic.as_str() };
+                let source = if from_file {
+                    "floorplan.path"
+                } else {
+                    topic.as_str()
+                };
                 let source = source.to_string();
-                self.warn(out, &source, "bad floorplan", format!("{source}: floorplan refused: {e}"));
+                self.warn(
+                    out,
+                    &source,
+                    "bad floorplan",
+                    format!("{source}: floorplan refused: {e}"),
+                );
             }
         }
     }
@@ -280,13 +314,24 @@ impl Engine {
         for result in self.tf.insert_all(&msg.transforms, kind) {
             match result {
                 Ok(TfInsert::Stored) | Ok(TfInsert::TooOld { .. }) => {}
-                Ok(TfInsert::Replaced { child, old_parent, new_parent }) => self.warn(
+                Ok(TfInsert::Replaced {
+                    child,
+                    old_parent,
+                    new_parent,
+                }) => self.warn(
                     out,
                     topic,
                     "parent changed",
-                    format!("{topic}: frame {child} changed parent from {old_parent} to {new_parent}"),
+                    format!(
+                        "{topic}: frame {child} changed parent from {old_parent} to {new_parent}"
+                    ),
                 ),
-                Err(e) => self.warn(out, topic, "invalid transform", format!("{topic}: transform ignored: {e}")),
+                Err(e) => self.warn(
+                    out,
+                    topic,
+                    "invalid transform",
+                    format!("{topic}: transform ignored: {e}"),
+                ),
             }
         }
     }
@@ -395,12 +440,19 @@ impl Engine {
                 let status = rejection.to_string();
                 self.stats.last_status = status.clone();
                 self.stats.last_error = status.clone();
-                let level = if rejection.is_quality() { LogLevel::Warn } else { LogLevel::Error };
-                out.push(log(level, format!(
-                    "chunk {} ({} views) rejected: {status}",
-                    outcome.views.chunk_id,
-                    stamps.len()
-                )));
+                let level = if rejection.is_quality() {
+                    LogLevel::Warn
+                } else {
+                    LogLevel::Error
+                };
+                out.push(log(
+                    level,
+                    format!(
+                        "chunk {} ({} views) rejected: {status}",
+                        outcome.views.chunk_id,
+                        stamps.len()
+                    ),
+                ));
             }
         }
     }

@@ -136,7 +136,10 @@ fn cell_grey(value: i8) -> u8 {
 }
 
 /// A floorplan drawn from an occupancy grid, placed by the grid's own metadata.
-pub fn from_grid(grid: &OccupancyGrid, source: &str) -> Result<StoredFloorplan, FloorplanStoreError> {
+pub fn from_grid(
+    grid: &OccupancyGrid,
+    source: &str,
+) -> Result<StoredFloorplan, FloorplanStoreError> {
     let (width, height) = (grid.info.width, grid.info.height);
     let required = u64::from(width) * u64::from(height);
     if grid.data.len() as u64 != required {

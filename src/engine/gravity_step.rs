@@ -129,7 +129,11 @@ mod tests {
         )
     }
 
-    fn input<'a>(source: GravitySource, odom: &'a [Rigid3], reference: &'a [Rigid3]) -> GravityInput<'a> {
+    fn input<'a>(
+        source: GravitySource,
+        odom: &'a [Rigid3],
+        reference: &'a [Rigid3],
+    ) -> GravityInput<'a> {
         GravityInput {
             source,
             odom_from_cameras: odom,
@@ -145,9 +149,11 @@ mod tests {
         let reference = [Rigid3::identity()];
         let tf = TfBuffer::new(TfBufferConfig::default()).unwrap();
         let imu = StampedBuffer::new(1, 1);
-        let down = chunk_gravity(&input(GravitySource::Odom, &odom, &reference), &imu, &tf).unwrap();
+        let down =
+            chunk_gravity(&input(GravitySource::Odom, &odom, &reference), &imu, &tf).unwrap();
         assert_relative_eq!(down.into_inner(), Vector3::y(), epsilon = 1e-12);
-        let up = chunk_gravity(&input(GravitySource::Upright, &odom, &reference), &imu, &tf).unwrap();
+        let up =
+            chunk_gravity(&input(GravitySource::Upright, &odom, &reference), &imu, &tf).unwrap();
         assert_relative_eq!(up.into_inner(), Vector3::y(), epsilon = 1e-12);
     }
 

@@ -105,7 +105,10 @@ mod tests {
             kind: RemapKind::Topic,
         }];
         let topics = InputTopics::resolve(&TopicParams::default(), &node, &rules).unwrap();
-        assert_eq!(topics.name(InputTopic::Depth), "/robot1/camera/depth/image_raw");
+        assert_eq!(
+            topics.name(InputTopic::Depth),
+            "/robot1/camera/depth/image_raw"
+        );
         assert_eq!(topics.kind_of("/cam/info"), Some(InputTopic::CameraInfo));
         assert_eq!(topics.name(InputTopic::Tf), "/tf");
     }

@@ -189,7 +189,10 @@ mod tests {
     #[test]
     fn root_names_equal_the_resolved_defaults() {
         let node = NodeIdentity::new(NODE_NAME, "/").unwrap();
-        assert_eq!(OutputTopics::resolve(&node, &[]).unwrap(), OutputTopics::root());
+        assert_eq!(
+            OutputTopics::resolve(&node, &[]).unwrap(),
+            OutputTopics::root()
+        );
     }
 
     #[test]

@@ -14,17 +14,17 @@
 //! - The score is the RANSAC inlier fraction, the quantity `alignment.min_score` bounds.
 //! - Seeds derive from `random_seed` and the chunk id ([`super::seeds`]).
 
+use super::Chunk;
 use super::gravity_step::{GravityInput, ImuSample, chunk_gravity};
 use super::rejection::ChunkRejection;
 use super::seeds::{SeedStream, chunk_seed};
 use super::stamped_buffer::StampedBuffer;
 use super::tf_buffer::TfBuffer;
 use super::view_intake::ViewPayload;
-use super::Chunk;
 use crate::core::correspondence::Correspondence;
 use crate::core::density::{DensityMap, DensityParams as CoreDensityParams, density_map};
-use crate::core::frames::rigid::Rigid3;
 use crate::core::frames::Sim2;
+use crate::core::frames::rigid::Rigid3;
 use crate::core::ground_frame::GroundFrame;
 use crate::core::poses::{MapFromGround, MapGeometry};
 use crate::core::ransac::{Ransac, RansacConfig, Sim2Estimator};
@@ -278,8 +278,14 @@ fn align_scene(
     })?;
     fit.correspondences = matched.correspondences.len();
     fit.matcher_score = matched.score;
-    let (plan_from_density, inliers) =
-        fit_sim2(&matched.correspondences, density, plan, ctx, views.chunk_id, fit)?;
+    let (plan_from_density, inliers) = fit_sim2(
+        &matched.correspondences,
+        density,
+        plan,
+        ctx,
+        views.chunk_id,
+        fit,
+    )?;
     let map_from_ground = MapFromGround::from_chain(
         &density.projection.density_from_ground_flipped(),
         &plan_from_density,
@@ -390,5 +396,8 @@ fn in_map_units(
 ) -> (nalgebra::Vector2<f64>, nalgebra::Point2<f64>) {
     let r = geometry.effective_resolution_m_per_px();
     let residual = plan_from_density.apply(&c.source) - c.target;
-    (residual * r, geometry.plan_px_to_map(c.target.x, c.target.y))
+    (
+        residual * r,
+        geometry.plan_px_to_map(c.target.x, c.target.y),
+    )
 }

@@ -29,7 +29,12 @@ use crate::params::Params;
 pub const STATUS_OK: &str = "ok";
 
 /// The messages of one chunk.
-pub fn chunk_outputs(outcome: &ChunkOutcome, params: &Params, tf: &TfBuffer, metric_map: bool) -> Vec<Output> {
+pub fn chunk_outputs(
+    outcome: &ChunkOutcome,
+    params: &Params,
+    tf: &TfBuffer,
+    metric_map: bool,
+) -> Vec<Output> {
     let mut outputs = Vec::with_capacity(4);
     let newest_ns = outcome.views.stamps_ns.last().copied().unwrap_or(0);
     if let Some(density) = &outcome.density {
@@ -123,13 +128,20 @@ fn floorplan_pose(
         header: header(stamp_ns, &params.frames.map),
         pose: PoseWithCovariance {
             pose: pose_msg(&map_from_body),
-            covariance: pose_covariance(&alignment.inlier_residuals_map, &alignment.inlier_targets_map),
+            covariance: pose_covariance(
+                &alignment.inlier_residuals_map,
+                &alignment.inlier_targets_map,
+            ),
         },
     })
 }
 
 /// map -> odom at the newest view, planar.
-fn map_to_odom(outcome: &ChunkOutcome, alignment: &Alignment, params: &Params) -> Option<TFMessage> {
+fn map_to_odom(
+    outcome: &ChunkOutcome,
+    alignment: &Alignment,
+    params: &Params,
+) -> Option<TFMessage> {
     let (index, stamp_ns, odom_from_camera, _) = outcome.views.newest()?;
     let map_from_camera = alignment.map_from_cameras.get(index)?;
     let map_from_odom: Rigid3 = planar(&(map_from_camera * odom_from_camera.inverse()));

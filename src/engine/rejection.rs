@@ -103,7 +103,10 @@ impl ChunkRejection {
     pub fn is_quality(&self) -> bool {
         matches!(
             self,
-            Self::NoFloorplan | Self::NoModel { .. } | Self::TooFewInliers { .. } | Self::LowScore { .. }
+            Self::NoFloorplan
+                | Self::NoModel { .. }
+                | Self::TooFewInliers { .. }
+                | Self::LowScore { .. }
         )
     }
 }

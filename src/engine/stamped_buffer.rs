@@ -75,7 +75,12 @@ mod tests {
             b.insert(t, t);
         }
         // 0 is more than 100 older than 130.
-        assert_eq!(b.range(i64::MIN, i64::MAX).map(|(k, _)| k).collect::<Vec<_>>(), vec![50, 120, 130]);
+        assert_eq!(
+            b.range(i64::MIN, i64::MAX)
+                .map(|(k, _)| k)
+                .collect::<Vec<_>>(),
+            vec![50, 120, 130]
+        );
         for t in 131..140 {
             b.insert(t, t);
         }

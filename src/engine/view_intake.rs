@@ -148,7 +148,12 @@ impl ViewIntake {
     }
 
     /// Decodes a depth image and queues it; returns the images resolved so far.
-    pub fn push_depth(&mut self, image: &Image, received_ns: i64, tf: &TfBuffer) -> Vec<IntakeEvent> {
+    pub fn push_depth(
+        &mut self,
+        image: &Image,
+        received_ns: i64,
+        tf: &TfBuffer,
+    ) -> Vec<IntakeEvent> {
         let stamp_ns = image.header.stamp.as_nanos();
         let mut events = Vec::new();
         match self.decode(image) {
@@ -294,7 +299,11 @@ mod tests {
         let mut intake = ViewIntake::new("odom", 10 * S);
         intake.set_camera_info(info());
         assert!(intake.push_depth(&depth(S, "32FC1"), S, &tf).is_empty());
-        assert!(intake.push_depth(&depth(2 * S, "32FC1"), 2 * S, &tf).is_empty());
+        assert!(
+            intake
+                .push_depth(&depth(2 * S, "32FC1"), 2 * S, &tf)
+                .is_empty()
+        );
         assert_eq!(intake.waiting_len(), 2);
         odom_to_cam(&mut tf, S, 1.0);
         // Only the first image has its transform (the second is 1 s past the newest).
@@ -321,7 +330,10 @@ mod tests {
         let expired = intake.resolve(11 + WAIT_NS, &tf, false);
         assert!(matches!(
             expired.as_slice(),
-            [IntakeEvent::Skipped { error: ViewError::NoTransform { .. }, .. }]
+            [IntakeEvent::Skipped {
+                error: ViewError::NoTransform { .. },
+                ..
+            }]
         ));
         intake.push_depth(&depth(20, "32FC1"), 20, &tf);
         assert_eq!(stamps(&intake.resolve(20, &tf, true)), vec![(20, false)]);
@@ -345,7 +357,13 @@ mod tests {
         let mut nameless = depth(10, "32FC1");
         nameless.header.frame_id.clear();
         let e = intake.push_depth(&nameless, 10, &tf);
-        assert!(matches!(e.as_slice(), [IntakeEvent::Skipped { error: ViewError::NoFrameId, .. }]));
+        assert!(matches!(
+            e.as_slice(),
+            [IntakeEvent::Skipped {
+                error: ViewError::NoFrameId,
+                ..
+            }]
+        ));
     }
 
     #[test]
@@ -358,7 +376,15 @@ mod tests {
             dropped += intake
                 .push_depth(&depth(i, "32FC1"), i, &tf)
                 .iter()
-                .filter(|e| matches!(e, IntakeEvent::Skipped { error: ViewError::QueueFull, .. }))
+                .filter(|e| {
+                    matches!(
+                        e,
+                        IntakeEvent::Skipped {
+                            error: ViewError::QueueFull,
+                            ..
+                        }
+                    )
+                })
                 .count();
         }
         assert_eq!(dropped, 3);

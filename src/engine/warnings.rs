@@ -83,14 +83,23 @@ mod tests {
     #[test]
     fn says_once_then_counts() {
         let mut w = RateLimitedWarnings::default();
-        assert_eq!(w.warn("/d", "no info", "first".into()), Some("first".into()));
+        assert_eq!(
+            w.warn("/d", "no info", "first".into()),
+            Some("first".into())
+        );
         assert_eq!(w.warn("/d", "no info", "second".into()), None);
         assert_eq!(w.warn("/d", "no info", "third".into()), None);
-        assert_eq!(w.warn("/d", "bad enc", "other".into()), Some("other".into()));
+        assert_eq!(
+            w.warn("/d", "bad enc", "other".into()),
+            Some("other".into())
+        );
         assert_eq!(w.total(), 4);
         assert_eq!(w.suppressed(), 2);
         assert_eq!(w.last_message(), Some("other"));
-        assert_eq!(w.repeat_summary(), vec!["first (3 times in all)".to_string()]);
+        assert_eq!(
+            w.repeat_summary(),
+            vec!["first (3 times in all)".to_string()]
+        );
     }
 
     #[test]

@@ -54,7 +54,10 @@ pub fn load_floorplan(path: &Path) -> Result<FloorplanFile, FloorplanFileError> 
         reason,
     };
     let is_yaml = matches!(
-        path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref(),
+        path.extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase)
+            .as_deref(),
         Some("yaml" | "yml")
     );
     if !is_yaml {
@@ -67,8 +70,12 @@ pub fn load_floorplan(path: &Path) -> Result<FloorplanFile, FloorplanFileError> 
         });
     }
     let text = std::fs::read_to_string(path).map_err(|e| error(e.to_string()))?;
-    let yaml: MapServerYaml = serde_saphyr::from_str(&text)
-        .map_err(|e| error(format!("not a map_server YAML: {}", first_line(&e.to_string()))))?;
+    let yaml: MapServerYaml = serde_saphyr::from_str(&text).map_err(|e| {
+        error(format!(
+            "not a map_server YAML: {}",
+            first_line(&e.to_string())
+        ))
+    })?;
     if !(yaml.resolution.is_finite() && yaml.resolution > 0.0) {
         return Err(error(format!("resolution {} must be > 0", yaml.resolution)));
     }
@@ -141,7 +148,12 @@ mod tests {
         assert!(err.to_string().contains("none.png"));
         let yaml = dir.path().join("bad.yaml");
         std::fs::write(&yaml, "image: x.png\nresolution: 0.0\n").unwrap();
-        assert!(load_floorplan(&yaml).unwrap_err().reason.contains("resolution"));
+        assert!(
+            load_floorplan(&yaml)
+                .unwrap_err()
+                .reason
+                .contains("resolution")
+        );
         std::fs::write(&yaml, "image: x.png\nresolution: 0.1\norigin: [1.0]\n").unwrap();
         assert!(load_floorplan(&yaml).unwrap_err().reason.contains("origin"));
         std::fs::write(&yaml, "image: x.png\nresolution: 0.1\n").unwrap();

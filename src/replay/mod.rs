@@ -214,7 +214,10 @@ impl Session {
     /// Logs a skipped record (the first few per topic and kind, then counts).
     fn skipped(&mut self, topic: &str, kind: &'static str, message: String, log_time_ns: i64) {
         self.summary.messages_skipped += 1;
-        let count = self.skip_counts.entry((topic.to_string(), kind)).or_insert(0);
+        let count = self
+            .skip_counts
+            .entry((topic.to_string(), kind))
+            .or_insert(0);
         *count += 1;
         if *count <= MAX_SKIP_LOGS_PER_TOPIC {
             self.log(log_time_ns, LogLevel::Warn, message);
@@ -229,7 +232,10 @@ pub fn run(options: &ReplayOptions) -> Result<ReplaySummary, ReplayError> {
     let input_topics = InputTopics::resolve(&params.topics, &node, &[])?;
     let floorplan = match params.floorplan.path.as_str() {
         "" => None,
-        path => Some(load_floorplan(&resolve_path(path, Some(&options.params_file)))?),
+        path => Some(load_floorplan(&resolve_path(
+            path,
+            Some(&options.params_file),
+        ))?),
     };
     let router = Router::new(input_topics, floorplan.is_none());
     let reader = BagReader::open(&options.bag).map_err(ReplayError::BagOpen)?;

@@ -2,8 +2,8 @@
 //! each on its SPEC 3.2 topic, created on first use with its publisher QoS, at the log time
 //! of the input that produced it. Log lines are not messages of SPEC 3.2 and are not written.
 
-use crate::bag::{BagError, BagWriter, TopicId, WriterOptions};
 use crate::bag::metadata::BagInfo;
+use crate::bag::{BagError, BagWriter, TopicId, WriterOptions};
 use crate::engine::{Output, OutputTopic, OutputTopics};
 use crate::messages::RosMessage;
 use std::collections::HashMap;
@@ -37,7 +37,9 @@ impl OutputBag {
     pub fn write(&mut self, output: &Output, log_time_ns: i64) -> Result<(), BagError> {
         match output {
             Output::Alignment(m) => self.write_typed(OutputTopic::Alignment, log_time_ns, m),
-            Output::FloorplanPose(m) => self.write_typed(OutputTopic::FloorplanPose, log_time_ns, m),
+            Output::FloorplanPose(m) => {
+                self.write_typed(OutputTopic::FloorplanPose, log_time_ns, m)
+            }
             Output::DensityMap(m) => self.write_typed(OutputTopic::DensityMap, log_time_ns, m),
             Output::Tf(m) => self.write_typed(OutputTopic::Tf, log_time_ns, m),
             Output::Diagnostics(m) => self.write_typed(OutputTopic::Diagnostics, log_time_ns, m),

@@ -29,7 +29,8 @@ impl ReportCollector {
     pub fn observe_input(&mut self, input: &Input) {
         if let Input::GroundTruth(pose) = input {
             if let Ok(map_from_camera) = rigid_from_pose(&pose.pose) {
-                self.truth.push((pose.header.stamp.as_nanos(), map_from_camera));
+                self.truth
+                    .push((pose.header.stamp.as_nanos(), map_from_camera));
             }
         }
     }

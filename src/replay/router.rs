@@ -132,7 +132,9 @@ mod tests {
         let depth = record("/camera/depth/image_raw", &Image::default());
         assert!(matches!(r.route(&depth), Routed::Input(i) if matches!(*i, Input::Depth(_))));
         let grid = record("/floorplan", &OccupancyGrid::default());
-        assert!(matches!(r.route(&grid), Routed::Input(i) if matches!(*i, Input::FloorplanGrid(_))));
+        assert!(
+            matches!(r.route(&grid), Routed::Input(i) if matches!(*i, Input::FloorplanGrid(_)))
+        );
         let plan = record("/floorplan", &Image::default());
         assert!(matches!(r.route(&plan), Routed::Input(i) if matches!(*i, Input::Floorplan(_))));
         assert_eq!(router(false).route(&plan), Routed::Ignored);
@@ -153,6 +155,9 @@ mod tests {
         }
         let mut bad = record("/tf", &TFMessage::default());
         bad.data.truncate(2);
-        assert!(matches!(r.route(&bad), Routed::Skipped { kind: "decode", .. }));
+        assert!(matches!(
+            r.route(&bad),
+            Routed::Skipped { kind: "decode", .. }
+        ));
     }
 }

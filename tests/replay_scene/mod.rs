@@ -164,7 +164,11 @@ pub fn render_depth(map_from_camera: &Rigid3) -> Vec<f32> {
     let mut depth = Vec::with_capacity((WIDTH * HEIGHT) as usize);
     for v in 0..HEIGHT {
         for u in 0..WIDTH {
-            let ray_camera = Vector3::new((f64::from(u) - cx) / FOCAL_PX, (f64::from(v) - cy) / FOCAL_PX, 1.0);
+            let ray_camera = Vector3::new(
+                (f64::from(u) - cx) / FOCAL_PX,
+                (f64::from(v) - cy) / FOCAL_PX,
+                1.0,
+            );
             let ray_map = map_from_camera.rotation * ray_camera;
             // The ray's camera z component is 1, so the hit distance t is the depth.
             depth.push(ray_cast(&origin, &ray_map).map_or(0.0, |t| t as f32));
@@ -180,7 +184,10 @@ pub fn floorplan_image() -> RgbImage {
     let mut img = RgbImage::from_pixel(w, h, Rgb([255, 255, 255]));
     let px = |x: f64, y: f64| -> (f64, f64) {
         let o = floorplan_origin();
-        ((x - o[0]) / RESOLUTION, f64::from(h) - (y - o[1]) / RESOLUTION)
+        (
+            (x - o[0]) / RESOLUTION,
+            f64::from(h) - (y - o[1]) / RESOLUTION,
+        )
     };
     let (u0, v1) = px(0.0, 0.0);
     let (u1, v0) = px(ROOM[0], ROOM[1]);
@@ -271,7 +278,9 @@ pub fn camera_info(stamp_ns: i64) -> CameraInfo {
         d: vec![0.0; 5],
         k: [FOCAL_PX, 0.0, cx, 0.0, FOCAL_PX, cy, 0.0, 0.0, 1.0],
         r: [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
-        p: [FOCAL_PX, 0.0, cx, 0.0, 0.0, FOCAL_PX, cy, 0.0, 0.0, 0.0, 1.0, 0.0],
+        p: [
+            FOCAL_PX, 0.0, cx, 0.0, 0.0, FOCAL_PX, cy, 0.0, 0.0, 0.0, 1.0, 0.0,
+        ],
         ..CameraInfo::default()
     }
 }
@@ -308,9 +317,15 @@ pub fn write_bag(dir: &Path, options: &SceneOptions) {
         ..WriterOptions::default()
     };
     let mut w = BagWriter::create(dir, writer_options).unwrap();
-    let tf_static = w.add_topic::<TFMessage>("/tf_static", TopicQos::latched()).unwrap();
-    let tf = w.add_topic::<TFMessage>("/tf", TopicQos::default()).unwrap();
-    let plan = w.add_topic::<Image>("/floorplan", TopicQos::latched()).unwrap();
+    let tf_static = w
+        .add_topic::<TFMessage>("/tf_static", TopicQos::latched())
+        .unwrap();
+    let tf = w
+        .add_topic::<TFMessage>("/tf", TopicQos::default())
+        .unwrap();
+    let plan = w
+        .add_topic::<Image>("/floorplan", TopicQos::latched())
+        .unwrap();
     let info = w
         .add_topic::<CameraInfo>("/camera/camera_info", TopicQos::sensor_data(5))
         .unwrap();
@@ -322,7 +337,12 @@ pub fn write_bag(dir: &Path, options: &SceneOptions) {
         .unwrap();
     let start = T0_NS - 1_000_000_000;
     let statics = TFMessage {
-        transforms: vec![transform(start, "base_link", CAMERA_FRAME, &base_from_camera())],
+        transforms: vec![transform(
+            start,
+            "base_link",
+            CAMERA_FRAME,
+            &base_from_camera(),
+        )],
     };
     w.write(tf_static, start, &statics).unwrap();
     if options.floorplan_topic {
@@ -338,7 +358,8 @@ pub fn write_bag(dir: &Path, options: &SceneOptions) {
             w.write(info, t, &camera_info(t)).unwrap();
         }
         let d = render_depth(&map_from_camera(i));
-        w.write(depth, t, &depth_image(t, &d, &options.depth_encoding)).unwrap();
+        w.write(depth, t, &depth_image(t, &d, &options.depth_encoding))
+            .unwrap();
         let gt = PoseStamped {
             header: header(t, "map"),
             pose: pose(&map_from_camera(i)),
@@ -393,7 +414,13 @@ pub fn read_published(dir: &Path) -> Published {
         topics: reader
             .topics()
             .iter()
-            .map(|t| (t.name.clone(), t.type_name.clone(), t.offered_qos_profiles.clone()))
+            .map(|t| {
+                (
+                    t.name.clone(),
+                    t.type_name.clone(),
+                    t.offered_qos_profiles.clone(),
+                )
+            })
             .collect(),
         ..Published::default()
     };
