@@ -11,7 +11,7 @@
 //!    weights below `min_weight` set to 0 (the learned matcher's query sampling, SPEC 1.5);
 //! 2. each pixel centre `(col + 0.5, row + 0.5)` goes density px -> ground `(x, z)`
 //!    ([`Projection::ground_from_pixel`](crate::core::density::Projection::ground_from_pixel))
-//!    -> map (the truth) -> original floorplan px ([`MapGeometry::map_to_plan_px`]), plus
+//!    -> map (the truth) -> original floorplan px ([`MapGeometry::map_to_plan_px`](crate::core::poses::MapGeometry::map_to_plan_px)), plus
 //!    isotropic Gaussian noise of `noise_px` per axis on the target;
 //! 3. `round(outlier_fraction * n)` of them get instead a target drawn uniformly in the
 //!    floorplan image; the list is shuffled so outliers are not at the end.

@@ -14,6 +14,9 @@ pub mod ground_truth;
 pub mod truth;
 pub mod types;
 
+#[cfg(test)]
+mod end_to_end;
+
 pub use error::MatcherError;
 pub use ground_truth::{GROUND_TRUTH_BACKEND, GroundTruthMatcher, GroundTruthParams};
 pub use truth::truth_map_from_ground;

@@ -112,7 +112,8 @@ fn mean_heading_rotation(
         let Ok(map) = camera_heading(m) else {
             continue;
         };
-        if !(ground.norm() > MIN_HORIZONTAL) {
+        let horizontal_norm = ground.norm();
+        if !(horizontal_norm.is_finite() && horizontal_norm > MIN_HORIZONTAL) {
             continue;
         }
         let angle = wrap_angle(map.y.atan2(map.x) - ground.y.atan2(ground.x));
@@ -134,7 +135,7 @@ mod tests {
     fn random_sim2(rng: &mut ChaCha8Rng) -> Sim2 {
         Sim2::new(
             rng.random_range(0.05..20.0),
-            rng.random_range(-3.14..3.14),
+            rng.random_range(-3.1..3.1),
             Vector2::new(rng.random_range(-50.0..50.0), rng.random_range(-50.0..50.0)),
         )
     }

@@ -10,7 +10,7 @@
 //! - [`intrinsics`]: `CameraInfo` -> [`PinholeIntrinsics`].
 //! - [`depth_image`]: `sensor_msgs/Image` (`16UC1`, `32FC1`) -> [`DepthImage`] in metres.
 //! - [`view`]: [`DepthView`], one image with its calibration and pose.
-//! - [`params`]: [`DepthParams`].
+//! - [`params`]: the stride and depth range ([`DepthParams`]).
 //! - [`backproject`]: [`reconstruct_depth`] and [`Reconstruction`].
 
 pub mod backproject;
