@@ -15,8 +15,10 @@ mod chunks;
 mod distribution;
 mod error;
 mod input;
+mod markdown;
 mod model;
 mod pairing;
+mod plot;
 mod write;
 
 pub use build::{build_report, build_report_with};
@@ -27,4 +29,7 @@ pub use model::{
     ViewReport,
 };
 pub use pairing::pair_by_stamp;
-pub use write::write_report;
+pub use write::{
+    ANGULAR_CDF_PNG, METRIC_CDF_PNG, POSITION_CDF_PNG, REPORT_JSON, REPORT_MD, TRAJECTORY_PNG,
+    write_report,
+};

@@ -1,0 +1,10 @@
+//! PNG plots of the report, drawn with the `image` crate alone: no plotting or font
+//! dependency. Tick labels use a built-in bitmap font; legends and titles are in `report.md`.
+
+mod canvas;
+mod cdf;
+mod font;
+mod trajectory;
+
+pub(crate) use cdf::{CdfSpec, cdf_plot};
+pub(crate) use trajectory::trajectory_plot;
