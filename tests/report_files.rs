@@ -193,12 +193,35 @@ fn an_unwritable_folder_is_a_typed_error() {
     }
 }
 
-/// Writes the plots of a richer run to `FPL_REPORT_PREVIEW` for a person to look at.
+/// Writes the files of a richer run (a noisy loop with misses) to `FPL_REPORT_PREVIEW`, for a
+/// person to look at; does nothing without it.
 #[test]
 fn preview_when_asked() {
+    use rand::{Rng, SeedableRng};
     let Some(dir) = std::env::var_os("FPL_REPORT_PREVIEW") else {
         return;
     };
-    let input = input(Some(floorplan()));
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+    let mut input = input(Some(floorplan()));
+    input.views = (0..60)
+        .map(|i| {
+            let a = f64::from(i) / 60.0 * std::f64::consts::TAU;
+            let (x, y) = (10.0 + 6.0 * a.cos(), 6.0 + 4.0 * a.sin());
+            let yaw = a + std::f64::consts::FRAC_PI_2;
+            let noise = if rng.random_bool(0.1) { 3.0 } else { 0.4 };
+            ReportView {
+                stamp_ns: i64::from(i) * 100_000_000,
+                chunk_id: Some(i / 10),
+                truth_map_from_camera: Some(camera(x, y, yaw)),
+                estimate_map_from_camera: rng.random_bool(0.9).then(|| {
+                    camera(
+                        x + rng.random_range(-noise..noise),
+                        y + rng.random_range(-noise..noise),
+                        yaw + rng.random_range(-0.3..0.3),
+                    )
+                }),
+            }
+        })
+        .collect();
     write_report(&build_report(&input).unwrap(), &input, Path::new(&dir)).unwrap();
 }

@@ -67,18 +67,19 @@ pub fn build_report_with(
         views: estimates,
         correspondences: vec![],
     };
-    let metrics = evaluate(
+    let mut metrics = evaluate(
         &MetricsInput {
             scenes: vec![scene],
         },
         params,
     )?;
+    // The per-view errors move to the report's `views`, which say more about each view.
     let errors = metrics
         .scenes
-        .first()
-        .map(|s| s.views.as_slice())
+        .first_mut()
+        .map(|s| std::mem::take(&mut s.views))
         .unwrap_or_default();
-    let views = view_reports(&input.views, &classified, errors);
+    let views = view_reports(&input.views, &classified, &errors);
     Ok(Report {
         generator: format!("floorplan_localizer {}", env!("CARGO_PKG_VERSION")),
         scene_name: input.scene_name.clone(),

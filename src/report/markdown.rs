@@ -173,13 +173,13 @@ fn chunks(md: &mut String, r: &Report) {
     let _ = writeln!(md, "## Chunks\n");
     let _ = writeln!(
         md,
-        "{} chunks ({} views): {} aligned (`ok`), {} rejected.\n",
+        "Chunks: {} ({} views), {} aligned (`ok`), {} rejected.\n",
         c.num_chunks, c.num_views, c.num_ok, c.num_rejected
     );
     if !c.rejection_reasons.is_empty() {
         let _ = writeln!(md, "| rejection reason | chunks |\n|---|---|");
         for (reason, n) in &c.rejection_reasons {
-            let _ = writeln!(md, "| {reason} | {n} |");
+            let _ = writeln!(md, "| {} | {n} |", cell(reason));
         }
         md.push('\n');
     }
@@ -187,17 +187,17 @@ fn chunks(md: &mut String, r: &Report) {
         md,
         "| distribution | chunks | min | median | p90 | max |\n|---|---|---|---|---|---|"
     );
-    for (name, d) in [
-        ("score, ok", &c.score_ok),
-        ("score, rejected", &c.score_rejected),
-        ("inliers, ok", &c.inliers_ok),
+    for (name, d, decimals) in [
+        ("score, ok", &c.score_ok, 4),
+        ("score, rejected", &c.score_rejected, 4),
+        ("inliers, ok", &c.inliers_ok, 1),
     ] {
         match d {
             Some(d) => {
                 let _ = writeln!(
                     md,
-                    "| {name} | {} | {:.4} | {:.4} | {:.4} | {:.4} |",
-                    d.count, d.min, d.median, d.p90, d.max
+                    "| {name} | {} | {:.*} | {:.*} | {:.*} | {:.*} |",
+                    d.count, decimals, d.min, decimals, d.median, decimals, d.p90, decimals, d.max
                 );
             }
             None => {
@@ -221,7 +221,7 @@ fn chunks(md: &mut String, r: &Report) {
             k.chunk_id,
             k.stamp_ns,
             k.num_views,
-            k.status,
+            cell(&k.status),
             k.score,
             k.num_inliers,
             row.num_evaluated_views,
@@ -299,6 +299,11 @@ fn plot_section(md: &mut String, plots: &[PlotEntry]) {
     }
 }
 
+/// Text safe inside a table cell: `|` escaped, line breaks as spaces.
+fn cell(text: &str) -> String {
+    text.replace('|', "\\|").replace(['\n', '\r'], " ")
+}
+
 /// A fraction as a percentage with one decimal.
 fn pct(x: f64) -> String {
     format!("{:.1} %", x * 100.0)
@@ -306,4 +311,56 @@ fn pct(x: f64) -> String {
 
 fn opt(x: Option<f64>, scale: f64) -> String {
     x.map_or("-".to_string(), |v| format!("{:.3}", v * scale))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::frames::Rigid3;
+    use crate::core::poses::MapGeometry;
+    use crate::report::{ReportChunk, ReportInput, ReportView, build_report};
+    use nalgebra::Vector3;
+
+    fn report(num_chunks: u32) -> Report {
+        // A camera looking along map +x (rotation about map y by 90 deg, then level).
+        let pose = |x: f64| {
+            Rigid3::new(
+                Vector3::new(x, 1.0, 1.0),
+                Vector3::y() * std::f64::consts::FRAC_PI_2,
+            )
+        };
+        let input = ReportInput {
+            scene_name: "s".into(),
+            floorplan: None,
+            geometry: MapGeometry::unscaled(100, 50),
+            views: vec![ReportView {
+                stamp_ns: 42,
+                chunk_id: Some(0),
+                truth_map_from_camera: Some(pose(1.0)),
+                estimate_map_from_camera: Some(pose(4.0)),
+            }],
+            chunks: (0..num_chunks)
+                .map(|i| ReportChunk {
+                    chunk_id: i,
+                    stamp_ns: 0,
+                    num_views: 1,
+                    status: "bad | worse\nreason".into(),
+                    score: 0.0,
+                    num_inliers: 0,
+                })
+                .collect(),
+            notes: vec![],
+        };
+        build_report(&input).unwrap()
+    }
+
+    #[test]
+    fn table_cells_are_escaped_and_long_chunk_lists_cut() {
+        let md = render(&report(MAX_CHUNK_ROWS as u32 + 5), &[]);
+        assert!(md.contains("| bad \\| worse reason |"), "{md}");
+        assert!(md.contains("(5 more chunks in report.json.)"));
+        // The positional error of the one view: 3 px over 100 sqrt(2) px.
+        assert!(md.contains(&format!("| {:.3} |", 300.0 / (100.0 * 2f64.sqrt()))));
+        assert!(!md.contains("| metric | 0.1 m") && !md.contains("| combined metric |"));
+    }
 }

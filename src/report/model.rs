@@ -22,7 +22,8 @@ pub struct Report {
     pub notes: Vec<String>,
     /// How many views there were, and of what kind.
     pub counts: ViewCounts,
-    /// SPEC 4 metrics of the evaluated views (one scene).
+    /// SPEC 4 metrics of the evaluated views (one scene). Its per-view errors
+    /// (`scenes[0].views`) are left empty: they are in [`Report::views`].
     pub metrics: Metrics,
     /// Distributions of the per-view errors over the posed evaluated views.
     pub errors: ErrorStatistics,

@@ -88,7 +88,7 @@ pub(crate) fn cdf_plot(spec: &CdfSpec<'_>) -> RgbImage {
     );
     for &t in spec.thresholds {
         let top = frame.px(t, 1.0);
-        canvas.dashed_line(top, frame.px(t, 0.0), 1.5, 6.0, THRESHOLD);
+        canvas.dashed_line(top, frame.px(t, 0.0), 1.0, 6.0, THRESHOLD);
     }
     draw_curve(&mut canvas, &frame, spec.errors);
     for &t in spec.thresholds {

@@ -23,6 +23,7 @@ const LINK: Rgb<u8> = Rgb([160, 160, 160]);
 const OUTLINE: Rgb<u8> = Rgb([120, 120, 120]);
 const TICK_PX: f64 = 14.0;
 const LINE_PX: f64 = 2.0;
+const ESTIMATE_LINE_PX: f64 = 1.0;
 const DOT_RADIUS_PX: f64 = 3.0;
 
 /// Plan pixels -> canvas pixels: `((u - u0) sx, (v - v0) sy)`.
@@ -80,8 +81,16 @@ pub(crate) fn trajectory_plot(input: &ReportInput) -> (RgbImage, PlanToCanvas) {
             canvas.line(a, b, 1.0, LINK);
         }
     }
-    draw_trajectory(&mut canvas, &to_canvas, &truth, TRUTH);
-    draw_trajectory(&mut canvas, &to_canvas, &estimate, ESTIMATE);
+    // Layers: the estimate's polyline under the truth's (which is smooth and thin), then
+    // every marker, estimates last, so neither track hides the other.
+    let (truth, estimate) = (
+        canvas_points(&truth, &to_canvas),
+        canvas_points(&estimate, &to_canvas),
+    );
+    draw_polyline(&mut canvas, &estimate, ESTIMATE_LINE_PX, ESTIMATE);
+    draw_polyline(&mut canvas, &truth, LINE_PX, TRUTH);
+    draw_markers(&mut canvas, &truth, TRUTH);
+    draw_markers(&mut canvas, &estimate, ESTIMATE);
     (canvas.image, to_canvas)
 }
 
@@ -101,28 +110,42 @@ fn plan_camera(map_from_camera: &Rigid3, g: &MapGeometry) -> Option<PlanCamera> 
     Some(PlanCamera { centre, heading })
 }
 
-fn draw_trajectory(
-    canvas: &mut Canvas,
-    to_canvas: &PlanToCanvas,
+/// The cameras' canvas points and unit canvas headings.
+fn canvas_points(
     cameras: &[Option<PlanCamera>],
-    colour: Rgb<u8>,
-) {
-    let points: Vec<(Point2<f64>, Option<Vector2<f64>>)> = cameras
+    to_canvas: &PlanToCanvas,
+) -> Vec<(Point2<f64>, Option<Vector2<f64>>)> {
+    cameras
         .iter()
         .flatten()
         .map(|c| {
-            (
-                to_canvas.apply(&c.centre),
-                c.heading.map(|h| canvas_direction(h, to_canvas)),
-            )
+            let heading = c.heading.map(|h| canvas_direction(h, to_canvas));
+            (to_canvas.apply(&c.centre), heading)
         })
-        .collect();
+        .collect()
+}
+
+/// The polyline through the cameras in stamp order.
+fn draw_polyline(
+    canvas: &mut Canvas,
+    points: &[(Point2<f64>, Option<Vector2<f64>>)],
+    width_px: f64,
+    colour: Rgb<u8>,
+) {
     for pair in points.windows(2) {
         if let [(a, _), (b, _)] = pair {
-            canvas.line(*a, *b, LINE_PX, colour);
+            canvas.line(*a, *b, width_px, colour);
         }
     }
-    for (p, heading) in &points {
+}
+
+/// A dot at each camera and a tick along its heading.
+fn draw_markers(
+    canvas: &mut Canvas,
+    points: &[(Point2<f64>, Option<Vector2<f64>>)],
+    colour: Rgb<u8>,
+) {
+    for (p, heading) in points {
         canvas.disc(*p, DOT_RADIUS_PX, colour);
         if let Some(h) = heading {
             canvas.line(*p, p + h * TICK_PX, LINE_PX, colour);
