@@ -22,8 +22,13 @@ fn params(extra: &str) -> Params {
 fn view_inputs(i: usize, imu: bool) -> Vec<Input> {
     let t = stamp_ns(i);
     let mut inputs = vec![
-        Input::CameraInfo(camera_info(t)),
-        Input::Depth(depth_image(t, &render_depth(&map_from_camera(i)), "32FC1")),
+        Input::CameraInfo(camera_info(&Camera::SMALL, t)),
+        Input::Depth(depth_image(
+            &Camera::SMALL,
+            t,
+            &render_depth(&Camera::SMALL, &map_from_camera(i)),
+            "32FC1",
+        )),
         Input::GroundTruth(PoseStamped {
             header: header(t, "map"),
             pose: pose(&map_from_camera(i)),
@@ -166,7 +171,10 @@ fn a_long_run_keeps_bounded_state() {
     // Many depth images without CameraInfo: each is skipped, nothing accumulates.
     for i in 0..500 {
         let t = stamp_ns(i);
-        engine.feed(Input::Depth(depth_image(t, &[1.0; 3072], "32FC1")), t);
+        engine.feed(
+            Input::Depth(depth_image(&Camera::SMALL, t, &[1.0; 3072], "32FC1")),
+            t,
+        );
         engine.feed(
             Input::Tf(TFMessage {
                 transforms: vec![transform(t, "odom", "base_link", &odom_from_base(i % 12))],

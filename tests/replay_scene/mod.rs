@@ -35,12 +35,35 @@ pub const PILLAR: [f64; 4] = [3.5, 3.2, 4.1, 3.8];
 pub const RESOLUTION: f64 = 0.02;
 /// Floorplan margin around the room, pixels.
 pub const MARGIN_PX: u32 = 20;
-/// Depth image size and focal length.
-pub const WIDTH: u32 = 64;
-/// Depth image rows.
-pub const HEIGHT: u32 = 48;
-/// Focal length, pixels.
-pub const FOCAL_PX: f64 = 40.0;
+/// A pinhole depth camera (principal point at the image centre).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Camera {
+    /// Columns.
+    pub width: u32,
+    /// Rows.
+    pub height: u32,
+    /// Focal length, pixels.
+    pub focal_px: f64,
+}
+
+impl Camera {
+    /// The small camera of the tests (64 x 48, about 77 degrees wide).
+    pub const SMALL: Camera = Camera {
+        width: 64,
+        height: 48,
+        focal_px: 40.0,
+    };
+    /// A VGA depth camera (640 x 480, same field of view).
+    pub const VGA: Camera = Camera {
+        width: 640,
+        height: 480,
+        focal_px: 400.0,
+    };
+
+    fn centre(&self) -> (f64, f64) {
+        (f64::from(self.width) / 2.0, f64::from(self.height) / 2.0)
+    }
+}
 /// First image stamp, ns.
 pub const T0_NS: i64 = 1_000_000_000_000;
 /// Time between images, ns.
@@ -61,6 +84,8 @@ pub struct SceneOptions {
     pub depth_encoding: String,
     /// MCAP chunk size of the input bag.
     pub chunk_size_bytes: u64,
+    /// The depth camera.
+    pub camera: Camera,
 }
 
 impl Default for SceneOptions {
@@ -71,6 +96,7 @@ impl Default for SceneOptions {
             floorplan_topic: true,
             depth_encoding: "32FC1".into(),
             chunk_size_bytes: 1 << 20,
+            camera: Camera::SMALL,
         }
     }
 }
@@ -98,7 +124,7 @@ pub fn base_from_camera() -> Rigid3 {
 
 /// The true base_link in the map at view `i`: along the room with the heading swinging.
 pub fn map_from_base(i: usize) -> Rigid3 {
-    let s = i as f64;
+    let s = (i % 12) as f64;
     let x = 1.5 + 0.45 * s;
     let y = 2.0 + 0.4 * (0.7 * s).sin();
     let yaw = 0.7 * (0.9 * s).sin() + if i % 4 == 3 { 1.2 } else { 0.0 };
@@ -158,15 +184,15 @@ fn ray_cast(origin: &Point3<f64>, dir: &Vector3<f64>) -> Option<f64> {
 
 /// The depth image of the camera at `map_from_camera` (32FC1 metres, pixel `(u, v)` looks
 /// along `((u - cx) / f, (v - cy) / f, 1)` as the depth backend back-projects it).
-pub fn render_depth(map_from_camera: &Rigid3) -> Vec<f32> {
-    let (cx, cy) = (f64::from(WIDTH) / 2.0, f64::from(HEIGHT) / 2.0);
+pub fn render_depth(cam: &Camera, map_from_camera: &Rigid3) -> Vec<f32> {
+    let (cx, cy) = cam.centre();
     let origin = Point3::from(map_from_camera.translation.vector);
-    let mut depth = Vec::with_capacity((WIDTH * HEIGHT) as usize);
-    for v in 0..HEIGHT {
-        for u in 0..WIDTH {
+    let mut depth = Vec::with_capacity((cam.width * cam.height) as usize);
+    for v in 0..cam.height {
+        for u in 0..cam.width {
             let ray_camera = Vector3::new(
-                (f64::from(u) - cx) / FOCAL_PX,
-                (f64::from(v) - cy) / FOCAL_PX,
+                (f64::from(u) - cx) / cam.focal_px,
+                (f64::from(v) - cy) / cam.focal_px,
                 1.0,
             );
             let ray_map = map_from_camera.rotation * ray_camera;
@@ -268,31 +294,30 @@ pub fn pose(p: &Rigid3) -> Pose {
     }
 }
 
-pub fn camera_info(stamp_ns: i64) -> CameraInfo {
-    let (cx, cy) = (f64::from(WIDTH) / 2.0, f64::from(HEIGHT) / 2.0);
+pub fn camera_info(cam: &Camera, stamp_ns: i64) -> CameraInfo {
+    let (cx, cy) = cam.centre();
+    let f = cam.focal_px;
     CameraInfo {
         header: header(stamp_ns, CAMERA_FRAME),
-        width: WIDTH,
-        height: HEIGHT,
+        width: cam.width,
+        height: cam.height,
         distortion_model: "plumb_bob".into(),
         d: vec![0.0; 5],
-        k: [FOCAL_PX, 0.0, cx, 0.0, FOCAL_PX, cy, 0.0, 0.0, 1.0],
+        k: [f, 0.0, cx, 0.0, f, cy, 0.0, 0.0, 1.0],
         r: [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
-        p: [
-            FOCAL_PX, 0.0, cx, 0.0, 0.0, FOCAL_PX, cy, 0.0, 0.0, 0.0, 1.0, 0.0,
-        ],
+        p: [f, 0.0, cx, 0.0, 0.0, f, cy, 0.0, 0.0, 0.0, 1.0, 0.0],
         ..CameraInfo::default()
     }
 }
 
-pub fn depth_image(stamp_ns: i64, depth: &[f32], encoding: &str) -> Image {
+pub fn depth_image(cam: &Camera, stamp_ns: i64, depth: &[f32], encoding: &str) -> Image {
     Image {
         header: header(stamp_ns, CAMERA_FRAME),
-        height: HEIGHT,
-        width: WIDTH,
+        height: cam.height,
+        width: cam.width,
         encoding: encoding.into(),
         is_bigendian: 0,
-        step: WIDTH * 4,
+        step: cam.width * 4,
         data: depth.iter().flat_map(|d| d.to_le_bytes()).collect(),
     }
 }
@@ -355,10 +380,11 @@ pub fn write_bag(dir: &Path, options: &SceneOptions) {
         };
         w.write(tf, t, &odom).unwrap();
         if options.camera_info {
-            w.write(info, t, &camera_info(t)).unwrap();
+            w.write(info, t, &camera_info(&options.camera, t)).unwrap();
         }
-        let d = render_depth(&map_from_camera(i));
-        w.write(depth, t, &depth_image(t, &d, &options.depth_encoding))
+        let cam = &options.camera;
+        let d = render_depth(cam, &map_from_camera(i));
+        w.write(depth, t, &depth_image(cam, t, &d, &options.depth_encoding))
             .unwrap();
         let gt = PoseStamped {
             header: header(t, "map"),
