@@ -235,12 +235,12 @@ impl Engine {
                 ),
             },
             Input::Floorplan(image) => {
-                let topic = self.params.topics.floorplan.clone();
+                let topic = format!("topic {}", self.params.topics.floorplan);
                 let result = floorplan_store::from_image(&image, &self.params.floorplan, &topic);
                 self.set_floorplan(result, false, out);
             }
             Input::FloorplanGrid(grid) => {
-                let topic = self.params.topics.floorplan.clone();
+                let topic = format!("topic {}", self.params.topics.floorplan);
                 self.set_floorplan(floorplan_store::from_grid(&grid, &topic), false, out);
             }
             Input::FloorplanFile(file) => {
