@@ -1,0 +1,393 @@
+//! Turns depth images into views: each is paired with the latest CameraInfo and with
+//! `odom_from_camera` from the TF buffer at the image stamp (`frames.odom` <- the image's
+//! `header.frame_id`).
+//!
+//! Transforms often arrive after the image they belong to (odometry published a few ms
+//! later). Like tf2's `MessageFilter`, an image whose transform is not there yet (unknown
+//! frame, no path, or a stamp past the newest transform) waits, in arrival order, for up to
+//! `tf.message_wait_s` of receive time and is retried after every TF message; a later image
+//! queues behind it so views stay in stamp order. The queue is bounded
+//! ([`MAX_WAITING_IMAGES`]). An image that cannot become a view is reported with its reason
+//! and skipped; nothing here panics on bad input.
+
+use super::tf_buffer::{TfBuffer, TfError};
+use crate::core::frames::rigid::Rigid3;
+use crate::messages::sensor_msgs::{CameraInfo, Image};
+use crate::reconstruction::{
+    DepthImage, PinholeIntrinsics, ReconstructionError, depth_from_image,
+    intrinsics_from_camera_info,
+};
+use std::collections::VecDeque;
+use thiserror::Error;
+
+/// The most depth images waiting for their transform.
+pub const MAX_WAITING_IMAGES: usize = 32;
+
+/// What a view carries into the reconstruction.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ViewPayload {
+    /// The depths, metres.
+    pub depth: DepthImage,
+    /// The intrinsics of the CameraInfo paired with the image.
+    pub intrinsics: PinholeIntrinsics,
+    /// The camera optical frame (the image's `header.frame_id`, without a leading `/`).
+    pub camera_frame: String,
+}
+
+/// A view ready for the chunker.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReadyView {
+    /// The image stamp.
+    pub stamp_ns: i64,
+    /// Camera in odom at the stamp.
+    pub odom_from_camera: Rigid3,
+    /// Depth and intrinsics.
+    pub payload: ViewPayload,
+}
+
+/// Why a depth image was skipped.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum ViewError {
+    /// No CameraInfo has arrived yet.
+    #[error("no CameraInfo received yet")]
+    NoCameraInfo,
+    /// The CameraInfo is unusable or does not fit the image.
+    #[error("{0}")]
+    Decode(#[from] ReconstructionError),
+    /// The image has no frame id, so no transform can be looked up.
+    #[error("the image has an empty header.frame_id")]
+    NoFrameId,
+    /// No transform `odom <- camera` at the stamp.
+    #[error("no transform {odom} <- {camera}: {source}")]
+    NoTransform {
+        /// The odometry frame.
+        odom: String,
+        /// The camera frame.
+        camera: String,
+        /// What the TF buffer said.
+        source: Box<TfError>,
+    },
+    /// Too many images wait for transforms: the oldest is dropped.
+    #[error("more than {MAX_WAITING_IMAGES} images wait for transforms")]
+    QueueFull,
+}
+
+impl ViewError {
+    /// A stable short reason, the key for rate-limited warnings.
+    pub fn reason_key(&self) -> &'static str {
+        match self {
+            Self::NoCameraInfo => "no camera info",
+            Self::Decode(ReconstructionError::UnsupportedEncoding { .. }) => "depth encoding",
+            Self::Decode(ReconstructionError::SizeMismatch { .. }) => "size mismatch",
+            Self::Decode(_) => "decode",
+            Self::NoFrameId => "no frame id",
+            Self::NoTransform { .. } => "no transform",
+            Self::QueueFull => "queue full",
+        }
+    }
+}
+
+/// One image and what became of it.
+#[derive(Debug, Clone, PartialEq)]
+pub enum IntakeEvent {
+    /// The image is a view.
+    Ready(ReadyView),
+    /// The image was skipped.
+    Skipped {
+        /// The image stamp.
+        stamp_ns: i64,
+        /// Why.
+        error: ViewError,
+    },
+}
+
+/// An image decoded, waiting for its transform.
+#[derive(Debug, Clone)]
+struct Waiting {
+    stamp_ns: i64,
+    received_ns: i64,
+    payload: ViewPayload,
+}
+
+/// Pairs depth images with calibration and transforms.
+#[derive(Debug, Clone)]
+pub struct ViewIntake {
+    odom_frame: String,
+    wait_ns: i64,
+    camera_info: Option<CameraInfo>,
+    waiting: VecDeque<Waiting>,
+}
+
+/// Whether a TF error may go away when more transforms arrive.
+fn may_resolve_later(err: &TfError) -> bool {
+    matches!(
+        err,
+        TfError::UnknownFrame { .. } | TfError::NoPath { .. } | TfError::ExtrapolationFuture { .. }
+    )
+}
+
+impl ViewIntake {
+    /// An intake for views in `odom_frame`, images waiting up to `wait_ns` for transforms.
+    pub fn new(odom_frame: &str, wait_ns: i64) -> Self {
+        Self {
+            odom_frame: odom_frame.trim_start_matches('/').to_string(),
+            wait_ns: wait_ns.max(0),
+            camera_info: None,
+            waiting: VecDeque::new(),
+        }
+    }
+
+    /// Stores the latest CameraInfo.
+    pub fn set_camera_info(&mut self, info: CameraInfo) {
+        self.camera_info = Some(info);
+    }
+
+    /// Images waiting for transforms.
+    pub fn waiting_len(&self) -> usize {
+        self.waiting.len()
+    }
+
+    /// Decodes a depth image and queues it; returns the images resolved so far.
+    pub fn push_depth(
+        &mut self,
+        image: &Image,
+        received_ns: i64,
+        tf: &TfBuffer,
+    ) -> Vec<IntakeEvent> {
+        let stamp_ns = image.header.stamp.as_nanos();
+        let mut events = Vec::new();
+        match self.decode(image) {
+            Ok(payload) => {
+                if self.waiting.len() >= MAX_WAITING_IMAGES {
+                    if let Some(oldest) = self.waiting.pop_front() {
+                        events.push(IntakeEvent::Skipped {
+                            stamp_ns: oldest.stamp_ns,
+                            error: ViewError::QueueFull,
+                        });
+                    }
+                }
+                self.waiting.push_back(Waiting {
+                    stamp_ns,
+                    received_ns,
+                    payload,
+                });
+            }
+            Err(error) => events.push(IntakeEvent::Skipped { stamp_ns, error }),
+        }
+        events.extend(self.resolve(received_ns, tf, false));
+        events
+    }
+
+    /// Retries the waiting images (after new transforms, or at `now_ns`); `give_up` drops
+    /// every image that still has no transform (end of input).
+    pub fn resolve(&mut self, now_ns: i64, tf: &TfBuffer, give_up: bool) -> Vec<IntakeEvent> {
+        let mut events = Vec::new();
+        while let Some(front) = self.waiting.front() {
+            let camera = front.payload.camera_frame.clone();
+            match tf.lookup(&self.odom_frame, &camera, front.stamp_ns) {
+                Ok(odom_from_camera) => {
+                    if let Some(w) = self.waiting.pop_front() {
+                        events.push(IntakeEvent::Ready(ReadyView {
+                            stamp_ns: w.stamp_ns,
+                            odom_from_camera,
+                            payload: w.payload,
+                        }));
+                    }
+                }
+                Err(source) => {
+                    let expired = now_ns.saturating_sub(front.received_ns) > self.wait_ns;
+                    if may_resolve_later(&source) && !expired && !give_up {
+                        break;
+                    }
+                    if let Some(w) = self.waiting.pop_front() {
+                        events.push(IntakeEvent::Skipped {
+                            stamp_ns: w.stamp_ns,
+                            error: ViewError::NoTransform {
+                                odom: self.odom_frame.clone(),
+                                camera,
+                                source: Box::new(source),
+                            },
+                        });
+                    }
+                }
+            }
+        }
+        events
+    }
+
+    /// The payload of a depth image with the latest CameraInfo.
+    fn decode(&self, image: &Image) -> Result<ViewPayload, ViewError> {
+        let info = self.camera_info.as_ref().ok_or(ViewError::NoCameraInfo)?;
+        let intrinsics = intrinsics_from_camera_info(info)?;
+        let depth = depth_from_image(image)?;
+        if (depth.width, depth.height) != (intrinsics.width, intrinsics.height) {
+            return Err(ViewError::Decode(ReconstructionError::SizeMismatch {
+                view: 0,
+                depth_width: depth.width,
+                depth_height: depth.height,
+                info_width: intrinsics.width,
+                info_height: intrinsics.height,
+            }));
+        }
+        let camera_frame = image.header.frame_id.trim_start_matches('/').to_string();
+        if camera_frame.is_empty() {
+            return Err(ViewError::NoFrameId);
+        }
+        Ok(ViewPayload {
+            depth,
+            intrinsics,
+            camera_frame,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::engine::tf_buffer::{TfBufferConfig, TfKind};
+    use crate::messages::builtin_interfaces::Time;
+    use crate::messages::geometry_msgs::TransformStamped;
+
+    const WAIT_NS: i64 = 100;
+
+    fn info() -> CameraInfo {
+        CameraInfo {
+            width: 2,
+            height: 2,
+            k: [1.0, 0.0, 1.0, 0.0, 1.0, 1.0, 0.0, 0.0, 1.0],
+            ..CameraInfo::default()
+        }
+    }
+
+    fn depth(stamp_ns: i64, encoding: &str) -> Image {
+        let mut image = Image {
+            width: 2,
+            height: 2,
+            encoding: encoding.into(),
+            step: 8,
+            data: [1.0f32; 4].iter().flat_map(|d| d.to_le_bytes()).collect(),
+            ..Image::default()
+        };
+        image.header.stamp = Time::from_nanos(stamp_ns);
+        image.header.frame_id = "/cam".into();
+        image
+    }
+
+    fn odom_to_cam(tf: &mut TfBuffer, stamp_ns: i64, x: f64) {
+        let mut t = TransformStamped::default();
+        t.header.frame_id = "odom".into();
+        t.header.stamp = Time::from_nanos(stamp_ns);
+        t.child_frame_id = "cam".into();
+        t.transform.translation.x = x;
+        tf.insert(&t, TfKind::Dynamic).unwrap();
+    }
+
+    fn stamps(events: &[IntakeEvent]) -> Vec<(i64, bool)> {
+        events
+            .iter()
+            .map(|e| match e {
+                IntakeEvent::Ready(v) => (v.stamp_ns, true),
+                IntakeEvent::Skipped { stamp_ns, .. } => (*stamp_ns, false),
+            })
+            .collect()
+    }
+
+    #[test]
+    fn images_wait_for_late_transforms_in_order() {
+        const S: i64 = 1_000_000_000;
+        let mut tf = TfBuffer::new(TfBufferConfig::default()).unwrap();
+        let mut intake = ViewIntake::new("odom", 10 * S);
+        intake.set_camera_info(info());
+        assert!(intake.push_depth(&depth(S, "32FC1"), S, &tf).is_empty());
+        assert!(
+            intake
+                .push_depth(&depth(2 * S, "32FC1"), 2 * S, &tf)
+                .is_empty()
+        );
+        assert_eq!(intake.waiting_len(), 2);
+        odom_to_cam(&mut tf, S, 1.0);
+        // Only the first image has its transform (the second is 1 s past the newest).
+        assert_eq!(stamps(&intake.resolve(2 * S, &tf, false)), vec![(S, true)]);
+        odom_to_cam(&mut tf, 2 * S, 2.0);
+        let events = intake.resolve(3 * S, &tf, false);
+        match events.as_slice() {
+            [IntakeEvent::Ready(v)] => {
+                assert_eq!(v.stamp_ns, 2 * S);
+                assert_eq!(v.odom_from_camera.translation.x, 2.0);
+                assert_eq!(v.payload.camera_frame, "cam");
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn waiting_expires_and_end_of_input_gives_up() {
+        let tf = TfBuffer::new(TfBufferConfig::default()).unwrap();
+        let mut intake = ViewIntake::new("odom", WAIT_NS);
+        intake.set_camera_info(info());
+        intake.push_depth(&depth(10, "32FC1"), 10, &tf);
+        assert!(intake.resolve(10 + WAIT_NS, &tf, false).is_empty());
+        let expired = intake.resolve(11 + WAIT_NS, &tf, false);
+        assert!(matches!(
+            expired.as_slice(),
+            [IntakeEvent::Skipped {
+                error: ViewError::NoTransform { .. },
+                ..
+            }]
+        ));
+        intake.push_depth(&depth(20, "32FC1"), 20, &tf);
+        assert_eq!(stamps(&intake.resolve(20, &tf, true)), vec![(20, false)]);
+    }
+
+    #[test]
+    fn decode_errors_are_immediate_and_keyed() {
+        let tf = TfBuffer::new(TfBufferConfig::default()).unwrap();
+        let mut intake = ViewIntake::new("odom", WAIT_NS);
+        let none = intake.push_depth(&depth(10, "32FC1"), 10, &tf);
+        let [IntakeEvent::Skipped { error, .. }] = none.as_slice() else {
+            panic!("{none:?}");
+        };
+        assert_eq!(error.reason_key(), "no camera info");
+        intake.set_camera_info(info());
+        let bad = intake.push_depth(&depth(10, "bgr8"), 10, &tf);
+        let [IntakeEvent::Skipped { error, .. }] = bad.as_slice() else {
+            panic!("{bad:?}");
+        };
+        assert_eq!(error.reason_key(), "depth encoding");
+        let mut nameless = depth(10, "32FC1");
+        nameless.header.frame_id.clear();
+        let e = intake.push_depth(&nameless, 10, &tf);
+        assert!(matches!(
+            e.as_slice(),
+            [IntakeEvent::Skipped {
+                error: ViewError::NoFrameId,
+                ..
+            }]
+        ));
+    }
+
+    #[test]
+    fn queue_is_bounded() {
+        let tf = TfBuffer::new(TfBufferConfig::default()).unwrap();
+        let mut intake = ViewIntake::new("odom", i64::MAX / 4);
+        intake.set_camera_info(info());
+        let mut dropped = 0;
+        for i in 0..(MAX_WAITING_IMAGES as i64 + 3) {
+            dropped += intake
+                .push_depth(&depth(i, "32FC1"), i, &tf)
+                .iter()
+                .filter(|e| {
+                    matches!(
+                        e,
+                        IntakeEvent::Skipped {
+                            error: ViewError::QueueFull,
+                            ..
+                        }
+                    )
+                })
+                .count();
+        }
+        assert_eq!(dropped, 3);
+        assert_eq!(intake.waiting_len(), MAX_WAITING_IMAGES);
+    }
+}
