@@ -29,10 +29,7 @@ def fpl_bin() -> pathlib.Path:
     return path
 
 
-@pytest.fixture
-def run_fpl(fpl_bin):
-    """Runs the binary with arguments; returns the CompletedProcess (text mode)."""
-
+def _runner(fpl_bin: pathlib.Path):
     def run(*args, check=True):
         proc = subprocess.run(
             [str(fpl_bin), *map(str, args)], capture_output=True, text=True, timeout=300
@@ -45,3 +42,15 @@ def run_fpl(fpl_bin):
         return proc
 
     return run
+
+
+@pytest.fixture
+def run_fpl(fpl_bin):
+    """Runs the binary with arguments; returns the CompletedProcess (text mode)."""
+    return _runner(fpl_bin)
+
+
+@pytest.fixture(scope="session")
+def run_fpl_shared(fpl_bin):
+    """`run_fpl` for module- and session-scoped fixtures (one replay shared by many tests)."""
+    return _runner(fpl_bin)
