@@ -143,10 +143,16 @@ def texts(run: Replayed) -> set[str]:
     return out
 
 
+def squeeze(text: str) -> str:
+    """Lowercase without `_`, `/` and spaces: "CameraInfo", "camera_info" and "camera info"
+    all read "camerainfo"."""
+    return "".join(c for c in text.lower() if c not in "_/ ")
+
+
 def assert_reason(bad: Replayed, good: Replayed, *markers: str) -> None:
     """Some line of the bad run that the good run does not have names every marker."""
     new = texts(bad) - texts(good)
-    hits = [s for s in new if all(m.lower() in s.lower() for m in markers)]
+    hits = [s for s in new if all(squeeze(m) in squeeze(s) for m in markers)]
     assert hits, f"no stderr line or output string names {markers}; new: {sorted(new)[:30]}"
 
 
@@ -211,6 +217,49 @@ def test_generator_is_deterministic_and_sane(tmp_path):
                       "/camera/depth/image_raw": n, "/ground_truth/camera_pose": n}
     assert latched["/floorplan"].durability == QosDurability.TRANSIENT_LOCAL
     assert latched["/camera/depth/image_raw"].reliability == QosReliability.BEST_EFFORT
+
+
+def distance_to_surfaces(world: sb.World, points: np.ndarray) -> np.ndarray:
+    """Distance of each map point to the nearest box face, floor or ceiling."""
+    best = np.minimum(np.abs(points[:, 2]), np.abs(points[:, 2] - sb.CEILING_M))
+    for box in world.solids:
+        lo, hi = np.array(box.lo), np.array(box.hi)
+        outside = np.linalg.norm(np.maximum(np.maximum(lo - points, points - hi), 0.0), axis=1)
+        inside = np.min(np.minimum(points - lo, hi - points), axis=1)
+        best = np.minimum(best, np.where(outside > 0, outside, np.abs(inside)))
+    return best
+
+
+def test_depth_back_projects_onto_the_world(tmp_path):
+    """The bag's depth, CameraInfo and TF chain put every valid pixel on a surface."""
+    sim = sb.write_bag(tmp_path, "mcap")
+    store = get_typestore(Stores.EMPTY)
+    with AnyReader([sim.bag], default_typestore=store) as reader:
+        records = [(c.topic, reader.deserialize(d, c.msgtype)) for c, _, d in reader.messages()]
+    (static,) = [m for t, m in records if t == "/tf_static"]
+    chain = {t.child_frame_id: (t.header.frame_id, transform_matrix(t.transform))
+             for t in static.transforms}
+    parent, link_from_optical = chain[sb.OPTICAL_FRAME]
+    base, base_from_link = chain[parent]
+    assert base == sb.BASE_FRAME
+    odom = [m.transforms[0] for t, m in records if t == "/tf"]
+    infos = [m for t, m in records if t == "/camera/camera_info"]
+    depths = [m for t, m in records if t == "/camera/depth/image_raw"]
+    truths = [m for t, m in records if t == "/ground_truth/camera_pose"]
+    for tf, info, depth, truth in zip(odom, infos, depths, truths, strict=True):
+        assert stamp_ns(tf.header.stamp) == stamp_ns(depth.header.stamp)
+        assert stamp_ns(truth.header.stamp) == stamp_ns(depth.header.stamp)
+        map_from_optical = (sim.map_from_odom @ transform_matrix(tf.transform)
+                            @ base_from_link @ link_from_optical)
+        assert np.allclose(map_from_optical, pose_matrix(truth.pose), atol=1e-9)
+        k = np.asarray(info.k).reshape(3, 3)
+        mm = np.frombuffer(depth.data.tobytes(), dtype="<u2").reshape(depth.height, depth.width)
+        v, u = np.nonzero(mm)
+        z = mm[v, u] / 1000.0
+        rays = np.stack([(u - k[0, 2]) / k[0, 0] * z, (v - k[1, 2]) / k[1, 1] * z, z], axis=1)
+        points = rays @ map_from_optical[:3, :3].T + map_from_optical[:3, 3]
+        tolerance = 4 * sim.config.depth_noise_fraction * z + 0.002
+        assert np.mean(distance_to_surfaces(sim.world, points) < tolerance) > 0.99
 
 
 def test_output_has_the_spec_topics(good):
@@ -396,7 +445,7 @@ def test_missing_camera_info_is_reported(tmp_path, run_fpl, baseline):
     run = replay(run_fpl, sim, tmp_path / "out", check=False)
     assert not posed_views(run)
     assert_no_pose_published(run)
-    assert_reason(run, baseline, "camera_info")
+    assert_reason(run, baseline, "camera info")
 
 
 def test_missing_floorplan_rejects_every_chunk(tmp_path, run_fpl, baseline):
