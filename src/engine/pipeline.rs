@@ -9,8 +9,9 @@
 //! - With `alignment.known_scale`, the scale of `plan_from_density` is fixed to
 //!   `(1 / floorplan.resolution) / projection.scale` (plan px per metre over density px per
 //!   metre).
-//! - The floor of `map_from_ground` is the upper end of the density map's height band (+Y is
-//!   down, so the band's high value is the floor side).
+//! - The floor of `map_from_ground` (map Z = 0) is the 99th percentile of the ground-frame
+//!   heights (+Y down), not the density map's height band, whose upper edge sits above the
+//!   floor when floor points are under 20 % of the cloud.
 //! - The score is the RANSAC inlier fraction, the quantity `alignment.min_score` bounds.
 //! - Seeds derive from `random_seed` and the chunk id ([`super::seeds`]).
 
@@ -193,6 +194,26 @@ struct GroundScene {
     density: DensityMap,
     ground_from_cameras: Vec<Rigid3>,
     metric: bool,
+    /// Ground-frame y of the floor (+Y down), see [`floor_y`].
+    floor_y: f64,
+}
+
+/// Percentile of the ground-frame heights (+Y down) taken as the floor: the floor is the
+/// lowest large surface, and the top 1 % absorbs depth noise and stray points below it.
+const FLOOR_PERCENTILE: f64 = 99.0;
+
+/// The floor height of a reconstruction in the ground frame: the [`FLOOR_PERCENTILE`] of the
+/// finite points' y. The density map's height band is not the floor: its upper edge (the
+/// 80th percentile) sits above the floor whenever floor points are under 20 % of the cloud.
+fn floor_y(cloud: &crate::core::cloud::PointCloud, ground: &GroundFrame) -> Option<f64> {
+    let row = ground.ground_from_reference().matrix().row(1).transpose();
+    let heights: Vec<f64> = cloud
+        .points
+        .iter()
+        .map(|p| row.dot(&p.coords))
+        .filter(|y| y.is_finite())
+        .collect();
+    crate::core::stats::percentile(&heights, FLOOR_PERCENTILE).ok()
 }
 
 /// Reconstruction, gravity, ground frame and density map.
@@ -225,6 +246,8 @@ fn ground_scene(
         &ground,
         &core_density_params(&params.density),
     )?;
+    let floor_y = floor_y(&reconstruction.cloud, &ground)
+        .unwrap_or(density.thresholds.height_band.high_m);
     let ground_from_reference = Rigid3::from_parts(
         Translation3::identity(),
         UnitQuaternion::from_rotation_matrix(&ground.ground_from_reference()),
@@ -238,6 +261,7 @@ fn ground_scene(
         density,
         ground_from_cameras,
         metric: reconstruction.metric,
+        floor_y,
     })
 }
 
@@ -290,7 +314,7 @@ fn align_scene(
         &density.projection.density_from_ground_flipped(),
         &plan_from_density,
         plan.geometry,
-        density.thresholds.height_band.high_m,
+        scene.floor_y,
     )?;
     let map_from_cameras = scene
         .ground_from_cameras

@@ -324,10 +324,6 @@ def test_view_orientations_match_the_truth_in_3d(good):
         assert error_deg < ANGLE_TOLERANCE_DEG, (stamp, error_deg)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "known engine defect: camera heights come out about 0.39 m low (0.81 m instead of "
-    "1.20 m) because the pose chain takes the floor at the density map's height band upper "
-    "value (p80 of the down axis), not at the floor; remove this mark when fixed"))
 def test_view_positions_match_the_truth_in_3d(good):
     truth = views_by_stamp(good.sim)
     for stamp, estimate in posed_views(good):
