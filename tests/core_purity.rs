@@ -111,6 +111,13 @@ fn engine_has_no_dds_async_or_wall_clock() {
 }
 
 #[test]
+fn backends_without_models_are_pure_too() {
+    // The depth reconstruction and the weight-free matchers take typed inputs, like the core.
+    check_folder("src/reconstruction", 3, FORBIDDEN);
+    check_folder("src/matcher", 3, FORBIDDEN);
+}
+
+#[test]
 fn the_checker_catches_forbidden_uses_and_ignores_comments() {
     let bad =
         "use rustdds::DomainParticipant;\nasync fn f() { g().await }\nlet x = std::fs::read(p);";
