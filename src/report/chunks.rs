@@ -33,23 +33,35 @@ pub(crate) fn chunk_statistics(chunks: &[ReportChunk], views: &[ViewReport]) -> 
         score_ok: Distribution::of(&scores(true)),
         score_rejected: Distribution::of(&scores(false)),
         inliers_ok: Distribution::of(&inliers_ok),
-        rows: chunks.iter().map(|c| chunk_row(c, views)).collect(),
+        rows: chunk_rows(chunks, views),
     }
 }
 
-fn chunk_row(chunk: &ReportChunk, views: &[ViewReport]) -> ChunkRow {
-    let mine: Vec<&ViewReport> = views
-        .iter()
-        .filter(|v| v.outcome == ViewOutcome::Evaluated && v.chunk_id == Some(chunk.chunk_id))
-        .collect();
-    let angular: Vec<f64> = mine.iter().filter_map(|v| v.angular_error_deg).collect();
-    let positional: Vec<f64> = mine.iter().filter_map(|v| v.positional_error).collect();
-    ChunkRow {
-        chunk: chunk.clone(),
-        num_evaluated_views: mine.len(),
-        median_angular_error_deg: median(&angular),
-        median_positional_error: median(&positional),
+/// One row per chunk, with the errors of the evaluated views whose `chunk_id` is its id.
+fn chunk_rows(chunks: &[ReportChunk], views: &[ViewReport]) -> Vec<ChunkRow> {
+    let mut by_chunk: BTreeMap<u32, Vec<&ViewReport>> = BTreeMap::new();
+    for v in views.iter().filter(|v| v.outcome == ViewOutcome::Evaluated) {
+        if let Some(id) = v.chunk_id {
+            by_chunk.entry(id).or_default().push(v);
+        }
     }
+    chunks
+        .iter()
+        .map(|chunk| {
+            let mine = by_chunk
+                .get(&chunk.chunk_id)
+                .map(Vec::as_slice)
+                .unwrap_or_default();
+            let angular: Vec<f64> = mine.iter().filter_map(|v| v.angular_error_deg).collect();
+            let positional: Vec<f64> = mine.iter().filter_map(|v| v.positional_error).collect();
+            ChunkRow {
+                chunk: chunk.clone(),
+                num_evaluated_views: mine.len(),
+                median_angular_error_deg: median(&angular),
+                median_positional_error: median(&positional),
+            }
+        })
+        .collect()
 }
 
 #[cfg(test)]

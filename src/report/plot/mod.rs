@@ -3,6 +3,7 @@
 
 mod canvas;
 mod cdf;
+mod downscale;
 mod font;
 mod trajectory;
 

@@ -1,10 +1,12 @@
 //! The trajectory plot: true camera centres in green and estimated ones in red on the
 //! floorplan, each camera's heading a short tick, a grey line from each true centre to its
 //! estimate. Positions go map -> plan pixels through `MapGeometry::map_to_plan_px` (SPEC 3.3),
-//! then to the canvas: the floorplan downscaled to at most [`MAX_SIDE_PX`] and lightened, or,
+//! then to the canvas: the floorplan downscaled to at most [`MAX_SIDE_PX`] keeping its lines
+//! (`downscale`), in light grey, or,
 //! without a floorplan, a white canvas fitted to the trajectories with the plan's outline.
 
 use super::canvas::Canvas;
+use super::downscale::{Downscaled, downscale_keeping_lines};
 use crate::core::frames::Rigid3;
 use crate::core::poses::{MapGeometry, camera_heading};
 use crate::report::{ReportInput, ReportView};
@@ -22,6 +24,8 @@ pub(crate) const ESTIMATE: Rgb<u8> = Rgb([220, 0, 0]);
 const LINK: Rgb<u8> = Rgb([160, 160, 160]);
 const OUTLINE: Rgb<u8> = Rgb([120, 120, 120]);
 const TICK_PX: f64 = 14.0;
+/// Most markers drawn per track.
+const MAX_MARKERS: usize = 300;
 const LINE_PX: f64 = 2.0;
 const ESTIMATE_LINE_PX: f64 = 1.0;
 const DOT_RADIUS_PX: f64 = 3.0;
@@ -75,11 +79,14 @@ pub(crate) fn trajectory_plot(input: &ReportInput) -> (RgbImage, PlanToCanvas) {
         Some(plan) => floorplan_canvas(plan, g),
         None => fitted_canvas(truth.iter().chain(&estimate).flatten(), g),
     };
-    for (t, e) in truth.iter().zip(&estimate) {
-        if let (Some(t), Some(e)) = (t, e) {
-            let (a, b) = (to_canvas.apply(&t.centre), to_canvas.apply(&e.centre));
-            canvas.line(a, b, 1.0, LINK);
-        }
+    let pairs: Vec<(&PlanCamera, &PlanCamera)> = truth
+        .iter()
+        .zip(&estimate)
+        .filter_map(|(t, e)| t.as_ref().zip(e.as_ref()))
+        .collect();
+    for (t, e) in pairs.iter().step_by(marker_stride(pairs.len())) {
+        let (a, b) = (to_canvas.apply(&t.centre), to_canvas.apply(&e.centre));
+        canvas.line(a, b, 1.0, LINK);
     }
     // Layers: the estimate's polyline under the truth's (which is smooth and thin), then
     // every marker, estimates last, so neither track hides the other.
@@ -108,6 +115,12 @@ fn plan_camera(map_from_camera: &Rigid3, g: &MapGeometry) -> Option<PlanCamera> 
         (n.is_finite() && n > 0.0).then(|| ahead / n)
     });
     Some(PlanCamera { centre, heading })
+}
+
+/// Every how many cameras a marker (dot, tick, link) is drawn, so that at most
+/// [`MAX_MARKERS`] are: a long replay would otherwise bury its tracks under them.
+fn marker_stride(num_cameras: usize) -> usize {
+    num_cameras.div_ceil(MAX_MARKERS).max(1)
 }
 
 /// The cameras' canvas points and unit canvas headings.
@@ -139,13 +152,13 @@ fn draw_polyline(
     }
 }
 
-/// A dot at each camera and a tick along its heading.
+/// A dot at a camera and a tick along its heading, for every [`marker_stride`]-th camera.
 fn draw_markers(
     canvas: &mut Canvas,
     points: &[(Point2<f64>, Option<Vector2<f64>>)],
     colour: Rgb<u8>,
 ) {
-    for (p, heading) in points {
+    for (p, heading) in points.iter().step_by(marker_stride(points.len())) {
         canvas.disc(*p, DOT_RADIUS_PX, colour);
         if let Some(h) = heading {
             canvas.line(*p, p + h * TICK_PX, LINE_PX, colour);
@@ -162,23 +175,23 @@ fn canvas_direction(h: Vector2<f64>, to_canvas: &PlanToCanvas) -> Vector2<f64> {
 
 /// The floorplan, downscaled to fit [`MAX_SIDE_PX`] and lightened so the tracks stand out.
 fn floorplan_canvas(plan: &RgbImage, g: &MapGeometry) -> (Canvas, PlanToCanvas) {
-    let (w, h) = plan.dimensions();
-    let factor = (f64::from(MAX_SIDE_PX) / f64::from(w.max(h).max(1))).min(1.0);
-    let size = |n: u32| ((f64::from(n) * factor).round() as u32).max(1);
-    let (cw, ch) = (size(w), size(h));
-    let mut image = if (cw, ch) == (w, h) {
-        plan.clone()
-    } else {
-        image::imageops::thumbnail(plan, cw, ch)
-    };
+    let Downscaled { mut image, factor } = downscale_keeping_lines(plan, MAX_SIDE_PX);
+    // Grey and light, so that only the tracks are coloured.
     for p in image.pixels_mut() {
-        p.0 = p.0.map(|c| 255 - (255 - c) / 2);
+        let [r, g, b] = p.0.map(u32::from);
+        let luminance = (299 * r + 587 * g + 114 * b) / 1000;
+        p.0 = [(255 - (255 - luminance) / 2) as u8; 3];
     }
+    // Image pixels per plan pixel (1 unless the image and the geometry disagree), then the
+    // downscale factor.
+    let per_plan_px = |image_px: u32, plan_px: u32| {
+        f64::from(image_px) / f64::from(plan_px.max(1)) / f64::from(factor)
+    };
     let to_canvas = PlanToCanvas {
         corner: Point2::origin(),
         scale: Vector2::new(
-            f64::from(cw) / f64::from(g.width_px.max(1)),
-            f64::from(ch) / f64::from(g.height_px.max(1)),
+            per_plan_px(plan.width(), g.width_px),
+            per_plan_px(plan.height(), g.height_px),
         ),
     };
     (Canvas { image }, to_canvas)
