@@ -34,11 +34,11 @@ pub fn pair_by_stamp(
     let mut truth_match: Vec<Option<usize>> = vec![None; truth.len()];
     let mut estimate_used = vec![false; estimates.len()];
     for (_, t, e) in candidates {
-        let free = truth_match.get(t).is_some_and(Option::is_none)
-            && estimate_used.get(e).is_some_and(|used| !used);
-        if free {
-            truth_match[t] = Some(e);
-            estimate_used[e] = true;
+        if let (Some(slot), Some(used)) = (truth_match.get_mut(t), estimate_used.get_mut(e)) {
+            if slot.is_none() && !*used {
+                *slot = Some(e);
+                *used = true;
+            }
         }
     }
     let mut views: Vec<ReportView> = truth
