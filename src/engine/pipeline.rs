@@ -246,8 +246,8 @@ fn ground_scene(
         &ground,
         &core_density_params(&params.density),
     )?;
-    let floor_y = floor_y(&reconstruction.cloud, &ground)
-        .unwrap_or(density.thresholds.height_band.high_m);
+    let floor_y =
+        floor_y(&reconstruction.cloud, &ground).unwrap_or(density.thresholds.height_band.high_m);
     let ground_from_reference = Rigid3::from_parts(
         Translation3::identity(),
         UnitQuaternion::from_rotation_matrix(&ground.ground_from_reference()),
