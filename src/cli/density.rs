@@ -2,7 +2,8 @@
 //! written as an 8-bit gray PNG plus a JSON file with everything needed to map pixels back to
 //! the ground frame.
 
-use anyhow::{Context, Result, bail};
+use super::timing::{Timing, time_repeats};
+use anyhow::{Context, Result};
 use floorplan_localizer::core::density::{self, DensityMap, DensityParams};
 use floorplan_localizer::core::frames::Sim2;
 use floorplan_localizer::core::ground_frame::GroundFrame;
@@ -10,7 +11,6 @@ use floorplan_localizer::io::ply;
 use nalgebra::Vector3;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
-use std::time::Instant;
 
 /// Arguments of the subcommand.
 #[derive(Debug, clap::Args)]
@@ -91,14 +91,6 @@ impl DensityArgs {
     }
 }
 
-/// `timing_ms` in the metadata.
-#[derive(Debug, Serialize)]
-struct Timing {
-    median: f64,
-    min: f64,
-    repeats: usize,
-}
-
 /// The metadata file.
 #[derive(Debug, Serialize)]
 struct Meta<'a> {
@@ -146,6 +138,7 @@ pub fn run(args: &DensityArgs) -> Result<()> {
                     &params,
                 )?)
             })
+            .map(|(_, timing)| timing)
         })
         .transpose()?;
     write_png(&args.out, &map)?;
@@ -185,26 +178,6 @@ fn build_meta<'a>(
         density_from_ground_flipped: map.projection.density_from_ground_flipped(),
         timing_ms,
     }
-}
-
-/// Runs `f` `repeats` times and returns the median and minimum wall time in milliseconds.
-fn time_repeats(repeats: usize, mut f: impl FnMut() -> Result<DensityMap>) -> Result<Timing> {
-    let mut times = Vec::with_capacity(repeats);
-    for _ in 0..repeats {
-        let start = Instant::now();
-        let map = f()?;
-        times.push(start.elapsed().as_secs_f64() * 1e3);
-        std::hint::black_box(map);
-    }
-    times.sort_by(f64::total_cmp);
-    let (Some(&min), Some(&median)) = (times.first(), times.get(times.len() / 2)) else {
-        bail!("no timing runs");
-    };
-    Ok(Timing {
-        median,
-        min,
-        repeats,
-    })
 }
 
 fn create_parent(path: &Path) -> Result<()> {

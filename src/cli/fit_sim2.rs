@@ -1,6 +1,7 @@
 //! `fit-sim2`: estimates a Sim(2) from a CSV of correspondences with the library's RANSAC
 //! (SPEC 1.6), for parity tests against OpenCV and for timing the in-memory estimator.
 
+use super::timing::{Timing, time_repeats};
 use anyhow::{Context, bail};
 use floorplan_localizer::core::correspondence::Correspondence;
 use floorplan_localizer::core::frames::Sim2;
@@ -10,7 +11,6 @@ use floorplan_localizer::core::ransac::{
 use nalgebra::Point2;
 use serde::Serialize;
 use std::path::PathBuf;
-use std::time::Instant;
 
 /// Arguments of the subcommand.
 #[derive(Debug, clap::Args)]
@@ -47,14 +47,6 @@ pub struct FitSim2Args {
     pub bench_repeat: Option<usize>,
 }
 
-/// Timing of the in-memory RANSAC runs, in milliseconds.
-#[derive(Debug, Serialize)]
-struct Timing {
-    median: f64,
-    min: f64,
-    repeats: usize,
-}
-
 /// The JSON written by the subcommand.
 #[derive(Debug, Serialize)]
 struct FitReport {
@@ -86,7 +78,12 @@ pub fn run(args: &FitSim2Args) -> anyhow::Result<()> {
     let ransac = Ransac::new(config(args))?;
     let estimator = estimator(args)?;
     let (result, timing) = match args.bench_repeat {
-        Some(repeats) => timed_runs(&ransac, &estimator, &data, repeats)?,
+        Some(repeats) => {
+            let (result, timing) = time_repeats(repeats, || {
+                Ok(ransac.run(&estimator, std::hint::black_box(&data)))
+            })?;
+            (result, Some(timing))
+        }
         None => (ransac.run(&estimator, &data), None),
     };
     let Some(model) = result.model else {
@@ -128,38 +125,6 @@ fn estimator(args: &FitSim2Args) -> anyhow::Result<Sim2Estimator> {
         RefitWeighting::Uniform
     };
     Ok(Sim2Estimator::new(scale_mode, weighting)?)
-}
-
-/// Runs RANSAC `repeats` times, timing each run; returns the last result and the timing.
-fn timed_runs(
-    ransac: &Ransac,
-    estimator: &Sim2Estimator,
-    data: &[Correspondence],
-    repeats: usize,
-) -> anyhow::Result<(RansacResult<Sim2>, Option<Timing>)> {
-    if repeats == 0 {
-        bail!("--bench-repeat must be >= 1");
-    }
-    let mut times_ms = Vec::with_capacity(repeats);
-    let mut result = RansacResult::empty(data.len(), 0);
-    for _ in 0..repeats {
-        let start = Instant::now();
-        result = std::hint::black_box(ransac.run(estimator, std::hint::black_box(data)));
-        times_ms.push(start.elapsed().as_secs_f64() * 1e3);
-    }
-    times_ms.sort_by(f64::total_cmp);
-    let mid = times_ms.len() / 2;
-    let median = if times_ms.len() % 2 == 1 {
-        times_ms[mid]
-    } else {
-        0.5 * (times_ms[mid - 1] + times_ms[mid])
-    };
-    let timing = Timing {
-        median,
-        min: times_ms[0],
-        repeats,
-    };
-    Ok((result, Some(timing)))
 }
 
 fn report(model: &Sim2, result: &RansacResult<Sim2>, timing_ms: Option<Timing>) -> FitReport {

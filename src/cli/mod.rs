@@ -4,6 +4,7 @@ mod density;
 mod fit_sim2;
 mod metrics;
 mod replay;
+mod timing;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;

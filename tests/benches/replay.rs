@@ -1,17 +1,18 @@
-//! Timing of a replay (ignored by default; run with
-//! `cargo test --release --test replay_timing -- --ignored --nocapture`): 60 VGA depth views
-//! (640 x 480, 32FC1) in chunks of 10, with the ground-truth matcher. Prints the wall time
-//! of the replay and per view, against the bag's recorded duration.
+//! Replay speed benchmark (`cargo bench --bench replay`): 60 VGA depth views (640 x 480,
+//! 32FC1) in chunks of 10, with the ground-truth matcher. Prints the wall time of the replay
+//! and per view, against the bag's recorded duration (faster-than-real-time factor).
 
+#[path = "../replay_scene/mod.rs"]
 mod replay_scene;
 
 use floorplan_localizer::replay::{self, ReplayOptions};
 use replay_scene::*;
 use std::time::Instant;
 
-#[test]
-#[ignore = "timing: run explicitly in release"]
-fn replay_timing_vga() {
+fn main() {
+    if std::env::args().any(|a| a == "--list") {
+        return; // `cargo test --benches` lists targets; nothing to list here.
+    }
     let dir = tempfile::tempdir().unwrap();
     let bag = dir.path().join("run");
     let views = 60;
