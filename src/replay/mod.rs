@@ -112,20 +112,33 @@ impl ReplaySummary {
     }
 }
 
+impl From<NameError> for ReplayError {
+    fn from(err: NameError) -> Self {
+        Self::TopicName(err)
+    }
+}
+
+impl From<ReportError> for ReplayError {
+    fn from(err: ReportError) -> Self {
+        Self::Report(err)
+    }
+}
+
 /// Why a replay failed.
 #[derive(Debug, Error)]
 pub enum ReplayError {
     /// The parameters did not load or validate.
-    #[error("{0}")]
+    #[error(transparent)]
     Params(#[from] ParamsError),
     /// The engine refused the parameters.
-    #[error("{0}")]
+    #[error(transparent)]
     Engine(#[from] EngineError),
-    /// A topic name does not resolve.
+    /// A topic name does not resolve (the message includes the cause; not a `source`, so
+    /// `{:#}` does not print it twice).
     #[error("topic name: {0}")]
-    TopicName(#[from] NameError),
+    TopicName(NameError),
     /// `floorplan.path` could not be loaded.
-    #[error("{0}")]
+    #[error(transparent)]
     Floorplan(#[from] FloorplanFileError),
     /// The input bag could not be opened.
     #[error("cannot open bag: {0}")]
@@ -133,9 +146,9 @@ pub enum ReplayError {
     /// The output bag could not be written.
     #[error("cannot write output bag: {0}")]
     Output(BagError),
-    /// The report could not be made.
+    /// The report could not be made (the message includes the cause).
     #[error("report: {0}")]
-    Report(#[from] ReportError),
+    Report(ReportError),
     /// `--report` was given but no floorplan arrived, so there is no plan to report on.
     #[error("report: no floorplan was received or loaded (floorplan.path or topics.floorplan)")]
     ReportWithoutFloorplan,
