@@ -21,6 +21,7 @@
 
 use super::{MatchInput, MatchResult, Matcher, MatcherError};
 use crate::core::correspondence::Correspondence;
+use crate::core::correspondence::DarknessSampler;
 use crate::core::density::DensityMap;
 use crate::core::frames::Sim2;
 use nalgebra::{Point2, Vector2};
@@ -126,13 +127,13 @@ impl Matcher for GroundTruthMatcher {
     fn find(&self, input: &MatchInput) -> Result<MatchResult, MatcherError> {
         let truth = checked_truth(input)?;
         check_floorplan(input)?;
-        let cumulative = cumulative_darkness(input.density, self.params.min_weight)?;
+        let sampler = darkness_sampler(input.density, self.params.min_weight)?;
         let mut rng = ChaCha8Rng::seed_from_u64(input.seed);
         let n = self.params.num_correspondences;
         let outliers = self.params.num_outliers();
         let mut correspondences = Vec::with_capacity(n);
         for i in 0..n {
-            let source = draw_pixel_centre(&cumulative, input.density.size_px, &mut rng);
+            let source = draw_pixel_centre(&sampler, &mut rng);
             let target = if i < n - outliers {
                 let plan = plan_px_of(input, &truth, &source);
                 plan + gaussian_pair(&mut rng) * self.params.noise_px
@@ -194,9 +195,9 @@ fn check_floorplan(input: &MatchInput) -> Result<(), MatcherError> {
     Ok(())
 }
 
-/// Running sums of the darkness weights, row-major (see the module doc); errors when the
-/// buffer has the wrong size or no pixel carries weight.
-fn cumulative_darkness(density: &DensityMap, min_weight: u8) -> Result<Vec<u64>, MatcherError> {
+/// The darkness sampler of the density map (SPEC 1.5's query distribution, see the module
+/// doc); errors when the buffer has the wrong size or no pixel carries weight.
+fn darkness_sampler(density: &DensityMap, min_weight: u8) -> Result<DarknessSampler, MatcherError> {
     let side = density.size_px as usize;
     if side == 0 || density.pixels.len() != side * side {
         return Err(MatcherError::DensitySize {
@@ -204,31 +205,13 @@ fn cumulative_darkness(density: &DensityMap, min_weight: u8) -> Result<Vec<u64>,
             size_px: density.size_px,
         });
     }
-    let mut sum = 0u64;
-    let cumulative: Vec<u64> = density
-        .pixels
-        .iter()
-        .map(|&gray| {
-            let weight = 255 - gray;
-            if weight >= min_weight {
-                sum += u64::from(weight);
-            }
-            sum
-        })
-        .collect();
-    if sum == 0 {
-        return Err(MatcherError::NoDarkPixels { min_weight });
-    }
-    Ok(cumulative)
+    DarknessSampler::new(&density.pixels, side, min_weight)
+        .ok_or(MatcherError::NoDarkPixels { min_weight })
 }
 
 /// Draws a pixel in proportion to its weight; returns its centre `(col + 0.5, row + 0.5)`.
-fn draw_pixel_centre(cumulative: &[u64], size_px: u32, rng: &mut ChaCha8Rng) -> Point2<f64> {
-    let total = cumulative.last().copied().unwrap_or(0).max(1);
-    let u = rng.random_range(0..total);
-    let index = cumulative.partition_point(|&c| c <= u);
-    let side = (size_px as usize).max(1);
-    let (row, col) = (index / side, index % side);
+fn draw_pixel_centre(sampler: &DarknessSampler, rng: &mut ChaCha8Rng) -> Point2<f64> {
+    let (col, row) = sampler.draw(rng);
     Point2::new(col as f64 + 0.5, row as f64 + 0.5)
 }
 

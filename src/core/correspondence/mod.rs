@@ -28,7 +28,7 @@ pub use feature_map::FeatureMap;
 pub use grid_sample::{Descriptors, grid_sample_bilinear, l2_normalize, sample_descriptors};
 pub use matching::{MatchCounts, MatchOutput, match_density_to_floorplan, match_queries};
 pub use params::MatchingParams;
-pub use sampling::{QueryPoints, normalized_to_pixel, sample_query_points};
+pub use sampling::{DarknessSampler, QueryPoints, normalized_to_pixel, sample_query_points};
 pub use selection::{Selection, select_reliable};
 pub use similarity::{SoftMatches, soft_match};
 pub use types::Correspondence;

@@ -34,21 +34,17 @@ pub fn sample_query_points<R: Rng + ?Sized>(
     if width == 0 || height == 0 {
         return Err(CorrespondenceError::EmptyDensityMap { width, height });
     }
-    let cumulative = cumulative_weights(density, params.min_weight);
-    let total = cumulative.last().copied().unwrap_or(0);
-    if total == 0 {
-        return Err(CorrespondenceError::NoDensity {
+    let sampler = DarknessSampler::new(density.as_raw(), width as usize, params.min_weight).ok_or(
+        CorrespondenceError::NoDensity {
             min_weight: params.min_weight,
-        });
-    }
+        },
+    )?;
     let scale = 10f64.powi(params.round_decimals as i32);
     let round = |v: f64| (v * scale).round_ties_even() / scale;
     let (w, h) = (f64::from(width), f64::from(height));
     let mut points: Vec<Point2<f64>> = (0..params.num_queries)
         .map(|_| {
-            let u = rng.random_range(0..total);
-            let index = cumulative.partition_point(|&c| c <= u);
-            let (row, col) = (index / width as usize, index % width as usize);
+            let (col, row) = sampler.draw(rng);
             Point2::new(
                 round(2.0 * (col as f64 + 0.5) / w - 1.0),
                 round(2.0 * (row as f64 + 0.5) / h - 1.0),
@@ -63,20 +59,40 @@ pub fn sample_query_points<R: Rng + ?Sized>(
     })
 }
 
-/// Running sums of the pixel weights `255 - gray` (0 below `min_weight`), row-major.
-fn cumulative_weights(density: &GrayImage, min_weight: u8) -> Vec<u64> {
-    let mut sum = 0u64;
-    density
-        .as_raw()
-        .iter()
-        .map(|&gray| {
-            let weight = 255 - gray;
-            if weight >= min_weight {
-                sum += u64::from(weight);
-            }
-            sum
-        })
-        .collect()
+/// Pixels drawn with replacement in proportion to their darkness `255 - gray`, weights below
+/// `min_weight` set to 0 (SPEC 1.5): one cumulative table and a binary search per draw. Shared
+/// by the query sampler here and the ground-truth test matcher, so both draw alike.
+#[derive(Debug, Clone)]
+pub struct DarknessSampler {
+    cumulative: Vec<u64>,
+    width: usize,
+}
+
+impl DarknessSampler {
+    /// Builds the table for row-major gray `pixels` of a `width`-wide image; `None` when no
+    /// pixel carries weight (or `width` is 0).
+    pub fn new(pixels: &[u8], width: usize, min_weight: u8) -> Option<Self> {
+        let mut sum = 0u64;
+        let cumulative: Vec<u64> = pixels
+            .iter()
+            .map(|&gray| {
+                let weight = 255 - gray;
+                if weight >= min_weight {
+                    sum += u64::from(weight);
+                }
+                sum
+            })
+            .collect();
+        (sum > 0 && width > 0).then_some(Self { cumulative, width })
+    }
+
+    /// Draws one pixel; returns its `(col, row)`.
+    pub fn draw<R: Rng + ?Sized>(&self, rng: &mut R) -> (usize, usize) {
+        let total = self.cumulative.last().copied().unwrap_or(0).max(1);
+        let u = rng.random_range(0..total);
+        let index = self.cumulative.partition_point(|&c| c <= u);
+        (index % self.width, index / self.width)
+    }
 }
 
 /// A normalised coordinate to continuous pixels of a `width x height` image,
@@ -114,11 +130,9 @@ mod tests {
         let n = 40_000;
         let w = 8u32;
         let mut counts = [0usize; 2];
-        let cum = cumulative_weights(&img, 20);
+        let sampler = DarknessSampler::new(img.as_raw(), w as usize, 20).unwrap();
         for _ in 0..n {
-            let u = rng.random_range(0..*cum.last().unwrap());
-            let index = cum.partition_point(|&c| c <= u);
-            match (index % w as usize, index / w as usize) {
+            match sampler.draw(&mut rng) {
                 (1, 2) => counts[0] += 1,
                 (6, 5) => counts[1] += 1,
                 other => panic!("drew pixel {other:?}"),
