@@ -2,7 +2,7 @@
 <?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypenamespace="http://www.w3.org/2001/XMLSchema"?>
 <!-- The ROS 2 interface package of floorplan_localizer: builds msg/ChunkAlignment.msg with
      rosidl so that standard tools (ros2 topic echo, ros2 bag, rqt) can decode ~/alignment.
-     Build it in a colcon workspace: `colcon build --base-paths msg` (SPEC 3.2).
+     Build it with colcon from the repository root, with msg/ as the base path (SPEC 3.2).
      tests/ros_package.rs checks that this file, CMakeLists.txt and the .msg files agree. -->
 <package format="3">
   <name>floorplan_localizer</name>
