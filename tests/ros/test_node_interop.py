@@ -1,0 +1,271 @@
+"""The live node against real ROS 2 peers (issue 7), inside a loopback-only namespace.
+
+One run of a simulated drive (tests/python/sim_bag.py's three-room world, 15 depth views,
+chunks of 5) is shared by the tests below:
+- an rclpy (ROS 2 Jazzy, Fast DDS) peer publishes the floorplan latched *before the node
+  starts* (the node joins late and must still get it), /clock, CameraInfo, 16UC1 depth and
+  ground truth, and subscribes to `floorplan_pose`, `~/density_map`, `/diagnostics`;
+- a Cyclone DDS peer publishes /tf_static and /tf (odom -> base_link per view) and reads
+  `~/alignment` (ChunkAlignment) and the node's map -> odom on /tf.
+The node runs with `use_sim_time` (time from the peer's /clock) and the ground-truth matcher.
+Checks: poses within 0.1 m / 3 deg of the truth (the replay tests' tolerances), the density
+maps equal those of `floorplan_localizer replay` on the same scene written as a bag, a
+late-joining subscriber gets the latched pose, and rclpy's parameter client gets and sets
+parameters.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import pathlib
+import time
+
+import numpy as np
+import pytest
+import rclpy
+from geometry_msgs.msg import PoseWithCovarianceStamped
+from rclpy.parameter import Parameter
+from rclpy.parameter_client import AsyncParameterClient
+
+import peers
+import sim_bag
+from conftest import wait_until
+
+NODE = "/floorplan_localizer"
+NUM_VIEWS = 15
+MAX_VIEWS = 5
+CHUNKS = NUM_VIEWS // MAX_VIEWS
+POSITION_TOLERANCE_M = 0.1
+ANGLE_TOLERANCE_DEG = 3.0
+DISCOVERY_TIMEOUT_S = 30.0
+
+
+@dataclasses.dataclass
+class LiveRun:
+    scene: peers.Scene
+    ros: peers.RosPeer
+    cyclone: peers.CyclonePeer
+    node: object  # conftest.NodeProcess
+    params_file: pathlib.Path
+
+    def spin(self) -> None:
+        self.ros.spin(0.01)
+        self.cyclone.poll()
+
+
+def yaw_of(m: np.ndarray) -> float:
+    return math.atan2(m[1, 0], m[0, 0])
+
+
+def angle_deg(a: float, b: float) -> float:
+    return abs(math.degrees(math.remainder(a - b, 2 * math.pi)))
+
+
+def rotation_error_deg(a: np.ndarray, b: np.ndarray) -> float:
+    cos = (np.trace(a[:3, :3].T @ b[:3, :3]) - 1.0) / 2.0
+    return math.degrees(math.acos(float(np.clip(cos, -1.0, 1.0))))
+
+
+def drive(run: LiveRun) -> None:
+    """Publishes every view: clock, TF (Cyclone), then CameraInfo, depth and ground truth."""
+    scene, ros, cyc = run.scene, run.ros, run.cyclone
+    for view in scene.views:
+        ros.publish_clock(view.stamp_ns)
+        cyc.publish_tf([scene.odom_transform(view)])
+        time.sleep(0.03)
+        ros.info.publish(scene.camera_info_msg(view))
+        ros.depth.publish(scene.depth_msg(view))
+        ros.truth.publish(scene.truth_msg(view))
+        end = time.monotonic() + 0.15
+        while time.monotonic() < end:
+            run.spin()
+    # Time moves on past the last view so that waits on sim time end.
+    last = scene.views[-1].stamp_ns
+    for k in range(1, 11):
+        ros.publish_clock(last + k * scene.config.period_ns)
+        run.spin()
+
+
+@pytest.fixture(scope="module")
+def live(tmp_path_factory, request):
+    request.getfixturevalue("loopback_only")
+    start_node = request.getfixturevalue("start_node_module")
+    tmp = tmp_path_factory.mktemp("live")
+    scene = peers.Scene.make(num_views=NUM_VIEWS, max_views=MAX_VIEWS)
+    params_file = tmp / "live.params.yaml"
+    params_file.write_text(scene.params_yaml())
+    ros = peers.RosPeer()
+    cyc = peers.CyclonePeer(int(os.environ["ROS_DOMAIN_ID"]))
+    ros.subscribe_outputs(NODE)
+    # Latched inputs exist before the node does: it must get them as a late joiner.
+    ros.publish_clock(scene.first_stamp)
+    ros.floorplan.publish(scene.floorplan_msg())
+    cyc.publish_static(scene.first_stamp, scene.static_transforms())
+    node = start_node("--params-file", params_file, "-p", "use_sim_time:=true",
+                      "-p", "matcher.backend:=ground_truth")
+    run = LiveRun(scene, ros, cyc, node, params_file)
+    discovered = wait_until(
+        lambda: ros.depth.get_subscription_count() > 0 and ros.poses_matched() > 0,
+        DISCOVERY_TIMEOUT_S, spin=run.spin)
+    assert discovered, f"node not discovered in {DISCOVERY_TIMEOUT_S} s\n{node.log()}"
+    assert node.alive(), node.log()
+    wait_until(lambda: False, 1.0, spin=run.spin)  # let every reader/writer pair match
+    drive(run)
+    done = wait_until(lambda: len(cyc.alignments) >= CHUNKS and len(ros.poses.items) >= CHUNKS
+                      and len(ros.density.items) >= CHUNKS, 60.0, spin=run.spin)
+    assert done, (f"alignments {len(cyc.alignments)}, poses {len(ros.poses.items)}, "
+                  f"density maps {len(ros.density.items)}\n{node.log()}")
+    wait_until(lambda: False, 1.0, spin=run.spin)  # the trailing /tf and diagnostics
+    yield run
+    ros.close()
+
+
+def views_by_stamp(scene: peers.Scene) -> dict[int, sim_bag.View]:
+    return {view.stamp_ns: view for view in scene.views}
+
+
+def test_chunk_alignments_reach_the_cyclone_peer(live):
+    alignments = live.cyclone.alignments
+    assert [a.chunk_id for a in alignments] == list(range(CHUNKS))
+    stamps = [v.stamp_ns for v in live.scene.views]
+    for k, a in enumerate(alignments):
+        assert a.status == "ok", a.status
+        assert a.num_views == MAX_VIEWS
+        assert a.header.frame_id == "map"
+        chunk = stamps[k * MAX_VIEWS:(k + 1) * MAX_VIEWS]
+        assert [peers.stamp_ns(p.header.stamp) for p in a.view_poses] == chunk
+        assert peers.stamp_ns(a.header.stamp) == chunk[-1]
+        assert a.matcher == "ground_truth" and a.gravity_source == "odom"
+        assert a.num_inliers >= 10 and a.num_correspondences >= a.num_inliers
+        assert abs(a.scale - 1.0) < 0.02  # known scale: metric depth, resolution given
+
+
+def test_view_poses_match_the_truth(live):
+    truth = views_by_stamp(live.scene)
+    for a in live.cyclone.alignments:
+        for p in a.view_poses:
+            estimate = peers.matrix_from_pose(p.pose.position, p.pose.orientation)
+            true = truth[peers.stamp_ns(p.header.stamp)].map_from_optical
+            assert np.linalg.norm(estimate[:3, 3] - true[:3, 3]) < POSITION_TOLERANCE_M
+            assert rotation_error_deg(estimate, true) < ANGLE_TOLERANCE_DEG
+
+
+def test_floorplan_pose_reaches_rclpy(live):
+    truth = views_by_stamp(live.scene)
+    poses = live.ros.poses.snapshot()
+    assert len(poses) == CHUNKS
+    for pose, alignment in zip(poses, live.cyclone.alignments):
+        stamp = peers.stamp_ns(pose.header.stamp)
+        assert stamp == peers.stamp_ns(alignment.header.stamp)
+        assert pose.header.frame_id == "map"
+        estimate = peers.matrix_from_pose(pose.pose.pose.position, pose.pose.pose.orientation)
+        true = truth[stamp].map_from_base
+        assert np.linalg.norm(estimate[:2, 3] - true[:2, 3]) < POSITION_TOLERANCE_M
+        assert angle_deg(yaw_of(estimate), yaw_of(true)) < ANGLE_TOLERANCE_DEG
+        cov = np.asarray(pose.pose.covariance).reshape(6, 6)
+        assert np.all(np.isfinite(cov)) and np.allclose(cov, cov.T)
+
+
+def test_map_to_odom_reaches_the_cyclone_peer(live):
+    x, y, yaw = live.scene.config.map_from_odom
+    ours = [t for msg in live.cyclone.tf_out for t in msg.transforms
+            if (t.header.frame_id, t.child_frame_id) == ("map", "odom")]
+    assert len(ours) >= CHUNKS
+    for t in ours:
+        m = peers.matrix_from_pose(t.transform.translation, t.transform.rotation)
+        assert math.hypot(m[0, 3] - x, m[1, 3] - y) < POSITION_TOLERANCE_M
+        assert angle_deg(yaw_of(m), yaw) < ANGLE_TOLERANCE_DEG
+
+
+def replay_density_maps(scene: peers.Scene, folder: pathlib.Path) -> list[np.ndarray]:
+    """The same scene as a rosbag2 through `floorplan_localizer replay`."""
+    import subprocess
+
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+
+    from conftest import binary_path
+
+    sim = sim_bag.write_bag(folder, "mcap", scene.config)
+    out = folder / "out"
+    proc = subprocess.run([str(binary_path()), "replay", str(sim.bag), "--params",
+                           str(sim.params), "--output", str(out)],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    maps = []
+    with AnyReader([out], default_typestore=get_typestore(Stores.EMPTY)) as reader:
+        conns = [c for c in reader.connections if c.topic == f"{NODE}/density_map"]
+        for connection, _, data in reader.messages(connections=conns):
+            msg = reader.deserialize(data, connection.msgtype)
+            maps.append(np.asarray(msg.data, dtype=np.uint8).reshape(msg.height, msg.width))
+    return maps
+
+
+def test_density_maps_equal_the_replay(live, tmp_path):
+    images = live.ros.density.snapshot()
+    assert len(images) == CHUNKS
+    live_maps = []
+    for img, a in zip(images, live.cyclone.alignments):
+        assert (img.encoding, img.width, img.height, img.step) == ("mono8", 512, 512, 512)
+        assert peers.stamp_ns(img.header.stamp) == peers.stamp_ns(a.header.stamp)
+        pixels = np.frombuffer(bytes(img.data), dtype=np.uint8).reshape(512, 512)
+        assert pixels.min() == 0 and (pixels < 255).sum() > 300
+        live_maps.append(pixels)
+    replayed = replay_density_maps(live.scene, tmp_path)
+    assert len(replayed) == CHUNKS
+    for k, (a, b) in enumerate(zip(live_maps, replayed)):
+        assert np.array_equal(a, b), f"chunk {k}: {(a != b).sum()} pixels differ"
+
+
+def test_diagnostics_reach_rclpy(live):
+    diagnostics = live.ros.diagnostics.snapshot()
+    assert diagnostics, "no /diagnostics"
+    assert any(s.level == 0 for s in diagnostics[-1].status)
+
+
+def test_late_joining_subscriber_gets_the_latched_pose(live):
+    late = rclpy.create_node("late_joiner")
+    got = peers.Collector()
+    try:
+        late.create_subscription(PoseWithCovarianceStamped, "floorplan_pose", got, peers.LATCHED)
+        assert wait_until(lambda: len(got.items) >= 1, DISCOVERY_TIMEOUT_S,
+                          spin=lambda: rclpy.spin_once(late, timeout_sec=0.05))
+        wait_until(lambda: False, 0.5, spin=lambda: rclpy.spin_once(late, timeout_sec=0.05))
+        assert len(got.items) == 1  # depth 1: only the newest
+        newest = live.ros.poses.snapshot()[-1]
+        assert got.items[0].header.stamp == newest.header.stamp
+        assert got.items[0].pose.pose == newest.pose.pose
+    finally:
+        late.destroy_node()
+
+
+def _await(node, future, timeout_s: float = 10.0):
+    rclpy.spin_until_future_complete(node, future, timeout_sec=timeout_s)
+    assert future.done(), "parameter service did not answer"
+    return future.result()
+
+
+def test_parameters_get_and_set_from_rclpy(live):
+    caller = rclpy.create_node("param_caller")
+    try:
+        client = AsyncParameterClient(caller, NODE)
+        assert client.wait_for_services(timeout_sec=DISCOVERY_TIMEOUT_S), "no parameter services"
+        names = _await(caller, client.list_parameters()).result.names
+        for name in ("chunk.max_views", "random_seed", "use_sim_time", "matcher.backend"):
+            assert name in names, names
+        values = _await(caller, client.get_parameters(["chunk.max_views", "matcher.backend"]))
+        assert values.values[0].integer_value == MAX_VIEWS
+        assert values.values[1].string_value == "ground_truth"
+        ok = _await(caller, client.set_parameters([Parameter("chunk.max_views", value=7)]))
+        assert ok.results[0].successful, ok.results[0].reason
+        after = _await(caller, client.get_parameters(["chunk.max_views"]))
+        assert after.values[0].integer_value == 7
+        bad = _await(caller, client.set_parameters([Parameter("chunk.max_views", value=0)]))
+        assert not bad.results[0].successful  # out of range (1..=150): rejected, unchanged
+        kept = _await(caller, client.get_parameters(["chunk.max_views"]))
+        assert kept.values[0].integer_value == 7
+    finally:
+        caller.destroy_node()
+    assert live.node.alive(), live.node.log()
