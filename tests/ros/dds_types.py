@@ -8,7 +8,6 @@ these dataclasses are CDR-compatible with rclpy and the node. test_interface_pac
 ChunkAlignment_ against msg/ChunkAlignment.msg as parsed by the real rosidl_adapter.
 """
 
-from __future__ import annotations
 
 from dataclasses import dataclass, field
 
