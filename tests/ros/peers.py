@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 import threading
+import time
 
 import numpy as np
 import rclpy
@@ -110,15 +111,17 @@ def matrix_from_pose(position, orientation) -> np.ndarray:
 
 
 class Collector:
-    """Thread-safe list of (receive order) messages."""
+    """Thread-safe list of messages in receive order, with their wall-clock receive times."""
 
     def __init__(self):
         self.items: list = []
+        self.receive_ns: list[int] = []
         self.lock = threading.Lock()
 
     def __call__(self, msg):
         with self.lock:
             self.items.append(msg)
+            self.receive_ns.append(time.time_ns())
 
     def snapshot(self) -> list:
         with self.lock:
