@@ -55,5 +55,13 @@ floorplan_localizer:
       buffer_duration_s: 10.0
       tolerance_s: 0.05     # lookups this far past the stored stamps use the nearest one
       message_wait_s: 0.5   # an image waits this long (receive time) for its transform
+    queue:
+      depth: 10             # live node: messages kept per input stream; the oldest is dropped
+    dds:
+      only_loopback: false  # 127.0.0.1 only (also with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST)
     random_seed: 0
     use_sim_time: false
+    transform_tolerance: 0.1   # s map -> odom is future-dated by (as nav2_amcl)
+    tf_publish_rate: 10.0      # Hz republishing the latest map -> odom; 0 = per chunk only
+    tf_mode: map_odom          # map_odom | none | map_base (robots without odometry)
+    diagnostics_rate: 1.0      # Hz

@@ -34,30 +34,30 @@ use crate::messages::tf2_msgs::TFMessage;
 use crate::params::{GravitySource, MatcherBackend, Params, ReconstructionBackend};
 use nalgebra::Vector3;
 
-const NANOS_PER_SEC: f64 = 1e9;
+pub(super) const NANOS_PER_SEC: f64 = 1e9;
 /// Most IMU samples kept (about 100 s at 200 Hz).
-const MAX_IMU_SAMPLES: usize = 20_000;
+pub(super) const MAX_IMU_SAMPLES: usize = 20_000;
 /// Most ground-truth poses kept.
-const MAX_TRUTH_POSES: usize = 10_000;
+pub(super) const MAX_TRUTH_POSES: usize = 10_000;
 /// Side streams are kept this much longer than a chunk may span.
 const SIDE_STREAM_MARGIN_NS: i64 = 2_000_000_000;
 
 /// The engine.
 pub struct Engine {
-    params: Params,
-    tf: TfBuffer,
-    chunker: Chunker<ViewPayload>,
-    intake: ViewIntake,
+    pub(super) params: Params,
+    pub(super) tf: TfBuffer,
+    pub(super) chunker: Chunker<ViewPayload>,
+    pub(super) intake: ViewIntake,
     floorplan: Option<StoredFloorplan>,
     floorplan_from_file: bool,
-    imu: StampedBuffer<ImuSample>,
-    truth: StampedBuffer<Rigid3>,
+    pub(super) imu: StampedBuffer<ImuSample>,
+    pub(super) truth: StampedBuffer<Rigid3>,
     last_image: Option<Image>,
     matcher: Box<dyn Matcher>,
     warnings: RateLimitedWarnings,
     stats: EngineStats,
-    clock_ns: Option<i64>,
-    last_receive_ns: i64,
+    pub(super) clock_ns: Option<i64>,
+    pub(super) last_receive_ns: i64,
 }
 
 /// Refuses a backend that does not exist yet.
@@ -87,7 +87,7 @@ fn check_implemented(params: &Params) -> Result<(), EngineError> {
 }
 
 /// The window of the IMU and ground-truth buffers.
-fn side_stream_window_ns(params: &Params) -> i64 {
+pub(super) fn side_stream_window_ns(params: &Params) -> i64 {
     let span = params
         .chunk
         .max_time_span_s

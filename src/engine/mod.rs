@@ -9,7 +9,8 @@
 //!   and the pose chain; [`publish`] turns its outcome into the messages of SPEC 3.2;
 //! - [`tf_buffer`]: the transform tree of `/tf` and `/tf_static`, looked up at message stamps;
 //! - [`floorplan_store`], [`gravity_step`], [`covariance`], [`diagnostics`], [`warnings`],
-//!   [`stamped_buffer`], [`seeds`], [`convert`]: the pieces those use.
+//!   [`stamped_buffer`], [`seeds`], [`convert`]: the pieces those use;
+//! - [`live_hooks`]: what the live node changes at run time (parameters, a clock reset).
 //!
 //! Like [`crate::core`], nothing here touches DDS, async runtimes, files or the wall clock:
 //! time comes from message stamps and the receive times the caller passes in.
@@ -25,6 +26,7 @@ pub mod floorplan_store;
 pub mod gravity_step;
 pub mod input_topics;
 pub mod inputs;
+pub mod live_hooks;
 pub mod outputs;
 pub mod pipeline;
 pub mod publish;

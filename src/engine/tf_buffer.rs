@@ -251,6 +251,13 @@ impl TfBuffer {
         self.edges.clear();
     }
 
+    /// Forgets the dynamic transforms and keeps `/tf_static` (a bag loop: time jumped back,
+    /// but a latched static transform is not sent again).
+    pub fn clear_dynamic(&mut self) {
+        self.edges
+            .retain(|_, edge| matches!(edge.samples, Samples::Static(_)));
+    }
+
     /// The known frames, sorted.
     pub fn frames(&self) -> Vec<String> {
         let mut frames: Vec<String> = self

@@ -100,6 +100,56 @@ choice_enum! {
     }
 }
 
+/// Which transform the node broadcasts (`tf_mode`; REP-105, nav2_amcl's conventions).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TfMode {
+    /// map -> odom from the alignment and odom -> base (the default, as amcl).
+    MapOdom,
+    /// No transform: a fusing node (robot_localization) consumes `floorplan_pose`.
+    None,
+    /// map -> frames.base, only for robots without odometry.
+    MapBase,
+}
+
+impl TfMode {
+    /// Every choice.
+    pub const ALL: &'static [TfMode] = &[Self::MapOdom, Self::None, Self::MapBase];
+
+    /// The name used in parameters.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Self::MapOdom => "map_odom",
+            Self::None => "none",
+            Self::MapBase => "map_base",
+        }
+    }
+
+    /// The choice named `text` (exact spelling).
+    pub fn from_name(text: &str) -> Option<Self> {
+        Self::ALL.iter().copied().find(|m| m.as_str() == text)
+    }
+}
+
+impl fmt::Display for TfMode {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl ParamField for TfMode {
+    const TYPE: &'static str = "string (map_odom | none | map_base)";
+    fn to_param(&self) -> ParamValue {
+        ParamValue::String(self.as_str().to_string())
+    }
+    fn from_param(value: &ParamValue) -> Option<Self> {
+        match value {
+            ParamValue::String(s) => Self::from_name(s),
+            _ => None,
+        }
+    }
+}
+
 impl ReconstructionBackend {
     /// Whether the backend loads a model from `reconstruction.model_path`.
     pub fn needs_model(&self) -> bool {
@@ -161,5 +211,17 @@ mod tests {
             None
         );
         assert_eq!(MatcherBackend::from_param(&ParamValue::Integer(1)), None);
+    }
+
+    #[test]
+    fn tf_modes_round_trip() {
+        for m in TfMode::ALL {
+            assert_eq!(TfMode::from_param(&m.to_param()), Some(*m));
+        }
+        assert_eq!(TfMode::from_name("map-odom"), None);
+        assert_eq!(
+            serde_json::to_string(&TfMode::MapBase).unwrap(),
+            "\"map_base\""
+        );
     }
 }

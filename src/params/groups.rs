@@ -233,3 +233,19 @@ param_group! {
         message_wait_s: f64 = 0.5,
     }
 }
+
+param_group! {
+    /// The live node's queues between DDS and the engine (`queue.*`).
+    pub struct QueueParams {
+        /// Messages kept per input stream while the engine is busy; the oldest is dropped.
+        depth: usize = 10,
+    }
+}
+
+param_group! {
+    /// The live node's DDS participant (`dds.*`, SPEC 5).
+    pub struct DdsParams {
+        /// Announce and multicast on 127.0.0.1 only (also set by ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST).
+        only_loopback: bool = false,
+    }
+}

@@ -19,11 +19,12 @@ mod suggest;
 mod validate;
 pub mod value;
 
-pub use choices::{GravitySource, MatcherBackend, ReconstructionBackend};
+pub use choices::{GravitySource, MatcherBackend, ReconstructionBackend, TfMode};
 pub use error::ParamsError;
 pub use groups::{
     AlignmentParams, ChunkParams, DensityParams, FloorplanParams, FrameParams, GravityParams,
-    MatcherParams, RansacParams, ReconstructionParams, TfParams, TopicParams,
+    DdsParams, MatcherParams, QueueParams, RansacParams, ReconstructionParams, TfParams,
+    TopicParams,
 };
 pub use validate::MAX_VIEWS_PER_CHUNK;
 pub use value::ParamValue;
@@ -134,12 +135,24 @@ params_root! {
         ransac: RansacParams,
         /// The TF buffer.
         tf: TfParams,
+        /// The live node's input queues.
+        queue: QueueParams,
+        /// The live node's DDS participant.
+        dds: DdsParams,
     }
     scalars {
         /// Seed from which every random choice derives (replay is reproducible).
         random_seed: u64 = 0,
         /// Take time from /clock (rosgraph_msgs/Clock) instead of the wall clock.
         use_sim_time: bool = false,
+        /// Seconds map -> odom is future-dated by (nav2_amcl's transform_tolerance).
+        transform_tolerance: f64 = 0.1,
+        /// Hz at which the latest map -> odom is republished between chunks; 0 = only per chunk.
+        tf_publish_rate: f64 = 10.0,
+        /// Transform broadcast: map_odom (REP-105), none (fuse floorplan_pose), map_base (no odometry).
+        tf_mode: TfMode = TfMode::MapOdom,
+        /// Hz of /diagnostics from the live node.
+        diagnostics_rate: f64 = 1.0,
     }
 }
 

@@ -22,7 +22,33 @@ impl Params {
         self.validate_chunk()?;
         self.validate_density()?;
         self.validate_ransac()?;
-        self.validate_tf()
+        self.validate_tf()?;
+        self.validate_node()
+    }
+
+    fn validate_node(&self) -> Result<(), ParamsError> {
+        self.rule(
+            self.transform_tolerance.is_finite() && (0.0..=10.0).contains(&self.transform_tolerance),
+            "transform_tolerance",
+            "must be in [0, 10] seconds",
+        )?;
+        self.rule(
+            self.tf_publish_rate.is_finite() && (0.0..=1000.0).contains(&self.tf_publish_rate),
+            "tf_publish_rate",
+            "must be in [0, 1000] Hz",
+        )?;
+        self.rule(
+            self.diagnostics_rate.is_finite()
+                && self.diagnostics_rate > 0.0
+                && self.diagnostics_rate <= 100.0,
+            "diagnostics_rate",
+            "must be in (0, 100] Hz",
+        )?;
+        self.rule(
+            (1..=10_000).contains(&self.queue.depth),
+            "queue.depth",
+            "must be in 1..=10000",
+        )
     }
 
     /// `Ok` when `ok`, else an [`ParamsError::Invalid`] for `name` with its current value.
