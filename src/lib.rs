@@ -11,6 +11,7 @@
 //! - [`matcher`]: density map -> floorplan correspondence backends (`ground_truth` test instrument).
 //! - [`report`]: the replay report (SPEC 4 metrics as JSON, Markdown and PNG plots).
 //! - [`replay`]: `replay BAG`: a bag through the engine into an output bag (SPEC 3.4).
+//! - [`node`]: the live ROS 2 node over ros2-client / rustdds (SPEC 3, 5).
 #![deny(missing_docs)]
 
 pub mod bag;
@@ -19,6 +20,7 @@ pub mod engine;
 pub mod io;
 pub mod matcher;
 pub mod messages;
+pub mod node;
 pub mod params;
 pub mod reconstruction;
 pub mod replay;

@@ -3,6 +3,7 @@
 mod density;
 mod fit_sim2;
 mod metrics;
+mod node;
 mod replay;
 mod timing;
 
@@ -11,10 +12,17 @@ use std::process::ExitCode;
 
 /// Localize camera views on a floorplan drawing (SceneAligner method).
 #[derive(Debug, Parser)]
-#[command(name = "floorplan_localizer", version, about, long_about = None)]
+#[command(
+    name = "floorplan_localizer",
+    version,
+    about,
+    long_about = None,
+    after_help = "Start the ROS 2 node: floorplan_localizer [--ros-args ...] (no subcommand), \
+                  or floorplan_localizer node --ros-args ..."
+)]
 struct Cli {
     #[command(subcommand)]
-    command: Command,
+    command: Option<Command>,
 }
 
 #[derive(Debug, Subcommand)]
@@ -27,12 +35,23 @@ enum Command {
     Metrics(metrics::MetricsArgs),
     /// Replay a rosbag2 through the engine and write what the node would publish (SPEC 3.4).
     Replay(replay::ReplayArgs),
+    /// Run the live ROS 2 node (also the default with no subcommand or with --ros-args).
+    Node(node::NodeArgs),
 }
 
 /// Parses the arguments, runs the subcommand and turns an error into one line on stderr.
 pub fn main() -> ExitCode {
-    let cli = Cli::parse();
-    let result = match &cli.command {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let command = if node::is_bare_node_command_line(&args) {
+        Command::Node(node::NodeArgs { ros_args: args })
+    } else {
+        match Cli::parse().command {
+            Some(command) => command,
+            None => Command::Node(node::NodeArgs { ros_args: Vec::new() }),
+        }
+    };
+    let result = match &command {
+        Command::Node(args) => node::run(args),
         Command::Density(args) => density::run(args),
         Command::FitSim2(args) => fit_sim2::run(args),
         Command::Metrics(args) => metrics::run(args),

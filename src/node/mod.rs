@@ -1,0 +1,26 @@
+//! The live ROS 2 node (issue 6; SPEC 3, 5): ros2-client / rustdds I/O around the same
+//! [`crate::engine::Engine`] that `replay` drives.
+//!
+//! - [`runner`]: command line -> parameters, DDS entities, tasks, worker, shutdown;
+//! - [`dds`]: one participant and Context per node, loopback-only when asked, topics;
+//! - [`qos`]: the QoS of every subscription and publication;
+//! - [`queue`]: the bounded, drop-oldest queue between the DDS readers and the engine;
+//! - [`worker`]: the engine thread: publications, TF republish, diagnostics, updates;
+//! - [`clock`]: sim time from `/clock` and backward-jump detection;
+//! - [`tf_republish`]: map -> odom (or map -> base) future-dated and republished;
+//! - [`parameters`]: `ros2 param` get / set / list / describe through ros2-client;
+//! - [`logger`]: stderr and `/rosout`, filtered by `--log-level`.
+
+pub mod clock;
+pub mod dds;
+pub mod error;
+pub mod logger;
+pub mod parameters;
+pub mod qos;
+pub mod queue;
+pub mod runner;
+pub mod tf_republish;
+pub mod worker;
+
+pub use error::NodeError;
+pub use runner::{NodeSetup, run};
