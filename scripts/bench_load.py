@@ -58,7 +58,8 @@ def parse_args() -> argparse.Namespace:
 
 def ensure_loopback_namespace() -> None:
     """Re-executes this script inside a fresh loopback-only network namespace if needed."""
-    if sorted(os.listdir("/sys/class/net")) == ["lo"]:
+    lines = pathlib.Path("/proc/net/dev").read_text().splitlines()[2:]  # per namespace
+    if sorted(line.split(":", 1)[0].strip() for line in lines) == ["lo"]:
         return
     if os.environ.get("FPL_BENCH_IN_NAMESPACE"):
         sys.exit("error: still not in a loopback-only namespace; refusing to open DDS")

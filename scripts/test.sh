@@ -23,3 +23,6 @@ step "parity tests against numpy / OpenCV (tests/python)"
 # The test profile (optimised, see Cargo.toml) shares its build with `cargo test` above.
 cargo build --profile test --bins --examples
 .venv/bin/python -m pytest -q tests/python
+
+step "DDS interoperability (scripts/test_dds.sh: rclpy + Cyclone DDS peers, loopback-only namespace)"
+scripts/test_dds.sh

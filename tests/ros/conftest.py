@@ -42,7 +42,10 @@ os.environ.update(DDS_ENV)
 
 
 def interfaces() -> list[str]:
-    return sorted(os.listdir("/sys/class/net"))
+    """This process's network interfaces (/proc/net/dev is per network namespace; /sys/class/net
+    is not: it shows the namespace that mounted sysfs)."""
+    lines = pathlib.Path("/proc/net/dev").read_text().splitlines()[2:]
+    return sorted(line.split(":", 1)[0].strip() for line in lines)
 
 
 def in_loopback_namespace() -> bool:
@@ -80,7 +83,8 @@ class NodeProcess:
         return self.proc.pid
 
     def log(self) -> str:
-        self._log.flush()
+        if not self._log.closed:
+            self._log.flush()
         return self.log_path.read_text(errors="replace")
 
     def alive(self) -> bool:

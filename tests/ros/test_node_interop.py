@@ -111,6 +111,10 @@ def live(tmp_path_factory, request):
         DISCOVERY_TIMEOUT_S, spin=run.spin)
     assert discovered, f"node not discovered in {DISCOVERY_TIMEOUT_S} s\n{node.log()}"
     assert node.alive(), node.log()
+    # The node joined after the floorplan was published: transient local must deliver it.
+    got_plan = wait_until(lambda: "floorplan from topic" in node.log(), DISCOVERY_TIMEOUT_S,
+                          spin=run.spin)
+    assert got_plan, f"the late-joining node never got the latched floorplan\n{node.log()}"
     wait_until(lambda: False, 1.0, spin=run.spin)  # let every reader/writer pair match
     drive(run)
     done = wait_until(lambda: len(cyc.alignments) >= CHUNKS and len(ros.poses.items) >= CHUNKS
@@ -222,7 +226,10 @@ def test_density_maps_equal_the_replay(live, tmp_path):
 def test_diagnostics_reach_rclpy(live):
     diagnostics = live.ros.diagnostics.snapshot()
     assert diagnostics, "no /diagnostics"
-    assert any(s.level == 0 for s in diagnostics[-1].status)
+    summary = [(s.name, int.from_bytes(bytes(s.level), "little") if isinstance(s.level, bytes)
+                else s.level, s.message, [(kv.key, kv.value) for kv in s.values])
+               for s in diagnostics[-1].status]
+    assert any(level == 0 for _, level, _, _ in summary), summary
 
 
 def test_late_joining_subscriber_gets_the_latched_pose(live):
@@ -258,14 +265,22 @@ def test_parameters_get_and_set_from_rclpy(live):
         values = _await(caller, client.get_parameters(["chunk.max_views", "matcher.backend"]))
         assert values.values[0].integer_value == MAX_VIEWS
         assert values.values[1].string_value == "ground_truth"
-        ok = _await(caller, client.set_parameters([Parameter("chunk.max_views", value=7)]))
+        # A parameter the engine applies per chunk: accepted, then read back.
+        ok = _await(caller, client.set_parameters([Parameter("alignment.min_inliers", value=12)]))
         assert ok.results[0].successful, ok.results[0].reason
-        after = _await(caller, client.get_parameters(["chunk.max_views"]))
-        assert after.values[0].integer_value == 7
-        bad = _await(caller, client.set_parameters([Parameter("chunk.max_views", value=0)]))
-        assert not bad.results[0].successful  # out of range (1..=150): rejected, unchanged
-        kept = _await(caller, client.get_parameters(["chunk.max_views"]))
-        assert kept.values[0].integer_value == 7
+        after = _await(caller, client.get_parameters(["alignment.min_inliers"]))
+        assert after.values[0].integer_value == 12
+        # An invalid value (gamma must be > 0) is refused and the old one kept.
+        bad = _await(caller, client.set_parameters([Parameter("density.gamma", value=-1.0)]))
+        assert not bad.results[0].successful
+        kept = _await(caller, client.get_parameters(["density.gamma"]))
+        assert kept.values[0].double_value == 0.5
+        # Structure parameters need a restart: refused with the reason, value unchanged.
+        fixed = _await(caller, client.set_parameters([Parameter("chunk.max_views", value=7)]))
+        assert not fixed.results[0].successful
+        assert "read-only" in fixed.results[0].reason
+        same = _await(caller, client.get_parameters(["chunk.max_views"]))
+        assert same.values[0].integer_value == MAX_VIEWS
     finally:
         caller.destroy_node()
     assert live.node.alive(), live.node.log()
