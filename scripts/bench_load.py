@@ -41,7 +41,7 @@ def parse_args() -> argparse.Namespace:
     p.add_argument("--width", type=int, default=640, help="depth image width (px)")
     p.add_argument("--height", type=int, default=480, help="depth image height (px)")
     p.add_argument("--max-views", type=int, default=10, help="chunk.max_views of the node")
-    p.add_argument("--distinct-views", type=int, default=24,
+    p.add_argument("--distinct-views", type=int, default=12,
                    help="ray-cast views cycled along the path (rendering all is too slow)")
     p.add_argument("--drain-seconds", type=float, default=20.0,
                    help="wait at most this long for the last poses after publishing")
@@ -136,7 +136,7 @@ def run(args) -> dict:
     os.environ.update({"ROS_DOMAIN_ID": str(args.domain_id),
                        "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
                        "RMW_IMPLEMENTATION": "rmw_fastrtps_cpp"})
-    from conftest import CYCLONE_LOOPBACK
+    from dds_env import CYCLONE_LOOPBACK
     os.environ["CYCLONEDDS_URI"] = CYCLONE_LOOPBACK
 
     t0 = time.monotonic()
@@ -150,7 +150,8 @@ def run(args) -> dict:
     cyc.publish_static(scene.first_stamp, scene.static_transforms())
     params = pathlib.Path(f"/tmp/fpl_bench_load_{os.getpid()}.yaml")
     params.write_text(scene.params_yaml())
-    log = open(f"/tmp/fpl_bench_load_{os.getpid()}.log", "w")
+    log_path = pathlib.Path(f"/tmp/fpl_bench_load_{os.getpid()}.log")
+    log = open(log_path, "w")
     node = subprocess.Popen(
         [str(args.binary), "--ros-args", "--params-file", str(params),
          "-p", "matcher.backend:=ground_truth", "-p", f"chunk.max_views:={args.max_views}",
@@ -158,6 +159,7 @@ def run(args) -> dict:
         stdout=log, stderr=subprocess.STDOUT)
     sampler = ProcSampler(node.pid)
     try:
+        wait_for_node(ros, cyc, node, log_path)
         return drive(args, scene, frames, order, ros, cyc, node, sampler, peers)
     finally:
         if node.poll() is None:
@@ -171,22 +173,23 @@ def run(args) -> dict:
         ros.close()
 
 
-def wait_for_node(ros, cyc, node, timeout_s: float = 30.0) -> None:
+def wait_for_node(ros, cyc, node, log_path: pathlib.Path, timeout_s: float = 30.0) -> None:
+    """Until the node is discovered and has the latched floorplan (it joined after it)."""
     end = time.monotonic() + timeout_s
     while time.monotonic() < end:
         ros.spin(0.05)
-        if ros.depth.get_subscription_count() > 0 and ros.poses_matched() > 0:
+        matched = ros.depth.get_subscription_count() > 0 and ros.poses_matched() > 0
+        if matched and "floorplan from topic" in log_path.read_text(errors="replace"):
             time.sleep(1.0)  # let every reader/writer pair match
             return
         if node.poll() is not None:
             sys.exit(f"error: the node exited ({node.returncode}) before discovery")
-    sys.exit(f"error: node not discovered in {timeout_s} s")
+    sys.exit(f"error: node not discovered, or no floorplan, in {timeout_s} s (log: {log_path})")
 
 
 def drive(args, scene, frames, order, ros, cyc, node, sampler, peers) -> dict:
     import sim_bag
 
-    wait_for_node(ros, cyc, node)
     period = 1.0 / args.rate
     total = int(round(args.seconds * args.rate))
     published: list[int] = []  # stamps (wall clock ns) of the published views

@@ -26,18 +26,8 @@ REPO = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO / "tests" / "python"))  # sim_bag: the shared numpy scene
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 
-CYCLONE_LOOPBACK = (
-    "<CycloneDDS><Domain><General><Interfaces><NetworkInterface name=\"lo\"/></Interfaces>"
-    "</General><Discovery><ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>"
-    "30</MaxAutoParticipantIndex><Peers><Peer address=\"127.0.0.1\"/></Peers></Discovery>"
-    "</Domain></CycloneDDS>"
-)
-DDS_ENV = {
-    "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
-    "RMW_IMPLEMENTATION": "rmw_fastrtps_cpp",
-    "CYCLONEDDS_URI": CYCLONE_LOOPBACK,
-    "ROS_DOMAIN_ID": os.environ.get("FPL_TEST_DOMAIN_ID", "42"),
-}
+from dds_env import DDS_ENV  # noqa: E402
+
 os.environ.update(DDS_ENV)
 
 
