@@ -116,6 +116,17 @@ def percentile(values: list[float], q: float) -> float | None:
     return ordered[lo] + (ordered[hi] - ordered[lo]) * (k - lo)
 
 
+def slope_per_min(samples: list[dict]) -> float | None:
+    """Least-squares slope of RSS over time, MB per minute (flat memory: about 0)."""
+    if len(samples) < 3:
+        return None
+    ts = [s["t_s"] for s in samples]
+    rs = [s["rss_mb"] for s in samples]
+    mt, mr = sum(ts) / len(ts), sum(rs) / len(rs)
+    var = sum((x - mt) ** 2 for x in ts)
+    return 60.0 * sum((x - mt) * (y - mr) for x, y in zip(ts, rs)) / var if var else None
+
+
 def make_frames(args, peers, sim_bag):
     """Distinct views (ray cast once) to cycle, forth and back along the path."""
     scene = peers.Scene.make(num_views=args.distinct_views, width_px=args.width,
@@ -210,15 +221,20 @@ def drive(args, scene, frames, order, ros, cyc, node, sampler, peers) -> dict:
         ros.depth.publish(depth)
         ros.truth.publish(peers.pose_stamped(stamp, "map", view.map_from_optical))
         published.append(stamp)
+        cyc.poll()
         if time.monotonic() >= next_sample:
             sampler.sample(time.monotonic() - start)
             next_sample += 1.0
     publish_s = time.monotonic() - start
     expected_chunks = total // args.max_views
     drain_end = time.monotonic() + args.drain_seconds
-    while time.monotonic() < drain_end and len(ros.poses.items) < expected_chunks:
+    quiet_since, seen = time.monotonic(), len(cyc.alignments)
+    while (time.monotonic() < drain_end and len(cyc.alignments) < expected_chunks
+           and time.monotonic() - quiet_since < 5.0):  # 5 s without output: done
         ros.spin(0.05)
         cyc.poll()
+        if len(cyc.alignments) != seen:
+            quiet_since, seen = time.monotonic(), len(cyc.alignments)
         if time.monotonic() >= next_sample:
             sampler.sample(time.monotonic() - start)
             next_sample += 1.0
@@ -239,9 +255,10 @@ def summarize(args, published, publish_s, ros, cyc, sampler, node) -> dict:
     statuses: dict[str, int] = {}
     for a in cyc.alignments:
         statuses[a.status] = statuses.get(a.status, 0) + 1
-    rss = [s["rss_mb"] for s in sampler.samples]
-    half = rss[len(rss) // 2:] if rss else []
-    cpu = [s["cpu_percent"] for s in sampler.samples if s["cpu_percent"] is not None]
+    load = [s for s in sampler.samples if s["t_s"] <= publish_s]
+    rss = [s["rss_mb"] for s in load]
+    cpu = [s["cpu_percent"] for s in load if s["cpu_percent"] is not None]
+    second = load[len(load) // 2:]
     return {
         "config": {"seconds": args.seconds, "rate_hz": args.rate,
                    "image": f"{args.width}x{args.height} 16UC1",
@@ -259,8 +276,11 @@ def summarize(args, published, publish_s, ros, cyc, sampler, node) -> dict:
         "cpu_percent": {"mean": sum(cpu) / len(cpu) if cpu else None,
                         "max": max(cpu, default=None)},
         "rss_mb": {"first": rss[0] if rss else None, "last": rss[-1] if rss else None,
-                   "peak_hwm": max((s["hwm_mb"] for s in sampler.samples), default=None),
-                   "second_half_growth": (max(half) - min(half)) if half else None},
+                   "min_max_second_half": [min(r["rss_mb"] for r in second),
+                                           max(r["rss_mb"] for r in second)] if second else None,
+                   "hwm_at_half": second[0]["hwm_mb"] if second else None,
+                   "hwm_at_end": sampler.samples[-1]["hwm_mb"] if sampler.samples else None,
+                   "slope_second_half_mb_per_min": slope_per_min(second)},
         "node_alive_at_end": node.poll() is None,
         "samples": sampler.samples,
     }

@@ -203,7 +203,7 @@ class CyclonePeer:
         self.static_writer = DataWriter(p, static_topic, qos=_qos_cyclone(True, True, 1))
         self.tf_reader = DataReader(p, tf_topic, qos=_qos_cyclone(True, False, 100))
         align_topic = Topic(p, f"rt{node_fqn}/alignment", dt.ChunkAlignment_)
-        self.alignment_reader = DataReader(p, align_topic, qos=_qos_cyclone(True, False, 100))
+        self.alignment_reader = DataReader(p, align_topic, qos=_qos_cyclone(True, False, 1000))
         self.alignments: list[dt.ChunkAlignment_] = []
         self.tf_out: list[dt.TFMessage_] = []
 
