@@ -101,7 +101,11 @@ fn xml_launch_files_have_no_double_dash_in_comments() {
     for path in files.iter().chain([root().join("msg/package.xml")].iter()) {
         let xml = std::fs::read_to_string(path).unwrap();
         for comment in xml_comments(&xml) {
-            assert!(!comment.contains("--"), "{}: `--` in a comment", path.display());
+            assert!(
+                !comment.contains("--"),
+                "{}: `--` in a comment",
+                path.display()
+            );
         }
     }
 }
@@ -139,7 +143,10 @@ fn xml_launch_node_commands_parse_as_ros_args() {
         }
         if path.ends_with("floorplan_localizer_bag.launch.xml") {
             assert!(params.use_sim_time);
-            assert!(xml.contains("ros2 bag play --clock"), "the bag publishes /clock");
+            assert!(
+                xml.contains("ros2 bag play --clock"),
+                "the bag publishes /clock"
+            );
         } else {
             let depth = line
                 .ros_args
@@ -162,7 +169,11 @@ fn launch_files_name_params_files_that_exist() {
             .split('"')
             .filter(|s| s.starts_with("launch_examples/") && s.ends_with(".yaml"))
             .collect();
-        assert!(!named.is_empty(), "{}: names no params file", path.display());
+        assert!(
+            !named.is_empty(),
+            "{}: names no params file",
+            path.display()
+        );
         for file in named {
             assert!(Path::new(&root().join(file)).is_file(), "{file}");
         }

@@ -124,8 +124,15 @@ fn package_xml_is_a_format_3_interface_package() {
         );
     }
     let version = &xml_values(&xml, "version")[0];
-    assert_eq!(version.split('.').count(), 3, "version {version} is not X.Y.Z");
-    assert!(xml.contains("<maintainer email=\""), "a maintainer with an email");
+    assert_eq!(
+        version.split('.').count(),
+        3,
+        "version {version} is not X.Y.Z"
+    );
+    assert!(
+        xml.contains("<maintainer email=\""),
+        "a maintainer with an email"
+    );
 }
 
 #[test]
@@ -164,10 +171,13 @@ fn every_referenced_package_is_declared_in_both_files() {
         .into_iter()
         .map(|a| a[0].clone())
         .collect();
-    for pkg in used
-        .iter()
-        .chain(["ament_cmake".to_string(), "rosidl_default_generators".to_string()].iter())
-    {
+    for pkg in used.iter().chain(
+        [
+            "ament_cmake".to_string(),
+            "rosidl_default_generators".to_string(),
+        ]
+        .iter(),
+    ) {
         assert!(found.contains(pkg), "find_package({pkg} REQUIRED) missing");
     }
 }
@@ -185,14 +195,22 @@ fn message_and_field_names_are_valid_rosidl_names() {
             }
             let mut parts = code.split_whitespace();
             let field_type = parts.next().unwrap();
-            let name = parts.next().unwrap_or_else(|| panic!("no field name: {line}"));
+            let name = parts
+                .next()
+                .unwrap_or_else(|| panic!("no field name: {line}"));
             let base = field_type.split('[').next().unwrap();
             if let Some((pkg, ty)) = base.split_once('/') {
-                assert!(is_package_name(pkg) && is_type_name(ty), "type {field_type}");
+                assert!(
+                    is_package_name(pkg) && is_type_name(ty),
+                    "type {field_type}"
+                );
             }
             // Field names: lower_snake_case, letter first, no "__", no trailing "_".
             assert!(is_package_name(name), "field name {name} in {stem}");
-            assert!(names.insert(name.to_string()), "field {name} twice in {stem}");
+            assert!(
+                names.insert(name.to_string()),
+                "field {name} twice in {stem}"
+            );
         }
     }
 }
