@@ -19,6 +19,9 @@ cargo clippy --all-targets -- -D warnings
 step "cargo test"
 cargo test
 
+step "DDS tests in a loopback-only network namespace (scripts/test_dds.sh)"
+scripts/test_dds.sh
+
 step "parity tests against numpy / OpenCV (tests/python)"
 # The test profile (optimised, see Cargo.toml) shares its build with `cargo test` above.
 cargo build --profile test --bins --examples

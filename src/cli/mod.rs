@@ -47,7 +47,9 @@ pub fn main() -> ExitCode {
     } else {
         match Cli::parse().command {
             Some(command) => command,
-            None => Command::Node(node::NodeArgs { ros_args: Vec::new() }),
+            None => Command::Node(node::NodeArgs {
+                ros_args: Vec::new(),
+            }),
         }
     };
     let result = match &command {

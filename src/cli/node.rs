@@ -9,7 +9,11 @@ use anyhow::Context;
 pub struct NodeArgs {
     /// ROS arguments: --ros-args [-r from:=to] [-r __ns:=/ns] [-r __node:=name]
     /// [-p name:=value] [--params-file FILE] [--log-level LEVEL] [--].
-    #[arg(trailing_var_arg = true, allow_hyphen_values = true, value_name = "ROS_ARGS")]
+    #[arg(
+        trailing_var_arg = true,
+        allow_hyphen_values = true,
+        value_name = "ROS_ARGS"
+    )]
     pub ros_args: Vec<String>,
 }
 
@@ -34,9 +38,16 @@ mod tests {
     #[test]
     fn ros_args_and_nothing_start_the_node() {
         assert!(is_bare_node_command_line(&[]));
-        assert!(is_bare_node_command_line(&strings(&["--ros-args", "-r", "__node:=x"])));
+        assert!(is_bare_node_command_line(&strings(&[
+            "--ros-args",
+            "-r",
+            "__node:=x"
+        ])));
         assert!(!is_bare_node_command_line(&strings(&["replay", "bag"])));
         assert!(!is_bare_node_command_line(&strings(&["--help"])));
-        assert!(!is_bare_node_command_line(&strings(&["node", "--ros-args"])));
+        assert!(!is_bare_node_command_line(&strings(&[
+            "node",
+            "--ros-args"
+        ])));
     }
 }

@@ -8,7 +8,9 @@
 //! backends) and are refused with [`RuntimeParamError::ReadOnly`]: restart the node.
 
 use super::chunker::{Chunker, ChunkerConfig};
-use super::engine::{Engine, MAX_IMU_SAMPLES, MAX_TRUTH_POSES, NANOS_PER_SEC, side_stream_window_ns};
+use super::engine::{
+    Engine, MAX_IMU_SAMPLES, MAX_TRUTH_POSES, NANOS_PER_SEC, side_stream_window_ns,
+};
 use super::stamped_buffer::StampedBuffer;
 use super::view_intake::ViewIntake;
 use crate::params::{Params, ParamsError};
@@ -130,9 +132,14 @@ mod tests {
     fn structural_parameters_are_read_only() {
         let mut engine = engine();
         let mut candidate = engine.params().clone();
-        candidate.set("chunk.max_views", &ParamValue::Integer(3)).unwrap();
+        candidate
+            .set("chunk.max_views", &ParamValue::Integer(3))
+            .unwrap();
         let err = engine.update_params(candidate).unwrap_err();
-        assert!(err.to_string().contains("chunk.max_views is read-only"), "{err}");
+        assert!(
+            err.to_string().contains("chunk.max_views is read-only"),
+            "{err}"
+        );
         assert_eq!(engine.params().chunk.max_views, 10);
         assert!(is_runtime_param("density.gamma"));
         assert!(!is_runtime_param("densityx"));

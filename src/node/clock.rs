@@ -117,7 +117,13 @@ mod tests {
         );
         // After the jump the new time is the reference.
         assert_eq!(d.observe(11 * S), ClockEvent::Normal);
-        assert_eq!(d.observe(9 * S), ClockEvent::JumpedBack { from_ns: 11 * S, to_ns: 9 * S });
+        assert_eq!(
+            d.observe(9 * S),
+            ClockEvent::JumpedBack {
+                from_ns: 11 * S,
+                to_ns: 9 * S
+            }
+        );
     }
 
     #[test]

@@ -49,9 +49,8 @@ pub fn node(
 
 /// The ros2-client type name of `M` (`pkg/msg/Type`).
 pub fn type_name<M: RosMessage>() -> MessageTypeName {
-    let mut parts = M::ROS_NAME.split('/');
-    let package = parts.next().unwrap_or_default();
-    let name = parts.last().unwrap_or_default();
+    let package = M::ROS_NAME.split('/').next().unwrap_or_default();
+    let name = M::ROS_NAME.rsplit('/').next().unwrap_or_default();
     MessageTypeName::new(package, name)
 }
 
@@ -98,7 +97,10 @@ mod tests {
     #[test]
     fn names_and_loopback_rules() {
         assert_eq!(type_name::<Image>().dds_msg_type(), Image::DDS_NAME);
-        assert_eq!(dds_topic_name("/robot1/floorplan_pose"), "rt/robot1/floorplan_pose");
+        assert_eq!(
+            dds_topic_name("/robot1/floorplan_pose"),
+            "rt/robot1/floorplan_pose"
+        );
         assert!(loopback_only(false, Some("LOCALHOST")));
         assert!(loopback_only(false, Some("localhost")));
         assert!(!loopback_only(false, Some("SUBNET")));

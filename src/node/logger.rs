@@ -122,13 +122,9 @@ mod tests {
         assert!(!passes(LogLevel::Debug, RosLogLevel::Info));
         assert!(passes(LogLevel::Debug, RosLogLevel::Debug));
         assert!(!passes(LogLevel::Warn, RosLogLevel::Error));
-        let cl = parse_command_line(&[
-            "--ros-args",
-            "--log-level",
-            "warn",
-            "--disable-rosout-logs",
-        ])
-        .unwrap();
+        let cl =
+            parse_command_line(&["--ros-args", "--log-level", "warn", "--disable-rosout-logs"])
+                .unwrap();
         assert!(!output_enabled(&cl.ros_args, LogOutput::Rosout));
         assert!(output_enabled(&cl.ros_args, LogOutput::Stdout));
         let logger = NodeLogger::new("/robot1/loc", &cl.ros_args);

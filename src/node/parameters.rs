@@ -136,7 +136,10 @@ mod tests {
     fn sets_are_validated_and_structural_ones_refused() {
         let gate = ParamGate::new(Params::default());
         // Unchanged values pass (ros2-client checks the declared values at start).
-        assert!(gate.check("chunk.max_views", &RosValue::Integer(10)).is_ok());
+        assert!(
+            gate.check("chunk.max_views", &RosValue::Integer(10))
+                .is_ok()
+        );
         let err = gate
             .check("chunk.max_views", &RosValue::Integer(3))
             .unwrap_err();
@@ -159,8 +162,14 @@ mod tests {
             gate.apply("alignment.min_inliers", &RosValue::Integer(25)),
             Ok(None)
         );
-        assert!(gate.check("tf_publish_rate", &RosValue::Double(5.0)).is_ok());
-        assert!(gate.check("tf_mode", &RosValue::String("none".into())).is_err());
+        assert!(
+            gate.check("tf_publish_rate", &RosValue::Double(5.0))
+                .is_ok()
+        );
+        assert!(
+            gate.check("tf_mode", &RosValue::String("none".into()))
+                .is_err()
+        );
         assert!(gate.check("nope", &RosValue::Integer(1)).is_err());
     }
 }

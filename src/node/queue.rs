@@ -142,7 +142,9 @@ impl<T> InputQueue<T> {
             if now >= deadline {
                 return Pop::Timeout;
             }
-            let wait = deadline.saturating_duration_since(now).min(Duration::from_secs(1));
+            let wait = deadline
+                .saturating_duration_since(now)
+                .min(Duration::from_secs(1));
             state = match self.ready.wait_timeout(state, wait) {
                 Ok((guard, _)) => guard,
                 Err(e) => e.into_inner().0,

@@ -93,8 +93,10 @@ impl NodeSetup {
         let identity = ros_args.node_identity(NODE_NAME, "/")?;
         let params = Params::from_ros_args(&ros_args, &identity)?;
         let domain_id = parse_domain_id(env("ROS_DOMAIN_ID").as_deref())?;
-        let loopback_only =
-            dds::loopback_only(params.dds.only_loopback, env(DISCOVERY_RANGE_ENV).as_deref());
+        let loopback_only = dds::loopback_only(
+            params.dds.only_loopback,
+            env(DISCOVERY_RANGE_ENV).as_deref(),
+        );
         let inputs = InputTopics::resolve(&params.topics, &identity, &ros_args.remaps)?;
         let outputs = OutputTopics::resolve(&identity, &ros_args.remaps)?;
         Ok(Self {
@@ -116,13 +118,20 @@ pub fn run<S: AsRef<str>>(args: &[S]) -> Result<(), NodeError> {
     let floorplan = if setup.params.floorplan.path.is_empty() {
         None
     } else {
-        Some(load_floorplan(&resolve_path(&setup.params.floorplan.path, None))?)
+        Some(load_floorplan(&resolve_path(
+            &setup.params.floorplan.path,
+            None,
+        ))?)
     };
     let clock = NodeClock::new(setup.params.use_sim_time);
     let context = dds::context(setup.domain_id, setup.loopback_only)?;
     let (control_tx, control_rx) = mpsc::channel();
     let gate = ParamGate::new(setup.params.clone());
-    let mut node = dds::node(&context, &setup.identity, node_options(&setup, &gate, &control_tx))?;
+    let mut node = dds::node(
+        &context,
+        &setup.identity,
+        node_options(&setup, &gate, &control_tx),
+    )?;
     let mut logger = NodeLogger::new(&setup.identity.fully_qualified_name(), &setup.ros_args);
     if output_enabled(&setup.ros_args, LogOutput::Rosout) {
         logger = logger.with_rosout(node.logging_handle());
@@ -138,9 +147,7 @@ pub fn run<S: AsRef<str>>(args: &[S]) -> Result<(), NodeError> {
     };
     let local = LocalSet::new();
     subscribe_all(&local, &context, &mut node, &setup, &readers)?;
-    let spinner = node
-        .spinner()
-        .map_err(|e| NodeError::dds("spinner", e))?;
+    let spinner = node.spinner().map_err(|e| NodeError::dds("spinner", e))?;
     local.spawn_local(async move {
         if let Err(e) = spinner.spin().await {
             eprintln!("[WARN] [floorplan_localizer]: parameter services stopped: {e:?}");
@@ -158,11 +165,18 @@ pub fn run<S: AsRef<str>>(args: &[S]) -> Result<(), NodeError> {
         "started: node {}, domain {}, {}, floorplan_pose on {}, tf_mode {}{}",
         setup.identity.fully_qualified_name(),
         setup.domain_id,
-        if setup.loopback_only { "loopback only" } else { "all interfaces" },
+        if setup.loopback_only {
+            "loopback only"
+        } else {
+            "all interfaces"
+        },
         setup.outputs.floorplan_pose,
         setup.params.tf_mode,
         if setup.params.tf_mode == crate::params::TfMode::MapBase {
-            format!(": publishing map -> {} (no odometry)", setup.params.frames.base)
+            format!(
+                ": publishing map -> {} (no odometry)",
+                setup.params.frames.base
+            )
         } else {
             String::new()
         }
@@ -232,7 +246,9 @@ fn node_options(setup: &NodeSetup, gate: &ParamGate, controls: &Sender<Control>)
     let apply = gate.clone();
     let controls = controls.clone();
     options
-        .parameter_validator(Box::new(move |name, value| check.check(name, value).map(|_| ())))
+        .parameter_validator(Box::new(move |name, value| {
+            check.check(name, value).map(|_| ())
+        }))
         .parameter_set_action(Box::new(move |name, value| {
             if let Some(params) = apply.apply(name, value)? {
                 let _ = controls.send(Control::Params(Box::new(params)));
@@ -249,9 +265,24 @@ fn make_publishers(
 ) -> Result<Publishers, NodeError> {
     let qos = |t: OutputTopic| output_qos(t);
     Ok(Publishers {
-        pose: dds::publisher(context, node, &outputs.floorplan_pose, &qos(OutputTopic::FloorplanPose))?,
-        alignment: dds::publisher(context, node, &outputs.alignment, &qos(OutputTopic::Alignment))?,
-        density: dds::publisher(context, node, &outputs.density_map, &qos(OutputTopic::DensityMap))?,
+        pose: dds::publisher(
+            context,
+            node,
+            &outputs.floorplan_pose,
+            &qos(OutputTopic::FloorplanPose),
+        )?,
+        alignment: dds::publisher(
+            context,
+            node,
+            &outputs.alignment,
+            &qos(OutputTopic::Alignment),
+        )?,
+        density: dds::publisher(
+            context,
+            node,
+            &outputs.density_map,
+            &qos(OutputTopic::DensityMap),
+        )?,
         tf: dds::publisher(context, node, &outputs.tf, &qos(OutputTopic::Tf))?,
         diagnostics: dds::publisher(
             context,
@@ -381,9 +412,21 @@ mod tests {
         .unwrap();
         let file = file.display().to_string();
         let args = [
-            "--ros-args", "-r", "__node:=loc", "-r", "__ns:=/robot1", "--params-file", &file,
-            "-p", "use_sim_time:=True", "-p", "matcher.backend:=ground_truth", "-r",
-            "floorplan_pose:=/global_pose", "--log-level", "debug",
+            "--ros-args",
+            "-r",
+            "__node:=loc",
+            "-r",
+            "__ns:=/robot1",
+            "--params-file",
+            &file,
+            "-p",
+            "use_sim_time:=True",
+            "-p",
+            "matcher.backend:=ground_truth",
+            "-r",
+            "floorplan_pose:=/global_pose",
+            "--log-level",
+            "debug",
         ];
         let setup = NodeSetup::from_args(
             &args,
@@ -398,7 +441,10 @@ mod tests {
         assert!(setup.loopback_only);
         assert_eq!(setup.outputs.floorplan_pose, "/global_pose");
         assert_eq!(setup.outputs.alignment, "/robot1/loc/alignment");
-        assert_eq!(setup.inputs.name(InputTopic::Depth), "/robot1/camera/depth/image_raw");
+        assert_eq!(
+            setup.inputs.name(InputTopic::Depth),
+            "/robot1/camera/depth/image_raw"
+        );
     }
 
     #[test]
@@ -408,14 +454,16 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(err.contains("max_views"), "{err}");
-        let err = NodeSetup::from_args(&["extra"], &none).unwrap_err().to_string();
+        let err = NodeSetup::from_args(&["extra"], &none)
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("unexpected argument `extra`"), "{err}");
         let err = NodeSetup::from_args(&["--ros-args"], env_of(&[("ROS_DOMAIN_ID", "999")]))
             .unwrap_err()
             .to_string();
         assert!(err.contains("ROS_DOMAIN_ID"), "{err}");
-        let ok = NodeSetup::from_args(&["--ros-args", "-p", "dds.only_loopback:=true"], &none)
-            .unwrap();
+        let ok =
+            NodeSetup::from_args(&["--ros-args", "-p", "dds.only_loopback:=true"], &none).unwrap();
         assert!(ok.loopback_only);
         assert_eq!(ok.domain_id, 0);
         assert_eq!(lanes(5).len(), 9);

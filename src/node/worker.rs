@@ -305,8 +305,14 @@ impl Worker {
             kv("last_error", self.last_error.clone()),
         ];
         for lane in self.queue.drops() {
-            values.push(kv(&format!("dropped.{}", lane.name), lane.dropped.to_string()));
-            values.push(kv(&format!("queued.{}", lane.name), lane.queued.to_string()));
+            values.push(kv(
+                &format!("dropped.{}", lane.name),
+                lane.dropped.to_string(),
+            ));
+            values.push(kv(
+                &format!("queued.{}", lane.name),
+                lane.queued.to_string(),
+            ));
         }
         let level = if dropped > 0 || self.malformed > 0 {
             DiagnosticStatus::WARN

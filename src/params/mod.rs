@@ -22,8 +22,8 @@ pub mod value;
 pub use choices::{GravitySource, MatcherBackend, ReconstructionBackend, TfMode};
 pub use error::ParamsError;
 pub use groups::{
-    AlignmentParams, ChunkParams, DensityParams, FloorplanParams, FrameParams, GravityParams,
-    DdsParams, MatcherParams, QueueParams, RansacParams, ReconstructionParams, TfParams,
+    AlignmentParams, ChunkParams, DdsParams, DensityParams, FloorplanParams, FrameParams,
+    GravityParams, MatcherParams, QueueParams, RansacParams, ReconstructionParams, TfParams,
     TopicParams,
 };
 pub use validate::MAX_VIEWS_PER_CHUNK;

@@ -28,7 +28,8 @@ impl Params {
 
     fn validate_node(&self) -> Result<(), ParamsError> {
         self.rule(
-            self.transform_tolerance.is_finite() && (0.0..=10.0).contains(&self.transform_tolerance),
+            self.transform_tolerance.is_finite()
+                && (0.0..=10.0).contains(&self.transform_tolerance),
             "transform_tolerance",
             "must be in [0, 10] seconds",
         )?;

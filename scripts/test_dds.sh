@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# Tests that open DDS participants (SPEC 5: network safety). They are built first, while
+# cargo can reach its registry, and then run inside a private network namespace that holds
+# only `lo` (`unshare -n`, as root), so no DDS traffic can leave the machine. Fails (never
+# skips) when the namespace cannot be made.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+step() { printf '\n==> %s\n' "$*" >&2; }
+
+# --- Rust DDS tests (tests/node_dds.rs; `test = false` in Cargo.toml, so run only here) ---
+step "cargo clippy --test node_dds -- -D warnings"
+cargo clippy --test node_dds -- -D warnings
+
+step "build tests/node_dds.rs and the node binary"
+build_log=$(cargo test --test node_dds --no-run 2>&1) || { printf '%s\n' "$build_log" >&2; exit 1; }
+printf '%s\n' "$build_log" >&2
+node_dds=$(printf '%s\n' "$build_log" | sed -n 's/.*Executable tests\/node_dds.rs (\(.*\))$/\1/p' | tail -n 1)
+if [[ -z "$node_dds" || ! -x "$node_dds" ]]; then
+    echo "error: could not find the node_dds test executable" >&2
+    exit 1
+fi
+
+step "node_dds inside a loopback-only network namespace (unshare -n)"
+if ! unshare -n true 2>/dev/null; then
+    echo "error: 'unshare -n' failed (needs root or user namespaces): DDS tests cannot run safely" >&2
+    exit 1
+fi
+unshare -n sh -c "ip link set lo up && ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST '$node_dds' --test-threads=1"
+
+# --- Python peer tests (hR: rclpy / Cyclone DDS against the node) go below this line ---

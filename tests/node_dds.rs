@@ -1,0 +1,383 @@
+//! The live node over DDS, end to end (issue 6): the built binary is started as a child
+//! process with `--ros-args`; a second ros2-client Context (one per node, SPEC 5) publishes
+//! the box-room scene of `replay_scene` (floorplan, TF, CameraInfo, depth images, ground
+//! truth) and receives `floorplan_pose`, `~/alignment`, `/tf` map -> odom and
+//! `/diagnostics`, checked against the truth; a malformed message is skipped and counted; a
+//! late subscriber still gets the latched `floorplan_pose`; SIGTERM ends the node with
+//! status 0 within 2 s.
+//!
+//! NETWORK SAFETY (SPEC 5): this test opens DDS participants, so it runs only inside a
+//! loopback-only network namespace: `scripts/test_dds.sh` runs it under
+//! `unshare -n sh -c 'ip link set lo up; ...'`. It is `test = false` in Cargo.toml (plain
+//! `cargo test` does not build it) and refuses to run, failing, where it can see any
+//! interface other than `lo`.
+
+mod replay_scene;
+
+use floorplan_localizer::bag::TopicQos;
+use floorplan_localizer::messages::RosMessage;
+use floorplan_localizer::messages::diagnostic_msgs::DiagnosticArray;
+use floorplan_localizer::messages::floorplan_localizer::ChunkAlignment;
+use floorplan_localizer::messages::geometry_msgs::{PoseStamped, PoseWithCovarianceStamped};
+use floorplan_localizer::messages::sensor_msgs::{CameraInfo, Image};
+use floorplan_localizer::messages::tf2_msgs::TFMessage;
+use floorplan_localizer::node::dds;
+use replay_scene::*;
+use ros2_client::{Context, Node, NodeName, NodeOptions, Publisher, Subscription};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+const DOMAIN: u32 = 17;
+
+/// Fails unless the only network interface is `lo`. Reads `/proc/self/net/dev`, which
+/// belongs to this process's network namespace (`/sys/class/net` shows the namespace that
+/// mounted sysfs, the host's, even inside `unshare -n`).
+fn require_loopback_only_namespace() {
+    let text = std::fs::read_to_string("/proc/self/net/dev")
+        .expect("cannot list network interfaces (/proc/self/net/dev): refusing to open DDS");
+    let interfaces: Vec<String> = text
+        .lines()
+        .skip(2)
+        .filter_map(|line| line.split(':').next())
+        .map(|name| name.trim().to_string())
+        .collect();
+    let others: Vec<&String> = interfaces.iter().filter(|n| *n != "lo").collect();
+    assert!(
+        others.is_empty(),
+        "REFUSING to open DDS participants: this process sees network interfaces {others:?}. \
+         Run this test with scripts/test_dds.sh, which runs it inside \
+         `unshare -n sh -c 'ip link set lo up; ...'` (a loopback-only namespace)."
+    );
+}
+
+struct NodeProcess {
+    child: Child,
+    log: std::path::PathBuf,
+}
+
+impl NodeProcess {
+    fn start(dir: &std::path::Path, extra: &[&str]) -> Self {
+        let params = dir.join("params.yaml");
+        std::fs::write(&params, params_yaml("")).unwrap();
+        let log = dir.join("node.log");
+        let mut args = vec![
+            "--ros-args".to_string(),
+            "--params-file".into(),
+            params.display().to_string(),
+            "-p".into(),
+            "matcher.backend:=ground_truth".into(),
+        ];
+        args.extend(extra.iter().map(|s| s.to_string()));
+        let child = Command::new(env!("CARGO_BIN_EXE_floorplan_localizer"))
+            .args(&args)
+            .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+            .env("ROS_DOMAIN_ID", DOMAIN.to_string())
+            .stdout(Stdio::null())
+            .stderr(std::fs::File::create(&log).unwrap())
+            .spawn()
+            .unwrap();
+        Self { child, log }
+    }
+
+    fn log_text(&self) -> String {
+        std::fs::read_to_string(&self.log).unwrap_or_default()
+    }
+
+    /// SIGTERM; the exit status and how long it took.
+    fn terminate(&mut self) -> (std::process::ExitStatus, Duration) {
+        let started = Instant::now();
+        let status = Command::new("kill")
+            .args(["-TERM", &self.child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(status.success());
+        loop {
+            if let Some(status) = self.child.try_wait().unwrap() {
+                return (status, started.elapsed());
+            }
+            if started.elapsed() > Duration::from_secs(5) {
+                let _ = self.child.kill();
+                panic!("node did not exit on SIGTERM; log:\n{}", self.log_text());
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
+}
+
+impl Drop for NodeProcess {
+    fn drop(&mut self) {
+        if self.child.try_wait().ok().flatten().is_none() {
+            let _ = self.child.kill();
+            let _ = self.child.wait();
+        }
+    }
+}
+
+fn reliable(depth: u32) -> TopicQos {
+    TopicQos {
+        reliable: true,
+        transient_local: false,
+        depth,
+    }
+}
+
+struct Peer {
+    context: Context,
+    node: Node,
+}
+
+impl Peer {
+    fn new() -> Self {
+        let context = dds::context(DOMAIN, true).unwrap();
+        let node = context
+            .new_node(
+                NodeName::new("/", "node_dds_peer").unwrap(),
+                NodeOptions::new().enable_rosout(false),
+            )
+            .unwrap();
+        Self { context, node }
+    }
+
+    fn publisher<M: RosMessage>(&mut self, name: &str, qos: TopicQos) -> Publisher<M> {
+        dds::publisher(&self.context, &mut self.node, name, &qos).unwrap()
+    }
+
+    fn subscription<M: RosMessage + 'static>(
+        &mut self,
+        name: &str,
+        qos: TopicQos,
+    ) -> Subscription<M> {
+        dds::subscription(&self.context, &mut self.node, name, &qos).unwrap()
+    }
+}
+
+fn drain<M: 'static + serde::de::DeserializeOwned>(sub: &Subscription<M>, into: &mut Vec<M>) {
+    while let Ok(Some((msg, _))) = sub.take() {
+        into.push(msg);
+    }
+}
+
+/// Waits until `f` is true, draining meanwhile; false on timeout.
+fn wait_until(timeout: Duration, mut f: impl FnMut() -> bool) -> bool {
+    let deadline = Instant::now() + timeout;
+    while Instant::now() < deadline {
+        if f() {
+            return true;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    f()
+}
+
+fn diagnostic_value(msgs: &[DiagnosticArray], key: &str) -> Option<String> {
+    msgs.iter()
+        .rev()
+        .flat_map(|m| m.status.iter())
+        .flat_map(|s| s.values.iter())
+        .find(|kv| kv.key == key)
+        .map(|kv| kv.value.clone())
+}
+
+/// A struct that claims to be an Image on the wire but is not one.
+#[derive(serde::Serialize, serde::Deserialize, Clone, PartialEq, Debug)]
+struct NotAnImage {
+    x: u8,
+}
+
+#[test]
+fn node_localizes_the_scene_over_dds_and_stops_on_sigterm() {
+    require_loopback_only_namespace();
+    let dir = tempfile::tempdir().unwrap();
+    let mut node = NodeProcess::start(dir.path(), &["-p", "tf_publish_rate:=20.0"]);
+    let mut peer = Peer::new();
+
+    let tf_static = peer.publisher::<TFMessage>("/tf_static", TopicQos::latched());
+    let tf = peer.publisher::<TFMessage>("/tf", reliable(100));
+    let plan = peer.publisher::<Image>("/floorplan", TopicQos::latched());
+    let info = peer.publisher::<CameraInfo>("/camera/camera_info", reliable(10));
+    let depth = peer.publisher::<Image>("/camera/depth/image_raw", reliable(10));
+    let truth = peer.publisher::<PoseStamped>("/ground_truth/camera_pose", reliable(50));
+    let bogus_topic = peer
+        .context
+        .create_topic(
+            dds::dds_topic_name("/camera/depth/image_raw"),
+            dds::type_name::<Image>(),
+            &floorplan_localizer::node::qos::profile(&reliable(10)),
+        )
+        .unwrap();
+    let bogus: Publisher<NotAnImage> = peer
+        .node
+        .create_publisher(
+            &bogus_topic,
+            Some(floorplan_localizer::node::qos::profile(&reliable(10))),
+        )
+        .unwrap();
+
+    let poses_sub =
+        peer.subscription::<PoseWithCovarianceStamped>("/floorplan_pose", TopicQos::latched());
+    let alignments_sub =
+        peer.subscription::<ChunkAlignment>("/floorplan_localizer/alignment", reliable(10));
+    let tf_sub = peer.subscription::<TFMessage>("/tf", reliable(100));
+    let diag_sub = peer.subscription::<DiagnosticArray>("/diagnostics", reliable(10));
+
+    // Discovery: the node's 1 Hz diagnostics reach us.
+    let mut diags = Vec::new();
+    assert!(
+        wait_until(Duration::from_secs(10), || {
+            drain(&diag_sub, &mut diags);
+            !diags.is_empty()
+        }),
+        "no /diagnostics from the node; log:\n{}",
+        node.log_text()
+    );
+    std::thread::sleep(Duration::from_millis(1500));
+
+    let start = T0_NS - 1_000_000_000;
+    let statics = TFMessage {
+        transforms: vec![transform(
+            start,
+            "base_link",
+            CAMERA_FRAME,
+            &base_from_camera(),
+        )],
+    };
+    tf_static.publish(statics).unwrap();
+    plan.publish(floorplan_msg(start)).unwrap();
+    bogus.publish(NotAnImage { x: 7 }).unwrap();
+    std::thread::sleep(Duration::from_millis(300));
+    let cam = Camera::SMALL;
+    let views = 12;
+    for i in 0..views {
+        let t = stamp_ns(i);
+        tf.publish(TFMessage {
+            transforms: vec![transform(t, "odom", "base_link", &odom_from_base(i))],
+        })
+        .unwrap();
+        info.publish(camera_info(&cam, t)).unwrap();
+        truth
+            .publish(PoseStamped {
+                header: header(t, "map"),
+                pose: pose(&map_from_camera(i)),
+            })
+            .unwrap();
+        std::thread::sleep(Duration::from_millis(20));
+        let d = render_depth(&cam, &map_from_camera(i));
+        depth.publish(depth_image(&cam, t, &d, "32FC1")).unwrap();
+        std::thread::sleep(Duration::from_millis(80));
+    }
+
+    let (mut poses, mut alignments, mut tfs) = (Vec::new(), Vec::new(), Vec::new());
+    let got_all = wait_until(Duration::from_secs(20), || {
+        drain(&poses_sub, &mut poses);
+        drain(&alignments_sub, &mut alignments);
+        drain(&tf_sub, &mut tfs);
+        drain(&diag_sub, &mut diags);
+        alignments.len() >= 3 && poses.len() >= 3
+    });
+    std::thread::sleep(Duration::from_millis(1200));
+    drain(&tf_sub, &mut tfs);
+    drain(&diag_sub, &mut diags);
+    assert!(
+        got_all,
+        "{} alignments, {} poses; log:\n{}",
+        alignments.len(),
+        poses.len(),
+        node.log_text()
+    );
+
+    // ~/alignment: three accepted chunks of four views, view poses at the truth.
+    for (k, a) in alignments.iter().enumerate() {
+        assert_eq!(a.status, "ok", "chunk {k}: {}", a.status);
+        assert_eq!(a.chunk_id, k as u32);
+        assert_eq!(a.num_views, 4);
+        assert_eq!(a.header.stamp.as_nanos(), stamp_ns(4 * k + 3));
+        for (j, view) in a.view_poses.iter().enumerate() {
+            let i = 4 * k + j;
+            assert_eq!(view.header.stamp.as_nanos(), stamp_ns(i));
+            let d = rigid(&view.pose).translation.vector - map_from_camera(i).translation.vector;
+            assert!(d.xy().norm() < 0.05, "view {i}: {d:?}");
+        }
+    }
+    // floorplan_pose: base_link in the map at each chunk's newest view, stamped with it.
+    for (k, p) in poses.iter().enumerate() {
+        let i = 4 * k + 3;
+        assert_eq!(p.header.stamp.as_nanos(), stamp_ns(i));
+        assert_eq!(p.header.frame_id, "map");
+        let (dt, dr) = pose_error(&rigid(&p.pose.pose), &map_from_base(i));
+        assert!(
+            dt < 0.45 && dr < 1.0,
+            "floorplan_pose {k}: {dt} m, {dr} deg"
+        );
+        let c = &p.pose.covariance;
+        assert!(c[0] > 0.0 && c[35] > 0.0, "{c:?}");
+    }
+    // /tf: only map -> odom from the node (our own odom -> base_link come back too), at the
+    // truth, future-dated by transform_tolerance (0.1 s) past the chunk's newest view.
+    let map_odom: Vec<_> = tfs
+        .iter()
+        .flat_map(|m| m.transforms.iter())
+        .filter(|t| t.header.frame_id == "map")
+        .collect();
+    assert!(map_odom.len() >= 3, "{} map transforms", map_odom.len());
+    assert!(
+        map_odom.iter().all(|t| t.child_frame_id == "odom"),
+        "never map -> base"
+    );
+    for t in &map_odom {
+        let pose = floorplan_localizer::messages::geometry_msgs::Pose {
+            position: floorplan_localizer::messages::geometry_msgs::Point {
+                x: t.transform.translation.x,
+                y: t.transform.translation.y,
+                z: t.transform.translation.z,
+            },
+            orientation: t.transform.rotation,
+        };
+        let (dt, dr) = pose_error(&rigid(&pose), &map_from_odom());
+        assert!(dt < 0.05 && dr < 1.0, "map->odom: {dt} m, {dr} deg");
+    }
+    let first_chunk_stamp = stamp_ns(3) + 100_000_000;
+    assert!(
+        map_odom
+            .iter()
+            .any(|t| t.header.stamp.as_nanos() == first_chunk_stamp),
+        "no map->odom at the first chunk's newest view + 0.1 s"
+    );
+    let mut stamps: Vec<i64> = map_odom.iter().map(|t| t.header.stamp.as_nanos()).collect();
+    let n = stamps.len();
+    stamps.dedup();
+    assert_eq!(stamps.len(), n, "republished with a repeated stamp");
+    // Diagnostics: the node's status counts the malformed image.
+    let malformed: u64 = diagnostic_value(&diags, "malformed_messages")
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(0);
+    assert!(malformed >= 1, "malformed messages: {malformed}");
+    assert!(node.log_text().contains("malformed"), "{}", node.log_text());
+
+    // A late subscriber still gets the latched floorplan_pose.
+    let late =
+        peer.subscription::<PoseWithCovarianceStamped>("/floorplan_pose", TopicQos::latched());
+    let mut late_poses = Vec::new();
+    assert!(
+        wait_until(Duration::from_secs(10), || {
+            drain(&late, &mut late_poses);
+            !late_poses.is_empty()
+        }),
+        "no latched floorplan_pose for a late subscriber"
+    );
+    // The newest pose is what a late subscriber ends with.
+    std::thread::sleep(Duration::from_millis(300));
+    drain(&late, &mut late_poses);
+    let late_stamps: Vec<i64> = late_poses
+        .iter()
+        .map(|p| p.header.stamp.as_nanos())
+        .collect();
+    assert_eq!(late_stamps.last(), Some(&stamp_ns(11)), "{late_stamps:?}");
+
+    let (status, took) = node.terminate();
+    assert!(
+        status.success(),
+        "exit {status:?}; log:\n{}",
+        node.log_text()
+    );
+    assert!(took < Duration::from_secs(2), "SIGTERM took {took:?}");
+}
