@@ -213,6 +213,11 @@ class CyclonePeer:
     def publish_tf(self, transforms: list) -> None:
         self.tf_writer.write(dt.TFMessage_(transforms=transforms))
 
+    def close(self) -> None:
+        """Deletes the participant and its readers and writers."""
+        self.participant = None
+        self.tf_writer = self.static_writer = self.tf_reader = self.alignment_reader = None
+
     def poll(self) -> None:
         self.alignments += list(self.alignment_reader.take(N=100))
         self.tf_out += list(self.tf_reader.take(N=100))

@@ -3,11 +3,11 @@
 One run of a simulated drive (tests/python/sim_bag.py's three-room world, 15 depth views,
 chunks of 5) is shared by the tests below:
 - an rclpy (ROS 2 Jazzy, Fast DDS) peer publishes the floorplan latched *before the node
-  starts* (the node joins late and must still get it), /clock, CameraInfo, 16UC1 depth and
+  starts* (the node joins late and must still get it), /clock, CameraInfo, depth and
   ground truth, and subscribes to `floorplan_pose`, `~/density_map`, `/diagnostics`;
 - a Cyclone DDS peer publishes /tf_static and /tf (odom -> base_link per view) and reads
   `~/alignment` (ChunkAlignment) and the node's map -> odom on /tf.
-The node runs with `use_sim_time` (time from the peer's /clock) and the ground-truth matcher.
+Both depth encodings (16UC1 mm, 32FC1 m with NaN holes) get a run. The node runs with `use_sim_time` (time from the peer's /clock) and the ground-truth matcher.
 Checks: poses within 0.1 m / 3 deg of the truth (the replay tests' tolerances), the density
 maps equal those of `floorplan_localizer replay` on the same scene written as a bag, a
 late-joining subscriber gets the latched pose, and rclpy's parameter client gets and sets
@@ -88,12 +88,14 @@ def drive(run: LiveRun) -> None:
         run.spin()
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope="module", params=["16UC1", "32FC1"])
 def live(tmp_path_factory, request):
+    """One live run per depth encoding (millimetres as uint16, metres as float32)."""
     request.getfixturevalue("loopback_only")
     start_node = request.getfixturevalue("start_node_module")
     tmp = tmp_path_factory.mktemp("live")
-    scene = peers.Scene.make(num_views=NUM_VIEWS, max_views=MAX_VIEWS)
+    scene = peers.Scene.make(num_views=NUM_VIEWS, max_views=MAX_VIEWS,
+                             depth_encoding=request.param)
     params_file = tmp / "live.params.yaml"
     params_file.write_text(scene.params_yaml())
     ros = peers.RosPeer()
@@ -123,7 +125,10 @@ def live(tmp_path_factory, request):
                   f"density maps {len(ros.density.items)}\n{node.log()}")
     wait_until(lambda: False, 1.0, spin=run.spin)  # the trailing /tf and diagnostics
     yield run
+    code = node.stop()  # before the next encoding's node starts under the same name
+    assert code == 0, f"SIGINT should end the node cleanly, exit {code}\n{node.log()}"
     ros.close()
+    cyc.close()
 
 
 def views_by_stamp(scene: peers.Scene) -> dict[int, sim_bag.View]:
