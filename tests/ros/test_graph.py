@@ -1,0 +1,55 @@
+"""What `ros2 node list` / `ros2 topic list -t` / `ros2 param list` show of the node, read from
+the ROS graph by rclpy (the ros_discovery_info and endpoint discovery rclpy's CLI uses), with
+`-r __ns:=` and `-r __node:=` remaps and an input remap applied (SPEC 3, 3.4)."""
+
+from __future__ import annotations
+
+import rclpy
+
+from conftest import wait_until
+from peers import RosPeer
+
+EXPECTED_TOPICS = {
+    "/robot1/floorplan_pose": "geometry_msgs/msg/PoseWithCovarianceStamped",
+    "/robot1/loc/alignment": "floorplan_localizer/msg/ChunkAlignment",
+    "/robot1/loc/density_map": "sensor_msgs/msg/Image",
+    "/tf": "tf2_msgs/msg/TFMessage",
+    "/diagnostics": "diagnostic_msgs/msg/DiagnosticArray",
+    "/robot1/rgbd/depth": "sensor_msgs/msg/Image",  # remapped input
+    "/robot1/floorplan": "sensor_msgs/msg/Image",
+}
+
+
+def test_remapped_node_appears_in_the_ros_graph(start_node):
+    peer = RosPeer("graph_peer")
+    try:
+        node = start_node("-r", "__ns:=/robot1", "-r", "__node:=loc",
+                          "-r", "camera/depth/image_raw:=rgbd/depth",
+                          "-p", "matcher.backend:=ground_truth", "-p", "use_sim_time:=true")
+
+        def topics() -> dict[str, list[str]]:
+            return dict(peer.node.get_topic_names_and_types())
+
+        def seen() -> bool:
+            names = peer.node.get_node_names_and_namespaces()
+            have = topics()
+            return ("loc", "/robot1") in names and all(t in have for t in EXPECTED_TOPICS)
+
+        assert wait_until(seen, 30.0, spin=lambda: peer.spin(0.05)), (
+            peer.node.get_node_names_and_namespaces(), sorted(topics()), node.log())
+        have = topics()
+        for name, msgtype in EXPECTED_TOPICS.items():
+            assert msgtype in have[name], (name, have[name])
+        # The default depth name is remapped away: no subscription of the node there.
+        subs = peer.node.get_subscriptions_info_by_topic("/camera/depth/image_raw")
+        assert not [s for s in subs if s.node_name == "loc"], subs
+        # With use_sim_time, /clock is read as rosgraph_msgs/Clock (SPEC 5: ros2-client's own
+        # clock reader uses builtin_interfaces/Time and cannot match a real /clock).
+        clock = {s.topic_type for s in peer.node.get_subscriptions_info_by_topic("/clock")}
+        assert "rosgraph_msgs/msg/Clock" in clock, clock
+        # `ros2 topic info -v` names the node behind its endpoints.
+        pubs = peer.node.get_publishers_info_by_topic("/robot1/loc/alignment")
+        assert [(s.node_name, s.node_namespace) for s in pubs] == [("loc", "/robot1")]
+        assert node.alive(), node.log()
+    finally:
+        peer.close()
