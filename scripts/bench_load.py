@@ -250,6 +250,7 @@ def summarize(args, published, publish_s, ros, cyc, sampler, node) -> dict:
     latencies_ms = [(recv - peers.stamp_ns(pose.header.stamp)) / 1e6
                     for pose, recv in zip(ros.poses.items, ros.poses.receive_ns)]
     in_chunks = sum(a.num_views for a in cyc.alignments)
+    chunked = {peers.stamp_ns(v.header.stamp) for a in cyc.alignments for v in a.view_poses}
     last_chunked = max((peers.stamp_ns(a.header.stamp) for a in cyc.alignments), default=0)
     pending = sum(1 for s in published if s > last_chunked)
     statuses: dict[str, int] = {}
@@ -271,6 +272,8 @@ def summarize(args, published, publish_s, ros, cyc, sampler, node) -> dict:
         "views_in_chunks": in_chunks,
         "views_pending_in_last_chunk": pending,
         "dropped_views": len(published) - in_chunks - pending,
+        "dropped_indices": [k for k, s in enumerate(published)
+                            if s <= last_chunked and s not in chunked][:20],
         "latency_ms": {"p50": percentile(latencies_ms, 50), "p95": percentile(latencies_ms, 95),
                        "max": max(latencies_ms, default=None), "count": len(latencies_ms)},
         "cpu_percent": {"mean": sum(cpu) / len(cpu) if cpu else None,
