@@ -27,7 +27,9 @@ use ros2_client::{Context, Node, NodeName, NodeOptions, Publisher, Subscription}
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
+/// One DDS domain per test, so that they may also run in parallel.
 const DOMAIN: u32 = 17;
+const DOMAIN_PARAMS: u32 = 18;
 
 /// Fails unless the only network interface is `lo`. Reads `/proc/self/net/dev`, which
 /// belongs to this process's network namespace (`/sys/class/net` shows the namespace that
@@ -56,7 +58,7 @@ struct NodeProcess {
 }
 
 impl NodeProcess {
-    fn start(dir: &std::path::Path, extra: &[&str]) -> Self {
+    fn start(dir: &std::path::Path, domain: u32, extra: &[&str]) -> Self {
         let params = dir.join("params.yaml");
         std::fs::write(&params, params_yaml("")).unwrap();
         let log = dir.join("node.log");
@@ -71,7 +73,7 @@ impl NodeProcess {
         let child = Command::new(env!("CARGO_BIN_EXE_floorplan_localizer"))
             .args(&args)
             .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-            .env("ROS_DOMAIN_ID", DOMAIN.to_string())
+            .env("ROS_DOMAIN_ID", domain.to_string())
             .stdout(Stdio::null())
             .stderr(std::fs::File::create(&log).unwrap())
             .spawn()
@@ -127,8 +129,8 @@ struct Peer {
 }
 
 impl Peer {
-    fn new() -> Self {
-        let context = dds::context(DOMAIN, true).unwrap();
+    fn new(domain: u32) -> Self {
+        let context = dds::context(domain, true).unwrap();
         let node = context
             .new_node(
                 NodeName::new("/", "node_dds_peer").unwrap(),
@@ -188,8 +190,8 @@ struct NotAnImage {
 fn node_localizes_the_scene_over_dds_and_stops_on_sigterm() {
     require_loopback_only_namespace();
     let dir = tempfile::tempdir().unwrap();
-    let mut node = NodeProcess::start(dir.path(), &["-p", "tf_publish_rate:=20.0"]);
-    let mut peer = Peer::new();
+    let mut node = NodeProcess::start(dir.path(), DOMAIN, &["-p", "tf_publish_rate:=20.0"]);
+    let mut peer = Peer::new(DOMAIN);
 
     let tf_static = peer.publisher::<TFMessage>("/tf_static", TopicQos::latched());
     let tf = peer.publisher::<TFMessage>("/tf", reliable(100));
@@ -380,4 +382,165 @@ fn node_localizes_the_scene_over_dds_and_stops_on_sigterm() {
         node.log_text()
     );
     assert!(took < Duration::from_secs(2), "SIGTERM took {took:?}");
+}
+
+/// Calls a parameter service of `/floorplan_localizer`, resending until a response comes.
+fn call<Req, Resp>(peer: &mut Peer, service: &str, type_name: &str, request: Req) -> Resp
+where
+    Req: ros2_client::Message + Clone + 'static,
+    Resp: ros2_client::Message + 'static,
+{
+    let qos = ros2_client::QosProfile::publisher_default()
+        .history(ros2_client::qos::History::KeepLast { depth: 1 });
+    let client = peer
+        .node
+        .create_client::<Req, Resp>(
+            ros2_client::ServiceMapping::Enhanced,
+            &ros2_client::Name::new("/floorplan_localizer", service).unwrap(),
+            &ros2_client::ServiceTypeName::new("rcl_interfaces", type_name),
+            qos.clone(),
+            qos,
+        )
+        .unwrap();
+    let deadline = Instant::now() + Duration::from_secs(15);
+    while Instant::now() < deadline {
+        let id = client.send_request(request.clone()).unwrap();
+        let resend = Instant::now() + Duration::from_millis(500);
+        while Instant::now() < resend {
+            if let Ok(Some((rid, response))) = client.receive_response() {
+                if rid == id {
+                    return response;
+                }
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
+    panic!("no response from {service}");
+}
+
+fn set_param(
+    peer: &mut Peer,
+    name: &str,
+    value: ros2_client::ParameterValue,
+) -> ros2_client::parameters::raw::SetParametersResult {
+    use ros2_client::rcl_interfaces::{SetParametersRequest, SetParametersResponse};
+    let request = SetParametersRequest {
+        parameter: vec![ros2_client::parameters::raw::Parameter {
+            name: name.into(),
+            value: value.into(),
+        }],
+    };
+    let response: SetParametersResponse = call(peer, "set_parameters", "SetParameters", request);
+    response.results.into_iter().next().unwrap()
+}
+
+#[test]
+fn parameters_are_served_validated_and_applied_and_sim_time_jumps_reset() {
+    use floorplan_localizer::messages::rosgraph_msgs::Clock;
+    use ros2_client::ParameterValue as V;
+    use ros2_client::rcl_interfaces::{
+        GetParametersRequest, GetParametersResponse, ListParametersRequest,
+        ListParametersResponse,
+    };
+    require_loopback_only_namespace();
+    let dir = tempfile::tempdir().unwrap();
+    let mut node = NodeProcess::start(dir.path(), DOMAIN_PARAMS, &["-p", "use_sim_time:=true"]);
+    let mut peer = Peer::new(DOMAIN_PARAMS);
+
+    // ros2 param list / get / set.
+    let listed: ListParametersResponse = call(
+        &mut peer,
+        "list_parameters",
+        "ListParameters",
+        ListParametersRequest {
+            prefixes: vec![],
+            depth: 0,
+        },
+    );
+    for name in ["chunk.max_views", "tf_mode", "transform_tolerance", "use_sim_time"] {
+        assert!(listed.result.names.iter().any(|n| n == name), "{name} not listed");
+    }
+    let refused = set_param(&mut peer, "chunk.max_views", V::Integer(3));
+    assert!(!refused.successful);
+    assert!(refused.reason.contains("read-only at run time"), "{}", refused.reason);
+    let invalid = set_param(&mut peer, "ransac.confidence", V::Double(2.0));
+    assert!(!invalid.successful, "ransac.confidence 2.0 accepted");
+    let accepted = set_param(&mut peer, "alignment.min_inliers", V::Integer(1_000_000));
+    assert!(accepted.successful, "{}", accepted.reason);
+    let got: GetParametersResponse = call(
+        &mut peer,
+        "get_parameters",
+        "GetParameters",
+        GetParametersRequest {
+            names: vec!["alignment.min_inliers".into(), "chunk.max_views".into()],
+        },
+    );
+    let values: Vec<V> = got.values.into_iter().map(V::from).collect();
+    assert_eq!(values, vec![V::Integer(1_000_000), V::Integer(4)]);
+
+    // Sim time: the first chunk is now rejected for too few inliers.
+    let clock = peer.publisher::<Clock>("/clock", reliable(10));
+    let tf_static = peer.publisher::<TFMessage>("/tf_static", TopicQos::latched());
+    let tf = peer.publisher::<TFMessage>("/tf", reliable(100));
+    let plan = peer.publisher::<Image>("/floorplan", TopicQos::latched());
+    let info = peer.publisher::<CameraInfo>("/camera/camera_info", reliable(10));
+    let depth = peer.publisher::<Image>("/camera/depth/image_raw", reliable(10));
+    let truth = peer.publisher::<PoseStamped>("/ground_truth/camera_pose", reliable(50));
+    let alignments_sub =
+        peer.subscription::<ChunkAlignment>("/floorplan_localizer/alignment", reliable(10));
+    std::thread::sleep(Duration::from_millis(1500));
+    let tick = |ns: i64| Clock {
+        clock: floorplan_localizer::messages::builtin_interfaces::Time::from_nanos(ns),
+    };
+    let start = T0_NS - 1_000_000_000;
+    clock.publish(tick(start)).unwrap();
+    tf_static
+        .publish(TFMessage {
+            transforms: vec![transform(start, "base_link", CAMERA_FRAME, &base_from_camera())],
+        })
+        .unwrap();
+    plan.publish(floorplan_msg(start)).unwrap();
+    std::thread::sleep(Duration::from_millis(300));
+    let cam = Camera::SMALL;
+    for i in 0..4 {
+        let t = stamp_ns(i);
+        clock.publish(tick(t)).unwrap();
+        tf.publish(TFMessage {
+            transforms: vec![transform(t, "odom", "base_link", &odom_from_base(i))],
+        })
+        .unwrap();
+        info.publish(camera_info(&cam, t)).unwrap();
+        truth
+            .publish(PoseStamped {
+                header: header(t, "map"),
+                pose: pose(&map_from_camera(i)),
+            })
+            .unwrap();
+        std::thread::sleep(Duration::from_millis(20));
+        let d = render_depth(&cam, &map_from_camera(i));
+        depth.publish(depth_image(&cam, t, &d, "32FC1")).unwrap();
+        std::thread::sleep(Duration::from_millis(80));
+    }
+    let mut alignments = Vec::new();
+    assert!(
+        wait_until(Duration::from_secs(15), || {
+            drain(&alignments_sub, &mut alignments);
+            !alignments.is_empty()
+        }),
+        "no alignment; log:\n{}",
+        node.log_text()
+    );
+    assert_ne!(alignments[0].status, "ok");
+    assert!(alignments[0].status.contains("inliers"), "{}", alignments[0].status);
+
+    // A bag loop: /clock jumps back by 100 s.
+    clock.publish(tick(T0_NS - 100_000_000_000)).unwrap();
+    assert!(
+        wait_until(Duration::from_secs(5), || node.log_text().contains("jumped back")),
+        "no clock-jump warning; log:\n{}",
+        node.log_text()
+    );
+    let (status, took) = node.terminate();
+    assert!(status.success(), "exit {status:?}; log:\n{}", node.log_text());
+    assert!(took < Duration::from_secs(2), "SIGINT/SIGTERM took {took:?}");
 }
