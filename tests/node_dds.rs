@@ -439,8 +439,7 @@ fn parameters_are_served_validated_and_applied_and_sim_time_jumps_reset() {
     use floorplan_localizer::messages::rosgraph_msgs::Clock;
     use ros2_client::ParameterValue as V;
     use ros2_client::rcl_interfaces::{
-        GetParametersRequest, GetParametersResponse, ListParametersRequest,
-        ListParametersResponse,
+        GetParametersRequest, GetParametersResponse, ListParametersRequest, ListParametersResponse,
     };
     require_loopback_only_namespace();
     let dir = tempfile::tempdir().unwrap();
@@ -457,12 +456,24 @@ fn parameters_are_served_validated_and_applied_and_sim_time_jumps_reset() {
             depth: 0,
         },
     );
-    for name in ["chunk.max_views", "tf_mode", "transform_tolerance", "use_sim_time"] {
-        assert!(listed.result.names.iter().any(|n| n == name), "{name} not listed");
+    for name in [
+        "chunk.max_views",
+        "tf_mode",
+        "transform_tolerance",
+        "use_sim_time",
+    ] {
+        assert!(
+            listed.result.names.iter().any(|n| n == name),
+            "{name} not listed"
+        );
     }
     let refused = set_param(&mut peer, "chunk.max_views", V::Integer(3));
     assert!(!refused.successful);
-    assert!(refused.reason.contains("read-only at run time"), "{}", refused.reason);
+    assert!(
+        refused.reason.contains("read-only at run time"),
+        "{}",
+        refused.reason
+    );
     let invalid = set_param(&mut peer, "ransac.confidence", V::Double(2.0));
     assert!(!invalid.successful, "ransac.confidence 2.0 accepted");
     let accepted = set_param(&mut peer, "alignment.min_inliers", V::Integer(1_000_000));
@@ -496,7 +507,12 @@ fn parameters_are_served_validated_and_applied_and_sim_time_jumps_reset() {
     clock.publish(tick(start)).unwrap();
     tf_static
         .publish(TFMessage {
-            transforms: vec![transform(start, "base_link", CAMERA_FRAME, &base_from_camera())],
+            transforms: vec![transform(
+                start,
+                "base_link",
+                CAMERA_FRAME,
+                &base_from_camera(),
+            )],
         })
         .unwrap();
     plan.publish(floorplan_msg(start)).unwrap();
@@ -531,16 +547,29 @@ fn parameters_are_served_validated_and_applied_and_sim_time_jumps_reset() {
         node.log_text()
     );
     assert_ne!(alignments[0].status, "ok");
-    assert!(alignments[0].status.contains("inliers"), "{}", alignments[0].status);
+    assert!(
+        alignments[0].status.contains("inliers"),
+        "{}",
+        alignments[0].status
+    );
 
     // A bag loop: /clock jumps back by 100 s.
     clock.publish(tick(T0_NS - 100_000_000_000)).unwrap();
     assert!(
-        wait_until(Duration::from_secs(5), || node.log_text().contains("jumped back")),
+        wait_until(Duration::from_secs(5), || node
+            .log_text()
+            .contains("jumped back")),
         "no clock-jump warning; log:\n{}",
         node.log_text()
     );
     let (status, took) = node.terminate();
-    assert!(status.success(), "exit {status:?}; log:\n{}", node.log_text());
-    assert!(took < Duration::from_secs(2), "SIGINT/SIGTERM took {took:?}");
+    assert!(
+        status.success(),
+        "exit {status:?}; log:\n{}",
+        node.log_text()
+    );
+    assert!(
+        took < Duration::from_secs(2),
+        "SIGINT/SIGTERM took {took:?}"
+    );
 }
