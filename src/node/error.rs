@@ -29,7 +29,7 @@ pub enum NodeError {
     #[error(transparent)]
     Engine(#[from] EngineError),
     /// `floorplan.path` could not be read.
-    #[error("{0}")]
+    #[error(transparent)]
     FloorplanFile(#[from] FloorplanFileError),
     /// DDS or ROS entities could not be made.
     #[error("DDS: {what}: {reason}")]

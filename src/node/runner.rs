@@ -162,7 +162,7 @@ pub fn run<S: AsRef<str>>(args: &[S]) -> Result<(), NodeError> {
         }
     }
     logger.info(&format!(
-        "started: node {}, domain {}, {}, floorplan_pose on {}, tf_mode {}{}",
+        "started: node {}, domain {}, {}, floorplan_pose on {}, tf_mode {}",
         setup.identity.fully_qualified_name(),
         setup.domain_id,
         if setup.loopback_only {
@@ -172,15 +172,13 @@ pub fn run<S: AsRef<str>>(args: &[S]) -> Result<(), NodeError> {
         },
         setup.outputs.floorplan_pose,
         setup.params.tf_mode,
-        if setup.params.tf_mode == crate::params::TfMode::MapBase {
-            format!(
-                ": publishing map -> {} (no odometry)",
-                setup.params.frames.base
-            )
-        } else {
-            String::new()
-        }
     ));
+    if setup.params.tf_mode == crate::params::TfMode::MapBase {
+        logger.warn(&format!(
+            "tf_mode map_base: publishing map -> {} (REP-105 allows this only for robots without odometry)",
+            setup.params.frames.base
+        ));
+    }
     let stop = Arc::new(AtomicBool::new(false));
     let worker = Worker::new(
         engine,
