@@ -12,171 +12,24 @@
 //! `cargo test` does not build it) and refuses to run, failing, where it can see any
 //! interface other than `lo`.
 
+mod node_peer;
 mod replay_scene;
 
 use floorplan_localizer::bag::TopicQos;
-use floorplan_localizer::messages::RosMessage;
 use floorplan_localizer::messages::diagnostic_msgs::DiagnosticArray;
 use floorplan_localizer::messages::floorplan_localizer::ChunkAlignment;
 use floorplan_localizer::messages::geometry_msgs::{PoseStamped, PoseWithCovarianceStamped};
 use floorplan_localizer::messages::sensor_msgs::{CameraInfo, Image};
 use floorplan_localizer::messages::tf2_msgs::TFMessage;
 use floorplan_localizer::node::dds;
+use node_peer::*;
 use replay_scene::*;
-use ros2_client::{Context, Node, NodeName, NodeOptions, Publisher, Subscription};
-use std::process::{Child, Command, Stdio};
-use std::time::{Duration, Instant};
+use ros2_client::Publisher;
+use std::time::Duration;
 
+/// One DDS domain per test, so that they may also run in parallel.
 const DOMAIN: u32 = 17;
-
-/// Fails unless the only network interface is `lo`. Reads `/proc/self/net/dev`, which
-/// belongs to this process's network namespace (`/sys/class/net` shows the namespace that
-/// mounted sysfs, the host's, even inside `unshare -n`).
-fn require_loopback_only_namespace() {
-    let text = std::fs::read_to_string("/proc/self/net/dev")
-        .expect("cannot list network interfaces (/proc/self/net/dev): refusing to open DDS");
-    let interfaces: Vec<String> = text
-        .lines()
-        .skip(2)
-        .filter_map(|line| line.split(':').next())
-        .map(|name| name.trim().to_string())
-        .collect();
-    let others: Vec<&String> = interfaces.iter().filter(|n| *n != "lo").collect();
-    assert!(
-        others.is_empty(),
-        "REFUSING to open DDS participants: this process sees network interfaces {others:?}. \
-         Run this test with scripts/test_dds.sh, which runs it inside \
-         `unshare -n sh -c 'ip link set lo up; ...'` (a loopback-only namespace)."
-    );
-}
-
-struct NodeProcess {
-    child: Child,
-    log: std::path::PathBuf,
-}
-
-impl NodeProcess {
-    fn start(dir: &std::path::Path, extra: &[&str]) -> Self {
-        let params = dir.join("params.yaml");
-        std::fs::write(&params, params_yaml("")).unwrap();
-        let log = dir.join("node.log");
-        let mut args = vec![
-            "--ros-args".to_string(),
-            "--params-file".into(),
-            params.display().to_string(),
-            "-p".into(),
-            "matcher.backend:=ground_truth".into(),
-        ];
-        args.extend(extra.iter().map(|s| s.to_string()));
-        let child = Command::new(env!("CARGO_BIN_EXE_floorplan_localizer"))
-            .args(&args)
-            .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-            .env("ROS_DOMAIN_ID", DOMAIN.to_string())
-            .stdout(Stdio::null())
-            .stderr(std::fs::File::create(&log).unwrap())
-            .spawn()
-            .unwrap();
-        Self { child, log }
-    }
-
-    fn log_text(&self) -> String {
-        std::fs::read_to_string(&self.log).unwrap_or_default()
-    }
-
-    /// SIGTERM; the exit status and how long it took.
-    fn terminate(&mut self) -> (std::process::ExitStatus, Duration) {
-        let started = Instant::now();
-        let status = Command::new("kill")
-            .args(["-TERM", &self.child.id().to_string()])
-            .status()
-            .unwrap();
-        assert!(status.success());
-        loop {
-            if let Some(status) = self.child.try_wait().unwrap() {
-                return (status, started.elapsed());
-            }
-            if started.elapsed() > Duration::from_secs(5) {
-                let _ = self.child.kill();
-                panic!("node did not exit on SIGTERM; log:\n{}", self.log_text());
-            }
-            std::thread::sleep(Duration::from_millis(10));
-        }
-    }
-}
-
-impl Drop for NodeProcess {
-    fn drop(&mut self) {
-        if self.child.try_wait().ok().flatten().is_none() {
-            let _ = self.child.kill();
-            let _ = self.child.wait();
-        }
-    }
-}
-
-fn reliable(depth: u32) -> TopicQos {
-    TopicQos {
-        reliable: true,
-        transient_local: false,
-        depth,
-    }
-}
-
-struct Peer {
-    context: Context,
-    node: Node,
-}
-
-impl Peer {
-    fn new() -> Self {
-        let context = dds::context(DOMAIN, true).unwrap();
-        let node = context
-            .new_node(
-                NodeName::new("/", "node_dds_peer").unwrap(),
-                NodeOptions::new().enable_rosout(false),
-            )
-            .unwrap();
-        Self { context, node }
-    }
-
-    fn publisher<M: RosMessage>(&mut self, name: &str, qos: TopicQos) -> Publisher<M> {
-        dds::publisher(&self.context, &mut self.node, name, &qos).unwrap()
-    }
-
-    fn subscription<M: RosMessage + 'static>(
-        &mut self,
-        name: &str,
-        qos: TopicQos,
-    ) -> Subscription<M> {
-        dds::subscription(&self.context, &mut self.node, name, &qos).unwrap()
-    }
-}
-
-fn drain<M: 'static + serde::de::DeserializeOwned>(sub: &Subscription<M>, into: &mut Vec<M>) {
-    while let Ok(Some((msg, _))) = sub.take() {
-        into.push(msg);
-    }
-}
-
-/// Waits until `f` is true, draining meanwhile; false on timeout.
-fn wait_until(timeout: Duration, mut f: impl FnMut() -> bool) -> bool {
-    let deadline = Instant::now() + timeout;
-    while Instant::now() < deadline {
-        if f() {
-            return true;
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    f()
-}
-
-fn diagnostic_value(msgs: &[DiagnosticArray], key: &str) -> Option<String> {
-    msgs.iter()
-        .rev()
-        .flat_map(|m| m.status.iter())
-        .flat_map(|s| s.values.iter())
-        .find(|kv| kv.key == key)
-        .map(|kv| kv.value.clone())
-}
+const DOMAIN_PARAMS: u32 = 18;
 
 /// A struct that claims to be an Image on the wire but is not one.
 #[derive(serde::Serialize, serde::Deserialize, Clone, PartialEq, Debug)]
@@ -188,8 +41,8 @@ struct NotAnImage {
 fn node_localizes_the_scene_over_dds_and_stops_on_sigterm() {
     require_loopback_only_namespace();
     let dir = tempfile::tempdir().unwrap();
-    let mut node = NodeProcess::start(dir.path(), &["-p", "tf_publish_rate:=20.0"]);
-    let mut peer = Peer::new();
+    let mut node = NodeProcess::start(dir.path(), DOMAIN, &["-p", "tf_publish_rate:=20.0"]);
+    let mut peer = Peer::new(DOMAIN);
 
     let tf_static = peer.publisher::<TFMessage>("/tf_static", TopicQos::latched());
     let tf = peer.publisher::<TFMessage>("/tf", reliable(100));
@@ -380,4 +233,144 @@ fn node_localizes_the_scene_over_dds_and_stops_on_sigterm() {
         node.log_text()
     );
     assert!(took < Duration::from_secs(2), "SIGTERM took {took:?}");
+}
+
+#[test]
+fn parameters_are_served_validated_and_applied_and_sim_time_jumps_reset() {
+    use floorplan_localizer::messages::rosgraph_msgs::Clock;
+    use ros2_client::ParameterValue as V;
+    use ros2_client::rcl_interfaces::{
+        GetParametersRequest, GetParametersResponse, ListParametersRequest, ListParametersResponse,
+    };
+    require_loopback_only_namespace();
+    let dir = tempfile::tempdir().unwrap();
+    let mut node = NodeProcess::start(dir.path(), DOMAIN_PARAMS, &["-p", "use_sim_time:=true"]);
+    let mut peer = Peer::new(DOMAIN_PARAMS);
+
+    // ros2 param list / get / set.
+    let listed: ListParametersResponse = call(
+        &mut peer,
+        "list_parameters",
+        "ListParameters",
+        ListParametersRequest {
+            prefixes: vec![],
+            depth: 0,
+        },
+    );
+    for name in [
+        "chunk.max_views",
+        "tf_mode",
+        "transform_tolerance",
+        "use_sim_time",
+    ] {
+        assert!(
+            listed.result.names.iter().any(|n| n == name),
+            "{name} not listed"
+        );
+    }
+    let refused = set_param(&mut peer, "chunk.max_views", V::Integer(3));
+    assert!(!refused.successful);
+    assert!(
+        refused.reason.contains("read-only at run time"),
+        "{}",
+        refused.reason
+    );
+    let invalid = set_param(&mut peer, "ransac.confidence", V::Double(2.0));
+    assert!(!invalid.successful, "ransac.confidence 2.0 accepted");
+    let accepted = set_param(&mut peer, "alignment.min_inliers", V::Integer(1_000_000));
+    assert!(accepted.successful, "{}", accepted.reason);
+    let got: GetParametersResponse = call(
+        &mut peer,
+        "get_parameters",
+        "GetParameters",
+        GetParametersRequest {
+            names: vec!["alignment.min_inliers".into(), "chunk.max_views".into()],
+        },
+    );
+    let values: Vec<V> = got.values.into_iter().map(V::from).collect();
+    assert_eq!(values, vec![V::Integer(1_000_000), V::Integer(4)]);
+
+    // Sim time: the first chunk is now rejected for too few inliers.
+    let clock = peer.publisher::<Clock>("/clock", reliable(10));
+    let tf_static = peer.publisher::<TFMessage>("/tf_static", TopicQos::latched());
+    let tf = peer.publisher::<TFMessage>("/tf", reliable(100));
+    let plan = peer.publisher::<Image>("/floorplan", TopicQos::latched());
+    let info = peer.publisher::<CameraInfo>("/camera/camera_info", reliable(10));
+    let depth = peer.publisher::<Image>("/camera/depth/image_raw", reliable(10));
+    let truth = peer.publisher::<PoseStamped>("/ground_truth/camera_pose", reliable(50));
+    let alignments_sub =
+        peer.subscription::<ChunkAlignment>("/floorplan_localizer/alignment", reliable(10));
+    std::thread::sleep(Duration::from_millis(1500));
+    let tick = |ns: i64| Clock {
+        clock: floorplan_localizer::messages::builtin_interfaces::Time::from_nanos(ns),
+    };
+    let start = T0_NS - 1_000_000_000;
+    clock.publish(tick(start)).unwrap();
+    tf_static
+        .publish(TFMessage {
+            transforms: vec![transform(
+                start,
+                "base_link",
+                CAMERA_FRAME,
+                &base_from_camera(),
+            )],
+        })
+        .unwrap();
+    plan.publish(floorplan_msg(start)).unwrap();
+    std::thread::sleep(Duration::from_millis(300));
+    let cam = Camera::SMALL;
+    for i in 0..4 {
+        let t = stamp_ns(i);
+        clock.publish(tick(t)).unwrap();
+        tf.publish(TFMessage {
+            transforms: vec![transform(t, "odom", "base_link", &odom_from_base(i))],
+        })
+        .unwrap();
+        info.publish(camera_info(&cam, t)).unwrap();
+        truth
+            .publish(PoseStamped {
+                header: header(t, "map"),
+                pose: pose(&map_from_camera(i)),
+            })
+            .unwrap();
+        std::thread::sleep(Duration::from_millis(20));
+        let d = render_depth(&cam, &map_from_camera(i));
+        depth.publish(depth_image(&cam, t, &d, "32FC1")).unwrap();
+        std::thread::sleep(Duration::from_millis(80));
+    }
+    let mut alignments = Vec::new();
+    assert!(
+        wait_until(Duration::from_secs(15), || {
+            drain(&alignments_sub, &mut alignments);
+            !alignments.is_empty()
+        }),
+        "no alignment; log:\n{}",
+        node.log_text()
+    );
+    assert_ne!(alignments[0].status, "ok");
+    assert!(
+        alignments[0].status.contains("inliers"),
+        "{}",
+        alignments[0].status
+    );
+
+    // A bag loop: /clock jumps back by 100 s.
+    clock.publish(tick(T0_NS - 100_000_000_000)).unwrap();
+    assert!(
+        wait_until(Duration::from_secs(5), || node
+            .log_text()
+            .contains("jumped back")),
+        "no clock-jump warning; log:\n{}",
+        node.log_text()
+    );
+    let (status, took) = node.terminate();
+    assert!(
+        status.success(),
+        "exit {status:?}; log:\n{}",
+        node.log_text()
+    );
+    assert!(
+        took < Duration::from_secs(2),
+        "SIGINT/SIGTERM took {took:?}"
+    );
 }
