@@ -17,6 +17,7 @@ mod error;
 mod input;
 mod markdown;
 mod model;
+pub mod overlay;
 mod pairing;
 mod plot;
 mod write;
@@ -28,6 +29,7 @@ pub use model::{
     ChunkRow, ChunkStatistics, Distribution, ErrorStatistics, Report, ViewCounts, ViewOutcome,
     ViewReport,
 };
+pub use overlay::draw_overlay;
 pub use pairing::pair_by_stamp;
 pub use write::{
     ANGULAR_CDF_PNG, METRIC_CDF_PNG, POSITION_CDF_PNG, REPORT_JSON, REPORT_MD, TRAJECTORY_PNG,
