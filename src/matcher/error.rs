@@ -76,6 +76,22 @@ pub enum MatcherError {
         /// Geometry rows.
         geometry_height: u32,
     },
+    /// The floorplan shows nothing the classical matcher can read as walls.
+    #[error(
+        "floorplan ({width} x {height} px) has no wall-like ink: every pixel is the background colour or in a small component"
+    )]
+    NoPlanWalls {
+        /// Columns.
+        width: u32,
+        /// Rows.
+        height: u32,
+    },
+    /// The classical search produced no candidate at all.
+    #[error("no alignment candidate among {hypotheses} rotation/scale hypotheses")]
+    NoAlignment {
+        /// Hypotheses searched.
+        hypotheses: usize,
+    },
     /// The map geometry is invalid.
     #[error(transparent)]
     Geometry(#[from] PoseError),

@@ -7,8 +7,11 @@
 //! - [`GroundTruthMatcher`] (`ground_truth`): a TEST INSTRUMENT that fabricates
 //!   correspondences from the true alignment, with [`truth_map_from_ground`] computing that
 //!   alignment from ground-truth camera poses;
-//! - `classical` and `learned` (SPEC 1.5): to come, behind the same trait.
+//! - [`ClassicalMatcher`] (`classical`, the default): weight-free wall registration
+//!   ([`classical`]);
+//! - `learned` (SPEC 1.5): to come, behind the same trait.
 
+pub mod classical;
 mod error;
 pub mod ground_truth;
 pub mod truth;
@@ -17,6 +20,7 @@ pub mod types;
 #[cfg(test)]
 mod end_to_end;
 
+pub use classical::{CLASSICAL_BACKEND, ClassicalAlignment, ClassicalMatcher, ClassicalParams};
 pub use error::MatcherError;
 pub use ground_truth::{GROUND_TRUTH_BACKEND, GroundTruthMatcher, GroundTruthParams};
 pub use truth::truth_map_from_ground;

@@ -1,0 +1,395 @@
+//! Floorplan -> wall-likelihood pyramid: what "wall" means in a drawing of any style.
+//!
+//! A drawing's background is its dominant colour (white paper, black CAD screen); everything
+//! that differs from it enough is ink. Ink is measured on the ORIGINAL raster and
+//! area-averaged into a base level whose long side is at most [`BASE_LONG_SIDE_PX`] (a thin
+//! line averaged over a `b x b` block keeps `~1/b` of its ink, so the average is multiplied by
+//! `b / 2` before thresholding: thin and filled walls both become wall pixels). Small connected
+//! components (text, symbols, dimension numbers) are dropped (cf. the text/graphics separation
+//! of Fletcher & Kasturi 1988, which filters components by size). Coarser levels halve the side
+//! with a max-pool, so thin walls survive. Each level carries the exact Euclidean distance to the
+//! nearest wall pixel (Felzenszwalb & Huttenlocher 2012, "Distance transforms of sampled
+//! functions") and an interior mask (walls on all four sides along the row and column), from
+//! which [`WallLevel::score_map`] builds the map the density is correlated with.
+
+use image::RgbImage;
+
+/// The long side of the finest level, pixels.
+pub const BASE_LONG_SIDE_PX: u32 = 1024;
+
+/// Coarser levels stop below this long side, pixels.
+const MIN_LEVEL_LONG_SIDE_PX: usize = 48;
+
+/// Ink strength 0 below this colour difference from the background (max over channels).
+const INK_DIFF_LOW: f32 = 40.0;
+
+/// Ink strength 1 at this colour difference from the background.
+const INK_DIFF_HIGH: f32 = 110.0;
+
+/// A base pixel with at least this much (scaled) ink is a wall pixel.
+const WALL_EVIDENCE: f32 = 0.25;
+
+/// Components whose bounding box is shorter than this fraction of the base long side go.
+const MIN_COMPONENT_FRACTION: f64 = 0.025;
+
+/// One level of the wall pyramid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WallLevel {
+    /// Columns.
+    pub width: usize,
+    /// Rows.
+    pub height: usize,
+    /// Original plan pixels per level pixel.
+    pub original_per_level: f64,
+    /// Wall pixels, row-major.
+    pub wall: Vec<bool>,
+    /// Distance to the nearest wall pixel, level pixels.
+    pub distance_px: Vec<f32>,
+    /// Pixels enclosed by walls along their row and column (the building's inside).
+    pub interior: Vec<bool>,
+}
+
+/// The wall pyramid of one floorplan, finest level first.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanFeatures {
+    /// Original columns.
+    pub original_width: u32,
+    /// Original rows.
+    pub original_height: u32,
+    /// The background colour found.
+    pub background: [u8; 3],
+    /// Levels, finest (long side <= 1024) first, each half the previous.
+    pub levels: Vec<WallLevel>,
+}
+
+impl PlanFeatures {
+    /// Builds the pyramid; `None` when the image is empty or has no wall at all.
+    pub fn from_image(plan: &RgbImage) -> Option<Self> {
+        let (w, h) = plan.dimensions();
+        if w == 0 || h == 0 {
+            return None;
+        }
+        let background = dominant_colour(plan);
+        let block = w.max(h).div_ceil(BASE_LONG_SIDE_PX).max(1);
+        let (bw, bh) = (w.div_ceil(block) as usize, h.div_ceil(block) as usize);
+        let evidence = block_ink(plan, background, block, bw, bh);
+        let mut wall: Vec<bool> = evidence.iter().map(|&e| e >= WALL_EVIDENCE).collect();
+        let min_len = ((bw.max(bh) as f64 * MIN_COMPONENT_FRACTION).round() as usize).max(4);
+        drop_small_components(&mut wall, bw, bh, min_len);
+        if !wall.iter().any(|&b| b) {
+            return None;
+        }
+        let mut levels = vec![WallLevel::new(bw, bh, f64::from(block), wall)];
+        while let Some(last) = levels.last() {
+            if last.width.max(last.height) / 2 < MIN_LEVEL_LONG_SIDE_PX {
+                break;
+            }
+            let next = last.halved();
+            levels.push(next);
+        }
+        Some(Self {
+            original_width: w,
+            original_height: h,
+            background,
+            levels,
+        })
+    }
+}
+
+impl WallLevel {
+    /// A level from its wall mask (computes distances and the interior).
+    pub fn new(width: usize, height: usize, original_per_level: f64, wall: Vec<bool>) -> Self {
+        let distance_px = distance_transform(&wall, width, height);
+        let interior = interior_mask(&wall, width, height);
+        Self {
+            width,
+            height,
+            original_per_level,
+            wall,
+            distance_px,
+            interior,
+        }
+    }
+
+    /// The next coarser level (2 x 2 max-pool).
+    fn halved(&self) -> Self {
+        let (w, h) = (self.width.div_ceil(2), self.height.div_ceil(2));
+        let mut wall = vec![false; w * h];
+        for r in 0..self.height {
+            for c in 0..self.width {
+                if self.wall[r * self.width + c] {
+                    wall[(r / 2) * w + c / 2] = true;
+                }
+            }
+        }
+        Self::new(w, h, self.original_per_level * 2.0, wall)
+    }
+
+    /// The map the density is scored on: `exp(-d^2 / 2 sigma^2)` near walls (d < 3 sigma),
+    /// minus `exterior_penalty` outside the building farther than 2 sigma from any wall.
+    pub fn score_map(&self, sigma_px: f64, exterior_penalty: f64) -> Vec<f32> {
+        let s2 = (2.0 * sigma_px * sigma_px) as f32;
+        let (near, far) = ((3.0 * sigma_px) as f32, (2.0 * sigma_px) as f32);
+        self.distance_px
+            .iter()
+            .zip(&self.interior)
+            .map(|(&d, &inside)| {
+                let mut v = if d < near { (-d * d / s2).exp() } else { 0.0 };
+                if !inside && d > far {
+                    v -= exterior_penalty as f32;
+                }
+                v
+            })
+            .collect()
+    }
+}
+
+/// The most frequent colour (5 bits per channel), sampled on a grid of about 512 x 512.
+fn dominant_colour(plan: &RgbImage) -> [u8; 3] {
+    let (w, h) = plan.dimensions();
+    let step = (w.max(h) / 512).max(1);
+    let mut hist = vec![0u32; 1 << 15];
+    for y in (0..h).step_by(step as usize) {
+        for x in (0..w).step_by(step as usize) {
+            let p = plan.get_pixel(x, y).0;
+            let bin = (usize::from(p[0] >> 3) << 10)
+                | (usize::from(p[1] >> 3) << 5)
+                | usize::from(p[2] >> 3);
+            if let Some(v) = hist.get_mut(bin) {
+                *v += 1;
+            }
+        }
+    }
+    let best = (0..hist.len())
+        .max_by_key(|&i| hist.get(i).copied().unwrap_or(0))
+        .unwrap_or(0);
+    let chan = |shift: usize| (((best >> shift) & 31) as u8) * 8 + 4;
+    [chan(10), chan(5), chan(0)]
+}
+
+/// The ink of each `block x block` cell, scaled by `block / 2` for thin lines, in [0, 1].
+fn block_ink(plan: &RgbImage, bg: [u8; 3], block: u32, bw: usize, bh: usize) -> Vec<f32> {
+    let (w, h) = plan.dimensions();
+    let mut sum = vec![0f32; bw * bh];
+    let mut count = vec![0u32; bw * bh];
+    let span = INK_DIFF_HIGH - INK_DIFF_LOW;
+    for (y, row) in plan.rows().enumerate() {
+        let cell_row = (y as u32 / block) as usize * bw;
+        for (x, p) in row.enumerate() {
+            let d =
+                p.0.iter()
+                    .zip(bg)
+                    .map(|(&a, b)| (i16::from(a) - i16::from(b)).unsigned_abs())
+                    .max()
+                    .unwrap_or(0);
+            let ink = ((f32::from(d) - INK_DIFF_LOW) / span).clamp(0.0, 1.0);
+            let i = cell_row + (x as u32 / block) as usize;
+            if let (Some(s), Some(c)) = (sum.get_mut(i), count.get_mut(i)) {
+                *s += ink;
+                *c += 1;
+            }
+        }
+    }
+    let _ = (w, h);
+    let gain = if block > 1 { block as f32 / 2.0 } else { 1.0 };
+    sum.iter()
+        .zip(&count)
+        .map(|(&s, &c)| {
+            if c == 0 {
+                0.0
+            } else {
+                (s / c as f32 * gain).min(1.0)
+            }
+        })
+        .collect()
+}
+
+/// Clears 8-connected components whose bounding box's long side is below `min_len`.
+fn drop_small_components(wall: &mut [bool], w: usize, h: usize, min_len: usize) {
+    let mut seen = vec![false; wall.len()];
+    let mut stack = Vec::new();
+    let mut members = Vec::new();
+    for start in 0..wall.len() {
+        if !wall[start] || seen[start] {
+            continue;
+        }
+        seen[start] = true;
+        stack.push(start);
+        members.clear();
+        let (mut c0, mut c1, mut r0, mut r1) = (usize::MAX, 0, usize::MAX, 0);
+        while let Some(i) = stack.pop() {
+            members.push(i);
+            let (r, c) = (i / w, i % w);
+            (c0, c1, r0, r1) = (c0.min(c), c1.max(c), r0.min(r), r1.max(r));
+            for dr in [-1i64, 0, 1] {
+                for dc in [-1i64, 0, 1] {
+                    let (nr, nc) = (r as i64 + dr, c as i64 + dc);
+                    if nr < 0 || nc < 0 || nr >= h as i64 || nc >= w as i64 {
+                        continue;
+                    }
+                    let j = nr as usize * w + nc as usize;
+                    if wall[j] && !seen[j] {
+                        seen[j] = true;
+                        stack.push(j);
+                    }
+                }
+            }
+        }
+        if (c1 - c0 + 1).max(r1 - r0 + 1) < min_len {
+            for &i in &members {
+                wall[i] = false;
+            }
+        }
+    }
+}
+
+/// Exact Euclidean distance to the nearest `true` pixel (Felzenszwalb-Huttenlocher).
+pub fn distance_transform(wall: &[bool], w: usize, h: usize) -> Vec<f32> {
+    const INF: f64 = 1e20;
+    let mut grid: Vec<f64> = wall.iter().map(|&b| if b { 0.0 } else { INF }).collect();
+    let n = w.max(h);
+    let (mut f, mut d) = (vec![0f64; n], vec![0f64; n]);
+    let (mut v, mut z) = (vec![0usize; n], vec![0f64; n + 1]);
+    for c in 0..w {
+        for r in 0..h {
+            f[r] = grid[r * w + c];
+        }
+        edt_1d(&f[..h], &mut d[..h], &mut v, &mut z);
+        for r in 0..h {
+            grid[r * w + c] = d[r];
+        }
+    }
+    for r in 0..h {
+        f[..w].copy_from_slice(&grid[r * w..(r + 1) * w]);
+        edt_1d(&f[..w], &mut d[..w], &mut v, &mut z);
+        grid[r * w..(r + 1) * w].copy_from_slice(&d[..w]);
+    }
+    grid.iter().map(|&s| s.min(1e12).sqrt() as f32).collect()
+}
+
+/// The 1D squared distance transform of `f` into `d` (lower envelope of parabolas).
+fn edt_1d(f: &[f64], d: &mut [f64], v: &mut [usize], z: &mut [f64]) {
+    let n = f.len();
+    if n == 0 {
+        return;
+    }
+    let mut k = 0usize;
+    v[0] = 0;
+    z[0] = f64::NEG_INFINITY;
+    z[1] = f64::INFINITY;
+    let inter = |q: usize, p: usize| {
+        let (qf, pf) = (q as f64, p as f64);
+        ((f[q] + qf * qf) - (f[p] + pf * pf)) / (2.0 * (qf - pf))
+    };
+    for q in 1..n {
+        let mut s = inter(q, v[k]);
+        while s <= z[k] {
+            k -= 1;
+            s = inter(q, v[k]);
+        }
+        k += 1;
+        v[k] = q;
+        z[k] = s;
+        z[k + 1] = f64::INFINITY;
+    }
+    k = 0;
+    for (q, dq) in d.iter_mut().enumerate().take(n) {
+        while z[k + 1] < q as f64 {
+            k += 1;
+        }
+        let dx = q as f64 - v[k] as f64;
+        *dq = dx * dx + f[v[k]];
+    }
+}
+
+/// Pixels with a wall somewhere to their left, right, above and below.
+fn interior_mask(wall: &[bool], w: usize, h: usize) -> Vec<bool> {
+    let mut left = vec![false; w * h];
+    let mut right = vec![false; w * h];
+    let mut up = vec![false; w * h];
+    let mut down = vec![false; w * h];
+    for r in 0..h {
+        let mut seen = false;
+        for c in 0..w {
+            seen |= wall[r * w + c];
+            left[r * w + c] = seen;
+        }
+        seen = false;
+        for c in (0..w).rev() {
+            seen |= wall[r * w + c];
+            right[r * w + c] = seen;
+        }
+    }
+    for c in 0..w {
+        let mut seen = false;
+        for r in 0..h {
+            seen |= wall[r * w + c];
+            up[r * w + c] = seen;
+        }
+        seen = false;
+        for r in (0..h).rev() {
+            seen |= wall[r * w + c];
+            down[r * w + c] = seen;
+        }
+    }
+    (0..w * h)
+        .map(|i| left[i] && right[i] && up[i] && down[i])
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use image::Rgb;
+
+    fn plan_with(bg: [u8; 3], ink: [u8; 3]) -> RgbImage {
+        let mut img = RgbImage::from_pixel(200, 120, Rgb(bg));
+        for x in 20..180 {
+            img.put_pixel(x, 20, Rgb(ink));
+            img.put_pixel(x, 100, Rgb(ink));
+        }
+        for y in 20..=100 {
+            img.put_pixel(20, y, Rgb(ink));
+            img.put_pixel(179, y, Rgb(ink));
+        }
+        // A "text" blob.
+        for x in 60..63 {
+            for y in 50..53 {
+                img.put_pixel(x, y, Rgb(ink));
+            }
+        }
+        img
+    }
+
+    #[test]
+    fn walls_are_found_in_either_polarity_and_text_is_dropped() {
+        for (bg, ink) in [
+            ([255; 3], [0; 3]),
+            ([0; 3], [255; 3]),
+            ([250, 250, 240], [200, 30, 30]),
+        ] {
+            let f = PlanFeatures::from_image(&plan_with(bg, ink)).unwrap();
+            let base = &f.levels[0];
+            assert_eq!((base.width, base.height), (200, 120));
+            assert!(base.wall[20 * 200 + 100] && base.wall[60 * 200 + 20]);
+            assert!(!base.wall[51 * 200 + 61], "text blob kept");
+            assert!(base.interior[60 * 200 + 100] && !base.interior[5 * 200 + 5]);
+            assert!((base.distance_px[60 * 200 + 100] - 40.0).abs() < 1e-3);
+            assert!(f.levels.len() >= 2 && f.levels[1].original_per_level == 2.0);
+        }
+        assert!(PlanFeatures::from_image(&RgbImage::from_pixel(50, 50, Rgb([255; 3]))).is_none());
+    }
+
+    #[test]
+    fn large_plans_are_averaged_down_keeping_thin_lines() {
+        let mut img = RgbImage::from_pixel(3000, 1500, Rgb([255; 3]));
+        for x in 100..2900 {
+            img.put_pixel(x, 700, Rgb([0; 3]));
+        }
+        let f = PlanFeatures::from_image(&img).unwrap();
+        let base = &f.levels[0];
+        assert_eq!(base.original_per_level, 3.0);
+        assert_eq!((base.width, base.height), (1000, 500));
+        assert!(base.wall[233 * 1000 + 500]);
+    }
+}

@@ -1,0 +1,379 @@
+//! Coarse search: every (rotation, scale) hypothesis, translation by FFT cross-correlation.
+//!
+//! For one rotation `theta` and scale `s` (original plan px per density px) the density's wall
+//! points are rotated, scaled into the pixels of a pyramid level and splatted (bilinear) into a
+//! raster `D`. The score of every integer translation `t` at once is the cross-correlation
+//! `C(t) = sum_x D(x) M(x + t)` with the level's score map `M` (wall proximity minus an exterior
+//! penalty; padded with the penalty, so mass off the drawing costs too), computed with FFTs
+//! (the correlation theorem; phase-correlation registration, Kuglin & Hines 1975, Reddy &
+//! Chatterji 1996, here with the plain rather than the whitened spectrum). `C / sum w` is the
+//! mean score of the density mass, the coarse fit. Rasters are padded to at least
+//! `plan + footprint` so circular wrap-around cannot alias translations; two hypotheses share one
+//! complex transform (real and imaginary part). Each hypothesis keeps its best few local maxima.
+
+use super::density_points::WallPoint;
+use super::fft::{Complex, Fft2};
+use super::plan_features::{PlanFeatures, WallLevel};
+use crate::core::frames::Sim2;
+use nalgebra::{Point2, Vector2};
+
+/// A coarse or refined alignment with its fit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Candidate {
+    /// Density px -> original plan px.
+    pub plan_from_density: Sim2,
+    /// Mean score-map value of the density mass (in [-penalty, 1]).
+    pub fit: f64,
+    /// The pyramid level it was found at.
+    pub level: usize,
+}
+
+/// One rotation and scale to test.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Hypothesis2 {
+    /// Rotation, radians.
+    pub rotation_rad: f64,
+    /// Original plan px per density px.
+    pub scale: f64,
+}
+
+/// Settings of the coarse search.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SearchSettings {
+    /// Score-map sigma in density px (see [`sigma_quarters`]).
+    pub sigma_density_px: f64,
+    /// Score-map exterior penalty.
+    pub exterior_penalty: f64,
+    /// Peaks kept per hypothesis.
+    pub peaks_per_hypothesis: usize,
+    /// Longest level side searched, px.
+    pub max_level_side_px: usize,
+    /// Longest density footprint searched, level px.
+    pub max_footprint_px: f64,
+    /// Worker threads (1 or 2).
+    pub threads: usize,
+}
+
+/// The level a scale is searched at: the finest whose long side and footprint fit.
+pub fn level_for(
+    plan: &PlanFeatures,
+    scale: f64,
+    extent_density_px: f64,
+    s: &SearchSettings,
+) -> usize {
+    let last = plan.levels.len().saturating_sub(1);
+    plan.levels
+        .iter()
+        .position(|l| {
+            l.width.max(l.height) <= s.max_level_side_px
+                && extent_density_px * scale / l.original_per_level <= s.max_footprint_px
+        })
+        .unwrap_or(last)
+}
+
+/// The score-map sigma of a hypothesis on a level, in quarter level px: `sigma_density_px`
+/// mapped to the level by the scale, clamped to [0.75, 2.5] level px. A fixed sigma in level
+/// px would be ever more tolerant, in density terms, the smaller the scale, and favour
+/// shrinking the density map onto clutter.
+pub fn sigma_quarters(sigma_density_px: f64, scale: f64, original_per_level: f64) -> i32 {
+    let s = (sigma_density_px * scale / original_per_level).clamp(0.75, 2.5);
+    (s * 4.0).round() as i32
+}
+
+/// One correlation job: up to two hypotheses on one level, FFT size and sigma.
+struct Job {
+    level: usize,
+    sigma_q: i32,
+    size: (usize, usize),
+    hypotheses: Vec<Hypothesis2>,
+}
+
+/// Runs the coarse search over `hypotheses`; candidates sorted by fit, best first.
+pub fn coarse_search(
+    plan: &PlanFeatures,
+    points: &[WallPoint],
+    hypotheses: &[Hypothesis2],
+    extent_density_px: f64,
+    s: &SearchSettings,
+) -> Vec<Candidate> {
+    let total_weight: f64 = points.iter().map(|p| p.weight).sum();
+    if total_weight <= 0.0 {
+        return Vec::new();
+    }
+    let jobs = make_jobs(plan, hypotheses, extent_density_px, s);
+    // Plan spectra, one per (level, size).
+    let mut keys: Vec<(usize, i32, (usize, usize))> =
+        jobs.iter().map(|j| (j.level, j.sigma_q, j.size)).collect();
+    keys.sort_unstable();
+    keys.dedup();
+    let spectra: Vec<Option<Vec<Complex>>> = keys
+        .iter()
+        .map(|&(l, q, size)| {
+            plan.levels
+                .get(l)
+                .and_then(|lv| plan_spectrum(lv, size, f64::from(q) / 4.0, s))
+        })
+        .collect();
+    let run = |jobs: &[Job]| -> Vec<Candidate> {
+        let mut out = Vec::new();
+        for job in jobs {
+            let Some(k) = keys
+                .iter()
+                .position(|&k| k == (job.level, job.sigma_q, job.size))
+            else {
+                continue;
+            };
+            let (Some(Some(spectrum)), Some(level)) = (spectra.get(k), plan.levels.get(job.level))
+            else {
+                continue;
+            };
+            out.extend(correlate(level, job, spectrum, points, total_weight, s));
+        }
+        out
+    };
+    let mut found = if s.threads >= 2 && jobs.len() >= 2 {
+        let (a, b) = jobs.split_at(jobs.len() / 2);
+        std::thread::scope(|scope| {
+            let h = scope.spawn(|| run(b));
+            let mut first = run(a);
+            first.extend(h.join().unwrap_or_default());
+            first
+        })
+    } else {
+        run(&jobs)
+    };
+    found.sort_by(|a, b| b.fit.total_cmp(&a.fit));
+    found
+}
+
+/// Groups hypotheses by level and FFT size, two per job.
+fn make_jobs(
+    plan: &PlanFeatures,
+    hyps: &[Hypothesis2],
+    extent: f64,
+    s: &SearchSettings,
+) -> Vec<Job> {
+    let mut keyed: Vec<(usize, i32, (usize, usize), Hypothesis2)> = hyps
+        .iter()
+        .filter_map(|h| {
+            let level = level_for(plan, h.scale, extent, s);
+            let lv = plan.levels.get(level)?;
+            let foot = (extent * h.scale / lv.original_per_level * std::f64::consts::SQRT_2).ceil()
+                as usize
+                + 4;
+            let size = (
+                (lv.width + foot).next_power_of_two(),
+                (lv.height + foot).next_power_of_two(),
+            );
+            let q = sigma_quarters(s.sigma_density_px, h.scale, lv.original_per_level);
+            Some((level, q, size, *h))
+        })
+        .collect();
+    keyed.sort_by(|a, b| (a.0, a.1, a.2).cmp(&(b.0, b.1, b.2)));
+    let mut jobs: Vec<Job> = Vec::new();
+    for (level, sigma_q, size, h) in keyed {
+        match jobs.last_mut() {
+            Some(j)
+                if j.level == level
+                    && j.sigma_q == sigma_q
+                    && j.size == size
+                    && j.hypotheses.len() < 2 =>
+            {
+                j.hypotheses.push(h)
+            }
+            _ => jobs.push(Job {
+                level,
+                sigma_q,
+                size,
+                hypotheses: vec![h],
+            }),
+        }
+    }
+    jobs
+}
+
+/// The spectrum of a level's score map padded with the exterior penalty.
+fn plan_spectrum(
+    level: &WallLevel,
+    (nx, ny): (usize, usize),
+    sigma_px: f64,
+    s: &SearchSettings,
+) -> Option<Vec<Complex>> {
+    let fft = Fft2::new(nx, ny)?;
+    let map = level.score_map(sigma_px, s.exterior_penalty);
+    let mut buf = vec![Complex::new(-s.exterior_penalty as f32, 0.0); nx * ny];
+    for r in 0..level.height {
+        for c in 0..level.width {
+            if let (Some(b), Some(&m)) = (buf.get_mut(r * nx + c), map.get(r * level.width + c)) {
+                b.re = m;
+            }
+        }
+    }
+    fft.run(&mut buf, false);
+    Some(buf)
+}
+
+/// The rotated, scaled density points in level px, shifted so the raster starts at 0.
+struct Placed {
+    /// Level px subtracted from every point (so that the splat starts at 0).
+    offset: Vector2<f64>,
+    /// Footprint, level px.
+    size: (usize, usize),
+}
+
+/// Splats the points of `h` into `plane` (`true` = imaginary part, negated) of `buf`.
+fn splat(
+    buf: &mut [Complex],
+    nx: usize,
+    points: &[WallPoint],
+    h: &Hypothesis2,
+    per_level: f64,
+    imaginary: bool,
+) -> Placed {
+    let s = h.scale / per_level;
+    let (sin, cos) = h.rotation_rad.sin_cos();
+    let map =
+        |p: &Point2<f64>| Vector2::new(s * (cos * p.x - sin * p.y), s * (sin * p.x + cos * p.y));
+    let (mut min, mut max) = (Vector2::repeat(f64::MAX), Vector2::repeat(f64::MIN));
+    for p in points {
+        let q = map(&p.position);
+        min = min.inf(&q);
+        max = max.sup(&q);
+    }
+    let offset = min - Vector2::repeat(1.0);
+    let ny = buf.len() / nx.max(1);
+    for p in points {
+        // Continuous level coordinate minus the pixel-centre half.
+        let q = map(&p.position) - offset - Vector2::repeat(0.5);
+        let (c0, r0) = (q.x.floor(), q.y.floor());
+        let (fx, fy) = (q.x - c0, q.y - r0);
+        let w = p.weight;
+        for (dc, dr, k) in [
+            (0, 0, (1.0 - fx) * (1.0 - fy)),
+            (1, 0, fx * (1.0 - fy)),
+            (0, 1, (1.0 - fx) * fy),
+            (1, 1, fx * fy),
+        ] {
+            let (c, r) = (c0 as usize + dc, r0 as usize + dr);
+            if c < nx && r < ny {
+                if let Some(b) = buf.get_mut(r * nx + c) {
+                    if imaginary {
+                        b.im -= (w * k) as f32;
+                    } else {
+                        b.re += (w * k) as f32;
+                    }
+                }
+            }
+        }
+    }
+    let size = (
+        (max.x - offset.x).ceil() as usize + 1,
+        (max.y - offset.y).ceil() as usize + 1,
+    );
+    Placed { offset, size }
+}
+
+/// Correlates one job's hypotheses with the plan spectrum; their peaks as candidates.
+fn correlate(
+    level: &WallLevel,
+    job: &Job,
+    spectrum: &[Complex],
+    points: &[WallPoint],
+    total_weight: f64,
+    s: &SearchSettings,
+) -> Vec<Candidate> {
+    let (nx, ny) = job.size;
+    let Some(fft) = Fft2::new(nx, ny) else {
+        return Vec::new();
+    };
+    let mut buf = vec![Complex::default(); nx * ny];
+    let placed: Vec<Placed> = job
+        .hypotheses
+        .iter()
+        .enumerate()
+        .map(|(i, h)| splat(&mut buf, nx, points, h, level.original_per_level, i == 1))
+        .collect();
+    fft.run(&mut buf, false);
+    for (b, m) in buf.iter_mut().zip(spectrum) {
+        *b = b.conj_mul(*m);
+    }
+    fft.run(&mut buf, true);
+    let mut out = Vec::new();
+    for (i, (h, p)) in job.hypotheses.iter().zip(&placed).enumerate() {
+        let value = |tx: i64, ty: i64| {
+            let (c, r) = (
+                tx.rem_euclid(nx as i64) as usize,
+                ty.rem_euclid(ny as i64) as usize,
+            );
+            buf.get(r * nx + c)
+                .map_or(f32::MIN, |v| if i == 1 { v.im } else { v.re })
+        };
+        for (tx, ty, v) in peaks(&value, level, p, s.peaks_per_hypothesis) {
+            // plan_level = s R p - offset + t, so plan_orig = S R p + F (t - offset).
+            let t = (Vector2::new(tx as f64, ty as f64) - p.offset) * level.original_per_level;
+            out.push(Candidate {
+                plan_from_density: Sim2::new(h.scale, h.rotation_rad, t),
+                fit: f64::from(v) / total_weight,
+                level: job_level(level, job),
+            });
+        }
+    }
+    out
+}
+
+/// The job's level index (kept in the job).
+fn job_level(_level: &WallLevel, job: &Job) -> usize {
+    job.level
+}
+
+/// The best `k` local maxima of the valid translations, greedy non-maximum suppression.
+fn peaks(
+    value: &dyn Fn(i64, i64) -> f32,
+    level: &WallLevel,
+    p: &Placed,
+    k: usize,
+) -> Vec<(i64, i64, f32)> {
+    let (fw, fh) = (p.size.0 as i64, p.size.1 as i64);
+    // Translations that keep at least a quarter of the footprint on the plan.
+    let (x0, x1) = (-(3 * fw) / 4, level.width as i64 - fw / 4);
+    let (y0, y1) = (-(3 * fh) / 4, level.height as i64 - fh / 4);
+    let mut maxima = Vec::new();
+    for ty in y0..y1 {
+        for tx in x0..x1 {
+            let v = value(tx, ty);
+            if v <= 0.0 {
+                continue;
+            }
+            let is_max = [
+                (-1, -1),
+                (0, -1),
+                (1, -1),
+                (-1, 0),
+                (1, 0),
+                (-1, 1),
+                (0, 1),
+                (1, 1),
+            ]
+            .iter()
+            .all(|&(dx, dy)| value(tx + dx, ty + dy) <= v);
+            if is_max {
+                maxima.push((tx, ty, v));
+            }
+        }
+    }
+    maxima.sort_by(|a, b| b.2.total_cmp(&a.2));
+    let radius = (fw.max(fh) / 4).max(3);
+    let mut kept: Vec<(i64, i64, f32)> = Vec::new();
+    for m in maxima {
+        if kept.len() >= k {
+            break;
+        }
+        if kept
+            .iter()
+            .all(|q| (q.0 - m.0).abs().max((q.1 - m.1).abs()) > radius)
+        {
+            kept.push(m);
+        }
+    }
+    kept
+}
