@@ -1,5 +1,6 @@
 //! Command-line interface: one subcommand per job, each in its own module.
 
+mod align;
 mod density;
 mod fit_sim2;
 mod metrics;
@@ -19,6 +20,8 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Align a point cloud to a floorplan with the classical matcher: density, pose, overlay.
+    Align(align::AlignArgs),
     /// Project a point cloud to the top-down density map of SceneAligner (SPEC 1.3).
     Density(density::DensityArgs),
     /// Estimate a Sim(2) from 2D correspondences with RANSAC (SPEC 1.6).
@@ -33,6 +36,7 @@ enum Command {
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
+        Command::Align(args) => align::run(args),
         Command::Density(args) => density::run(args),
         Command::FitSim2(args) => fit_sim2::run(args),
         Command::Metrics(args) => metrics::run(args),

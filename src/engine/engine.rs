@@ -27,7 +27,9 @@ use super::tf_buffer::{TfBuffer, TfBufferConfig, TfInsert, TfKind};
 use super::view_intake::{IntakeEvent, ViewIntake, ViewPayload};
 use super::warnings::RateLimitedWarnings;
 use crate::core::frames::rigid::Rigid3;
-use crate::matcher::{GroundTruthMatcher, GroundTruthParams, Matcher};
+use crate::matcher::{
+    ClassicalMatcher, ClassicalParams, GroundTruthMatcher, GroundTruthParams, Matcher,
+};
 use crate::messages::diagnostic_msgs::DiagnosticStatus;
 use crate::messages::sensor_msgs::Image;
 use crate::messages::tf2_msgs::TFMessage;
@@ -76,14 +78,32 @@ fn check_implemented(params: &Params) -> Result<(), EngineError> {
             available: "odom, imu, upright",
         });
     }
-    if params.matcher.backend != MatcherBackend::GroundTruth {
+    if params.matcher.backend == MatcherBackend::Learned {
         return Err(EngineError::NotImplemented {
             parameter: "matcher.backend",
             value: params.matcher.backend.to_string(),
-            available: "ground_truth (a test instrument that needs ground-truth poses)",
+            available: "classical, ground_truth (a test instrument that needs ground-truth poses)",
         });
     }
     Ok(())
+}
+
+/// The matcher of `matcher.backend` (`classical` by default).
+fn make_matcher(params: &Params) -> Result<Box<dyn Matcher>, EngineError> {
+    let matcher: Box<dyn Matcher> = match params.matcher.backend {
+        MatcherBackend::GroundTruth => Box::new(
+            GroundTruthMatcher::new(GroundTruthParams::default())
+                .map_err(|e| EngineError::Matcher(e.to_string()))?,
+        ),
+        _ => Box::new(
+            ClassicalMatcher::new(ClassicalParams {
+                known_scale: params.alignment.known_scale,
+                ..ClassicalParams::default()
+            })
+            .map_err(|e| EngineError::Matcher(e.to_string()))?,
+        ),
+    };
+    Ok(matcher)
 }
 
 /// The window of the IMU and ground-truth buffers.
@@ -113,10 +133,7 @@ impl Engine {
             imu: StampedBuffer::new(window_ns, MAX_IMU_SAMPLES),
             truth: StampedBuffer::new(window_ns, MAX_TRUTH_POSES),
             last_image: None,
-            matcher: Box::new(
-                GroundTruthMatcher::new(GroundTruthParams::default())
-                    .map_err(|e| EngineError::Matcher(e.to_string()))?,
-            ),
+            matcher: make_matcher(&params)?,
             warnings: RateLimitedWarnings::default(),
             stats: EngineStats::default(),
             clock_ns: None,

@@ -12,7 +12,8 @@
 //! - The floor of `map_from_ground` (map Z = 0) is the 99th percentile of the ground-frame
 //!   heights (+Y down), not the density map's height band, whose upper edge sits above the
 //!   floor when floor points are under 20 % of the cloud.
-//! - The score is the RANSAC inlier fraction, the quantity `alignment.min_score` bounds.
+//! - The published score is the matcher's confidence (`matcher.min_confidence` bounds it);
+//!   the RANSAC inlier fraction is still checked against `alignment.min_score`.
 //! - Seeds derive from `random_seed` and the chunk id ([`super::seeds`]).
 
 use super::Chunk;
@@ -302,6 +303,12 @@ fn align_scene(
     })?;
     fit.correspondences = matched.correspondences.len();
     fit.matcher_score = matched.score;
+    if matched.score < params.matcher.min_confidence {
+        return Err(ChunkRejection::LowConfidence {
+            confidence: matched.score,
+            min_confidence: params.matcher.min_confidence,
+        });
+    }
     let (plan_from_density, inliers) = fit_sim2(
         &matched.correspondences,
         density,

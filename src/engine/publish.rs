@@ -75,7 +75,7 @@ fn alignment_msg(outcome: &ChunkOutcome, params: &Params) -> ChunkAlignment {
         header: header(newest_ns, &params.frames.map),
         chunk_id: views.chunk_id,
         num_views: u32::try_from(views.stamps_ns.len()).unwrap_or(u32::MAX),
-        score: outcome.fit.score,
+        score: outcome.fit.matcher_score,
         num_inliers: u32::try_from(outcome.fit.inliers).unwrap_or(u32::MAX),
         num_correspondences: u32::try_from(outcome.fit.correspondences).unwrap_or(u32::MAX),
         matcher: params.matcher.backend.to_string(),

@@ -56,6 +56,17 @@ pub enum ChunkRejection {
         /// The minimum.
         min_score: f64,
     },
+    /// The matcher's confidence is below `matcher.min_confidence`.
+    #[error(
+        "matcher confidence below minimum: {confidence:.3} < matcher.min_confidence = \
+         {min_confidence} (walls fit poorly or a distinct alignment fits about as well)"
+    )]
+    LowConfidence {
+        /// The matcher's confidence.
+        confidence: f64,
+        /// The minimum.
+        min_confidence: f64,
+    },
     /// The pose chain failed.
     #[error("pose chain failed: {0}")]
     Pose(String),

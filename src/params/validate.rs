@@ -155,6 +155,11 @@ impl Params {
             )?;
         }
         self.rule(
+            (0.0..=1.0).contains(&self.matcher.min_confidence),
+            "matcher.min_confidence",
+            "must be a confidence in [0, 1]",
+        )?;
+        self.rule(
             (0.0..=1.0).contains(&a.min_score),
             "alignment.min_score",
             "must be an inlier fraction in [0, 1]",
