@@ -136,7 +136,12 @@ fn too_few_inliers_is_a_status() {
 
 #[test]
 fn unimplemented_backends_are_refused_clearly() {
-    let err = Engine::new(Params::default()).err().unwrap();
+    // The default backend, classical, is implemented; learned is not yet.
+    assert!(Engine::new(Params::default()).is_ok());
+    let mut learned = Params::default();
+    learned.matcher.backend = floorplan_localizer::params::MatcherBackend::Learned;
+    learned.matcher.model_path = "m.onnx".into();
+    let err = Engine::new(learned).err().unwrap();
     assert!(matches!(
         err,
         EngineError::NotImplemented {
