@@ -60,7 +60,7 @@ fn density() -> DensityMap {
     let g = Sim2::new(1.0, 0.6, Vector2::new(2.0, -3.0));
     let mut points = Vec::new();
     for ((x0, y0), (x1, y1)) in walls() {
-        let len = ((x1 - x0) as f64).hypot(y1 - y0);
+        let len = (x1 - x0).hypot(y1 - y0);
         let n = (len / 0.03) as usize;
         for k in 0..=n {
             let t = k as f64 / n as f64;

@@ -26,7 +26,7 @@ impl Complex {
 
     /// `self * other`.
     #[inline]
-    pub fn mul(self, o: Self) -> Self {
+    pub fn times(self, o: Self) -> Self {
         Self::new(
             self.re * o.re - self.im * o.im,
             self.re * o.im + self.im * o.re,
@@ -102,7 +102,7 @@ impl Fft1 {
                     let (Some(&x), Some(&y)) = (data.get(a), data.get(b)) else {
                         continue;
                     };
-                    let t = w.mul(y);
+                    let t = w.times(y);
                     data[a] = Complex::new(x.re + t.re, x.im + t.im);
                     data[b] = Complex::new(x.re - t.re, x.im - t.im);
                 }

@@ -169,7 +169,7 @@ fn make_jobs(
             Some((level, q, size, *h))
         })
         .collect();
-    keyed.sort_by(|a, b| (a.0, a.1, a.2).cmp(&(b.0, b.1, b.2)));
+    keyed.sort_by_key(|a| (a.0, a.1, a.2));
     let mut jobs: Vec<Job> = Vec::new();
     for (level, sigma_q, size, h) in keyed {
         match jobs.last_mut() {
