@@ -17,14 +17,14 @@ use crate::core::frames::Sim2;
 use nalgebra::{Point2, Vector2};
 
 /// Points used per evaluation during refinement (at most).
-const REFINE_POINTS: usize = 1500;
+const REFINE_POINTS: usize = 800;
 
 /// The most a level may change the scale (ratio); more would let the search shrink the density
 /// map onto a single wall, a degenerate perfect fit.
 const MAX_SCALE_CHANGE: f64 = 1.15;
 
 /// Pattern-search iterations per level (at most).
-const MAX_ITERATIONS: usize = 60;
+const MAX_ITERATIONS: usize = 40;
 
 /// A level's score map, ready for bilinear sampling.
 #[derive(Debug, Clone)]

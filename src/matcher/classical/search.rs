@@ -8,7 +8,8 @@
 //! (the correlation theorem; phase-correlation registration, Kuglin & Hines 1975, Reddy &
 //! Chatterji 1996, here with the plain rather than the whitened spectrum). `C / sum w` is the
 //! mean score of the density mass, the coarse fit. Rasters are padded to at least
-//! `plan + footprint` so circular wrap-around cannot alias translations; two hypotheses share one
+//! `plan + footprint / 2` (translations keep half the footprint on the plan), so circular
+//! wrap-around cannot alias them; two hypotheses share one
 //! complex transform (real and imaginary part). Each hypothesis keeps its best few local maxima.
 
 use super::density_points::WallPoint;
@@ -72,12 +73,13 @@ pub fn level_for(
 }
 
 /// The score-map sigma of a hypothesis on a level, in quarter level px: `sigma_density_px`
-/// mapped to the level by the scale, clamped to [0.75, 2.5] level px. A fixed sigma in level
+/// mapped to the level by the scale, clamped to [0.75, 2.5] level px, in half-px steps. A fixed sigma in level
 /// px would be ever more tolerant, in density terms, the smaller the scale, and favour
 /// shrinking the density map onto clutter.
 pub fn sigma_quarters(sigma_density_px: f64, scale: f64, original_per_level: f64) -> i32 {
+    // Half-pixel steps (few distinct maps, so few plan spectra), at least 0.75 px.
     let s = (sigma_density_px * scale / original_per_level).clamp(0.75, 2.5);
-    (s * 4.0).round() as i32
+    (((s * 2.0).round() * 2.0) as i32).max(3)
 }
 
 /// One correlation job: up to two hypotheses on one level, FFT size and sigma.
@@ -158,9 +160,11 @@ fn make_jobs(
         .filter_map(|h| {
             let level = level_for(plan, h.scale, extent, s);
             let lv = plan.levels.get(level)?;
-            let foot = (extent * h.scale / lv.original_per_level * std::f64::consts::SQRT_2).ceil()
-                as usize
-                + 4;
+            // Translations keep half the footprint (at most its diagonal) on the plan, so
+            // `plan + diagonal / 2` is enough padding against wrap-around.
+            let foot = (extent * h.scale / lv.original_per_level * std::f64::consts::FRAC_1_SQRT_2)
+                .ceil() as usize
+                + 3;
             let size = (
                 (lv.width + foot).next_power_of_two(),
                 (lv.height + foot).next_power_of_two(),
@@ -334,9 +338,9 @@ fn peaks(
     k: usize,
 ) -> Vec<(i64, i64, f32)> {
     let (fw, fh) = (p.size.0 as i64, p.size.1 as i64);
-    // Translations that keep at least a quarter of the footprint on the plan.
-    let (x0, x1) = (-(3 * fw) / 4, level.width as i64 - fw / 4);
-    let (y0, y1) = (-(3 * fh) / 4, level.height as i64 - fh / 4);
+    // Translations that keep at least half of the footprint's box on the plan.
+    let (x0, x1) = (-fw / 2, level.width as i64 - fw / 2);
+    let (y0, y1) = (-fh / 2, level.height as i64 - fh / 2);
     let mut maxima = Vec::new();
     for ty in y0..y1 {
         for tx in x0..x1 {
