@@ -11,6 +11,7 @@
 //! - [`matcher`]: density map -> floorplan correspondence backends (`ground_truth` test instrument).
 //! - [`report`]: the replay report (SPEC 4 metrics as JSON, Markdown and PNG plots).
 //! - [`replay`]: `replay BAG`: a bag through the engine into an output bag (SPEC 3.4).
+//! - [`sim`]: the simulator: seeded buildings, drawings and depth recordings with ground truth.
 #![deny(missing_docs)]
 
 pub mod bag;
@@ -23,3 +24,4 @@ pub mod params;
 pub mod reconstruction;
 pub mod replay;
 pub mod report;
+pub mod sim;

@@ -1,0 +1,240 @@
+//! Camera trajectories in free space: a ground robot (camera at a fixed height, small roll
+//! and pitch), a handheld walk (head height, looking around, more tilt), and an exterior
+//! loop around the building looking at its facade. Steps never cross a wall: every step's
+//! segment is checked against the blocks with a clearance.
+
+use super::SimError;
+use super::sensor::gaussian;
+use super::world::World;
+use crate::core::frames::rigid::Rigid3;
+use nalgebra::{Matrix3, Point2, Rotation3, Translation3, UnitQuaternion, Vector2, Vector3};
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+use std::fmt;
+use std::str::FromStr;
+
+/// Distance kept from every block, metres.
+pub const CLEARANCE_M: f64 = 0.45;
+
+/// How the camera moves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum TrajectoryKind {
+    /// A ground robot: camera 1 m up, roll/pitch under 2 degrees, 0.35 m per view.
+    Robot,
+    /// A person walking: camera about 1.5 m up, looking around, tilt up to 8 degrees.
+    Handheld,
+    /// A loop around the outside of the building, looking at it.
+    Exterior,
+}
+
+impl TrajectoryKind {
+    /// Every kind.
+    pub const ALL: [TrajectoryKind; 3] = [Self::Robot, Self::Handheld, Self::Exterior];
+
+    /// The CLI name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Robot => "robot",
+            Self::Handheld => "handheld",
+            Self::Exterior => "exterior",
+        }
+    }
+}
+
+impl fmt::Display for TrajectoryKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for TrajectoryKind {
+    type Err = SimError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Self::ALL
+            .into_iter()
+            .find(|k| k.name() == s)
+            .ok_or_else(|| SimError::UnknownName {
+                what: "trajectory",
+                name: s.into(),
+                choices: Self::ALL.map(Self::name).join(", "),
+            })
+    }
+}
+
+/// A trajectory: `map_from_base` per view and the fixed camera mount.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Trajectory {
+    /// The base (robot or walker, on the floor under the camera) in the map, per view.
+    pub map_from_base: Vec<Rigid3>,
+    /// The camera optical frame in the base.
+    pub base_from_camera: Rigid3,
+}
+
+impl Trajectory {
+    /// The camera in the map at view `i`.
+    pub fn map_from_camera(&self, i: usize) -> Option<Rigid3> {
+        self.map_from_base.get(i).map(|b| b * self.base_from_camera)
+    }
+}
+
+/// The optical frame (z forward, x right, y down) on a base looking along base x, at
+/// `height_m`, pitched down by `pitch_down_rad`.
+pub fn camera_mount(height_m: f64, pitch_down_rad: f64) -> Rigid3 {
+    let optical = Rotation3::from_matrix_unchecked(Matrix3::new(
+        0.0, 0.0, 1.0, //
+        -1.0, 0.0, 0.0, //
+        0.0, -1.0, 0.0,
+    ));
+    let pitch = Rotation3::from_axis_angle(&Vector3::y_axis(), pitch_down_rad);
+    Rigid3::from_parts(
+        Translation3::new(0.1, 0.0, height_m),
+        UnitQuaternion::from_rotation_matrix(&(pitch * optical)),
+    )
+}
+
+fn base_pose(p: Point2<f64>, yaw: f64, roll: f64, pitch: f64) -> Rigid3 {
+    Rigid3::from_parts(
+        Translation3::new(p.x, p.y, 0.0),
+        UnitQuaternion::from_euler_angles(roll, pitch, yaw),
+    )
+}
+
+/// A trajectory of `views` views of `kind` through `world`.
+pub fn make_trajectory(
+    world: &World,
+    kind: TrajectoryKind,
+    views: usize,
+    rng: &mut ChaCha8Rng,
+) -> Result<Trajectory, SimError> {
+    match kind {
+        TrajectoryKind::Robot => walk(world, views, rng, 0.35, 0.03, camera_mount(1.0, 0.05)),
+        TrajectoryKind::Handheld => walk(world, views, rng, 0.45, 0.12, camera_mount(1.5, 0.15)),
+        TrajectoryKind::Exterior => exterior(world, views, rng),
+    }
+}
+
+fn start_point(world: &World, rng: &mut ChaCha8Rng) -> Result<Point2<f64>, SimError> {
+    let b = world.bounds().ok_or(SimError::NoFreeSpace)?;
+    for _ in 0..5000 {
+        let p = Point2::new(
+            rng.random_range(b.min.x..b.max.x.max(b.min.x + 1e-6)),
+            rng.random_range(b.min.y..b.max.y.max(b.min.y + 1e-6)),
+        );
+        if world.is_free_inside(&p, CLEARANCE_M + 0.2) {
+            return Ok(p);
+        }
+    }
+    Err(SimError::NoFreeSpace)
+}
+
+/// A random walk inside the building; `tilt_rad` scales roll, pitch and the look-around.
+fn walk(
+    world: &World,
+    views: usize,
+    rng: &mut ChaCha8Rng,
+    step_m: f64,
+    tilt_rad: f64,
+    base_from_camera: Rigid3,
+) -> Result<Trajectory, SimError> {
+    let mut p = start_point(world, rng)?;
+    let mut heading: f64 = rng.random_range(-std::f64::consts::PI..std::f64::consts::PI);
+    let mut out = Vec::with_capacity(views);
+    for i in 0..views {
+        let look = (0.6 + 4.0 * tilt_rad) * (0.9 * i as f64).sin();
+        let roll = 0.3 * tilt_rad * gaussian(rng);
+        let pitch = 0.3 * tilt_rad * gaussian(rng);
+        out.push(base_pose(p, heading + look, roll, pitch));
+        heading += 0.25 * gaussian(rng);
+        for attempt in 0..40 {
+            let dir = Vector2::new(heading.cos(), heading.sin());
+            let q = p + dir * step_m;
+            if world.segment_free(&p, &q, CLEARANCE_M, true) {
+                p = q;
+                break;
+            }
+            heading += rng.random_range(0.4..std::f64::consts::PI)
+                * if attempt % 2 == 0 { 1.0 } else { -1.0 };
+        }
+    }
+    Ok(Trajectory {
+        map_from_base: out,
+        base_from_camera,
+    })
+}
+
+/// A loop around the building's bounds, 3-5 m out, looking at its centre.
+fn exterior(world: &World, views: usize, rng: &mut ChaCha8Rng) -> Result<Trajectory, SimError> {
+    let b = world.bounds().ok_or(SimError::NoFreeSpace)?;
+    let c = b.centre();
+    let gap = rng.random_range(3.0..5.0);
+    let (rx, ry) = (
+        (b.max.x - b.min.x) / 2.0 + gap,
+        (b.max.y - b.min.y) / 2.0 + gap,
+    );
+    let perimeter = std::f64::consts::PI * (rx + ry);
+    let step = 0.6 / perimeter * std::f64::consts::TAU;
+    let theta0: f64 = rng.random_range(0.0..std::f64::consts::TAU);
+    let mut out = Vec::with_capacity(views);
+    for i in 0..views {
+        let t = theta0 + step * i as f64;
+        let mut p = Point2::new(c.x + rx * t.cos(), c.y + ry * t.sin());
+        // Out of any block (an exterior world has none out here, but be safe).
+        let mut k = 0;
+        while !world.is_clear(&p, CLEARANCE_M) && k < 50 {
+            p += (p - c).normalize() * 0.2;
+            k += 1;
+        }
+        let to_centre = c - p;
+        let yaw = to_centre.y.atan2(to_centre.x) + 0.35 * gaussian(rng);
+        out.push(base_pose(
+            p,
+            yaw,
+            0.01 * gaussian(rng),
+            0.01 * gaussian(rng),
+        ));
+    }
+    Ok(Trajectory {
+        map_from_base: out,
+        base_from_camera: camera_mount(1.5, 0.0),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::generate::{WorldKind, generate_world};
+    use rand::SeedableRng;
+
+    #[test]
+    fn walks_stay_in_free_space() {
+        for kind in WorldKind::ALL {
+            let world = generate_world(kind, 3);
+            let mut rng = ChaCha8Rng::seed_from_u64(1);
+            let t = make_trajectory(&world, TrajectoryKind::Robot, 30, &mut rng).unwrap();
+            assert_eq!(t.map_from_base.len(), 30);
+            for (a, b) in t.map_from_base.iter().zip(t.map_from_base.iter().skip(1)) {
+                let (pa, pb) = (a.translation.vector.xy(), b.translation.vector.xy());
+                assert!(
+                    world.segment_free(
+                        &Point2::from(pa),
+                        &Point2::from(pb),
+                        CLEARANCE_M - 1e-6,
+                        true
+                    ),
+                    "{kind}: step {pa:?} -> {pb:?} leaves free space"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn exterior_stays_outside() {
+        let world = generate_world(WorldKind::Hall, 2);
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let t = make_trajectory(&world, TrajectoryKind::Exterior, 20, &mut rng).unwrap();
+        for pose in &t.map_from_base {
+            let p = Point2::from(pose.translation.vector.xy());
+            assert!(!world.interior.iter().any(|poly| poly.contains(&p)));
+        }
+    }
+}
