@@ -4,6 +4,7 @@ mod density;
 mod fit_sim2;
 mod metrics;
 mod replay;
+mod simulate;
 mod timing;
 
 use clap::{Parser, Subcommand};
@@ -27,6 +28,8 @@ enum Command {
     Metrics(metrics::MetricsArgs),
     /// Replay a rosbag2 through the engine and write what the node would publish (SPEC 3.4).
     Replay(replay::ReplayArgs),
+    /// Write a synthetic rosbag2 with ground truth from a seeded building (issue 4).
+    Simulate(simulate::SimulateArgs),
 }
 
 /// Parses the arguments, runs the subcommand and turns an error into one line on stderr.
@@ -37,6 +40,7 @@ pub fn main() -> ExitCode {
         Command::FitSim2(args) => fit_sim2::run(args),
         Command::Metrics(args) => metrics::run(args),
         Command::Replay(args) => replay::run(args),
+        Command::Simulate(args) => simulate::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -58,6 +58,7 @@ pub struct Engine {
     stats: EngineStats,
     clock_ns: Option<i64>,
     last_receive_ns: i64,
+    chunk_details: Option<Vec<super::outputs::ChunkDetail>>,
 }
 
 /// Refuses a backend that does not exist yet.
@@ -121,8 +122,23 @@ impl Engine {
             stats: EngineStats::default(),
             clock_ns: None,
             last_receive_ns: 0,
+            chunk_details: None,
             params,
         })
+    }
+
+    /// Keep a [`super::outputs::ChunkDetail`] per processed chunk (density map and
+    /// `plan_from_density`, not published) until [`Self::take_chunk_details`]; off by default.
+    pub fn keep_chunk_details(&mut self, keep: bool) {
+        self.chunk_details = keep.then(Vec::new);
+    }
+
+    /// The chunk details kept since the last call (empty unless enabled).
+    pub fn take_chunk_details(&mut self) -> Vec<super::outputs::ChunkDetail> {
+        self.chunk_details
+            .as_mut()
+            .map(std::mem::take)
+            .unwrap_or_default()
     }
 
     /// The parameters.
@@ -412,6 +428,18 @@ impl Engine {
             run_chunk(chunk, &ctx)
         };
         out.extend(chunk_outputs(&outcome, &self.params, &self.tf, metric_map));
+        if let Some(details) = self.chunk_details.as_mut() {
+            details.push(super::outputs::ChunkDetail {
+                chunk_id: outcome.views.chunk_id,
+                num_views: outcome.views.stamps_ns.len(),
+                density: outcome.density.clone(),
+                plan_from_density: outcome.result.as_ref().ok().map(|a| a.plan_from_density),
+                status: match &outcome.result {
+                    Ok(_) => super::publish::STATUS_OK.to_string(),
+                    Err(r) => r.to_string(),
+                },
+            });
+        }
         self.record(&outcome, out);
         out.push(Output::Diagnostics(diagnostics(
             &self.stats,

@@ -40,6 +40,6 @@ pub use engine::Engine;
 pub use error::EngineError;
 pub use input_topics::{InputTopic, InputTopics};
 pub use inputs::{FloorplanFile, Input};
-pub use outputs::{LogLevel, NODE_NAME, Output, OutputTopic, OutputTopics};
+pub use outputs::{ChunkDetail, LogLevel, NODE_NAME, Output, OutputTopic, OutputTopics};
 pub use rejection::ChunkRejection;
 pub use tf_buffer::{TfBuffer, TfBufferConfig, TfError, TfKind};

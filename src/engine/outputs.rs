@@ -3,6 +3,8 @@
 //! the same messages to the same names.
 
 use crate::bag::TopicQos;
+use crate::core::density::DensityMap;
+use crate::core::frames::Sim2;
 use crate::messages::diagnostic_msgs::DiagnosticArray;
 use crate::messages::floorplan_localizer::ChunkAlignment;
 use crate::messages::geometry_msgs::PoseWithCovarianceStamped;
@@ -58,6 +60,23 @@ pub enum Output {
         /// One line.
         message: String,
     },
+}
+
+/// What a chunk produced that is not published (SPEC 3.2 has no topic for
+/// `plan_from_density`): kept by the engine only after [`crate::engine::Engine::keep_chunk_details`],
+/// for the demo's overlays and the suites; the bag writer never sees it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChunkDetail {
+    /// The chunk id (as in `~/alignment`).
+    pub chunk_id: u32,
+    /// Number of views.
+    pub num_views: usize,
+    /// The density map, when it was made.
+    pub density: Option<DensityMap>,
+    /// Density px -> original floorplan px, for an accepted chunk.
+    pub plan_from_density: Option<Sim2>,
+    /// `"ok"` or the rejection reason.
+    pub status: String,
 }
 
 /// Which published topic an output goes to.

@@ -22,7 +22,7 @@ pub mod router;
 
 use crate::bag::{BagError, BagReader};
 use crate::engine::{
-    Engine, EngineError, Input, InputTopics, LogLevel, NODE_NAME, Output, OutputTopics,
+    ChunkDetail, Engine, EngineError, Input, InputTopics, LogLevel, NODE_NAME, Output, OutputTopics,
 };
 use crate::params::names::{NameError, NodeIdentity};
 use crate::params::{Params, ParamsError};
@@ -163,6 +163,25 @@ pub enum ReplayError {
     },
 }
 
+/// The wall time of the engine call that closed a chunk (measured here, in the replay
+/// layer; the engine has no clock).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ChunkTiming {
+    /// The chunk id (as in `~/alignment`).
+    pub chunk_id: u32,
+    /// Wall time of that `Engine::feed` (or `finish`) call, milliseconds.
+    pub processing_ms: f64,
+}
+
+/// What [`run_detailed`] returns besides the summary.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ReplayDetail {
+    /// One per chunk, in order.
+    pub chunk_timings: Vec<ChunkTiming>,
+    /// One per chunk when asked for (density map, `plan_from_density`; not published).
+    pub chunk_details: Vec<ChunkDetail>,
+}
+
 /// The parameters of a replay: the file, then the overrides, validated.
 pub fn load_params(options: &ReplayOptions) -> Result<Params, ParamsError> {
     let mut params = Params::from_file(&options.params_file)?;
@@ -181,6 +200,7 @@ struct Session {
     summary: ReplaySummary,
     echo_logs: bool,
     skip_counts: BTreeMap<(String, &'static str), u64>,
+    detail: ReplayDetail,
 }
 
 impl Session {
@@ -190,8 +210,26 @@ impl Session {
             c.observe_input(&input);
         }
         self.summary.messages_fed += 1;
+        let started = std::time::Instant::now();
         let outputs = self.engine.feed(input, log_time_ns);
+        self.time_chunks(&outputs, started);
         self.emit(outputs, log_time_ns)
+    }
+
+    /// Records the wall time of the call that produced `outputs` for each chunk in them,
+    /// and moves the engine's chunk details over.
+    fn time_chunks(&mut self, outputs: &[Output], started: std::time::Instant) {
+        let ms = started.elapsed().as_secs_f64() * 1e3;
+        for output in outputs {
+            if let Output::Alignment(a) = output {
+                self.detail.chunk_timings.push(ChunkTiming {
+                    chunk_id: a.chunk_id,
+                    processing_ms: ms,
+                });
+            }
+        }
+        let details = self.engine.take_chunk_details();
+        self.detail.chunk_details.extend(details);
     }
 
     /// Writes publications, records logs.
@@ -240,6 +278,15 @@ impl Session {
 
 /// Replays `options.bag` into `options.output` (and the report); see the module doc.
 pub fn run(options: &ReplayOptions) -> Result<ReplaySummary, ReplayError> {
+    run_detailed(options, false).map(|(summary, _)| summary)
+}
+
+/// [`run`], also returning per-chunk wall times and, with `keep_details`, each chunk's
+/// [`ChunkDetail`] (for overlays; nothing extra is written to the output bag).
+pub fn run_detailed(
+    options: &ReplayOptions,
+    keep_details: bool,
+) -> Result<(ReplaySummary, ReplayDetail), ReplayError> {
     let params = load_params(options)?;
     let node = NodeIdentity::new(NODE_NAME, "/")?;
     let input_topics = InputTopics::resolve(&params.topics, &node, &[])?;
@@ -253,7 +300,8 @@ pub fn run(options: &ReplayOptions) -> Result<ReplaySummary, ReplayError> {
     let router = Router::new(input_topics, floorplan.is_none());
     let reader = BagReader::open(&options.bag).map_err(ReplayError::BagOpen)?;
     let total: u64 = reader.topics().iter().filter_map(|t| t.message_count).sum();
-    let engine = Engine::new(params)?;
+    let mut engine = Engine::new(params)?;
+    engine.keep_chunk_details(keep_details);
     let bag = OutputBag::create(&options.output, OutputTopics::resolve(&node, &[])?)
         .map_err(ReplayError::Output)?;
     let mut session = Session {
@@ -266,6 +314,7 @@ pub fn run(options: &ReplayOptions) -> Result<ReplaySummary, ReplayError> {
         },
         echo_logs: options.echo_logs,
         skip_counts: BTreeMap::new(),
+        detail: ReplayDetail::default(),
     };
     let mut progress = Progress::new(total, options.progress);
     let mut first_log_time = true;
@@ -301,9 +350,12 @@ pub fn run(options: &ReplayOptions) -> Result<ReplaySummary, ReplayError> {
     if let Some(input) = pending_floorplan.take() {
         session.feed(*input, 0)?;
     }
+    let started = std::time::Instant::now();
     let outputs = session.engine.finish();
+    session.time_chunks(&outputs, started);
     session.emit(outputs, last_log_time_ns)?;
-    finish(session, options, read_error)
+    let detail = std::mem::take(&mut session.detail);
+    finish(session, options, read_error).map(|summary| (summary, detail))
 }
 
 /// Closes the output, writes the report, and turns a read error into the result.

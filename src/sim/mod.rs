@@ -19,6 +19,7 @@ pub mod drawing;
 pub mod generate;
 pub mod mlstructfp;
 pub mod raycast;
+pub mod recipe;
 pub mod scene;
 pub mod sensor;
 pub mod style;
@@ -28,6 +29,7 @@ pub mod writer;
 
 pub use drawing::{Plan, render_plan};
 pub use generate::{WorldKind, generate_world};
+pub use recipe::{Recipe, WorldChoice, make_scene};
 pub use scene::{Scene, SceneOptions, build_scene};
 pub use style::{STYLE_NAMES, Style, style};
 pub use trajectory::TrajectoryKind;
