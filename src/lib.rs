@@ -12,6 +12,7 @@
 //! - [`report`]: the replay report (SPEC 4 metrics as JSON, Markdown and PNG plots).
 //! - [`replay`]: `replay BAG`: a bag through the engine into an output bag (SPEC 3.4).
 //! - [`sim`]: the simulator: seeded buildings, drawings and depth recordings with ground truth.
+//! - [`suite`]: named benchmark suites over simulated scenes, and the demo's scene run.
 #![deny(missing_docs)]
 
 pub mod bag;
@@ -25,3 +26,4 @@ pub mod reconstruction;
 pub mod replay;
 pub mod report;
 pub mod sim;
+pub mod suite;

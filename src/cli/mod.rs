@@ -1,10 +1,12 @@
 //! Command-line interface: one subcommand per job, each in its own module.
 
+mod demo;
 mod density;
 mod fit_sim2;
 mod metrics;
 mod replay;
 mod simulate;
+mod suite;
 mod timing;
 
 use clap::{Parser, Subcommand};
@@ -30,6 +32,10 @@ enum Command {
     Replay(replay::ReplayArgs),
     /// Write a synthetic rosbag2 with ground truth from a seeded building (issue 4).
     Simulate(simulate::SimulateArgs),
+    /// Simulate a building, replay it with the default pipeline and write the results.
+    Demo(demo::DemoArgs),
+    /// Generate, replay and score a named benchmark suite into one table.
+    Suite(suite::SuiteArgs),
 }
 
 /// Parses the arguments, runs the subcommand and turns an error into one line on stderr.
@@ -41,6 +47,8 @@ pub fn main() -> ExitCode {
         Command::Metrics(args) => metrics::run(args),
         Command::Replay(args) => replay::run(args),
         Command::Simulate(args) => simulate::run(args),
+        Command::Demo(args) => demo::run(args),
+        Command::Suite(args) => suite::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,108 @@
+//! `floorplan_localizer demo [--out DIR] [--seed N] [-p name:=value]...`: simulates a
+//! building, replays it with the default pipeline (`Params::default()` + the scene's params
+//! file + overrides; no model files), and writes the floorplan with true and estimated
+//! trajectories, per-chunk density maps and overlays, and the metrics report into DIR.
+
+use anyhow::Result;
+use floorplan_localizer::sim::recipe::{Recipe, WorldChoice, default_data_dir};
+use floorplan_localizer::sim::sensor::DepthNoise;
+use floorplan_localizer::sim::{SceneOptions, TrajectoryKind};
+use floorplan_localizer::suite::{run_scene, write_chunk_images};
+use std::path::PathBuf;
+
+/// Arguments of the subcommand.
+#[derive(Debug, clap::Args)]
+pub struct DemoArgs {
+    /// Output folder (its scene/, output/, report/ and chunks/ are replaced).
+    #[arg(long, value_name = "DIR", default_value = "demo_out")]
+    pub out: PathBuf,
+    /// Seed of the building, the drawing and the walk.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Override a parameter after the scene's params file, e.g. `-p chunk.max_views:=5`.
+    #[arg(short = 'p', long = "param", value_name = "NAME:=VALUE")]
+    pub overrides: Vec<String>,
+    /// Building: rooms, hall, church, hotel, symmetric.
+    #[arg(long, default_value = "rooms")]
+    pub world: String,
+    /// Drawing style.
+    #[arg(long, default_value = "architect")]
+    pub style: String,
+    /// Number of depth images.
+    #[arg(long, default_value_t = 30)]
+    pub views: usize,
+    /// Depth image size, WIDTHxHEIGHT.
+    #[arg(long, default_value = "160x120")]
+    pub camera: String,
+}
+
+/// Runs the demo and prints a short summary.
+pub fn run(args: &DemoArgs) -> Result<()> {
+    let recipe = Recipe {
+        world: args.world.parse::<WorldChoice>()?,
+        style: args.style.clone(),
+        options: SceneOptions {
+            trajectory: TrajectoryKind::Robot,
+            views: args.views,
+            camera: super::simulate::parse_camera(&args.camera)?,
+            noise: DepthNoise::default(),
+            seed: args.seed,
+            ..SceneOptions::default()
+        },
+        data_dir: default_data_dir(),
+    };
+    let run = run_scene(&recipe, &args.out, &args.overrides, true)?;
+    let images = write_chunk_images(&run, &args.out)?;
+    let r = &run.report;
+    let m = &r.metrics.overall;
+    let median = |d: Option<floorplan_localizer::report::Distribution>| {
+        d.map_or_else(|| "-".to_string(), |d| format!("{:.2}", d.median))
+    };
+    let ms: Vec<String> = run
+        .detail
+        .chunk_timings
+        .iter()
+        .map(|t| format!("{:.0}", t.processing_ms))
+        .collect();
+    println!(
+        "demo: {} ({} blocks), style {}, {} views in {} chunks ({} ok, {} rejected)",
+        run.scene.world.name,
+        run.scene.world.blocks.len(),
+        recipe.style,
+        r.counts.total,
+        r.chunks.num_chunks,
+        r.chunks.num_ok,
+        r.chunks.num_rejected
+    );
+    println!(
+        "demo: coverage {:.1} %, combined (30 deg, 20 %) {:.1} %, median errors {} deg / {} m, ms per chunk [{}]",
+        100.0 * m.coverage,
+        100.0 * m.combined_recall,
+        median(r.errors.angular_error_deg),
+        median(r.errors.position_error_m),
+        ms.join(", ")
+    );
+    println!(
+        "demo: trajectory    {}",
+        run.report_dir.join("trajectory.png").display()
+    );
+    println!(
+        "demo: report        {}",
+        run.report_dir.join("report.md").display()
+    );
+    println!(
+        "demo: density maps and overlays ({} files) in {}",
+        images.len(),
+        args.out.join("chunks").display()
+    );
+    println!(
+        "demo: bag and params in {}",
+        run.written
+            .bag
+            .parent()
+            .map_or_else(|| args.out.clone(), PathBuf::from)
+            .display()
+    );
+    println!("demo: wrote everything to {}", args.out.display());
+    Ok(())
+}

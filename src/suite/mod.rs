@@ -1,0 +1,41 @@
+//! Named, versioned benchmark suites over simulated scenes (issue 4): each suite is a fixed
+//! list of scene recipes ([`catalog`]) that one call generates, replays through the engine
+//! and scores ([`runner`]) into one table per suite plus a CSV row per chunk ([`table`]):
+//! SPEC 4 metrics averaged over scenes, coverage, published-pose precision, rejection rate,
+//! a precision/recall curve of the chunk score, and wall time per chunk (measured in the
+//! replay layer, [`crate::replay::ChunkTiming`]). [`run`] also serves `demo`.
+
+pub mod catalog;
+pub mod run;
+pub mod runner;
+pub mod table;
+
+pub use catalog::{SUITE_NAMES, SUITE_VERSION, SuiteScene, suite_scenes};
+pub use run::{SceneRun, run_scene, write_chunk_images};
+pub use runner::{SuiteOptions, SuiteResult, run_suite};
+pub use table::{ChunkRecord, SuiteTable};
+
+use crate::sim::SimError;
+use thiserror::Error;
+
+/// Why a suite or a scene run failed.
+#[derive(Debug, Error)]
+pub enum SuiteError {
+    /// The suite name is unknown.
+    #[error("unknown suite '{name}' (choices: {choices})")]
+    UnknownSuite {
+        /// The name given.
+        name: String,
+        /// The valid names.
+        choices: String,
+    },
+    /// The simulation failed.
+    #[error("simulate: {0}")]
+    Sim(#[from] SimError),
+    /// The replay failed.
+    #[error("replay: {0}")]
+    Replay(String),
+    /// A file could not be read or written.
+    #[error("{0}")]
+    Io(String),
+}
