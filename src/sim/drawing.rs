@@ -303,8 +303,8 @@ pub fn downscale_area(img: &RgbImage, factor: u32) -> RgbImage {
             for dy in 0..f {
                 for dx in 0..f {
                     if let Some(p) = img.get_pixel_checked(u * f + dx, v * f + dy) {
-                        for c in 0..3 {
-                            sum[c] += f64::from(p.0[c]);
+                        for (s, c) in sum.iter_mut().zip(p.0) {
+                            *s += f64::from(c);
                         }
                     }
                 }

@@ -191,7 +191,10 @@ fn church_mask(shape: usize) -> (&'static str, Vec<Vec<bool>>) {
             "church-t",
             grid(10, 9, &|r, c| r >= 7 || (3..6).contains(&c)),
         ),
-        _ => ("church-u", grid(9, 9, &|r, c| c < 3 || c >= 6 || r < 3)),
+        _ => (
+            "church-u",
+            grid(9, 9, &|r, c| !(3..6).contains(&c) || r < 3),
+        ),
     }
 }
 

@@ -71,7 +71,10 @@ impl SceneOptions {
         if self.period_ns <= 0 {
             return bad("period_ns", "must be positive".into());
         }
-        if self.camera.width_px == 0 || self.camera.height_px == 0 || !(self.camera.focal_px > 0.0)
+        if self.camera.width_px == 0
+            || self.camera.height_px == 0
+            || self.camera.focal_px.is_nan()
+            || self.camera.focal_px <= 0.0
         {
             return bad(
                 "camera",
@@ -200,7 +203,7 @@ fn drifted(odom: &[Rigid3], rad_per_m: f64, rng: &mut ChaCha8Rng) -> Vec<Rigid3>
             &Vector3::z_axis(),
             rad_per_m * dist * (1.0 + 0.3 * gaussian(rng)),
         );
-        current = current * Rigid3::from_parts(step.translation, err * step.rotation);
+        current *= Rigid3::from_parts(step.translation, err * step.rotation);
         out.push(current);
     }
     out

@@ -131,7 +131,7 @@ pub fn write_scene(scene: &Scene, dir: &Path) -> Result<WrittenScene, SimError> 
         .map_err(bag_err)?;
     messages += 2;
     let cam = &scene.options.camera;
-    let mut rng = ChaCha8Rng::seed_from_u64(scene.options.seed ^ 0x6465_7074_68);
+    let mut rng = ChaCha8Rng::seed_from_u64(scene.options.seed ^ 0x0064_6570_7468);
     for (i, odom_from_base) in scene.odom_from_base.iter().enumerate() {
         let t = scene.stamp_ns(i);
         let Some(map_from_camera) = scene.trajectory.map_from_camera(i) else {

@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# Runs every named benchmark suite on a --release build and writes the tables to
+# docs/suites/<name>.md (plus <name>_chunks.csv, one row per chunk).
+# Usage: scripts/suites.sh [SUITE...] [-- -p name:=value ...]
+# Environment: SUITES_OUT (scratch folder, default target/suites), SUITES_LIMIT (first N scenes).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+suites=()
+while [[ $# -gt 0 && "$1" != "--" ]]; do suites+=("$1"); shift; done
+[[ "${1:-}" == "--" ]] && shift
+[[ ${#suites[@]} -eq 0 ]] && suites=(indoor unknown-scale single-view exterior real-drawings ambiguous)
+out="${SUITES_OUT:-target/suites}"
+limit=()
+[[ -n "${SUITES_LIMIT:-}" ]] && limit=(--limit "$SUITES_LIMIT")
+cargo build --release --bin floorplan_localizer
+mkdir -p docs/suites "$out"
+for s in "${suites[@]}"; do
+  start=$(date +%s)
+  ./target/release/floorplan_localizer suite --name "$s" --out "$out" "${limit[@]}" "$@"
+  cp "$out/$s.md" "docs/suites/$s.md"
+  cp "$out/${s}_chunks.csv" "docs/suites/${s}_chunks.csv"
+  echo "suite $s: $(( $(date +%s) - start )) s -> docs/suites/$s.md"
+done
