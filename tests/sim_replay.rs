@@ -44,10 +44,10 @@ fn topic_counts(bag: &Path) -> BTreeMap<String, usize> {
 
 #[test]
 fn simulated_bag_replays_to_the_true_poses() {
-    for (world, trajectory) in [
-        (WorldKind::Rooms, TrajectoryKind::Robot),
-        (WorldKind::Hall, TrajectoryKind::Handheld),
-        (WorldKind::Church, TrajectoryKind::Exterior),
+    for (world, trajectory, gravity) in [
+        (WorldKind::Rooms, TrajectoryKind::Robot, "odom"),
+        (WorldKind::Hall, TrajectoryKind::Handheld, "imu"),
+        (WorldKind::Church, TrajectoryKind::Exterior, "odom"),
     ] {
         let dir = tempfile::tempdir().unwrap();
         let scene = make_scene(&recipe(world, trajectory, 4)).unwrap();
@@ -56,11 +56,15 @@ fn simulated_bag_replays_to_the_true_poses() {
         assert_eq!(counts["/camera/depth/image_raw"], 8);
         assert_eq!(counts["/ground_truth/camera_pose"], 8);
         assert_eq!(counts["/floorplan"], 1);
+        assert_eq!(counts["/imu/data"], 8);
         let report = dir.path().join("report");
         let options = ReplayOptions {
             bag: written.bag.clone(),
             params_file: written.params.clone(),
-            overrides: vec!["matcher.backend:=ground_truth".into()],
+            overrides: vec![
+                "matcher.backend:=ground_truth".into(),
+                format!("gravity.source:={gravity}"),
+            ],
             output: dir.path().join("out"),
             report: Some(report.clone()),
             ..ReplayOptions::default()

@@ -2,7 +2,8 @@
 //! input contract (`/tf_static` base_link -> camera optical frame, `/tf` odom -> base_link
 //! per image, CameraInfo and 32FC1 depth per image, the drawing latched on `/floorplan`,
 //! `/ground_truth/camera_pose` per image), the params file next to it (SPEC 3.3), and the
-//! drawing as PNG; plus loading the MLStructFP drawings.
+//! drawing as PNG; plus loading the MLStructFP drawings. `/imu/data` (frame base_link, no
+//! orientation, the accelerometer's specific force of a robot at rest) comes with each image.
 
 use super::SimError;
 use super::drawing::{Plan, downscale_area, mlstructfp_geometry};
@@ -12,8 +13,9 @@ use super::sensor::{PinholeCamera, render_depth};
 use crate::bag::{BagWriter, TopicQos, WriterOptions};
 use crate::core::frames::rigid::Rigid3;
 use crate::engine::convert::{header, pose_msg, transform_msg};
+use crate::messages::geometry_msgs::Vector3 as MsgVector3;
 use crate::messages::geometry_msgs::{PoseStamped, TransformStamped};
-use crate::messages::sensor_msgs::{CameraInfo, Image};
+use crate::messages::sensor_msgs::{CameraInfo, Image, Imu};
 use crate::messages::tf2_msgs::TFMessage;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -67,6 +69,26 @@ fn camera_info(cam: &PinholeCamera, stamp_ns: i64) -> CameraInfo {
     }
 }
 
+/// Standard gravity, m/s^2.
+const GRAVITY_M_S2: f64 = 9.80665;
+
+/// An IMU at rest on the base: specific force `+g` up, expressed in base_link.
+fn imu_msg(stamp_ns: i64, map_from_base: &Rigid3) -> Imu {
+    let up = map_from_base.rotation.inverse() * nalgebra::Vector3::new(0.0, 0.0, GRAVITY_M_S2);
+    let mut orientation_covariance = [0.0; 9];
+    orientation_covariance[0] = -1.0;
+    Imu {
+        header: header(stamp_ns, "base_link"),
+        orientation_covariance,
+        linear_acceleration: MsgVector3 {
+            x: up.x,
+            y: up.y,
+            z: up.z,
+        },
+        ..Imu::default()
+    }
+}
+
 fn depth_image(cam: &PinholeCamera, stamp_ns: i64, depth: &[f32]) -> Image {
     Image {
         header: header(stamp_ns, CAMERA_FRAME),
@@ -113,6 +135,9 @@ pub fn write_scene(scene: &Scene, dir: &Path) -> Result<WrittenScene, SimError> 
     let depth = w
         .add_topic::<Image>("/camera/depth/image_raw", TopicQos::sensor_data(5))
         .map_err(bag_err)?;
+    let imu = w
+        .add_topic::<Imu>("/imu/data", TopicQos::sensor_data(50))
+        .map_err(bag_err)?;
     let truth = w
         .add_topic::<PoseStamped>("/ground_truth/camera_pose", TopicQos::default())
         .map_err(bag_err)?;
@@ -142,6 +167,11 @@ pub fn write_scene(scene: &Scene, dir: &Path) -> Result<WrittenScene, SimError> 
         };
         w.write(tf, t, &odom).map_err(bag_err)?;
         w.write(info, t, &camera_info(cam, t)).map_err(bag_err)?;
+        if let Some(map_from_base) = scene.trajectory.map_from_base.get(i) {
+            w.write(imu, t, &imu_msg(t, map_from_base))
+                .map_err(bag_err)?;
+            messages += 1;
+        }
         let d = render_depth(
             &scene.world,
             cam,

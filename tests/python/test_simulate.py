@@ -20,6 +20,7 @@ EXPECTED_TYPES = {
     "/camera/camera_info": "sensor_msgs/msg/CameraInfo",
     "/camera/depth/image_raw": "sensor_msgs/msg/Image",
     "/ground_truth/camera_pose": "geometry_msgs/msg/PoseStamped",
+    "/imu/data": "sensor_msgs/msg/Imu",
 }
 
 
@@ -54,6 +55,10 @@ def test_rosbags_reads_a_simulated_bag(tmp_path, run_fpl):
                 truth_stamps.append(msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec)
                 truth_xy.append((msg.pose.position.x, msg.pose.position.y))
                 assert msg.header.frame_id == "map"
+            elif conn.topic == "/imu/data":
+                a = msg.linear_acceleration
+                assert abs(math.sqrt(a.x**2 + a.y**2 + a.z**2) - 9.80665) < 1e-9
+                assert a.z > 9.0  # handheld tilt is a few degrees
             elif conn.topic == "/camera/depth/image_raw":
                 assert (msg.width, msg.height, msg.encoding) == (40, 30, "32FC1")
                 depth = np.frombuffer(bytes(msg.data), dtype="<f4")
@@ -61,7 +66,7 @@ def test_rosbags_reads_a_simulated_bag(tmp_path, run_fpl):
                 depth_stamps.append(msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec)
     assert counts == {
         "/tf_static": 1, "/tf": VIEWS, "/floorplan": 1, "/camera/camera_info": VIEWS,
-        "/camera/depth/image_raw": VIEWS, "/ground_truth/camera_pose": VIEWS,
+        "/camera/depth/image_raw": VIEWS, "/ground_truth/camera_pose": VIEWS, "/imu/data": VIEWS,
     }
     assert truth_stamps == depth_stamps
     png = (out / "floorplan.png")
