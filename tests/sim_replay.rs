@@ -1,6 +1,7 @@
 //! simulate -> replay with the ground-truth matcher -> published poses within cm of the
 //! truth; simulated bags are deterministic; a real MLStructFP floor extrudes to walls with
-//! free space inside; the suite runner and the demo run end to end on tiny settings.
+//! free space inside; the suite runner (ground-truth matcher) and the demo (default pipeline)
+//! run end to end on tiny settings.
 
 use floorplan_localizer::bag::BagReader;
 use floorplan_localizer::replay::{self, ReplayOptions};
@@ -189,8 +190,6 @@ fn demo_runs_with_small_settings() {
             "--seed",
             "2",
             "-p",
-            "matcher.backend:=ground_truth",
-            "-p",
             "chunk.max_views:=4",
             "--out",
         ])
@@ -203,15 +202,32 @@ fn demo_runs_with_small_settings() {
         "{stdout}{}",
         String::from_utf8_lossy(&status.stderr)
     );
-    assert!(stdout.contains("coverage 100.0 %"), "{stdout}");
+    assert!(stdout.contains("demo: coverage"), "{stdout}");
     for f in [
         "report/report.md",
         "report/report.json",
         "report/trajectory.png",
         "chunks/chunk_000_density.png",
-        "chunks/chunk_001_overlay.png",
+        "chunks/chunk_001_density.png",
         "scene/params.yaml",
     ] {
         assert!(out.join(f).is_file(), "{f}");
     }
+    // The default pipeline (classical matcher): an overlay for every aligned chunk.
+    let text = std::fs::read_to_string(out.join("report/report.json")).unwrap();
+    let r: floorplan_localizer::report::Report = serde_json::from_str(&text).unwrap();
+    assert_eq!(r.chunks.num_chunks, 2);
+    assert!(
+        r.notes.iter().any(|n| n == "matcher.backend: classical"),
+        "{:?}",
+        r.notes
+    );
+    let overlays = std::fs::read_dir(out.join("chunks"))
+        .unwrap()
+        .filter(|e| {
+            let name = e.as_ref().unwrap().file_name();
+            name.to_string_lossy().ends_with("_overlay.png")
+        })
+        .count();
+    assert_eq!(overlays, r.chunks.num_ok);
 }
