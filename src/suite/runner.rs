@@ -111,14 +111,15 @@ pub fn run_suite(
     for scene in &scenes {
         let dir = suite_dir.join(&scene.name);
         let run = run_scene(&scene.recipe, &dir, &options.overrides, false)?;
-        if table.notes.len() < 3 {
-            table.notes.extend(
-                run.report
-                    .notes
-                    .iter()
-                    .filter(|n| n.starts_with("matcher.backend"))
-                    .cloned(),
-            );
+        for note in run
+            .report
+            .notes
+            .iter()
+            .filter(|n| n.starts_with("matcher.backend"))
+        {
+            if !table.notes.contains(note) {
+                table.notes.push(note.clone());
+            }
         }
         let records = chunk_records(&options.name, &scene.name, &run);
         let summary = run.report.metrics.overall.clone();
