@@ -1,11 +1,14 @@
 //! Command-line interface: one subcommand per job, each in its own module.
 
 mod align;
+mod demo;
 mod density;
 mod fit_sim2;
 mod metrics;
 mod node;
 mod replay;
+mod simulate;
+mod suite;
 mod timing;
 
 use clap::{Parser, Subcommand};
@@ -40,6 +43,12 @@ enum Command {
     Replay(replay::ReplayArgs),
     /// Run the live ROS 2 node (also the default with no subcommand or with --ros-args).
     Node(node::NodeArgs),
+    /// Write a synthetic rosbag2 with ground truth from a seeded building (issue 4).
+    Simulate(simulate::SimulateArgs),
+    /// Simulate a building, replay it with the default pipeline and write the results.
+    Demo(demo::DemoArgs),
+    /// Generate, replay and score a named benchmark suite into one table.
+    Suite(suite::SuiteArgs),
 }
 
 /// Parses the arguments, runs the subcommand and turns an error into one line on stderr.
@@ -62,6 +71,9 @@ pub fn main() -> ExitCode {
         Command::FitSim2(args) => fit_sim2::run(args),
         Command::Metrics(args) => metrics::run(args),
         Command::Replay(args) => replay::run(args),
+        Command::Simulate(args) => simulate::run(args),
+        Command::Demo(args) => demo::run(args),
+        Command::Suite(args) => suite::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
