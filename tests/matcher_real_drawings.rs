@@ -133,6 +133,7 @@ fn check(floor: &Floor, density: &DensityMap, truth: &Sim2, known_scale: bool) -
     .unwrap();
     let found = matcher
         .align(&MatchInput {
+            view_positions_px: &[],
             density,
             floorplan: &floor.image,
             geometry: &geometry,

@@ -118,6 +118,7 @@ pub fn run(args: &AlignArgs) -> Result<()> {
         ..ClassicalParams::default()
     })?;
     let input = MatchInput {
+        view_positions_px: &[],
         density: &map,
         floorplan: &plan,
         geometry: &geometry,

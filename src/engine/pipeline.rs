@@ -294,8 +294,19 @@ fn align_scene(
     let params = ctx.params;
     let density = &scene.density;
     let truth = truth_for(views, &scene.ground_from_cameras, ctx, scene.metric, plan);
+    let view_positions_px: Vec<nalgebra::Point2<f64>> = scene
+        .ground_from_cameras
+        .iter()
+        .map(|c| {
+            let t = c.translation.vector;
+            density
+                .projection
+                .pixel_from_ground(&nalgebra::Point2::new(t.x, t.z))
+        })
+        .collect();
     let matched = ctx.matcher.find(&MatchInput {
         density,
+        view_positions_px: &view_positions_px,
         floorplan: plan.image,
         geometry: plan.geometry,
         seed: chunk_seed(params.random_seed, views.chunk_id, SeedStream::Matcher),

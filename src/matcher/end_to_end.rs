@@ -93,6 +93,7 @@ fn depth_run_is_localized_in_the_map() {
     };
     let floorplan = RgbImage::from_pixel(500, 450, [255; 3].into());
     let input = MatchInput {
+        view_positions_px: &[],
         density: &density,
         floorplan: &floorplan,
         geometry: &geometry,

@@ -24,6 +24,9 @@ pub struct MatchInput<'a> {
     pub floorplan: &'a RgbImage,
     /// How the floorplan raster sits in the map frame (same size as `floorplan`).
     pub geometry: &'a MapGeometry,
+    /// Where the chunk's cameras stood, density px (empty when unknown, e.g. a bare point
+    /// cloud): the classical matcher checks the space they saw through.
+    pub view_positions_px: &'a [nalgebra::Point2<f64>],
     /// Seed of every random choice the matcher makes.
     pub seed: u64,
     /// The true ground `(x, z)` -> map `(x, y)` similarity, when ground truth is known

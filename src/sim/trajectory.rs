@@ -107,8 +107,8 @@ pub fn make_trajectory(
     rng: &mut ChaCha8Rng,
 ) -> Result<Trajectory, SimError> {
     match kind {
-        TrajectoryKind::Robot => walk(world, views, rng, 0.35, 0.03, camera_mount(1.0, 0.05)),
-        TrajectoryKind::Handheld => walk(world, views, rng, 0.45, 0.12, camera_mount(1.5, 0.15)),
+        TrajectoryKind::Robot => walk(world, views, rng, ROBOT, camera_mount(1.0, 0.05)),
+        TrajectoryKind::Handheld => walk(world, views, rng, HANDHELD, camera_mount(1.5, 0.15)),
         TrajectoryKind::Exterior => exterior(world, views, rng),
     }
 }
@@ -127,20 +127,50 @@ fn start_point(world: &World, rng: &mut ChaCha8Rng) -> Result<Point2<f64>, SimEr
     Err(SimError::NoFreeSpace)
 }
 
-/// A random walk inside the building; `tilt_rad` scales roll, pitch and the look-around.
+/// How a walk moves between views.
+#[derive(Debug, Clone, Copy)]
+struct Gait {
+    /// Travel between consecutive views, m.
+    step_m: f64,
+    /// Scale of the random roll and pitch, rad.
+    tilt_rad: f64,
+    /// Amplitude of the look-around (the camera pans left and right of the heading), rad.
+    look_rad: f64,
+}
+
+/// A ground robot keyframing every 0.6 m and panning +/- 60 degrees as it explores (suite
+/// version 2; version 1 stepped 0.35 m with +/- 41 degrees, so a 10-view chunk often saw one
+/// room corner only).
+const ROBOT: Gait = Gait {
+    step_m: 0.6,
+    tilt_rad: 0.03,
+    look_rad: 1.05,
+};
+/// A person walking with a phone, looking around more and tilting more.
+const HANDHELD: Gait = Gait {
+    step_m: 0.6,
+    tilt_rad: 0.12,
+    look_rad: 1.2,
+};
+
+/// A random walk inside the building.
 fn walk(
     world: &World,
     views: usize,
     rng: &mut ChaCha8Rng,
-    step_m: f64,
-    tilt_rad: f64,
+    gait: Gait,
     base_from_camera: Rigid3,
 ) -> Result<Trajectory, SimError> {
+    let Gait {
+        step_m,
+        tilt_rad,
+        look_rad,
+    } = gait;
     let mut p = start_point(world, rng)?;
     let mut heading: f64 = rng.random_range(-std::f64::consts::PI..std::f64::consts::PI);
     let mut out = Vec::with_capacity(views);
     for i in 0..views {
-        let look = (0.6 + 4.0 * tilt_rad) * (0.9 * i as f64).sin();
+        let look = look_rad * (0.9 * i as f64).sin();
         let roll = 0.3 * tilt_rad * gaussian(rng);
         let pitch = 0.3 * tilt_rad * gaussian(rng);
         out.push(base_pose(p, heading + look, roll, pitch));

@@ -15,7 +15,7 @@ use crate::sim::{STYLE_NAMES, SceneOptions, TrajectoryKind, WorldKind};
 use std::path::Path;
 
 /// The catalog's version.
-pub const SUITE_VERSION: u32 = 1;
+pub const SUITE_VERSION: u32 = 2;
 
 /// The suite names.
 pub const SUITE_NAMES: [&str; 6] = [

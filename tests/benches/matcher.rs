@@ -96,6 +96,7 @@ fn bench(c: &mut Criterion) {
         origin: [0.0; 3],
     };
     let input = MatchInput {
+        view_positions_px: &[],
         density: &density,
         floorplan: &plan,
         geometry: &geometry,

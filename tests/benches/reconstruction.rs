@@ -74,6 +74,7 @@ fn bench(c: &mut Criterion) {
     let geometry = MapGeometry::unscaled(800, 600);
     let floorplan = RgbImage::new(800, 600);
     let input = MatchInput {
+        view_positions_px: &[],
         density: &density,
         floorplan: &floorplan,
         geometry: &geometry,

@@ -26,6 +26,7 @@
 pub mod correspondences;
 pub mod density_points;
 pub mod fft;
+pub mod free_space;
 pub mod params;
 pub mod plan_features;
 pub mod refine;
@@ -44,6 +45,7 @@ use crate::core::correspondence::Correspondence;
 use crate::core::density::DensityMap;
 use crate::core::frames::Sim2;
 use density_points::{WallPoint, dominant_orientation, wall_points};
+use free_space::FreeSpace;
 use nalgebra::Point2;
 use plan_features::PlanFeatures;
 use refine::ScoreMap;
@@ -54,6 +56,8 @@ use std::sync::{Arc, Mutex};
 /// The backend name of [`ClassicalMatcher`].
 pub const CLASSICAL_BACKEND: &str = "classical";
 
+/// Sigma of the wall-proximity map the free-space samples are checked against, finest-level px.
+const FREE_SPACE_SIGMA_PX: f64 = 1.5;
 /// The longest level side the coarse search correlates at, px.
 const MAX_SEARCH_SIDE_PX: usize = 512;
 /// The longest density footprint the coarse search correlates, level px.
@@ -170,7 +174,20 @@ impl ClassicalMatcher {
             threads: self.params.threads,
         };
         let coarse = search::coarse_search(&plan, &points, &hypotheses, shape.extent_px, &settings);
-        let refined = self.refine_all(&plan, &coarse, &points, &shape, known.is_some());
+        let mut refined = self.refine_all(&plan, &coarse, &points, &shape, known.is_some());
+        let free = FreeSpace::carve(
+            &density.pixels,
+            size,
+            input.view_positions_px,
+            &points,
+            self.params.min_weight,
+        );
+        if let (false, Some(level)) = (free.is_empty(), plan.levels.first()) {
+            let map = ScoreMap::new(level, FREE_SPACE_SIGMA_PX, 0.0);
+            for c in &mut refined {
+                c.fit -= self.params.free_space_weight * free.violation(&map, &c.plan_from_density);
+            }
+        }
         let ranked = score::suppress(refined, &shape.centroid, shape.extent_px);
         let Some(best) = ranked.first().copied() else {
             return Err(MatcherError::NoAlignment {

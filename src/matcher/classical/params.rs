@@ -31,6 +31,9 @@ pub struct ClassicalParams {
     pub num_correspondences: usize,
     /// Distinct alternatives reported.
     pub max_alternatives: usize,
+    /// Weight of the free-space violation (drawn walls on space the views saw through,
+    /// [`super::free_space`]) subtracted from the fit, >= 0.
+    pub free_space_weight: f64,
     /// Worker threads, 1 or 2.
     pub threads: usize,
 }
@@ -50,6 +53,7 @@ impl Default for ClassicalParams {
             refined_candidates: 12,
             num_correspondences: 500,
             max_alternatives: 3,
+            free_space_weight: 1.0,
             threads: 2,
         }
     }
@@ -65,6 +69,13 @@ impl ClassicalParams {
                 expected,
             })
         };
+        if !(self.free_space_weight.is_finite() && self.free_space_weight >= 0.0) {
+            return bad(
+                "free_space_weight",
+                self.free_space_weight,
+                "finite and >= 0",
+            );
+        }
         if self.min_weight == 0 {
             return bad("min_weight", 0.0, ">= 1");
         }

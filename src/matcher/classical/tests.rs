@@ -33,6 +33,7 @@ fn run(
     let geometry = synthetic::geometry(plan, res);
     matcher
         .align(&MatchInput {
+            view_positions_px: &[],
             density: &chunk.density,
             floorplan: plan,
             geometry: &geometry,
@@ -207,6 +208,7 @@ fn find_returns_correspondences_and_caches_the_plan() {
     .unwrap();
     let geometry = synthetic::geometry(&plan, res);
     let input = MatchInput {
+        view_positions_px: &[],
         density: &chunk.density,
         floorplan: &plan,
         geometry: &geometry,
@@ -228,6 +230,7 @@ fn find_returns_correspondences_and_caches_the_plan() {
     assert!(
         matcher
             .find(&MatchInput {
+                view_positions_px: &[],
                 floorplan: &blank,
                 ..input
             })
@@ -238,6 +241,7 @@ fn find_returns_correspondences_and_caches_the_plan() {
     assert!(
         matcher
             .find(&MatchInput {
+                view_positions_px: &[],
                 density: &white,
                 ..input
             })

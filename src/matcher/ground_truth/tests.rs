@@ -61,6 +61,7 @@ impl Fixture {
 
     fn input(&self, seed: u64, truth: Option<Sim2>) -> MatchInput<'_> {
         MatchInput {
+            view_positions_px: &[],
             density: &self.density,
             floorplan: &self.floorplan,
             geometry: &self.geometry,
