@@ -64,7 +64,7 @@ impl FreeSpace {
             let inner = length - SURFACE_MARGIN_PX;
             let dir = ray / length;
             let clear = (1..)
-                .map(|i| f64::from(i))
+                .map(f64::from)
                 .take_while(|&t| t < inner)
                 .all(|t| darkness(pixels, size, &(view + dir * t)) < min_weight);
             if !clear {
