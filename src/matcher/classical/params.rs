@@ -53,7 +53,7 @@ impl Default for ClassicalParams {
             refined_candidates: 12,
             num_correspondences: 500,
             max_alternatives: 3,
-            free_space_weight: 1.0,
+            free_space_weight: 3.0,
             threads: 2,
         }
     }
