@@ -30,7 +30,7 @@ floorplan_localizer:
     matcher:
       backend: classical    # classical | learned | ground_truth (test instrument)
       model_path: ""
-      min_confidence: 0.55  # reject a chunk whose matcher confidence is below this (see README: score curve)
+      min_confidence: 0.6   # reject a chunk whose matcher confidence is below this (see README: score curve)
     alignment:
       known_scale: false
       min_score: 0.0        # reject a chunk whose inlier fraction is below this

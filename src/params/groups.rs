@@ -162,7 +162,7 @@ param_group! {
         /// ONNX encoder file of the learned matcher.
         model_path: String = String::new(),
         /// Reject a chunk whose matcher confidence (in [0, 1]) is below this.
-        min_confidence: f64 = 0.55,
+        min_confidence: f64 = 0.6,
     }
 }
 

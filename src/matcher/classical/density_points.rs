@@ -2,7 +2,7 @@
 //!
 //! The density map (SPEC 1.3) is dark where many points of the wall band project, so each
 //! pixel with darkness `255 - gray >= min_weight` (SPEC 1.5's query threshold) becomes a point
-//! at its centre `(col + 0.5, row + 0.5)` weighted by its squared darkness. Orientations come from a
+//! at its centre `(col + 0.5, row + 0.5)` weighted by its line contrast ([`WallPoint::weight`]). Orientations come from a
 //! magnitude-weighted histogram of gradient directions folded modulo 90 degrees: man-made
 //! buildings are mostly rectilinear, so the rotation between density and plan is, modulo 90
 //! degrees, the difference of their dominant directions (the "Manhattan world" assumption,
@@ -15,24 +15,82 @@ use nalgebra::Point2;
 pub struct WallPoint {
     /// Pixel centre, density px.
     pub position: Point2<f64>,
-    /// `(darkness / 255)^2`, in (0, 1]: squaring favours the dark wall lines over the light
-    /// speckle of floor and ceiling points that survive the height filter.
+    /// Line evidence in (0, 1]: the pixel's darkness above its neighbourhood's mean (a
+    /// top-hat filter, so the broad light speckle of floor and ceiling points that survive the
+    /// height filter weighs little), over the 98th percentile of that contrast (so a few very
+    /// dense pixels near a camera do not flatten every other wall), clipped to 1.
     pub weight: f64,
 }
 
+/// Half-width of the neighbourhood of the top-hat filter, density px.
+const TOP_HAT_RADIUS_PX: usize = 9;
+/// Percentile of the positive contrasts that maps to weight 1.
+const CONTRAST_PERCENTILE: f64 = 0.98;
+/// Weights below this are dropped.
+const MIN_POINT_WEIGHT: f64 = 0.02;
+
 /// The weighted wall points of a row-major gray density raster.
 pub fn wall_points(pixels: &[u8], size_px: usize, min_weight: u8) -> Vec<WallPoint> {
-    pixels
+    let dark: Vec<f64> = pixels.iter().map(|&g| f64::from(255 - g)).collect();
+    let mean = box_mean(&dark, size_px, TOP_HAT_RADIUS_PX);
+    let contrast: Vec<f64> = dark
+        .iter()
+        .zip(&mean)
+        .map(|(&d, &m)| {
+            if d >= f64::from(min_weight) {
+                (d - m).max(0.0)
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let mut positive: Vec<f64> = contrast.iter().copied().filter(|&c| c > 0.0).collect();
+    if positive.is_empty() {
+        return Vec::new();
+    }
+    let k = ((positive.len() - 1) as f64 * CONTRAST_PERCENTILE).round() as usize;
+    let k = k.min(positive.len() - 1);
+    let (_, &mut top, _) = positive.select_nth_unstable_by(k, f64::total_cmp);
+    let top = top.max(1.0);
+    contrast
         .iter()
         .enumerate()
-        .filter_map(|(i, &g)| {
-            let dark = 255 - g;
-            (dark >= min_weight).then(|| WallPoint {
+        .filter_map(|(i, &c)| {
+            let weight = (c / top).min(1.0);
+            (weight >= MIN_POINT_WEIGHT).then(|| WallPoint {
                 position: Point2::new((i % size_px) as f64 + 0.5, (i / size_px) as f64 + 0.5),
-                weight: (f64::from(dark) / 255.0).powi(2),
+                weight,
             })
         })
         .collect()
+}
+
+/// The mean of each pixel's `(2r+1)^2` neighbourhood (clipped at the borders), by an
+/// integral image.
+fn box_mean(values: &[f64], size: usize, r: usize) -> Vec<f64> {
+    let n = size + 1;
+    let mut integral = vec![0.0; n * n];
+    for row in 0..size {
+        let mut acc = 0.0;
+        for col in 0..size {
+            acc += values.get(row * size + col).copied().unwrap_or(0.0);
+            let above = integral.get(row * n + col + 1).copied().unwrap_or(0.0);
+            if let Some(v) = integral.get_mut((row + 1) * n + col + 1) {
+                *v = above + acc;
+            }
+        }
+    }
+    let at = |row: usize, col: usize| integral.get(row * n + col).copied().unwrap_or(0.0);
+    let mut out = Vec::with_capacity(size * size);
+    for row in 0..size {
+        let (r0, r1) = (row.saturating_sub(r), (row + r + 1).min(size));
+        for col in 0..size {
+            let (c0, c1) = (col.saturating_sub(r), (col + r + 1).min(size));
+            let sum = at(r1, c1) - at(r0, c1) - at(r1, c0) + at(r0, c0);
+            out.push(sum / ((r1 - r0) * (c1 - c0)) as f64);
+        }
+    }
+    out
 }
 
 /// A dominant direction modulo 90 degrees.
@@ -131,11 +189,13 @@ mod tests {
 
     #[test]
     fn points_carry_darkness_above_the_threshold() {
+        // 2 x 2: the darker pixel weighs at least as much; pixels under 20 are no evidence.
         let pixels = [255u8, 0, 240, 100];
         let p = wall_points(&pixels, 2, 20);
         assert_eq!(p.len(), 2);
         assert_eq!(p[0].position, Point2::new(1.5, 0.5));
-        assert!((p[1].weight - (155.0f64 / 255.0).powi(2)).abs() < 1e-12);
+        assert!(p[0].weight >= p[1].weight && p[1].weight > 0.0);
+        assert!(p.iter().all(|q| q.weight <= 1.0));
     }
 
     #[test]
@@ -160,5 +220,35 @@ mod tests {
         );
         assert!(o.peakedness > 3.0);
         assert!(dominant_orientation(&vec![0.0; 100], 10, 10).is_none());
+    }
+}
+
+#[cfg(test)]
+mod top_hat_tests {
+    use super::*;
+
+    #[test]
+    fn a_line_outweighs_a_broad_speckle_of_the_same_darkness() {
+        let size = 64;
+        let mut pixels = vec![255u8; size * size];
+        for r in 0..size {
+            pixels[r * size + 10] = 155; // a one-pixel wall line
+        }
+        for r in 20..60 {
+            for c in 25..60 {
+                pixels[r * size + c] = 155; // a broad patch (floor speckle)
+            }
+        }
+        let p = wall_points(&pixels, size, 20);
+        let weight_at = |c: f64, r: f64| {
+            p.iter()
+                .find(|q| q.position == Point2::new(c, r))
+                .map_or(0.0, |q| q.weight)
+        };
+        assert!(weight_at(10.5, 40.5) > 0.9);
+        assert!(
+            weight_at(42.5, 40.5) < 0.05,
+            "the patch's inside carries no line evidence"
+        );
     }
 }

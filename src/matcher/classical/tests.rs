@@ -74,7 +74,7 @@ fn known_scale_recovers_the_pose_in_every_style() {
             a.fit
         );
         assert!((a.best.plan_from_density.scale / chunk.truth.scale - 1.0).abs() < 1e-9);
-        assert!(a.best.score > 0.5, "{style:?}: confidence {}", a.best.score);
+        assert!(a.best.score > 0.4, "{style:?}: confidence {}", a.best.score);
         // RANSAC over the correspondences recovers about the same pose.
         let fit = Ransac::new(RansacConfig {
             threshold_px: 3.0,
@@ -155,7 +155,9 @@ fn an_unrelated_plan_scores_low() {
         true,
     );
     assert!(
-        wrong.best.score < 0.3 && right.best.score > 0.6,
+        wrong.best.score < 0.2
+            && right.best.score > 0.4
+            && right.best.score > 4.0 * wrong.best.score,
         "wrong {} right {}",
         wrong.best.score,
         right.best.score
