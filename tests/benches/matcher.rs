@@ -120,6 +120,18 @@ fn bench(c: &mut Criterion) {
         .unwrap();
         let first = matcher.find(&input).unwrap();
         eprintln!("{name}: confidence {:.3}", first.score);
+        // Full precision, to check that speed work keeps the results.
+        let c = first.correspondences.first().map(|c| (c.source, c.target));
+        eprintln!(
+            "{name}: score {:?}, first correspondence {c:?}",
+            first.score
+        );
+        for a in &first.alternatives {
+            eprintln!(
+                "{name}: alternative {:?} {:?}",
+                a.plan_from_density, a.score
+            );
+        }
         group.bench_function(name, |b| {
             b.iter(|| black_box(matcher.find(&input).unwrap()))
         });

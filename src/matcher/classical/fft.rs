@@ -6,8 +6,20 @@
 //! translation, rotation, and scale-invariant image registration"). Sizes are powers of two;
 //! the caller pads. Two real rasters are packed into one complex transform (real and
 //! imaginary part) since correlation against a real map is linear.
+//!
+//! Speed (the coarse search is mostly transforms): each stage's butterflies run over
+//! contiguous slices with a per-stage twiddle table (no bounds checks, vectorisable), and the
+//! column pass transforms blocks of [`COLUMN_BLOCK`] columns at once, gathered into a scratch
+//! buffer that stays in cache, so the butterflies of a stage run across the block's columns.
+//! The arithmetic of every butterfly is that of the textbook loop (same twiddles, same order),
+//! so results are bit-identical to it. [`Fft2::forward_sparse`] skips rows that are all zero
+//! (their transform is zero) and [`Fft2::inverse_columns`] transforms only the columns the
+//! caller reads.
 
 use std::f32::consts::PI;
+
+/// Columns transformed together by the 2D column pass.
+pub const COLUMN_BLOCK: usize = 16;
 
 /// A complex number in single precision.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -43,12 +55,26 @@ impl Complex {
     }
 }
 
+/// One radix-2 butterfly: `(x, y) <- (x + w y, x - w y)`.
+#[inline(always)]
+fn butterfly(x: &mut Complex, y: &mut Complex, w: Complex) {
+    let t = w.times(*y);
+    let a = *x;
+    *x = Complex::new(a.re + t.re, a.im + t.im);
+    *y = Complex::new(a.re - t.re, a.im - t.im);
+}
+
 /// A planned 1D transform of one power-of-two length.
 #[derive(Debug, Clone)]
 pub struct Fft1 {
     len: usize,
-    twiddles: Vec<Complex>,
-    bit_reverse: Vec<usize>,
+    /// Per stage (half = 1, 2, 4, ...), the `half` twiddles `exp(-2 pi i k / (2 half))`,
+    /// concatenated: stage `half` starts at `half - 1`.
+    forward: Vec<Complex>,
+    /// The same, conjugated.
+    inverse: Vec<Complex>,
+    /// Index pairs `(i, j)`, `i < j`, swapped by the bit-reversal permutation.
+    swaps: Vec<(usize, usize)>,
 }
 
 impl Fft1 {
@@ -58,64 +84,116 @@ impl Fft1 {
             return None;
         }
         let bits = len.trailing_zeros();
-        let twiddles = (0..len / 2)
+        // The textbook table, sampled per stage exactly as the textbook loop does.
+        let table: Vec<Complex> = (0..len / 2)
             .map(|k| {
                 let a = -2.0 * PI * k as f32 / len as f32;
                 Complex::new(a.cos(), a.sin())
             })
             .collect();
-        let bit_reverse = (0..len)
-            .map(|i| {
-                if bits == 0 {
+        let mut forward = Vec::with_capacity(len);
+        let mut half = 1;
+        while half < len {
+            let stride = len / (2 * half);
+            forward.extend((0..half).map(|k| table.get(k * stride).copied().unwrap_or_default()));
+            half *= 2;
+        }
+        let inverse = forward.iter().map(|w| Complex::new(w.re, -w.im)).collect();
+        let swaps = (0..len)
+            .filter_map(|i| {
+                let j = if bits == 0 {
                     0
                 } else {
                     i.reverse_bits() >> (usize::BITS - bits)
-                }
+                };
+                (i < j).then_some((i, j))
             })
             .collect();
         Some(Self {
             len,
-            twiddles,
-            bit_reverse,
+            forward,
+            inverse,
+            swaps,
         })
     }
 
+    /// The twiddles of the stage with `half` butterflies per block.
+    fn stage(&self, half: usize, inverse: bool) -> &[Complex] {
+        let table = if inverse {
+            &self.inverse
+        } else {
+            &self.forward
+        };
+        table.get(half - 1..2 * half - 1).unwrap_or(&[])
+    }
+
     /// Transforms `data` (length `len`) in place; `inverse` conjugates the twiddles and
-    /// divides by `len`.
+    /// divides by `len`. Does nothing to a slice of another length.
     pub fn run(&self, data: &mut [Complex], inverse: bool) {
-        let n = self.len.min(data.len());
-        for (i, &j) in self.bit_reverse.iter().enumerate().take(n) {
-            if i < j && j < n {
-                data.swap(i, j);
-            }
+        if data.len() != self.len {
+            return;
+        }
+        for &(i, j) in &self.swaps {
+            data.swap(i, j);
         }
         let mut half = 1;
-        while half < n {
-            let stride = n / (2 * half);
-            for start in (0..n).step_by(2 * half) {
-                for k in 0..half {
-                    let mut w = self.twiddles.get(k * stride).copied().unwrap_or_default();
-                    if inverse {
-                        w.im = -w.im;
-                    }
-                    let (a, b) = (start + k, start + k + half);
-                    let (Some(&x), Some(&y)) = (data.get(a), data.get(b)) else {
-                        continue;
-                    };
-                    let t = w.times(y);
-                    data[a] = Complex::new(x.re + t.re, x.im + t.im);
-                    data[b] = Complex::new(x.re - t.re, x.im - t.im);
+        while half < self.len {
+            let tw = self.stage(half, inverse);
+            for block in data.chunks_exact_mut(2 * half) {
+                let (a, b) = block.split_at_mut(half);
+                for ((x, y), &w) in a.iter_mut().zip(b.iter_mut()).zip(tw) {
+                    butterfly(x, y, w);
                 }
             }
             half *= 2;
         }
         if inverse {
-            let s = 1.0 / n as f32;
-            for v in data.iter_mut().take(n) {
-                v.re *= s;
-                v.im *= s;
+            scale(data, 1.0 / self.len as f32);
+        }
+    }
+
+    /// Transforms `lanes` interleaved sequences at once: element `k` of lane `j` is
+    /// `data[k * lanes + j]` (a block of columns gathered row by row).
+    fn run_lanes(&self, data: &mut [Complex], lanes: usize, inverse: bool) {
+        if lanes == 0 || data.len() != self.len * lanes {
+            return;
+        }
+        for &(i, j) in &self.swaps {
+            let (lo, hi) = data.split_at_mut(j * lanes);
+            if let (Some(a), Some(b)) =
+                (lo.get_mut(i * lanes..(i + 1) * lanes), hi.get_mut(..lanes))
+            {
+                a.swap_with_slice(b);
             }
         }
+        let mut half = 1;
+        while half < self.len {
+            let tw = self.stage(half, inverse);
+            for block in data.chunks_exact_mut(2 * half * lanes) {
+                let (a, b) = block.split_at_mut(half * lanes);
+                for ((xs, ys), &w) in a
+                    .chunks_exact_mut(lanes)
+                    .zip(b.chunks_exact_mut(lanes))
+                    .zip(tw)
+                {
+                    for (x, y) in xs.iter_mut().zip(ys.iter_mut()) {
+                        butterfly(x, y, w);
+                    }
+                }
+            }
+            half *= 2;
+        }
+        if inverse {
+            scale(data, 1.0 / self.len as f32);
+        }
+    }
+}
+
+/// Multiplies every value by `s`.
+fn scale(data: &mut [Complex], s: f32) {
+    for v in data {
+        v.re *= s;
+        v.im *= s;
     }
 }
 
@@ -141,7 +219,7 @@ impl Fft2 {
         })
     }
 
-    /// Transforms `data` (`width * height` values) in place.
+    /// Transforms `data` (`width * height` values) in place: rows, then columns.
     pub fn run(&self, data: &mut [Complex], inverse: bool) {
         if data.len() != self.width * self.height {
             return;
@@ -149,14 +227,56 @@ impl Fft2 {
         for row in data.chunks_exact_mut(self.width) {
             self.rows.run(row, inverse);
         }
-        let mut column = vec![Complex::default(); self.height];
-        for c in 0..self.width {
-            for (r, v) in column.iter_mut().enumerate() {
-                *v = data[r * self.width + c];
+        self.columns(data, inverse, &|_| true);
+    }
+
+    /// The forward transform of `data`, skipping rows that are all zero (the same result as
+    /// [`Fft2::run`]: such a row transforms to zeros).
+    pub fn forward_sparse(&self, data: &mut [Complex]) {
+        if data.len() != self.width * self.height {
+            return;
+        }
+        for row in data.chunks_exact_mut(self.width) {
+            if row.iter().any(|v| v.re != 0.0 || v.im != 0.0) {
+                self.rows.run(row, false);
             }
-            self.cols.run(&mut column, inverse);
-            for (r, v) in column.iter().enumerate() {
-                data[r * self.width + c] = *v;
+        }
+        self.columns(data, false, &|_| true);
+    }
+
+    /// The inverse transform of `data`, correct in the columns `c` with `wanted(c)` only (the
+    /// others hold a half-transformed state); same values there as [`Fft2::run`].
+    pub fn inverse_columns(&self, data: &mut [Complex], wanted: &dyn Fn(usize) -> bool) {
+        if data.len() != self.width * self.height {
+            return;
+        }
+        for row in data.chunks_exact_mut(self.width) {
+            self.rows.run(row, true);
+        }
+        self.columns(data, true, wanted);
+    }
+
+    /// The column pass over the blocks of [`COLUMN_BLOCK`] columns holding a wanted column.
+    fn columns(&self, data: &mut [Complex], inverse: bool, wanted: &dyn Fn(usize) -> bool) {
+        let (w, h) = (self.width, self.height);
+        let lanes = COLUMN_BLOCK.min(w);
+        let mut scratch = vec![Complex::default(); h * lanes];
+        for c0 in (0..w).step_by(lanes) {
+            let n = lanes.min(w - c0);
+            if !(c0..c0 + n).any(wanted) {
+                continue;
+            }
+            let scratch = &mut scratch[..h * n];
+            for (dst, row) in scratch.chunks_exact_mut(n).zip(data.chunks_exact(w)) {
+                if let Some(src) = row.get(c0..c0 + n) {
+                    dst.copy_from_slice(src);
+                }
+            }
+            self.cols.run_lanes(scratch, n, inverse);
+            for (src, row) in scratch.chunks_exact(n).zip(data.chunks_exact_mut(w)) {
+                if let Some(dst) = row.get_mut(c0..c0 + n) {
+                    dst.copy_from_slice(src);
+                }
             }
         }
     }
@@ -166,12 +286,61 @@ impl Fft2 {
 mod tests {
     use super::*;
 
+    /// The textbook radix-2 loop the planned transforms must reproduce bit for bit.
+    fn textbook(data: &mut [Complex], inverse: bool) {
+        let n = data.len();
+        let bits = n.trailing_zeros();
+        for i in 0..n {
+            let j = i
+                .reverse_bits()
+                .checked_shr(usize::BITS - bits)
+                .unwrap_or(0);
+            if i < j {
+                data.swap(i, j);
+            }
+        }
+        let table: Vec<Complex> = (0..n / 2)
+            .map(|k| {
+                let a = -2.0 * PI * k as f32 / n as f32;
+                Complex::new(a.cos(), a.sin())
+            })
+            .collect();
+        let mut half = 1;
+        while half < n {
+            let stride = n / (2 * half);
+            for start in (0..n).step_by(2 * half) {
+                for k in 0..half {
+                    let mut w = table[k * stride];
+                    if inverse {
+                        w.im = -w.im;
+                    }
+                    let (x, y) = (data[start + k], data[start + k + half]);
+                    let t = w.times(y);
+                    data[start + k] = Complex::new(x.re + t.re, x.im + t.im);
+                    data[start + k + half] = Complex::new(x.re - t.re, x.im - t.im);
+                }
+            }
+            half *= 2;
+        }
+        if inverse {
+            let s = 1.0 / n as f32;
+            for v in data.iter_mut() {
+                v.re *= s;
+                v.im *= s;
+            }
+        }
+    }
+
+    fn signal(n: usize) -> Vec<Complex> {
+        (0..n)
+            .map(|i| Complex::new((i as f32 * 0.7).sin(), (i as f32 * 0.3).cos()))
+            .collect()
+    }
+
     #[test]
     fn matches_the_direct_dft_and_inverts() {
         let n = 16;
-        let x: Vec<Complex> = (0..n)
-            .map(|i| Complex::new((i as f32 * 0.7).sin(), (i as f32 * 0.3).cos()))
-            .collect();
+        let x = signal(n);
         let mut y = x.clone();
         let plan = Fft1::new(n).unwrap();
         plan.run(&mut y, false);
@@ -194,6 +363,60 @@ mod tests {
     }
 
     #[test]
+    fn planned_transforms_are_bit_identical_to_the_textbook_loop() {
+        for n in [1, 2, 4, 64, 512] {
+            let plan = Fft1::new(n).unwrap();
+            for inverse in [false, true] {
+                let (mut a, mut b) = (signal(n), signal(n));
+                plan.run(&mut a, inverse);
+                textbook(&mut b, inverse);
+                assert_eq!(a, b, "n {n} inverse {inverse}");
+            }
+        }
+        // 2D: rows then columns, the column pass in blocks (40 columns: a partial block).
+        let (w, h) = (64, 32);
+        let plan = Fft2::new(w, h).unwrap();
+        let mut data = signal(w * h);
+        for row in data.chunks_exact_mut(w).skip(5) {
+            row.fill(Complex::default());
+        }
+        let mut expected = data.clone();
+        for row in expected.chunks_exact_mut(w) {
+            textbook(row, false);
+        }
+        for c in 0..w {
+            let mut col: Vec<Complex> = (0..h).map(|r| expected[r * w + c]).collect();
+            textbook(&mut col, false);
+            for (r, v) in col.into_iter().enumerate() {
+                expected[r * w + c] = v;
+            }
+        }
+        let mut dense = data.clone();
+        plan.run(&mut dense, false);
+        plan.forward_sparse(&mut data);
+        assert_eq!(dense, expected);
+        assert_eq!(data, expected);
+        // The inverse of the wanted columns equals the full inverse there.
+        let mut full = expected.clone();
+        plan.run(&mut full, true);
+        let wanted = |c: usize| (20..23).contains(&c);
+        plan.inverse_columns(&mut expected, &wanted);
+        for r in 0..h {
+            for c in (0..w).filter(|&c| wanted(c)) {
+                assert_eq!(expected[r * w + c], full[r * w + c]);
+            }
+        }
+        let narrow = Fft2::new(8, 4).unwrap();
+        let mut x = signal(32);
+        let y = x.clone();
+        narrow.run(&mut x, false);
+        narrow.run(&mut x, true);
+        for (a, b) in x.iter().zip(&y) {
+            assert!((a.re - b.re).abs() < 1e-5 && (a.im - b.im).abs() < 1e-5);
+        }
+    }
+
+    #[test]
     fn two_dimensional_correlation_finds_a_shift() {
         let (w, h) = (16, 8);
         let plan = Fft2::new(w, h).unwrap();
@@ -202,7 +425,7 @@ mod tests {
         let mut probe = vec![Complex::default(); w * h];
         probe[w + 2] = Complex::new(1.0, 0.0);
         plan.run(&mut map, false);
-        plan.run(&mut probe, false);
+        plan.forward_sparse(&mut probe);
         let mut corr: Vec<Complex> = probe
             .iter()
             .zip(&map)

@@ -297,71 +297,111 @@ fn correlate(
         .enumerate()
         .map(|(i, h)| splat(&mut buf, nx, points, h, level.original_per_level, i == 1))
         .collect();
-    fft.run(&mut buf, false);
+    fft.forward_sparse(&mut buf);
     for (b, m) in buf.iter_mut().zip(spectrum) {
         *b = b.conj_mul(*m);
     }
-    fft.run(&mut buf, true);
+    let windows: Vec<Window> = placed.iter().map(|p| Window::of(level, p)).collect();
+    fft.inverse_columns(&mut buf, &|c| windows.iter().any(|w| w.wants_column(c, nx)));
     let mut out = Vec::new();
-    for (i, (h, p)) in job.hypotheses.iter().zip(&placed).enumerate() {
-        let value = |tx: i64, ty: i64| {
-            let (c, r) = (
-                tx.rem_euclid(nx as i64) as usize,
-                ty.rem_euclid(ny as i64) as usize,
-            );
-            buf.get(r * nx + c)
-                .map_or(f32::MIN, |v| if i == 1 { v.im } else { v.re })
-        };
-        for (tx, ty, v) in peaks(&value, level, p, s.peaks_per_hypothesis) {
+    for (i, ((h, p), win)) in job.hypotheses.iter().zip(&placed).zip(&windows).enumerate() {
+        let grid = win.values(&buf, nx, ny, i == 1);
+        for (tx, ty, v) in peaks(&grid, win, p, s.peaks_per_hypothesis) {
             // plan_level = s R p - offset + t, so plan_orig = S R p + F (t - offset).
             let t = (Vector2::new(tx as f64, ty as f64) - p.offset) * level.original_per_level;
             out.push(Candidate {
                 plan_from_density: Sim2::new(h.scale, h.rotation_rad, t),
                 fit: f64::from(v) / total_weight,
-                level: job_level(level, job),
+                level: job.level,
             });
         }
     }
     out
 }
 
-/// The job's level index (kept in the job).
-fn job_level(_level: &WallLevel, job: &Job) -> usize {
-    job.level
+/// The translations searched for one placed hypothesis: those that keep at least half of the
+/// footprint's box on the plan, `x0..x1` by `y0..y1` (level px).
+#[derive(Debug, Clone, Copy)]
+struct Window {
+    x0: i64,
+    x1: i64,
+    y0: i64,
+    y1: i64,
 }
 
-/// The best `k` local maxima of the valid translations, greedy non-maximum suppression.
-fn peaks(
-    value: &dyn Fn(i64, i64) -> f32,
-    level: &WallLevel,
-    p: &Placed,
-    k: usize,
-) -> Vec<(i64, i64, f32)> {
+impl Window {
+    fn of(level: &WallLevel, p: &Placed) -> Self {
+        let (fw, fh) = (p.size.0 as i64, p.size.1 as i64);
+        Self {
+            x0: -fw / 2,
+            x1: level.width as i64 - fw / 2,
+            y0: -fh / 2,
+            y1: level.height as i64 - fh / 2,
+        }
+    }
+
+    /// Whether correlation column `c` is read: a translation column or its neighbour.
+    fn wants_column(&self, c: usize, nx: usize) -> bool {
+        let span = self.x1 - self.x0 + 2;
+        span >= nx as i64 || (c as i64 - (self.x0 - 1)).rem_euclid(nx as i64) < span
+    }
+
+    /// The correlation values of the window plus a one-pixel border (for the neighbour
+    /// test), row-major with `x1 - x0 + 2` columns; wrapped circularly into the buffer.
+    fn values(&self, buf: &[Complex], nx: usize, ny: usize, imaginary: bool) -> Grid {
+        let (w, h) = (
+            (self.x1 - self.x0 + 2).max(0),
+            (self.y1 - self.y0 + 2).max(0),
+        );
+        let mut values = Vec::with_capacity((w * h) as usize);
+        for ty in self.y0 - 1..=self.y1 {
+            let r = ty.rem_euclid(ny as i64) as usize;
+            let row = buf.get(r * nx..(r + 1) * nx).unwrap_or(&[]);
+            for tx in self.x0 - 1..=self.x1 {
+                let c = tx.rem_euclid(nx as i64) as usize;
+                values.push(
+                    row.get(c)
+                        .map_or(f32::MIN, |v| if imaginary { v.im } else { v.re }),
+                );
+            }
+        }
+        Grid {
+            width: w as usize,
+            values,
+        }
+    }
+}
+
+/// Correlation values of a [`Window`] with its border.
+struct Grid {
+    width: usize,
+    values: Vec<f32>,
+}
+
+/// The best `k` local maxima of the window's translations, greedy non-maximum suppression.
+/// Scans rows of the grid directly (a local maximum: positive and no neighbour larger).
+fn peaks(grid: &Grid, win: &Window, p: &Placed, k: usize) -> Vec<(i64, i64, f32)> {
     let (fw, fh) = (p.size.0 as i64, p.size.1 as i64);
-    // Translations that keep at least half of the footprint's box on the plan.
-    let (x0, x1) = (-fw / 2, level.width as i64 - fw / 2);
-    let (y0, y1) = (-fh / 2, level.height as i64 - fh / 2);
+    let gw = grid.width;
     let mut maxima = Vec::new();
-    for ty in y0..y1 {
-        for tx in x0..x1 {
-            let v = value(tx, ty);
+    let rows: Vec<&[f32]> = grid.values.chunks_exact(gw.max(1)).collect();
+    for (r, w3) in rows.windows(3).enumerate() {
+        let [above, row, below] = [w3[0], w3[1], w3[2]];
+        for c in 1..gw.saturating_sub(1) {
+            let v = row[c];
             if v <= 0.0 {
                 continue;
             }
-            let is_max = [
-                (-1, -1),
-                (0, -1),
-                (1, -1),
-                (-1, 0),
-                (1, 0),
-                (-1, 1),
-                (0, 1),
-                (1, 1),
-            ]
-            .iter()
-            .all(|&(dx, dy)| value(tx + dx, ty + dy) <= v);
+            let is_max = above[c - 1] <= v
+                && above[c] <= v
+                && above[c + 1] <= v
+                && row[c - 1] <= v
+                && row[c + 1] <= v
+                && below[c - 1] <= v
+                && below[c] <= v
+                && below[c + 1] <= v;
             if is_max {
-                maxima.push((tx, ty, v));
+                maxima.push((win.x0 + c as i64 - 1, win.y0 + r as i64, v));
             }
         }
     }
