@@ -64,9 +64,9 @@ fn butterfly(x: &mut Complex, y: &mut Complex, w: Complex) {
     *y = Complex::new(a.re - t.re, a.im - t.im);
 }
 
-/// A planned 1D transform of one power-of-two length.
+/// A planned radix-2 transform of one power-of-two length.
 #[derive(Debug, Clone)]
-pub struct Fft1 {
+struct Radix2 {
     len: usize,
     /// Per stage (half = 1, 2, 4, ...), the `half` twiddles `exp(-2 pi i k / (2 half))`,
     /// concatenated: stage `half` starts at `half - 1`.
@@ -77,7 +77,7 @@ pub struct Fft1 {
     swaps: Vec<(usize, usize)>,
 }
 
-impl Fft1 {
+impl Radix2 {
     /// Plans a transform of `len` points; `None` unless `len` is a power of two.
     pub fn new(len: usize) -> Option<Self> {
         if !len.is_power_of_two() {
@@ -129,7 +129,7 @@ impl Fft1 {
 
     /// Transforms `data` (length `len`) in place; `inverse` conjugates the twiddles and
     /// divides by `len`. Does nothing to a slice of another length.
-    pub fn run(&self, data: &mut [Complex], inverse: bool) {
+    fn run(&self, data: &mut [Complex], inverse: bool) {
         if data.len() != self.len {
             return;
         }
@@ -189,6 +189,160 @@ impl Fft1 {
     }
 }
 
+/// A planned 1D transform of `len = 2^a * 3^b * 5^c` points: radix 2 (bit-identical to the
+/// textbook loop) for powers of two, otherwise one mixed-radix Cooley-Tukey step of radix 3 or
+/// 5 (`X[k + qM] = sum_r w_p^(rq) W_N^(rk) F_r[k]` over the `M = N / p` point transforms `F_r`
+/// of the decimated sequences `x[pm + r]`) over a smaller plan.
+#[derive(Debug, Clone)]
+pub struct Fft1 {
+    len: usize,
+    kind: Kind,
+}
+
+/// How a [`Fft1`] is computed.
+#[derive(Debug, Clone)]
+enum Kind {
+    Radix2(Radix2),
+    Split(Box<Split>),
+}
+
+/// One mixed-radix step.
+#[derive(Debug, Clone)]
+struct Split {
+    radix: usize,
+    inner: Fft1,
+    /// `W_N^(r k)` at `k * radix + r`, `k < M`, `r < radix`.
+    twiddles: Vec<Complex>,
+    /// `w_p^j = exp(-2 pi i j / p)`, `j < p`.
+    roots: Vec<Complex>,
+}
+
+/// `exp(-2 pi i num / den)` (in f64, then rounded).
+fn root(num: usize, den: usize) -> Complex {
+    let a = -std::f64::consts::TAU * num as f64 / den as f64;
+    Complex::new(a.cos() as f32, a.sin() as f32)
+}
+
+/// The conjugate of `w` when `inverse`.
+#[inline(always)]
+fn conj_if(w: Complex, inverse: bool) -> Complex {
+    if inverse {
+        Complex::new(w.re, -w.im)
+    } else {
+        w
+    }
+}
+
+/// The smallest transform length `>= n` that [`Fft1`] plans cheaply: `2^a`, `3 * 2^a` or
+/// `5 * 2^a` (the power of two at least 16, so the radix-2 part does most of the work).
+pub fn good_size(n: usize) -> usize {
+    let n = n.max(1);
+    [1, 3, 5]
+        .iter()
+        .map(|&m| {
+            m * n
+                .div_ceil(m)
+                .next_power_of_two()
+                .max(if m == 1 { 1 } else { 16 })
+        })
+        .min()
+        .unwrap_or(n)
+}
+
+impl Fft1 {
+    /// Plans a transform of `len` points; `None` unless `len = 2^a * 3^b * 5^c`, `len > 0`.
+    pub fn new(len: usize) -> Option<Self> {
+        if len == 0 {
+            return None;
+        }
+        if len.is_power_of_two() {
+            return Some(Self {
+                len,
+                kind: Kind::Radix2(Radix2::new(len)?),
+            });
+        }
+        let radix = [3, 5].into_iter().find(|p| len % p == 0)?;
+        let m = len / radix;
+        let inner = Fft1::new(m)?;
+        let twiddles = (0..m)
+            .flat_map(|k| (0..radix).map(move |r| root(r * k, len)))
+            .collect();
+        let roots = (0..radix).map(|j| root(j, radix)).collect();
+        Some(Self {
+            len,
+            kind: Kind::Split(Box::new(Split {
+                radix,
+                inner,
+                twiddles,
+                roots,
+            })),
+        })
+    }
+
+    /// Transforms `data` (length `len`) in place; `inverse` conjugates the twiddles and
+    /// divides by `len`. Does nothing to a slice of another length.
+    pub fn run(&self, data: &mut [Complex], inverse: bool) {
+        self.run_lanes(data, 1, inverse);
+    }
+
+    /// Transforms `lanes` interleaved sequences at once: element `k` of lane `j` is
+    /// `data[k * lanes + j]` (a block of columns gathered row by row).
+    fn run_lanes(&self, data: &mut [Complex], lanes: usize, inverse: bool) {
+        if lanes == 0 || data.len() != self.len * lanes {
+            return;
+        }
+        match &self.kind {
+            Kind::Radix2(plan) if lanes == 1 => plan.run(data, inverse),
+            Kind::Radix2(plan) => plan.run_lanes(data, lanes, inverse),
+            Kind::Split(split) => split.run_lanes(data, lanes, inverse),
+        }
+    }
+}
+
+impl Split {
+    fn run_lanes(&self, data: &mut [Complex], lanes: usize, inverse: bool) {
+        let (p, m) = (self.radix, self.inner.len);
+        // Decimate: sub-sequence r holds x[p i + r], lane-interleaved.
+        let mut sub = vec![Complex::default(); data.len()];
+        for (i, group) in data.chunks_exact(p * lanes).enumerate() {
+            for (r, x) in group.chunks_exact(lanes).enumerate() {
+                let at = (r * m + i) * lanes;
+                if let Some(dst) = sub.get_mut(at..at + lanes) {
+                    dst.copy_from_slice(x);
+                }
+            }
+        }
+        for s in sub.chunks_exact_mut(m * lanes) {
+            self.inner.run_lanes(s, lanes, inverse);
+        }
+        let s = if inverse { 1.0 / p as f32 } else { 1.0 };
+        let mut t = [Complex::default(); 5];
+        for k in 0..m {
+            for j in 0..lanes {
+                for (r, tr) in t.iter_mut().enumerate().take(p) {
+                    let w = self.twiddles.get(k * p + r).copied().unwrap_or_default();
+                    let f = sub
+                        .get((r * m + k) * lanes + j)
+                        .copied()
+                        .unwrap_or_default();
+                    *tr = conj_if(w, inverse).times(f);
+                }
+                for q in 0..p {
+                    let mut acc = Complex::default();
+                    for (r, tr) in t.iter().enumerate().take(p) {
+                        let w = self.roots.get(r * q % p).copied().unwrap_or_default();
+                        let v = conj_if(w, inverse).times(*tr);
+                        acc = Complex::new(acc.re + v.re, acc.im + v.im);
+                    }
+                    if let Some(x) = data.get_mut(((q * m) + k) * lanes + j) {
+                        *x = Complex::new(acc.re * s, acc.im * s);
+                    }
+                }
+            }
+        }
+    }
+}
+
 /// Multiplies every value by `s`.
 fn scale(data: &mut [Complex], s: f32) {
     for v in data {
@@ -197,7 +351,7 @@ fn scale(data: &mut [Complex], s: f32) {
     }
 }
 
-/// A planned 2D transform of a row-major `width x height` buffer (both powers of two).
+/// A planned 2D transform of a row-major `width x height` buffer (sides as for [`Fft1`]).
 #[derive(Debug, Clone)]
 pub struct Fft2 {
     /// Columns.
@@ -209,7 +363,7 @@ pub struct Fft2 {
 }
 
 impl Fft2 {
-    /// Plans a transform; `None` unless both sides are powers of two.
+    /// Plans a transform; `None` unless both sides are lengths [`Fft1`] plans.
     pub fn new(width: usize, height: usize) -> Option<Self> {
         Some(Self {
             width,
@@ -359,7 +513,65 @@ mod tests {
         for (a, b) in x.iter().zip(&y) {
             assert!((a.re - b.re).abs() < 1e-5 && (a.im - b.im).abs() < 1e-5);
         }
-        assert!(Fft1::new(12).is_none());
+        assert!(Fft1::new(14).is_none() && Fft1::new(0).is_none());
+    }
+
+    fn direct_dft(x: &[Complex], inverse: bool) -> Vec<Complex> {
+        let n = x.len();
+        let sign = if inverse { 1.0 } else { -1.0 };
+        (0..n)
+            .map(|k| {
+                let mut acc = (0.0f64, 0.0f64);
+                for (j, xj) in x.iter().enumerate() {
+                    let a = sign * std::f64::consts::TAU * ((j * k) % n) as f64 / n as f64;
+                    let (re, im) = (f64::from(xj.re), f64::from(xj.im));
+                    acc.0 += re * a.cos() - im * a.sin();
+                    acc.1 += re * a.sin() + im * a.cos();
+                }
+                let s = if inverse { 1.0 / n as f64 } else { 1.0 };
+                Complex::new((acc.0 * s) as f32, (acc.1 * s) as f32)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn mixed_radix_lengths_match_the_direct_dft() {
+        for n in [3, 5, 9, 12, 20, 48, 80, 96, 15] {
+            let plan = Fft1::new(n).unwrap();
+            for inverse in [false, true] {
+                let mut y = signal(n);
+                plan.run(&mut y, inverse);
+                let expected = direct_dft(&signal(n), inverse);
+                for (a, b) in y.iter().zip(&expected) {
+                    assert!(
+                        (a.re - b.re).abs() < 1e-4 && (a.im - b.im).abs() < 1e-4,
+                        "n {n}"
+                    );
+                }
+            }
+        }
+        // The blocked column pass of a 24 x 40 transform equals per-column transforms.
+        let (w, h) = (24, 40);
+        let plan = Fft2::new(w, h).unwrap();
+        let mut data = signal(w * h);
+        let mut expected = data.clone();
+        for row in expected.chunks_exact_mut(w) {
+            plan.rows.run(row, false);
+        }
+        for c in 0..w {
+            let mut col: Vec<Complex> = (0..h).map(|r| expected[r * w + c]).collect();
+            plan.cols.run(&mut col, false);
+            for (r, v) in col.into_iter().enumerate() {
+                expected[r * w + c] = v;
+            }
+        }
+        plan.run(&mut data, false);
+        assert_eq!(data, expected);
+        assert_eq!(
+            (good_size(651), good_size(600), good_size(512)),
+            (768, 640, 512)
+        );
+        assert_eq!((good_size(1), good_size(17), good_size(0)), (1, 32, 1));
     }
 
     #[test]

@@ -13,7 +13,7 @@
 //! complex transform (real and imaginary part). Each hypothesis keeps its best few local maxima.
 
 use super::density_points::WallPoint;
-use super::fft::{Complex, Fft2};
+use super::fft::{self, Complex, Fft2};
 use super::plan_features::{PlanFeatures, WallLevel};
 use crate::core::frames::Sim2;
 use nalgebra::{Point2, Vector2};
@@ -166,8 +166,8 @@ fn make_jobs(
                 .ceil() as usize
                 + 3;
             let size = (
-                (lv.width + foot).next_power_of_two(),
-                (lv.height + foot).next_power_of_two(),
+                fft::good_size(lv.width + foot),
+                fft::good_size(lv.height + foot),
             );
             let q = sigma_quarters(s.sigma_density_px, h.scale, lv.original_per_level);
             Some((level, q, size, *h))
