@@ -1,6 +1,8 @@
 //! Classical matcher speed: a 512 x 512 density map against a 512 x 512 floorplan, known and
 //! unknown scale, default parameters (2 threads), plan features cached as in the node (the
-//! first call builds them; the loop reuses them). `cargo bench --bench matcher`.
+//! first call builds them; the loop reuses them). `cargo bench --bench matcher`. The one-thread
+//! runs measure the work itself (the two-thread ones depend on what else the machine runs); the
+//! full-precision results printed first show whether a speed change kept the results.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use floorplan_localizer::core::cloud::PointCloud;
@@ -111,6 +113,7 @@ fn bench(c: &mut Criterion) {
         ("known_scale", true, 2),
         ("known_scale_1_thread", true, 1),
         ("unknown_scale", false, 2),
+        ("unknown_scale_1_thread", false, 1),
     ] {
         let matcher = ClassicalMatcher::new(ClassicalParams {
             known_scale,

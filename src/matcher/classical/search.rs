@@ -17,6 +17,7 @@ use super::fft::{self, Complex, Fft2};
 use super::plan_features::{PlanFeatures, WallLevel};
 use crate::core::frames::Sim2;
 use nalgebra::{Point2, Vector2};
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// A coarse or refined alignment with its fit.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -108,44 +109,57 @@ pub fn coarse_search(
         jobs.iter().map(|j| (j.level, j.sigma_q, j.size)).collect();
     keys.sort_unstable();
     keys.dedup();
-    let spectra: Vec<Option<Vec<Complex>>> = keys
-        .iter()
-        .map(|&(l, q, size)| {
-            plan.levels
-                .get(l)
-                .and_then(|lv| plan_spectrum(lv, size, f64::from(q) / 4.0, s))
-        })
-        .collect();
-    let run = |jobs: &[Job]| -> Vec<Candidate> {
-        let mut out = Vec::new();
-        for job in jobs {
-            let Some(k) = keys
-                .iter()
-                .position(|&k| k == (job.level, job.sigma_q, job.size))
-            else {
-                continue;
-            };
-            let (Some(Some(spectrum)), Some(level)) = (spectra.get(k), plan.levels.get(job.level))
-            else {
-                continue;
-            };
-            out.extend(correlate(level, job, spectrum, points, total_weight, s));
-        }
-        out
-    };
-    let mut found = if s.threads >= 2 && jobs.len() >= 2 {
-        let (a, b) = jobs.split_at(jobs.len() / 2);
-        std::thread::scope(|scope| {
-            let h = scope.spawn(|| run(b));
-            let mut first = run(a);
-            first.extend(h.join().unwrap_or_default());
-            first
-        })
-    } else {
-        run(&jobs)
-    };
+    let spectra: Vec<Option<Vec<Complex>>> = in_parallel(keys.len(), s.threads, |i| {
+        let &(l, q, size) = keys.get(i)?;
+        plan.levels
+            .get(l)
+            .and_then(|lv| plan_spectrum(lv, size, f64::from(q) / 4.0, s))
+    });
+    let per_job = in_parallel(jobs.len(), s.threads, |i| {
+        let job = jobs.get(i)?;
+        let k = keys
+            .iter()
+            .position(|&k| k == (job.level, job.sigma_q, job.size))?;
+        let (Some(Some(spectrum)), Some(level)) = (spectra.get(k), plan.levels.get(job.level))
+        else {
+            return None;
+        };
+        Some(correlate(level, job, spectrum, points, total_weight, s))
+    });
+    let mut found: Vec<Candidate> = per_job.into_iter().flatten().flatten().collect();
     found.sort_by(|a, b| b.fit.total_cmp(&a.fit));
     found
+}
+
+/// `work(i)` for `i` in `0..n`, in index order, on `threads` (1 or 2) workers that take the
+/// next index as they finish (jobs differ in size, so a fixed split would leave one idle).
+fn in_parallel<T: Send>(
+    n: usize,
+    threads: usize,
+    work: impl Fn(usize) -> Option<T> + Sync,
+) -> Vec<Option<T>> {
+    if threads < 2 || n < 2 {
+        return (0..n).map(&work).collect();
+    }
+    let next = AtomicUsize::new(0);
+    let worker = || {
+        let mut done = Vec::new();
+        loop {
+            let i = next.fetch_add(1, Ordering::Relaxed);
+            if i >= n {
+                return done;
+            }
+            done.push((i, work(i)));
+        }
+    };
+    let mut all = std::thread::scope(|scope| {
+        let other = scope.spawn(worker);
+        let mut mine = worker();
+        mine.extend(other.join().unwrap_or_default());
+        mine
+    });
+    all.sort_by_key(|e| e.0);
+    all.into_iter().map(|e| e.1).collect()
 }
 
 /// Groups hypotheses by level and FFT size, two per job.
