@@ -3,8 +3,9 @@
 //! The classical matcher finds translations by cross-correlating a rotated and scaled density
 //! raster with the floorplan's wall-proximity map (the correlation theorem: correlation is a
 //! product in the frequency domain; e.g. Reddy & Chatterji 1996, "An FFT-based technique for
-//! translation, rotation, and scale-invariant image registration"). Sizes are powers of two;
-//! the caller pads. Two real rasters are packed into one complex transform (real and
+//! translation, rotation, and scale-invariant image registration"). Sizes are `2^a`, `3 * 2^a`
+//! or `5 * 2^a` ([`good_size`]; mixed-radix Cooley-Tukey, e.g. Duhamel & Vetterli 1990); the
+//! caller pads. Two real rasters are packed into one complex transform (real and
 //! imaginary part) since correlation against a real map is linear.
 //!
 //! Speed (the coarse search is mostly transforms): each stage's butterflies run over

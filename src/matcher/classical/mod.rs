@@ -22,6 +22,15 @@
 //!    best distinct alternative (e.g. the 180 degree flip of a symmetric building).
 //! 5. [`correspondences`]: density pixels paired with their nearest plan wall pixel under the
 //!    refined pose, in original plan pixels.
+//!
+//! Speed (issue 5: at most 1 s per chunk on 2 cores; `cargo bench --bench matcher`, a 512 x 512
+//! density map against a 512 x 512 plan, release, on a shared 2-core machine): plan features
+//! 25 ms (cached across chunks), known scale 0.26 s, unknown scale 1.4 s with 2 threads (was
+//! 0.33 s and 5.3 s, measured the same session before the changes); the coarse search's FFTs are
+//! about 70 % of it, the peak scan and splatting 13 %, refinement 5 %. The transforms are
+//! blocked radix-2 with radix-3/5 steps so a padded raster need not double ([`fft`]); zero rows
+//! and unread columns are skipped; jobs share a work queue. Results are bit-identical to the
+//! textbook transforms on the bench.
 
 pub mod correspondences;
 pub mod density_points;
