@@ -25,8 +25,9 @@
 //!
 //! Speed (issue 5: at most 1 s per chunk on 2 cores; `cargo bench --bench matcher`, a 512 x 512
 //! density map against a 512 x 512 plan, release, on a shared 2-core machine): plan features
-//! 25 ms (cached across chunks), known scale 0.26 s, unknown scale 1.4 s with 2 threads (was
-//! 0.33 s and 5.3 s, measured the same session before the changes); the coarse search's FFTs are
+//! 25 ms (cached across chunks), known scale 0.15-0.26 s, unknown scale 1.4-1.7 s with 2 threads
+//! and 2.0 s with one (was 0.33 s and 5.3 s, same session, before the changes; the machine's
+//! load varied); the unknown-scale suite's chunks take 0.6-1.1 s (were 1.2-2.7 s). The FFTs are
 //! about 70 % of it, the peak scan and splatting 13 %, refinement 5 %. The transforms are
 //! blocked radix-2 with radix-3/5 steps so a padded raster need not double ([`fft`]); zero rows
 //! and unread columns are skipped; jobs share a work queue. Results are bit-identical to the
