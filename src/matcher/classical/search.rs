@@ -13,10 +13,11 @@
 //! complex transform (real and imaginary part). Each hypothesis keeps its best few local maxima.
 
 use super::density_points::WallPoint;
-use super::fft::{Complex, Fft2};
+use super::fft::{self, Complex, Fft2};
 use super::plan_features::{PlanFeatures, WallLevel};
 use crate::core::frames::Sim2;
 use nalgebra::{Point2, Vector2};
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// A coarse or refined alignment with its fit.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -108,44 +109,57 @@ pub fn coarse_search(
         jobs.iter().map(|j| (j.level, j.sigma_q, j.size)).collect();
     keys.sort_unstable();
     keys.dedup();
-    let spectra: Vec<Option<Vec<Complex>>> = keys
-        .iter()
-        .map(|&(l, q, size)| {
-            plan.levels
-                .get(l)
-                .and_then(|lv| plan_spectrum(lv, size, f64::from(q) / 4.0, s))
-        })
-        .collect();
-    let run = |jobs: &[Job]| -> Vec<Candidate> {
-        let mut out = Vec::new();
-        for job in jobs {
-            let Some(k) = keys
-                .iter()
-                .position(|&k| k == (job.level, job.sigma_q, job.size))
-            else {
-                continue;
-            };
-            let (Some(Some(spectrum)), Some(level)) = (spectra.get(k), plan.levels.get(job.level))
-            else {
-                continue;
-            };
-            out.extend(correlate(level, job, spectrum, points, total_weight, s));
-        }
-        out
-    };
-    let mut found = if s.threads >= 2 && jobs.len() >= 2 {
-        let (a, b) = jobs.split_at(jobs.len() / 2);
-        std::thread::scope(|scope| {
-            let h = scope.spawn(|| run(b));
-            let mut first = run(a);
-            first.extend(h.join().unwrap_or_default());
-            first
-        })
-    } else {
-        run(&jobs)
-    };
+    let spectra: Vec<Option<Vec<Complex>>> = in_parallel(keys.len(), s.threads, |i| {
+        let &(l, q, size) = keys.get(i)?;
+        plan.levels
+            .get(l)
+            .and_then(|lv| plan_spectrum(lv, size, f64::from(q) / 4.0, s))
+    });
+    let per_job = in_parallel(jobs.len(), s.threads, |i| {
+        let job = jobs.get(i)?;
+        let k = keys
+            .iter()
+            .position(|&k| k == (job.level, job.sigma_q, job.size))?;
+        let (Some(Some(spectrum)), Some(level)) = (spectra.get(k), plan.levels.get(job.level))
+        else {
+            return None;
+        };
+        Some(correlate(level, job, spectrum, points, total_weight, s))
+    });
+    let mut found: Vec<Candidate> = per_job.into_iter().flatten().flatten().collect();
     found.sort_by(|a, b| b.fit.total_cmp(&a.fit));
     found
+}
+
+/// `work(i)` for `i` in `0..n`, in index order, on `threads` (1 or 2) workers that take the
+/// next index as they finish (jobs differ in size, so a fixed split would leave one idle).
+fn in_parallel<T: Send>(
+    n: usize,
+    threads: usize,
+    work: impl Fn(usize) -> Option<T> + Sync,
+) -> Vec<Option<T>> {
+    if threads < 2 || n < 2 {
+        return (0..n).map(&work).collect();
+    }
+    let next = AtomicUsize::new(0);
+    let worker = || {
+        let mut done = Vec::new();
+        loop {
+            let i = next.fetch_add(1, Ordering::Relaxed);
+            if i >= n {
+                return done;
+            }
+            done.push((i, work(i)));
+        }
+    };
+    let mut all = std::thread::scope(|scope| {
+        let other = scope.spawn(worker);
+        let mut mine = worker();
+        mine.extend(other.join().unwrap_or_default());
+        mine
+    });
+    all.sort_by_key(|e| e.0);
+    all.into_iter().map(|e| e.1).collect()
 }
 
 /// Groups hypotheses by level and FFT size, two per job.
@@ -166,8 +180,8 @@ fn make_jobs(
                 .ceil() as usize
                 + 3;
             let size = (
-                (lv.width + foot).next_power_of_two(),
-                (lv.height + foot).next_power_of_two(),
+                fft::good_size(lv.width + foot),
+                fft::good_size(lv.height + foot),
             );
             let q = sigma_quarters(s.sigma_density_px, h.scale, lv.original_per_level);
             Some((level, q, size, *h))
@@ -297,71 +311,111 @@ fn correlate(
         .enumerate()
         .map(|(i, h)| splat(&mut buf, nx, points, h, level.original_per_level, i == 1))
         .collect();
-    fft.run(&mut buf, false);
+    fft.forward_sparse(&mut buf);
     for (b, m) in buf.iter_mut().zip(spectrum) {
         *b = b.conj_mul(*m);
     }
-    fft.run(&mut buf, true);
+    let windows: Vec<Window> = placed.iter().map(|p| Window::of(level, p)).collect();
+    fft.inverse_columns(&mut buf, &|c| windows.iter().any(|w| w.wants_column(c, nx)));
     let mut out = Vec::new();
-    for (i, (h, p)) in job.hypotheses.iter().zip(&placed).enumerate() {
-        let value = |tx: i64, ty: i64| {
-            let (c, r) = (
-                tx.rem_euclid(nx as i64) as usize,
-                ty.rem_euclid(ny as i64) as usize,
-            );
-            buf.get(r * nx + c)
-                .map_or(f32::MIN, |v| if i == 1 { v.im } else { v.re })
-        };
-        for (tx, ty, v) in peaks(&value, level, p, s.peaks_per_hypothesis) {
+    for (i, ((h, p), win)) in job.hypotheses.iter().zip(&placed).zip(&windows).enumerate() {
+        let grid = win.values(&buf, nx, ny, i == 1);
+        for (tx, ty, v) in peaks(&grid, win, p, s.peaks_per_hypothesis) {
             // plan_level = s R p - offset + t, so plan_orig = S R p + F (t - offset).
             let t = (Vector2::new(tx as f64, ty as f64) - p.offset) * level.original_per_level;
             out.push(Candidate {
                 plan_from_density: Sim2::new(h.scale, h.rotation_rad, t),
                 fit: f64::from(v) / total_weight,
-                level: job_level(level, job),
+                level: job.level,
             });
         }
     }
     out
 }
 
-/// The job's level index (kept in the job).
-fn job_level(_level: &WallLevel, job: &Job) -> usize {
-    job.level
+/// The translations searched for one placed hypothesis: those that keep at least half of the
+/// footprint's box on the plan, `x0..x1` by `y0..y1` (level px).
+#[derive(Debug, Clone, Copy)]
+struct Window {
+    x0: i64,
+    x1: i64,
+    y0: i64,
+    y1: i64,
 }
 
-/// The best `k` local maxima of the valid translations, greedy non-maximum suppression.
-fn peaks(
-    value: &dyn Fn(i64, i64) -> f32,
-    level: &WallLevel,
-    p: &Placed,
-    k: usize,
-) -> Vec<(i64, i64, f32)> {
+impl Window {
+    fn of(level: &WallLevel, p: &Placed) -> Self {
+        let (fw, fh) = (p.size.0 as i64, p.size.1 as i64);
+        Self {
+            x0: -fw / 2,
+            x1: level.width as i64 - fw / 2,
+            y0: -fh / 2,
+            y1: level.height as i64 - fh / 2,
+        }
+    }
+
+    /// Whether correlation column `c` is read: a translation column or its neighbour.
+    fn wants_column(&self, c: usize, nx: usize) -> bool {
+        let span = self.x1 - self.x0 + 2;
+        span >= nx as i64 || (c as i64 - (self.x0 - 1)).rem_euclid(nx as i64) < span
+    }
+
+    /// The correlation values of the window plus a one-pixel border (for the neighbour
+    /// test), row-major with `x1 - x0 + 2` columns; wrapped circularly into the buffer.
+    fn values(&self, buf: &[Complex], nx: usize, ny: usize, imaginary: bool) -> Grid {
+        let (w, h) = (
+            (self.x1 - self.x0 + 2).max(0),
+            (self.y1 - self.y0 + 2).max(0),
+        );
+        let mut values = Vec::with_capacity((w * h) as usize);
+        for ty in self.y0 - 1..=self.y1 {
+            let r = ty.rem_euclid(ny as i64) as usize;
+            let row = buf.get(r * nx..(r + 1) * nx).unwrap_or(&[]);
+            for tx in self.x0 - 1..=self.x1 {
+                let c = tx.rem_euclid(nx as i64) as usize;
+                values.push(
+                    row.get(c)
+                        .map_or(f32::MIN, |v| if imaginary { v.im } else { v.re }),
+                );
+            }
+        }
+        Grid {
+            width: w as usize,
+            values,
+        }
+    }
+}
+
+/// Correlation values of a [`Window`] with its border.
+struct Grid {
+    width: usize,
+    values: Vec<f32>,
+}
+
+/// The best `k` local maxima of the window's translations, greedy non-maximum suppression.
+/// Scans rows of the grid directly (a local maximum: positive and no neighbour larger).
+fn peaks(grid: &Grid, win: &Window, p: &Placed, k: usize) -> Vec<(i64, i64, f32)> {
     let (fw, fh) = (p.size.0 as i64, p.size.1 as i64);
-    // Translations that keep at least half of the footprint's box on the plan.
-    let (x0, x1) = (-fw / 2, level.width as i64 - fw / 2);
-    let (y0, y1) = (-fh / 2, level.height as i64 - fh / 2);
+    let gw = grid.width;
     let mut maxima = Vec::new();
-    for ty in y0..y1 {
-        for tx in x0..x1 {
-            let v = value(tx, ty);
+    let rows: Vec<&[f32]> = grid.values.chunks_exact(gw.max(1)).collect();
+    for (r, w3) in rows.windows(3).enumerate() {
+        let [above, row, below] = [w3[0], w3[1], w3[2]];
+        for c in 1..gw.saturating_sub(1) {
+            let v = row[c];
             if v <= 0.0 {
                 continue;
             }
-            let is_max = [
-                (-1, -1),
-                (0, -1),
-                (1, -1),
-                (-1, 0),
-                (1, 0),
-                (-1, 1),
-                (0, 1),
-                (1, 1),
-            ]
-            .iter()
-            .all(|&(dx, dy)| value(tx + dx, ty + dy) <= v);
+            let is_max = above[c - 1] <= v
+                && above[c] <= v
+                && above[c + 1] <= v
+                && row[c - 1] <= v
+                && row[c + 1] <= v
+                && below[c - 1] <= v
+                && below[c] <= v
+                && below[c + 1] <= v;
             if is_max {
-                maxima.push((tx, ty, v));
+                maxima.push((win.x0 + c as i64 - 1, win.y0 + r as i64, v));
             }
         }
     }
