@@ -84,6 +84,31 @@ pub struct CameraInfo {
     /// Region of interest.
     pub roi: RegionOfInterest,
 }
+
+impl CameraInfo {
+    /// An undistorted pinhole camera (`plumb_bob` with zero coefficients, square pixels,
+    /// identity rectification), as simulators and test scenes publish it.
+    pub fn ideal_pinhole(
+        header: Header,
+        width: u32,
+        height: u32,
+        focal_px: f64,
+        principal_point_px: (f64, f64),
+    ) -> Self {
+        let (f, (cx, cy)) = (focal_px, principal_point_px);
+        Self {
+            header,
+            width,
+            height,
+            distortion_model: "plumb_bob".into(),
+            d: vec![0.0; 5],
+            k: [f, 0.0, cx, 0.0, f, cy, 0.0, 0.0, 1.0],
+            r: [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
+            p: [f, 0.0, cx, 0.0, 0.0, f, cy, 0.0, 0.0, 0.0, 1.0, 0.0],
+            ..Self::default()
+        }
+    }
+}
 ros_message!(CameraInfo, "sensor_msgs", "CameraInfo");
 
 /// `sensor_msgs/msg/Imu`.

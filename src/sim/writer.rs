@@ -54,19 +54,13 @@ fn transform(stamp_ns: i64, parent: &str, child: &str, pose: &Rigid3) -> Transfo
 }
 
 fn camera_info(cam: &PinholeCamera, stamp_ns: i64) -> CameraInfo {
-    let (cx, cy) = cam.centre();
-    let f = cam.focal_px;
-    CameraInfo {
-        header: header(stamp_ns, CAMERA_FRAME),
-        width: cam.width_px,
-        height: cam.height_px,
-        distortion_model: "plumb_bob".into(),
-        d: vec![0.0; 5],
-        k: [f, 0.0, cx, 0.0, f, cy, 0.0, 0.0, 1.0],
-        r: [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
-        p: [f, 0.0, cx, 0.0, 0.0, f, cy, 0.0, 0.0, 0.0, 1.0, 0.0],
-        ..CameraInfo::default()
-    }
+    CameraInfo::ideal_pinhole(
+        header(stamp_ns, CAMERA_FRAME),
+        cam.width_px,
+        cam.height_px,
+        cam.focal_px,
+        cam.centre(),
+    )
 }
 
 /// Standard gravity, m/s^2.

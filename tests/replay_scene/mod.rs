@@ -295,19 +295,13 @@ pub fn pose(p: &Rigid3) -> Pose {
 }
 
 pub fn camera_info(cam: &Camera, stamp_ns: i64) -> CameraInfo {
-    let (cx, cy) = cam.centre();
-    let f = cam.focal_px;
-    CameraInfo {
-        header: header(stamp_ns, CAMERA_FRAME),
-        width: cam.width,
-        height: cam.height,
-        distortion_model: "plumb_bob".into(),
-        d: vec![0.0; 5],
-        k: [f, 0.0, cx, 0.0, f, cy, 0.0, 0.0, 1.0],
-        r: [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
-        p: [f, 0.0, cx, 0.0, 0.0, f, cy, 0.0, 0.0, 0.0, 1.0, 0.0],
-        ..CameraInfo::default()
-    }
+    CameraInfo::ideal_pinhole(
+        header(stamp_ns, CAMERA_FRAME),
+        cam.width,
+        cam.height,
+        cam.focal_px,
+        cam.centre(),
+    )
 }
 
 pub fn depth_image(cam: &Camera, stamp_ns: i64, depth: &[f32], encoding: &str) -> Image {
