@@ -1,4 +1,4 @@
-//! Letterboxing the real MLSTRUCT-FP drawings of `../shared/data/mlstructfp` (SPEC 1.4).
+//! Letterboxing the real MLSTRUCT-FP drawings of `data/mlstructfp` (SPEC 1.4).
 //!
 //! Each floor of `fp.json` gives its drawing and wall rectangles in metres; a point (x, y) is
 //! at original pixel `(x * scale, -y * scale)` (the data's README). Walls are drawn as thin
@@ -15,7 +15,7 @@ use rand_chacha::ChaCha8Rng;
 use std::path::PathBuf;
 
 fn data_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/mlstructfp")
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("data/mlstructfp")
 }
 
 /// Darkest channel value in the 3 x 3 neighbourhood of a continuous coordinate.

@@ -1,5 +1,5 @@
 //! The classical matcher on real drawings: the MLSTRUCT-FP floorplans of
-//! `../shared/data/mlstructfp` (README there: `u = x * scale`, `v = -y * scale`; walls are the
+//! `data/mlstructfp` (README there: `u = x * scale`, `v = -y * scale`; walls are the
 //! `rect` entries of `fp.json`). A point cloud is built from the wall rectangles inside a window
 //! of the building (wall faces extruded 0.1 - 2.5 m, floor and ceiling), seen under a known yaw
 //! and offset; its density map is matched against the original PNG and the recovered
@@ -17,7 +17,7 @@ use nalgebra::{Point2, Point3, Vector2, Vector3};
 use std::path::PathBuf;
 
 fn data_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/mlstructfp")
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("data/mlstructfp")
 }
 
 /// A wall rectangle's corners in plan metres `(x, -y)` (y down, like the image rows).

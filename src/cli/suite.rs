@@ -18,7 +18,7 @@ pub struct SuiteArgs {
     /// Override a parameter in every replay, e.g. `-p matcher.backend:=ground_truth`.
     #[arg(short = 'p', long = "param", value_name = "NAME:=VALUE")]
     pub overrides: Vec<String>,
-    /// The MLStructFP folder for `real-drawings` (default ../shared/data/mlstructfp).
+    /// The MLStructFP folder for `real-drawings` (default: data/mlstructfp, shipped in the repository).
     #[arg(long)]
     pub data_dir: Option<PathBuf>,
     /// Keep every scene's simulated and output bags (large).

@@ -74,10 +74,14 @@ pub struct Recipe {
     pub data_dir: PathBuf,
 }
 
-/// The default MLStructFP folder: `../shared/data/mlstructfp` from the working directory.
+/// The default MLStructFP folder: `data/mlstructfp` of the working directory when it has
+/// one, else the copy shipped in this repository (its path at build time).
 pub fn default_data_dir() -> PathBuf {
-    Path::new("..")
-        .join("shared")
+    let local = Path::new("data").join("mlstructfp");
+    if local.join("fp.json").is_file() {
+        return local;
+    }
+    Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("data")
         .join("mlstructfp")
 }

@@ -17,7 +17,7 @@ pub struct SuiteOptions {
     pub out: PathBuf,
     /// `name:=value` overrides for every replay.
     pub overrides: Vec<String>,
-    /// The MLStructFP folder (`None`: `../shared/data/mlstructfp`).
+    /// The MLStructFP folder (`None`: [`crate::sim::recipe::default_data_dir`]).
     pub data_dir: Option<PathBuf>,
     /// Keep the simulated and output bags.
     pub keep_bags: bool,
