@@ -138,7 +138,9 @@ fn check(floor: &Floor, density: &DensityMap, truth: &Sim2, known_scale: bool) -
             floorplan: &floor.image,
             geometry: &geometry,
             seed: 1,
-            truth_map_from_ground: None,
+            view_stamps_ns: &[],
+            ground_from_cameras: &[],
+            metric: true,
         })
         .unwrap();
     let c = Point2::new(256.0, 256.0);

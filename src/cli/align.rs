@@ -1,27 +1,28 @@
 //! `floorplan_localizer align`: a point cloud + gravity + floorplan -> the density map, its
-//! alignment to the floorplan with the `classical` matcher (issue 5) and an overlay.
+//! alignment to the floorplan and an overlay.
 //!
-//! The chain is the engine's (SPEC 1.3 - 1.6): ground frame, density map, matcher, Sim(2)
-//! RANSAC over the matcher's correspondences (threshold `0.04 * 512` letterbox px scaled to
-//! the original drawing, fixed scale with `--known-scale`). Writes `density.png`,
-//! `alignment.json` and `overlay.png` (the density drawn where the alignment puts it).
+//! It runs the engine's alignment stage ([`align_scene`]) with the node's defaults for every
+//! setting it does not expose (matcher, `matcher.min_confidence`, RANSAC, `alignment.*`), so a
+//! scene is accepted or rejected here exactly as a chunk would be. Writes `density.png` and
+//! `alignment.json` (with `status`: `ok` or the reason for the rejection) and, when
+//! accepted, `overlay.png` (the density drawn where the alignment puts it); a rejection
+//! exits non-zero after writing them.
 
 use anyhow::{Context, Result, bail};
-use floorplan_localizer::core::density::{self, DensityParams, Projection};
+use floorplan_localizer::core::density::{DensityParams, Projection};
 use floorplan_localizer::core::floorplan::decode_floorplan;
 use floorplan_localizer::core::frames::Sim2;
 use floorplan_localizer::core::ground_frame::GroundFrame;
 use floorplan_localizer::core::poses::MapGeometry;
-use floorplan_localizer::core::ransac::{Ransac, RansacConfig, Sim2Estimator};
+use floorplan_localizer::engine::alignment::{AlignConfig, GroundScene, PlanRef, align_scene};
+use floorplan_localizer::engine::engine::make_matcher;
 use floorplan_localizer::io::ply;
-use floorplan_localizer::matcher::{ClassicalMatcher, ClassicalParams, Hypothesis, MatchInput};
+use floorplan_localizer::matcher::Hypothesis;
+use floorplan_localizer::params::Params;
 use floorplan_localizer::report::draw_overlay;
 use nalgebra::Vector3;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
-
-/// The RANSAC threshold in 512 px letterbox pixels (SPEC 1.6: 0.04 * 512).
-const THRESHOLD_CANVAS_PX: f64 = 20.48;
 
 /// Arguments of the subcommand.
 #[derive(Debug, clap::Args)]
@@ -44,9 +45,13 @@ pub struct AlignArgs {
     /// Search rotation and translation only, with the scale from --resolution (a metric cloud).
     #[arg(long)]
     pub known_scale: bool,
-    /// Seed of the correspondence sampling and RANSAC.
+    /// Seed of the correspondence sampling and RANSAC (`random_seed`).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// Reject an alignment whose matcher confidence is below this (default: the node's
+    /// `matcher.min_confidence`).
+    #[arg(long, value_name = "C")]
+    pub min_confidence: Option<f64>,
 }
 
 fn parse_vector(text: &str) -> Result<[f64; 3], String> {
@@ -69,14 +74,14 @@ fn parse_vector(text: &str) -> Result<[f64; 3], String> {
 /// The file `alignment.json`.
 #[derive(Debug, Serialize)]
 struct AlignmentFile<'a> {
-    /// Density px -> original plan px: the RANSAC fit (the matcher's pose when RANSAC fails).
-    plan_from_density: Sim2,
-    /// The matcher's own refined pose.
-    matcher_plan_from_density: Sim2,
+    /// `ok`, or why the alignment was rejected.
+    status: String,
+    /// Density px -> original plan px (the RANSAC fit); `null` when rejected.
+    plan_from_density: Option<Sim2>,
     /// The matcher's confidence in [0, 1].
     score: f64,
-    /// The matcher's fit (wall mass minus its chance level).
-    fit: f64,
+    /// The `matcher.min_confidence` applied.
+    min_confidence: f64,
     alternatives: &'a [Hypothesis],
     correspondences: usize,
     inliers: usize,
@@ -89,8 +94,8 @@ struct AlignmentFile<'a> {
     density_from_ground_flipped: Sim2,
 }
 
-/// Runs the subcommand.
-pub fn run(args: &AlignArgs) -> Result<()> {
+/// The node's parameters with the command's arguments applied.
+fn params_of(args: &AlignArgs) -> Result<Params> {
     if !(args.resolution.is_finite() && args.resolution >= 0.0) {
         bail!(
             "--resolution must be >= 0 (metres per pixel), got {}",
@@ -100,10 +105,31 @@ pub fn run(args: &AlignArgs) -> Result<()> {
     if args.known_scale && args.resolution <= 0.0 {
         bail!("--known-scale needs --resolution > 0 (metres per floorplan pixel)");
     }
+    let mut params = Params::default();
+    params.alignment.known_scale = args.known_scale;
+    params.floorplan.resolution = args.resolution;
+    params.random_seed = args.seed;
+    if let Some(c) = args.min_confidence {
+        params.matcher.min_confidence = c;
+    }
+    params.validate().context("invalid arguments")?;
+    Ok(params)
+}
+
+/// Runs the subcommand.
+pub fn run(args: &AlignArgs) -> Result<()> {
+    let params = params_of(args)?;
     let ground = GroundFrame::from_gravity(Vector3::from(args.gravity)).context("--gravity")?;
     let cloud = ply::read_ply(&args.points)?;
-    let map = density::density_map(&cloud, &ground, &DensityParams::default())
-        .with_context(|| format!("{}", args.points.display()))?;
+    let scene = GroundScene::from_cloud(
+        &cloud,
+        &ground,
+        &DensityParams::from(&params.density),
+        &[],
+        &[],
+        args.known_scale,
+    )
+    .with_context(|| format!("{}", args.points.display()))?;
     let bytes = std::fs::read(&args.floorplan)
         .with_context(|| format!("cannot read {}", args.floorplan.display()))?;
     let plan = decode_floorplan(&bytes).with_context(|| format!("{}", args.floorplan.display()))?;
@@ -113,53 +139,42 @@ pub fn run(args: &AlignArgs) -> Result<()> {
         resolution_m_per_px: args.resolution,
         origin: [0.0, 0.0, 0.0],
     };
-    let matcher = ClassicalMatcher::new(ClassicalParams {
-        known_scale: args.known_scale,
-        ..ClassicalParams::default()
-    })?;
-    let input = MatchInput {
-        view_positions_px: &[],
-        density: &map,
-        floorplan: &plan,
-        geometry: &geometry,
-        seed: args.seed,
-        truth_map_from_ground: None,
-    };
-    let found = matcher.align(&input).context("matching")?;
-    let original_per_canvas = f64::from(plan.width().max(plan.height())) / 512.0;
-    let ransac = Ransac::new(RansacConfig {
-        threshold_px: THRESHOLD_CANVAS_PX * original_per_canvas,
-        seed: args.seed,
-        ..RansacConfig::default()
-    })?;
-    let estimator = if args.known_scale {
-        Sim2Estimator::fixed_scale(found.best.plan_from_density.scale)?
-    } else {
-        Sim2Estimator::free()
-    };
-    let fit = ransac.run(&estimator, &found.correspondences);
-    let inliers = fit.inlier_count();
-    let plan_from_density = fit.model.unwrap_or(found.best.plan_from_density);
+    let setup = make_matcher(&params)?;
+    let outcome = align_scene(
+        &scene,
+        PlanRef {
+            image: &plan,
+            geometry: &geometry,
+        },
+        &AlignConfig::from(&params),
+        setup.matcher.as_ref(),
+        0,
+    );
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;
+    let map = &scene.density;
     let density_png = image::GrayImage::from_raw(map.size_px, map.size_px, map.pixels.clone())
         .context("density map has the wrong number of pixels")?;
     save(&args.out.join("density.png"), |p| density_png.save(p))?;
-    let overlay = draw_overlay(&plan, &density_png, &plan_from_density);
-    save(&args.out.join("overlay.png"), |p| overlay.save(p))?;
+    let plan_from_density = outcome.result.as_ref().ok().map(|a| a.plan_from_density);
+    if let Some(m) = &plan_from_density {
+        let overlay = draw_overlay(&plan, &density_png, m);
+        save(&args.out.join("overlay.png"), |p| overlay.save(p))?;
+    }
+    let fit = outcome.fit;
+    let status = match &outcome.result {
+        Ok(_) => "ok".to_string(),
+        Err(reason) => reason.to_string(),
+    };
     let file = AlignmentFile {
+        status: status.clone(),
         plan_from_density,
-        matcher_plan_from_density: found.best.plan_from_density,
-        score: found.best.score,
-        fit: found.fit,
-        alternatives: &found.alternatives,
-        correspondences: found.correspondences.len(),
-        inliers,
-        inlier_fraction: if found.correspondences.is_empty() {
-            0.0
-        } else {
-            inliers as f64 / found.correspondences.len() as f64
-        },
+        score: fit.matcher_score,
+        min_confidence: params.matcher.min_confidence,
+        alternatives: &outcome.alternatives,
+        correspondences: fit.correspondences,
+        inliers: fit.inliers,
+        inlier_fraction: fit.score,
         known_scale: args.known_scale,
         resolution_m_per_px: args.resolution,
         floorplan_size_px: [plan.width(), plan.height()],
@@ -170,12 +185,20 @@ pub fn run(args: &AlignArgs) -> Result<()> {
     let path = args.out.join("alignment.json");
     std::fs::write(&path, serde_json::to_string_pretty(&file)? + "\n")
         .with_context(|| format!("cannot write {}", path.display()))?;
+    let Some(m) = plan_from_density else {
+        bail!(
+            "rejected: {status} (score {:.3}; density.png and alignment.json in {})",
+            fit.matcher_score,
+            args.out.display()
+        );
+    };
     eprintln!(
-        "aligned: score {:.3}, scale {:.4}, rotation {:.2} deg, {inliers}/{} inliers -> {}",
-        found.best.score,
-        plan_from_density.scale,
-        plan_from_density.rotation_rad.to_degrees(),
-        found.correspondences.len(),
+        "aligned: score {:.3}, scale {:.4}, rotation {:.2} deg, {}/{} inliers -> {}",
+        fit.matcher_score,
+        m.scale,
+        m.rotation_rad.to_degrees(),
+        fit.inliers,
+        fit.correspondences,
         args.out.display()
     );
     Ok(())

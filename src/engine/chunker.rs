@@ -210,6 +210,14 @@ impl<P> Chunker<P> {
         })
     }
 
+    /// Forgets the open chunk and the last kept view (time jumped back); chunk ids go on
+    /// counting and the statistics are kept.
+    pub fn discard_open(&mut self) {
+        self.open.clear();
+        self.skipped_in_open = 0;
+        self.last_kept = None;
+    }
+
     /// The counts so far.
     pub fn stats(&self) -> ChunkerStats {
         self.stats

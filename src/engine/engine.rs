@@ -19,6 +19,7 @@ use super::error::EngineError;
 use super::floorplan_store::{self, StoredFloorplan};
 use super::gravity_step::ImuSample;
 use super::inputs::Input;
+use super::live_hooks::{RuntimeParamError, changed_params, is_runtime_param};
 use super::outputs::{LogLevel, Output};
 use super::pipeline::{ChunkContext, ChunkOutcome, PlanRef, run_chunk};
 use super::publish::chunk_outputs;
@@ -26,9 +27,9 @@ use super::stamped_buffer::StampedBuffer;
 use super::tf_buffer::{TfBuffer, TfBufferConfig, TfInsert, TfKind};
 use super::view_intake::{IntakeEvent, ViewIntake, ViewPayload};
 use super::warnings::RateLimitedWarnings;
-use crate::core::frames::rigid::Rigid3;
 use crate::matcher::{
-    ClassicalMatcher, ClassicalParams, GroundTruthMatcher, GroundTruthParams, Matcher,
+    ClassicalMatcher, ClassicalParams, GroundTruthMatcher, GroundTruthParams, Matcher, TruthPoses,
+    TruthSource,
 };
 use crate::messages::diagnostic_msgs::DiagnosticStatus;
 use crate::messages::sensor_msgs::Image;
@@ -39,28 +40,26 @@ use nalgebra::Vector3;
 pub(super) const NANOS_PER_SEC: f64 = 1e9;
 /// Most IMU samples kept (about 100 s at 200 Hz).
 pub(super) const MAX_IMU_SAMPLES: usize = 20_000;
-/// Most ground-truth poses kept.
-pub(super) const MAX_TRUTH_POSES: usize = 10_000;
 /// Side streams are kept this much longer than a chunk may span.
 const SIDE_STREAM_MARGIN_NS: i64 = 2_000_000_000;
 
 /// The engine.
 pub struct Engine {
-    pub(super) params: Params,
-    pub(super) tf: TfBuffer,
-    pub(super) chunker: Chunker<ViewPayload>,
-    pub(super) intake: ViewIntake,
+    params: Params,
+    tf: TfBuffer,
+    chunker: Chunker<ViewPayload>,
+    intake: ViewIntake,
     floorplan: Option<StoredFloorplan>,
     floorplan_from_file: bool,
-    pub(super) imu: StampedBuffer<ImuSample>,
-    pub(super) truth: StampedBuffer<Rigid3>,
+    imu: StampedBuffer<ImuSample>,
+    truth: Option<TruthPoses>,
     last_image: Option<Image>,
     matcher: Box<dyn Matcher>,
     warnings: RateLimitedWarnings,
     stats: EngineStats,
-    pub(super) clock_ns: Option<i64>,
-    pub(super) last_receive_ns: i64,
-    pub(super) chunk_details: Option<Vec<super::outputs::ChunkDetail>>,
+    clock_ns: Option<i64>,
+    last_receive_ns: i64,
+    chunk_details: Option<Vec<super::outputs::ChunkDetail>>,
 }
 
 /// Refuses a backend that does not exist yet.
@@ -79,32 +78,53 @@ fn check_implemented(params: &Params) -> Result<(), EngineError> {
             available: "odom, imu, upright",
         });
     }
-    if params.matcher.backend == MatcherBackend::Learned {
-        return Err(EngineError::NotImplemented {
-            parameter: "matcher.backend",
-            value: params.matcher.backend.to_string(),
-            available: "classical, ground_truth (a test instrument that needs ground-truth poses)",
-        });
-    }
     Ok(())
 }
 
-/// The matcher of `matcher.backend` (`classical` by default).
-fn make_matcher(params: &Params) -> Result<Box<dyn Matcher>, EngineError> {
-    let matcher: Box<dyn Matcher> = match params.matcher.backend {
-        MatcherBackend::GroundTruth => Box::new(
-            GroundTruthMatcher::new(GroundTruthParams::default())
-                .map_err(|e| EngineError::Matcher(e.to_string()))?,
-        ),
-        _ => Box::new(
-            ClassicalMatcher::new(ClassicalParams {
-                known_scale: params.alignment.known_scale,
-                ..ClassicalParams::default()
-            })
-            .map_err(|e| EngineError::Matcher(e.to_string()))?,
-        ),
-    };
-    Ok(matcher)
+/// A matcher and, for the ground-truth instrument, the store its truth comes from.
+pub struct MatcherSetup {
+    /// The backend.
+    pub matcher: Box<dyn Matcher>,
+    /// Where ground-truth poses go (only the `ground_truth` instrument reads them).
+    pub truth: Option<TruthPoses>,
+}
+
+/// The `classical` matcher (the default).
+fn classical_matcher(params: &Params) -> Result<MatcherSetup, EngineError> {
+    let matcher = ClassicalMatcher::new(ClassicalParams {
+        known_scale: params.alignment.known_scale,
+        ..ClassicalParams::default()
+    })?;
+    Ok(MatcherSetup {
+        matcher: Box::new(matcher),
+        truth: None,
+    })
+}
+
+/// The `ground_truth` test instrument, fed by `topics.ground_truth`.
+fn ground_truth_matcher(_params: &Params) -> Result<MatcherSetup, EngineError> {
+    let truth = TruthPoses::new();
+    let matcher = GroundTruthMatcher::new(
+        GroundTruthParams::default(),
+        TruthSource::Poses(truth.clone()),
+    )?;
+    Ok(MatcherSetup {
+        matcher: Box::new(matcher),
+        truth: Some(truth),
+    })
+}
+
+/// The matcher of `matcher.backend`: one small constructor per backend.
+pub fn make_matcher(params: &Params) -> Result<MatcherSetup, EngineError> {
+    match params.matcher.backend {
+        MatcherBackend::Classical => classical_matcher(params),
+        MatcherBackend::GroundTruth => ground_truth_matcher(params),
+        MatcherBackend::Learned => Err(EngineError::NotImplemented {
+            parameter: "matcher.backend",
+            value: params.matcher.backend.to_string(),
+            available: "classical, ground_truth (a test instrument that needs ground-truth poses)",
+        }),
+    }
 }
 
 /// The window of the IMU and ground-truth buffers.
@@ -125,6 +145,7 @@ impl Engine {
         let chunker = Chunker::new(ChunkerConfig::from_params(&params.chunk))?;
         let wait_ns = (params.tf.message_wait_s * NANOS_PER_SEC).round() as i64;
         let window_ns = side_stream_window_ns(&params);
+        let setup = make_matcher(&params)?;
         Ok(Self {
             intake: ViewIntake::new(&params.frames.odom, wait_ns),
             tf,
@@ -132,9 +153,9 @@ impl Engine {
             floorplan: None,
             floorplan_from_file: false,
             imu: StampedBuffer::new(window_ns, MAX_IMU_SAMPLES),
-            truth: StampedBuffer::new(window_ns, MAX_TRUTH_POSES),
+            truth: setup.truth,
             last_image: None,
-            matcher: make_matcher(&params)?,
+            matcher: setup.matcher,
             warnings: RateLimitedWarnings::default(),
             stats: EngineStats::default(),
             clock_ns: None,
@@ -253,10 +274,13 @@ impl Engine {
                 );
             }
             Input::Clock(clock) => self.clock_ns = Some(clock.clock.as_nanos()),
+            Input::GroundTruth(_) if self.truth.is_none() => {}
             Input::GroundTruth(pose) => match rigid_from_pose(&pose.pose) {
-                Ok(map_from_camera) => self
-                    .truth
-                    .insert(pose.header.stamp.as_nanos(), map_from_camera),
+                Ok(map_from_camera) => {
+                    if let Some(truth) = &self.truth {
+                        truth.insert(pose.header.stamp.as_nanos(), map_from_camera);
+                    }
+                }
                 Err(e) => self.warn(
                     out,
                     &self.params.topics.ground_truth.clone(),
@@ -439,7 +463,6 @@ impl Engine {
                 }),
                 tf: &self.tf,
                 imu: &self.imu,
-                truth: &self.truth,
                 matcher: self.matcher.as_ref(),
             };
             run_chunk(chunk, &ctx)
@@ -523,4 +546,42 @@ impl Engine {
 /// A log output.
 fn log(level: LogLevel, message: String) -> Output {
     Output::Log { level, message }
+}
+
+impl Engine {
+    /// Checks that `candidate` differs from the current parameters only in runtime
+    /// parameters and validates it.
+    pub fn check_update(&self, candidate: &Params) -> Result<(), RuntimeParamError> {
+        if let Some(name) = changed_params(&self.params, candidate)
+            .into_iter()
+            .find(|n| !is_runtime_param(n))
+        {
+            return Err(RuntimeParamError::ReadOnly { name });
+        }
+        candidate.validate()?;
+        Ok(())
+    }
+
+    /// Replaces the parameters with `candidate` (see [`Engine::check_update`]); the next
+    /// chunk uses them.
+    pub fn update_params(&mut self, candidate: Params) -> Result<(), RuntimeParamError> {
+        self.check_update(&candidate)?;
+        self.params = candidate;
+        Ok(())
+    }
+
+    /// Time jumped back: forgets the open chunk, the waiting images, dynamic transforms,
+    /// IMU and ground-truth samples and the clock; keeps static transforms, the floorplan
+    /// and the counters. The intrinsics come back with the next CameraInfo.
+    pub fn reset_time(&mut self) {
+        self.tf.clear_dynamic();
+        self.chunker.discard_open();
+        self.intake.clear();
+        self.imu.clear();
+        if let Some(truth) = &self.truth {
+            truth.clear();
+        }
+        self.clock_ns = None;
+        self.last_receive_ns = 0;
+    }
 }

@@ -26,7 +26,7 @@ pub enum EngineError {
     Chunker(#[from] ChunkerError),
     /// The matcher could not be made.
     #[error("matcher: {0}")]
-    Matcher(String),
+    Matcher(#[from] crate::matcher::MatcherError),
     /// The TF buffer configuration is invalid.
     #[error("TF buffer: {0}")]
     Tf(#[from] TfError),

@@ -1,4 +1,4 @@
-//! What the live node changes in a running [`Engine`] (issue 6): parameters set through the
+//! What the live node changes in a running [`Engine`]: parameters set through the
 //! ROS parameter services, and a reset when time jumps back (a bag played in a loop with
 //! `use_sim_time`). Both keep the floorplan, the matcher and the counters.
 //!
@@ -7,12 +7,6 @@
 //! back-projection); the rest shape state built once (chunker, TF buffer, topics, frames,
 //! backends) and are refused with [`RuntimeParamError::ReadOnly`]: restart the node.
 
-use super::chunker::{Chunker, ChunkerConfig};
-use super::engine::{
-    Engine, MAX_IMU_SAMPLES, MAX_TRUTH_POSES, NANOS_PER_SEC, side_stream_window_ns,
-};
-use super::stamped_buffer::StampedBuffer;
-use super::view_intake::ViewIntake;
 use crate::params::{Params, ParamsError};
 use thiserror::Error;
 
@@ -60,49 +54,10 @@ pub fn changed_params(a: &Params, b: &Params) -> Vec<String> {
         .collect()
 }
 
-impl Engine {
-    /// Checks that `candidate` differs from the current parameters only in runtime
-    /// parameters and validates it.
-    pub fn check_update(&self, candidate: &Params) -> Result<(), RuntimeParamError> {
-        if let Some(name) = changed_params(&self.params, candidate)
-            .into_iter()
-            .find(|n| !is_runtime_param(n))
-        {
-            return Err(RuntimeParamError::ReadOnly { name });
-        }
-        candidate.validate()?;
-        Ok(())
-    }
-
-    /// Replaces the parameters with `candidate` (see [`Engine::check_update`]); the next
-    /// chunk uses them.
-    pub fn update_params(&mut self, candidate: Params) -> Result<(), RuntimeParamError> {
-        self.check_update(&candidate)?;
-        self.params = candidate;
-        Ok(())
-    }
-
-    /// Time jumped back: forgets the open chunk, the waiting images, dynamic transforms,
-    /// IMU and ground-truth samples and the clock; keeps static transforms, the floorplan
-    /// and the counters. The intrinsics come back with the next CameraInfo.
-    pub fn reset_time(&mut self) {
-        self.tf.clear_dynamic();
-        if let Ok(chunker) = Chunker::new(ChunkerConfig::from_params(&self.params.chunk)) {
-            self.chunker = chunker;
-        }
-        let wait_ns = (self.params.tf.message_wait_s * NANOS_PER_SEC).round() as i64;
-        self.intake = ViewIntake::new(&self.params.frames.odom, wait_ns);
-        let window_ns = side_stream_window_ns(&self.params);
-        self.imu = StampedBuffer::new(window_ns, MAX_IMU_SAMPLES);
-        self.truth = StampedBuffer::new(window_ns, MAX_TRUTH_POSES);
-        self.clock_ns = None;
-        self.last_receive_ns = 0;
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::engine::Engine;
     use crate::params::{MatcherBackend, ParamValue};
 
     fn engine() -> Engine {

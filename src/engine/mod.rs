@@ -15,6 +15,7 @@
 //! Like [`crate::core`], nothing here touches DDS, async runtimes, files or the wall clock:
 //! time comes from message stamps and the receive times the caller passes in.
 
+pub mod alignment;
 pub mod chunker;
 pub mod convert;
 pub mod covariance;

@@ -18,22 +18,22 @@ pub enum ChunkRejection {
     NoFloorplan,
     /// The 3D reconstruction failed.
     #[error("reconstruction failed: {0}")]
-    Reconstruction(ReconstructionError),
+    Reconstruction(#[source] ReconstructionError),
     /// No gravity direction.
     #[error("gravity failed: {0}")]
     Gravity(String),
     /// The ground frame could not be built.
     #[error("ground frame failed: {0}")]
-    GroundFrame(GroundFrameError),
+    GroundFrame(#[source] GroundFrameError),
     /// No density map.
     #[error("density map failed: {0}")]
-    Density(DensityError),
+    Density(#[source] DensityError),
     /// The matcher failed.
     #[error("matcher failed: {0}")]
-    Matcher(String),
+    Matcher(#[source] MatcherError),
     /// The RANSAC configuration is invalid.
     #[error("ransac configuration: {0}")]
-    RansacConfig(RansacError),
+    RansacConfig(#[source] RansacError),
     /// RANSAC found no model.
     #[error("no model: RANSAC found no consistent Sim(2) among {correspondences} correspondences")]
     NoModel {
@@ -69,7 +69,7 @@ pub enum ChunkRejection {
     },
     /// The pose chain failed.
     #[error("pose chain failed: {0}")]
-    Pose(String),
+    Pose(#[source] PoseError),
 }
 
 impl From<ReconstructionError> for ChunkRejection {
@@ -98,13 +98,13 @@ impl From<DensityError> for ChunkRejection {
 
 impl From<MatcherError> for ChunkRejection {
     fn from(e: MatcherError) -> Self {
-        Self::Matcher(e.to_string())
+        Self::Matcher(e)
     }
 }
 
 impl From<PoseError> for ChunkRejection {
     fn from(e: PoseError) -> Self {
-        Self::Pose(e.to_string())
+        Self::Pose(e)
     }
 }
 

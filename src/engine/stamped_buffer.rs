@@ -23,6 +23,11 @@ impl<T> StampedBuffer<T> {
         }
     }
 
+    /// Forgets every sample.
+    pub fn clear(&mut self) {
+        self.samples.clear();
+    }
+
     /// Inserts a sample and prunes.
     pub fn insert(&mut self, stamp_ns: i64, sample: T) {
         self.samples.insert(stamp_ns, sample);

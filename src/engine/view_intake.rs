@@ -137,6 +137,12 @@ impl ViewIntake {
         }
     }
 
+    /// Forgets the waiting images and the CameraInfo (it comes back with the next one).
+    pub fn clear(&mut self) {
+        self.camera_info = None;
+        self.waiting.clear();
+    }
+
     /// Stores the latest CameraInfo.
     pub fn set_camera_info(&mut self, info: CameraInfo) {
         self.camera_info = Some(info);

@@ -4,7 +4,10 @@
 //! poses in the map, compared with the truth. It checks that the frames of the reconstruction,
 //! the matcher and the pose chain agree.
 
-use super::{GroundTruthMatcher, GroundTruthParams, MatchInput, Matcher, truth_map_from_ground};
+use super::{
+    GroundTruthMatcher, GroundTruthParams, MatchInput, Matcher, TruthPoses, TruthSource,
+    truth_map_from_ground,
+};
 use crate::core::density::{DensityParams, density_map};
 use crate::core::frames::{Rigid3, wrap_angle};
 use crate::core::gravity::down_from_odometry;
@@ -92,19 +95,35 @@ fn depth_run_is_localized_in_the_map() {
         origin: [-1.0, -1.0, 0.1],
     };
     let floorplan = RgbImage::from_pixel(500, 450, [255; 3].into());
+    // The instrument reads the truth from its own store of stamped camera poses.
+    let stamps: Vec<i64> = (0..map_from_cameras.len() as i64)
+        .map(|i| i * 100_000_000)
+        .collect();
+    let store = TruthPoses::new();
+    for (s, m) in stamps.iter().zip(&map_from_cameras) {
+        store.insert(*s, *m);
+    }
     let input = MatchInput {
         view_positions_px: &[],
+        view_stamps_ns: &stamps,
+        ground_from_cameras: &ground_from_cameras,
+        metric: true,
         density: &density,
         floorplan: &floorplan,
         geometry: &geometry,
         seed: 5,
-        truth_map_from_ground: Some(truth),
     };
-    let matches = GroundTruthMatcher::new(GroundTruthParams::default())
+    let fitted = store
+        .map_from_ground(&stamps, &ground_from_cameras, Some(1.0))
+        .unwrap();
+    assert_relative_eq!(fitted.scale, truth.scale, epsilon = 1e-9);
+    let matches = GroundTruthMatcher::new(GroundTruthParams::default(), TruthSource::Poses(store))
         .unwrap()
         .find(&input)
         .unwrap();
-    let known_scale = (1.0 / geometry.resolution_m_per_px) / density.projection.scale;
+    let known_scale = geometry
+        .known_plan_from_density_scale(density.projection.scale)
+        .unwrap();
     let estimator = Sim2Estimator::fixed_scale(known_scale).unwrap();
     let fit = Ransac::new(RansacConfig::default())
         .unwrap()

@@ -4,19 +4,21 @@ use crate::core::poses::PoseError;
 use thiserror::Error;
 
 /// Why a matcher could not produce correspondences.
-#[derive(Debug, PartialEq, Error)]
+#[derive(Debug, Clone, PartialEq, Error)]
 pub enum MatcherError {
     /// The ground-truth matcher was run without the true `map_from_ground`.
     #[error(
-        "the {backend} matcher is a test instrument and needs truth_map_from_ground \
-         (ground-truth camera poses for the chunk); none was given"
+        "the {backend} matcher is a test instrument and needs ground-truth camera poses \
+         (topics.ground_truth) for the chunk's views; none were found"
     )]
     MissingTruth {
         /// The backend that needs it.
         backend: &'static str,
     },
     /// The given truth is not a valid similarity.
-    #[error("truth_map_from_ground is not a valid similarity (scale {scale}, yaw {rotation_rad})")]
+    #[error(
+        "the true map_from_ground is not a valid similarity (scale {scale}, yaw {rotation_rad})"
+    )]
     InvalidTruth {
         /// Its scale.
         scale: f64,

@@ -1,7 +1,8 @@
 //! `ground_truth`: a TEST INSTRUMENT that fabricates correspondences from the known answer.
 //!
-//! It is not a localization method: it needs the true `map_from_ground` of the chunk
-//! (from ground-truth camera poses, [`truth_map_from_ground`](super::truth_map_from_ground))
+//! It is not a localization method: it needs the true `map_from_ground` of the chunk, from
+//! its own [`TruthSource`]: ground-truth camera poses fitted to the chunk's views
+//! ([`TruthPoses`]), or a fixed similarity
 //! and returns what a perfect matcher with controlled noise and outliers would. It exists so
 //! that the engine, the Sim(2) RANSAC, the pose chain, the replay and the reports can be tested
 //! end to end before (and independently of) the learned matcher of SPEC 1.5.
@@ -19,6 +20,7 @@
 //! Targets of inliers may fall outside the floorplan image where the scene extends beyond the
 //! drawing; they are kept, as the truth puts them there. The score is `1 - outlier_fraction`.
 
+use super::truth::TruthPoses;
 use super::{MatchInput, MatchResult, Matcher, MatcherError};
 use crate::core::correspondence::Correspondence;
 use crate::core::correspondence::DarknessSampler;
@@ -100,17 +102,44 @@ impl GroundTruthParams {
     }
 }
 
+/// Where the ground-truth instrument gets the truth from.
+#[derive(Debug, Clone)]
+pub enum TruthSource {
+    /// Ground-truth camera poses by stamp: the chunk's true `map_from_ground` is fitted to
+    /// its views ([`TruthPoses::map_from_ground`]).
+    Poses(TruthPoses),
+    /// One known `map_from_ground` for every chunk (unit tests and benchmarks).
+    Fixed(Sim2),
+}
+
 /// TEST INSTRUMENT: correspondences made from the true `map_from_ground` (module doc).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct GroundTruthMatcher {
     params: GroundTruthParams,
+    truth: TruthSource,
 }
 
 impl GroundTruthMatcher {
-    /// A matcher with checked parameters.
-    pub fn new(params: GroundTruthParams) -> Result<Self, MatcherError> {
+    /// A matcher with checked parameters that reads the truth from `truth`.
+    pub fn new(params: GroundTruthParams, truth: TruthSource) -> Result<Self, MatcherError> {
         params.validate()?;
-        Ok(Self { params })
+        Ok(Self { params, truth })
+    }
+
+    /// The true `map_from_ground` of the chunk of `input`, if known.
+    fn truth_of(&self, input: &MatchInput) -> Option<Sim2> {
+        match &self.truth {
+            TruthSource::Fixed(sim2) => Some(*sim2),
+            TruthSource::Poses(poses) => {
+                let metric_scale =
+                    (input.metric && input.geometry.has_metric_scale()).then_some(1.0);
+                poses.map_from_ground(
+                    input.view_stamps_ns,
+                    input.ground_from_cameras,
+                    metric_scale,
+                )
+            }
+        }
     }
 
     /// The parameters.
@@ -125,7 +154,7 @@ impl Matcher for GroundTruthMatcher {
     }
 
     fn find(&self, input: &MatchInput) -> Result<MatchResult, MatcherError> {
-        let truth = checked_truth(input)?;
+        let truth = checked_truth(self.truth_of(input), input)?;
         check_floorplan(input)?;
         let sampler = darkness_sampler(input.density, self.params.min_weight)?;
         let mut rng = ChaCha8Rng::seed_from_u64(input.seed);
@@ -157,12 +186,10 @@ impl Matcher for GroundTruthMatcher {
 }
 
 /// The truth, which must be present and valid.
-fn checked_truth(input: &MatchInput) -> Result<Sim2, MatcherError> {
-    let truth = input
-        .truth_map_from_ground
-        .ok_or(MatcherError::MissingTruth {
-            backend: GROUND_TRUTH_BACKEND,
-        })?;
+fn checked_truth(truth: Option<Sim2>, input: &MatchInput) -> Result<Sim2, MatcherError> {
+    let truth = truth.ok_or(MatcherError::MissingTruth {
+        backend: GROUND_TRUTH_BACKEND,
+    })?;
     if !truth.is_valid() {
         return Err(MatcherError::InvalidTruth {
             scale: truth.scale,

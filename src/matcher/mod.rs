@@ -5,8 +5,9 @@
 //! one backend behind the [`Matcher`] trait (`matcher.backend`, SPEC 3.3), so every backend
 //! feeds the same RANSAC and pose chain:
 //! - [`GroundTruthMatcher`] (`ground_truth`): a TEST INSTRUMENT that fabricates
-//!   correspondences from the true alignment, with [`truth_map_from_ground`] computing that
-//!   alignment from ground-truth camera poses;
+//!   correspondences from the true alignment, read from its own [`TruthSource`] (never from
+//!   the pipeline), with [`truth_map_from_ground`] computing that alignment from ground-truth
+//!   camera poses;
 //! - [`ClassicalMatcher`] (`classical`, the default): weight-free wall registration
 //!   ([`classical`]);
 //! - `learned` (SPEC 1.5): to come, behind the same trait.
@@ -22,6 +23,6 @@ mod end_to_end;
 
 pub use classical::{CLASSICAL_BACKEND, ClassicalAlignment, ClassicalMatcher, ClassicalParams};
 pub use error::MatcherError;
-pub use ground_truth::{GROUND_TRUTH_BACKEND, GroundTruthMatcher, GroundTruthParams};
-pub use truth::truth_map_from_ground;
+pub use ground_truth::{GROUND_TRUTH_BACKEND, GroundTruthMatcher, GroundTruthParams, TruthSource};
+pub use truth::{TruthPoses, truth_map_from_ground};
 pub use types::{Hypothesis, MatchInput, MatchResult, Matcher};

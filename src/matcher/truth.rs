@@ -20,6 +20,8 @@ use crate::core::poses::camera_heading;
 use crate::core::ransac::umeyama::{negligible, umeyama_sim2};
 use crate::core::ransac::{RefitWeighting, ScaleMode};
 use nalgebra::{Point2, Vector2, Vector3};
+use std::collections::BTreeMap;
+use std::sync::{Arc, Mutex};
 
 /// Horizontal components of a ground-frame optical axis shorter than this carry no heading.
 const MIN_HORIZONTAL: f64 = 1e-9;
@@ -120,6 +122,87 @@ fn mean_heading_rotation(
         sum += Vector2::new(angle.cos(), angle.sin());
     }
     (sum.norm() > MIN_HORIZONTAL).then(|| sum.y.atan2(sum.x))
+}
+
+/// A ground-truth pose this close to a view's stamp belongs to it.
+pub const TRUTH_TOLERANCE_NS: i64 = 1_000_000;
+
+/// Most poses a [`TruthPoses`] keeps; the oldest go first.
+pub const MAX_TRUTH_POSES: usize = 10_000;
+
+/// Ground-truth `map_from_camera` poses by image stamp, shared between whoever receives them
+/// (a replay's `ground_truth/camera_pose` stream) and the `ground_truth` test instrument. Only
+/// that instrument holds one: no production path sees the truth.
+#[derive(Debug, Clone, Default)]
+pub struct TruthPoses {
+    poses: Arc<Mutex<BTreeMap<i64, Rigid3>>>,
+}
+
+impl TruthPoses {
+    /// An empty store.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    fn lock(&self) -> std::sync::MutexGuard<'_, BTreeMap<i64, Rigid3>> {
+        // A panic while holding the lock leaves a map that is still consistent.
+        self.poses.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// Stores the pose of `stamp_ns`, dropping the oldest beyond [`MAX_TRUTH_POSES`].
+    pub fn insert(&self, stamp_ns: i64, map_from_camera: Rigid3) {
+        let mut poses = self.lock();
+        poses.insert(stamp_ns, map_from_camera);
+        while poses.len() > MAX_TRUTH_POSES {
+            poses.pop_first();
+        }
+    }
+
+    /// The pose nearest to `stamp_ns` within `tolerance_ns`.
+    pub fn nearest(&self, stamp_ns: i64, tolerance_ns: i64) -> Option<Rigid3> {
+        let poses = self.lock();
+        let lo = stamp_ns.saturating_sub(tolerance_ns);
+        let hi = stamp_ns.saturating_add(tolerance_ns);
+        poses
+            .range(lo..=hi)
+            .min_by_key(|(s, _)| s.abs_diff(stamp_ns))
+            .map(|(_, p)| *p)
+    }
+
+    /// Forgets every pose.
+    pub fn clear(&self) {
+        self.lock().clear();
+    }
+
+    /// Poses stored.
+    pub fn len(&self) -> usize {
+        self.lock().len()
+    }
+
+    /// Whether no pose is stored.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The true ground `(x, z)` -> map `(x, y)` similarity of a chunk whose views, stamped
+    /// `stamps_ns`, sit at `ground_from_cameras`; `metric_scale` as in
+    /// [`truth_map_from_ground`]. Views without a pose within [`TRUTH_TOLERANCE_NS`] are left out.
+    pub fn map_from_ground(
+        &self,
+        stamps_ns: &[i64],
+        ground_from_cameras: &[Rigid3],
+        metric_scale: Option<f64>,
+    ) -> Option<Sim2> {
+        let mut ground = Vec::new();
+        let mut map = Vec::new();
+        for (stamp, g) in stamps_ns.iter().zip(ground_from_cameras) {
+            if let Some(m) = self.nearest(*stamp, TRUTH_TOLERANCE_NS) {
+                ground.push(*g);
+                map.push(m);
+            }
+        }
+        truth_map_from_ground(&ground, &map, metric_scale)
+    }
 }
 
 #[cfg(test)]

@@ -11,6 +11,7 @@ use super::MatcherError;
 use crate::core::correspondence::Correspondence;
 use crate::core::density::DensityMap;
 use crate::core::frames::Sim2;
+use crate::core::frames::rigid::Rigid3;
 use crate::core::poses::MapGeometry;
 use image::RgbImage;
 use serde::{Deserialize, Serialize};
@@ -27,11 +28,15 @@ pub struct MatchInput<'a> {
     /// Where the chunk's cameras stood, density px (empty when unknown, e.g. a bare point
     /// cloud): the classical matcher checks the space they saw through.
     pub view_positions_px: &'a [nalgebra::Point2<f64>],
+    /// The views' image stamps (empty when unknown).
+    pub view_stamps_ns: &'a [i64],
+    /// The views' cameras in the ground frame, in the order of `view_stamps_ns` (empty when
+    /// unknown).
+    pub ground_from_cameras: &'a [Rigid3],
+    /// Whether the scene is metric (a depth reconstruction).
+    pub metric: bool,
     /// Seed of every random choice the matcher makes.
     pub seed: u64,
-    /// The true ground `(x, z)` -> map `(x, y)` similarity, when ground truth is known
-    /// (replays with recorded truth); only the `ground_truth` test instrument reads it.
-    pub truth_map_from_ground: Option<Sim2>,
 }
 
 /// An alternative alignment a matcher considered (structural or symmetric ambiguity,

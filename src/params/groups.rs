@@ -216,7 +216,7 @@ param_group! {
     /// The Sim(2) RANSAC (`ransac.*`, SPEC 1.6).
     pub struct RansacParams {
         /// Inlier threshold in floorplan pixels of the 512 canvas (0.04 * 512).
-        threshold_px: f64 = 20.48,
+        threshold_px: f64 = crate::core::ransac::DEFAULT_THRESHOLD_PX,
         /// Maximum number of RANSAC iterations.
         max_iterations: usize = 2000,
         /// Confidence of the adaptive iteration count, in (0, 1).

@@ -10,6 +10,7 @@
 //! [`ros_args`] parses the `--ros-args` part of a command line, [`names`] resolves topic names.
 
 pub mod choices;
+mod core_params;
 pub mod error;
 pub mod file;
 mod groups;

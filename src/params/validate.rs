@@ -4,6 +4,7 @@
 //! nav2_amcl's string-compare tautology impossible.
 
 use super::Params;
+use super::core_params;
 use super::error::ParamsError;
 use super::names::validate_topic_name;
 
@@ -146,22 +147,7 @@ impl Params {
     }
 
     fn validate_depth(&self) -> Result<(), ParamsError> {
-        let r = &self.reconstruction;
-        self.rule(
-            (1..=64).contains(&r.depth_stride_px),
-            "reconstruction.depth_stride_px",
-            "must be in 1..=64",
-        )?;
-        self.rule(
-            r.min_depth_m.is_finite() && r.min_depth_m >= 0.0,
-            "reconstruction.min_depth_m",
-            "must be >= 0",
-        )?;
-        self.rule(
-            r.max_depth_m.is_finite() && r.max_depth_m > r.min_depth_m,
-            "reconstruction.max_depth_m",
-            "must be finite and above reconstruction.min_depth_m",
-        )
+        core_params::validate_depth(&self.reconstruction)
     }
 
     fn validate_alignment(&self) -> Result<(), ParamsError> {
@@ -218,62 +204,11 @@ impl Params {
     }
 
     fn validate_density(&self) -> Result<(), ParamsError> {
-        let d = &self.density;
-        self.rule(
-            (16..=8192).contains(&d.size_px),
-            "density.size_px",
-            "must be in 16..=8192",
-        )?;
-        self.rule(
-            (0.0..0.5).contains(&d.margin_fraction),
-            "density.margin_fraction",
-            "must be in [0, 0.5)",
-        )?;
-        self.rule(
-            (0.0..100.0).contains(&d.confidence_percentile),
-            "density.confidence_percentile",
-            "must be in [0, 100)",
-        )?;
-        self.rule(
-            (0.0..=100.0).contains(&d.height_percentile_min),
-            "density.height_percentile_min",
-            "must be in [0, 100]",
-        )?;
-        self.rule(
-            (0.0..=100.0).contains(&d.height_percentile_max)
-                && d.height_percentile_max > d.height_percentile_min,
-            "density.height_percentile_max",
-            "must be in [0, 100] and above density.height_percentile_min",
-        )?;
-        self.rule(
-            (0.0..50.0).contains(&d.horizontal_percentile),
-            "density.horizontal_percentile",
-            "must be in [0, 50)",
-        )?;
-        self.rule(
-            d.gamma.is_finite() && d.gamma > 0.0,
-            "density.gamma",
-            "must be > 0",
-        )
+        core_params::validate_density(&self.density)
     }
 
     fn validate_ransac(&self) -> Result<(), ParamsError> {
-        let r = &self.ransac;
-        self.rule(
-            r.threshold_px.is_finite() && r.threshold_px > 0.0,
-            "ransac.threshold_px",
-            "must be > 0",
-        )?;
-        self.rule(
-            r.max_iterations >= 1,
-            "ransac.max_iterations",
-            "must be >= 1",
-        )?;
-        self.rule(
-            r.confidence > 0.0 && r.confidence < 1.0,
-            "ransac.confidence",
-            "must be in (0, 1)",
-        )
+        core_params::validate_ransac(&self.ransac)
     }
 
     fn validate_tf(&self) -> Result<(), ParamsError> {

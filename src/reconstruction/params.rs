@@ -3,6 +3,9 @@
 use super::ReconstructionError;
 use serde::{Deserialize, Serialize};
 
+/// Largest accepted pixel stride.
+pub const MAX_STRIDE_PX: u32 = 64;
+
 /// How the depth backend samples pixels and which depths it trusts.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -28,13 +31,13 @@ impl Default for DepthParams {
 }
 
 impl DepthParams {
-    /// Checks the ranges: stride >= 1, `0 <= min_depth_m < max_depth_m`, both finite.
+    /// Checks the ranges: stride in `1..=64`, `0 <= min_depth_m < max_depth_m`, both finite.
     pub fn validate(&self) -> Result<(), ReconstructionError> {
-        if self.stride_px == 0 {
+        if !(1..=MAX_STRIDE_PX).contains(&self.stride_px) {
             return Err(ReconstructionError::InvalidParam {
                 name: "stride_px",
-                value: 0.0,
-                expected: ">= 1",
+                value: f64::from(self.stride_px),
+                expected: "in 1..=64",
             });
         }
         if !(self.min_depth_m.is_finite() && self.min_depth_m >= 0.0) {

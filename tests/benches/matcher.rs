@@ -103,7 +103,9 @@ fn bench(c: &mut Criterion) {
         floorplan: &plan,
         geometry: &geometry,
         seed: 0,
-        truth_map_from_ground: None,
+        view_stamps_ns: &[],
+        ground_from_cameras: &[],
+        metric: true,
     };
     let mut group = c.benchmark_group("classical_matcher_512");
     group.sample_size(10);

@@ -7,7 +7,9 @@ use floorplan_localizer::core::density::{DensityParams, density_map};
 use floorplan_localizer::core::frames::{Rigid3, Sim2};
 use floorplan_localizer::core::ground_frame::GroundFrame;
 use floorplan_localizer::core::poses::MapGeometry;
-use floorplan_localizer::matcher::{GroundTruthMatcher, GroundTruthParams, MatchInput, Matcher};
+use floorplan_localizer::matcher::{
+    GroundTruthMatcher, GroundTruthParams, MatchInput, Matcher, TruthSource,
+};
 use floorplan_localizer::reconstruction::{
     DepthImage, DepthParams, DepthView, PinholeIntrinsics, reconstruct_depth,
 };
@@ -79,9 +81,12 @@ fn bench(c: &mut Criterion) {
         floorplan: &floorplan,
         geometry: &geometry,
         seed: 3,
-        truth_map_from_ground: Some(Sim2::new(20.0, 0.5, Vector2::new(400.0, 300.0))),
+        view_stamps_ns: &[],
+        ground_from_cameras: &[],
+        metric: true,
     };
-    let matcher = GroundTruthMatcher::new(GroundTruthParams::default()).unwrap();
+    let truth = TruthSource::Fixed(Sim2::new(20.0, 0.5, Vector2::new(400.0, 300.0)));
+    let matcher = GroundTruthMatcher::new(GroundTruthParams::default(), truth).unwrap();
     c.bench_function("ground_truth_matcher_500", |b| {
         b.iter(|| matcher.find(black_box(&input)).unwrap())
     });

@@ -24,6 +24,11 @@ pub struct DensityParams {
     pub gamma: f64,
 }
 
+/// Smallest accepted map side, pixels.
+pub const MIN_SIZE_PX: u32 = 16;
+/// Largest accepted map side, pixels.
+pub const MAX_SIZE_PX: u32 = 8192;
+
 impl Default for DensityParams {
     fn default() -> Self {
         Self {
@@ -62,8 +67,8 @@ impl DensityParams {
         check(
             "size_px",
             size,
-            (2.0..=16384.0).contains(&size),
-            "in [2, 16384]",
+            (MIN_SIZE_PX..=MAX_SIZE_PX).contains(&self.size_px),
+            "in [16, 8192]",
         )?;
         check(
             "margin",
@@ -72,20 +77,25 @@ impl DensityParams {
             "in [0, 0.5)",
         )?;
         let pct = |name, v: f64| check(name, v, (0.0..=100.0).contains(&v), "in [0, 100]");
-        pct("confidence_percentile", self.confidence_percentile)?;
+        check(
+            "confidence_percentile",
+            self.confidence_percentile,
+            (0.0..100.0).contains(&self.confidence_percentile),
+            "in [0, 100) (100 keeps no point)",
+        )?;
         pct("height_low_percentile", self.height_low_percentile)?;
         pct("height_high_percentile", self.height_high_percentile)?;
         check(
             "height_high_percentile",
             self.height_high_percentile,
-            self.height_high_percentile >= self.height_low_percentile,
-            ">= height_low_percentile",
+            self.height_high_percentile > self.height_low_percentile,
+            "above height_low_percentile",
         )?;
         check(
             "horizontal_percentile",
             self.horizontal_percentile,
-            (0.0..=50.0).contains(&self.horizontal_percentile),
-            "in [0, 50]",
+            (0.0..50.0).contains(&self.horizontal_percentile),
+            "in [0, 50)",
         )?;
         check(
             "gamma",

@@ -17,6 +17,10 @@ use image::imageops::{self, FilterType};
 use image::{Rgb, RgbImage};
 use nalgebra::{Point2, Vector2};
 
+/// Side of the square canvas the authors letterbox every floorplan onto (SPEC 1.4); the
+/// RANSAC threshold (`0.04 * 512`, SPEC 1.6) is expressed in its pixels.
+pub const CANVAS_PX: u32 = 512;
+
 /// Letterbox parameters; `Default` is SPEC 1.4.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -27,7 +31,7 @@ pub struct LetterboxParams {
 
 impl Default for LetterboxParams {
     fn default() -> Self {
-        Self { size_px: 512 }
+        Self { size_px: CANVAS_PX }
     }
 }
 

@@ -15,7 +15,7 @@ pub mod raw;
 mod test_png;
 
 pub use decode::{composite_on_white, decode_floorplan};
-pub use letterbox::{Letterbox, LetterboxParams, LetterboxedFloorplan, letterbox};
+pub use letterbox::{CANVAS_PX, Letterbox, LetterboxParams, LetterboxedFloorplan, letterbox};
 pub use raw::{PixelEncoding, RawImage, floorplan_from_raw};
 
 use thiserror::Error;

@@ -3,7 +3,7 @@
 use thiserror::Error;
 
 /// Why a down direction could not be estimated.
-#[derive(Debug, Error, PartialEq)]
+#[derive(Debug, Clone, Error, PartialEq)]
 pub enum GravityError {
     /// No input direction, camera or sample was given.
     #[error("no {what} given: at least one is required")]

@@ -3,7 +3,7 @@
 use thiserror::Error;
 
 /// Why a pose conversion failed.
-#[derive(Debug, Error, PartialEq)]
+#[derive(Debug, Clone, Error, PartialEq)]
 pub enum PoseError {
     /// A field of the floorplan geometry is out of range.
     #[error("invalid map geometry: {field} = {value} ({reason})")]

@@ -105,6 +105,23 @@ impl MapGeometry {
         f64::from(self.width_px.max(self.height_px)) * std::f64::consts::SQRT_2
     }
 
+    /// The scale of a density px -> plan px similarity when both sides are metric: plan px per
+    /// metre over density px per metre, `(1 / resolution) / density_px_per_m`. `None` without a
+    /// metric resolution or for a scale that is not finite and positive.
+    pub fn known_plan_from_density_scale(&self, density_px_per_m: f64) -> Option<f64> {
+        if !self.has_metric_scale() {
+            return None;
+        }
+        let s = (1.0 / self.resolution_m_per_px) / density_px_per_m;
+        (s.is_finite() && s > 0.0).then_some(s)
+    }
+
+    /// How many original plan pixels one pixel of the 512 px letterbox canvas spans
+    /// (`max(W, H) / 512`, SPEC 1.4): thresholds given on the canvas scale by it.
+    pub fn original_per_canvas_px(&self) -> f64 {
+        f64::from(self.width_px.max(self.height_px)) / f64::from(crate::core::floorplan::CANVAS_PX)
+    }
+
     fn origin_rotation(&self, v: Vector2<f64>) -> Vector2<f64> {
         let (s, c) = self.origin[2].sin_cos();
         Vector2::new(c * v.x - s * v.y, s * v.x + c * v.y)

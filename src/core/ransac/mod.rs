@@ -29,7 +29,7 @@ pub mod umeyama;
 #[cfg(test)]
 mod synthetic;
 
-pub use config::RansacConfig;
+pub use config::{DEFAULT_THRESHOLD_PX, RansacConfig};
 pub use driver::{Ransac, adaptive_iterations};
 pub use estimator::Estimator;
 pub use result::RansacResult;

@@ -38,7 +38,9 @@ fn run(
             floorplan: plan,
             geometry: &geometry,
             seed: 3,
-            truth_map_from_ground: None,
+            view_stamps_ns: &[],
+            ground_from_cameras: &[],
+            metric: true,
         })
         .unwrap()
 }
@@ -215,7 +217,9 @@ fn find_returns_correspondences_and_caches_the_plan() {
         floorplan: &plan,
         geometry: &geometry,
         seed: 1,
-        truth_map_from_ground: None,
+        view_stamps_ns: &[],
+        ground_from_cameras: &[],
+        metric: true,
     };
     let first = matcher.find(&input).unwrap();
     let f1 = matcher.plan_features(&plan).unwrap();

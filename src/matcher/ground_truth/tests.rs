@@ -5,6 +5,7 @@ use crate::core::frames::wrap_angle;
 use crate::core::ground_frame::GroundFrame;
 use crate::core::poses::{MapFromGround, MapGeometry, PoseError};
 use crate::core::ransac::{Ransac, RansacConfig, Sim2Estimator};
+use crate::matcher::TruthPoses;
 use image::RgbImage;
 use nalgebra::{Point3, Vector3};
 
@@ -59,24 +60,44 @@ impl Fixture {
         }
     }
 
-    fn input(&self, seed: u64, truth: Option<Sim2>) -> MatchInput<'_> {
+    fn input(&self, seed: u64) -> MatchInput<'_> {
         MatchInput {
             view_positions_px: &[],
+            view_stamps_ns: &[],
+            ground_from_cameras: &[],
+            metric: true,
             density: &self.density,
             floorplan: &self.floorplan,
             geometry: &self.geometry,
             seed,
-            truth_map_from_ground: truth,
         }
     }
 }
 
+/// No truth at all: the instrument must refuse to run.
+fn no_truth() -> TruthSource {
+    TruthSource::Poses(TruthPoses::new())
+}
+
+fn fixed(sim2: Sim2) -> TruthSource {
+    TruthSource::Fixed(sim2)
+}
+
+/// `m` with its parameters, reading `truth` (or nothing).
+fn with_truth(m: &GroundTruthMatcher, truth: Option<Sim2>) -> GroundTruthMatcher {
+    let source = truth.map_or_else(no_truth, fixed);
+    GroundTruthMatcher::new(*m.params(), source).unwrap()
+}
+
 fn matcher(noise_px: f64, outlier_fraction: f64) -> GroundTruthMatcher {
-    GroundTruthMatcher::new(GroundTruthParams {
-        noise_px,
-        outlier_fraction,
-        ..GroundTruthParams::default()
-    })
+    GroundTruthMatcher::new(
+        GroundTruthParams {
+            noise_px,
+            outlier_fraction,
+            ..GroundTruthParams::default()
+        },
+        fixed(truth()),
+    )
     .unwrap()
 }
 
@@ -88,7 +109,7 @@ fn expected_target(f: &Fixture, source: &Point2<f64>) -> Point2<f64> {
 #[test]
 fn exact_matches_follow_the_truth_from_dark_pixel_centres() {
     let f = Fixture::new();
-    let result = matcher(0.0, 0.0).find(&f.input(1, Some(truth()))).unwrap();
+    let result = matcher(0.0, 0.0).find(&f.input(1)).unwrap();
     assert_eq!(result.backend, "ground_truth");
     assert_eq!(result.score, 1.0);
     assert!(result.alternatives.is_empty());
@@ -113,7 +134,7 @@ fn exact_matches_follow_the_truth_from_dark_pixel_centres() {
 #[test]
 fn noise_and_outliers_are_as_asked() {
     let f = Fixture::new();
-    let result = matcher(1.0, 0.2).find(&f.input(2, Some(truth()))).unwrap();
+    let result = matcher(1.0, 0.2).find(&f.input(2)).unwrap();
     assert!((result.score - 0.8).abs() < 1e-12);
     let residuals: Vec<f64> = result
         .correspondences
@@ -138,9 +159,9 @@ fn noise_and_outliers_are_as_asked() {
 #[test]
 fn ransac_on_the_matches_gives_back_the_truth_chain() {
     let f = Fixture::new();
-    let result = GroundTruthMatcher::new(GroundTruthParams::default())
+    let result = GroundTruthMatcher::new(GroundTruthParams::default(), fixed(truth()))
         .unwrap()
-        .find(&f.input(3, Some(truth())))
+        .find(&f.input(3))
         .unwrap();
     let density_from_ground_flipped = f.density.projection.density_from_ground_flipped();
     let free = Sim2Estimator::free();
@@ -174,17 +195,17 @@ fn ransac_on_the_matches_gives_back_the_truth_chain() {
 #[test]
 fn same_seed_same_matches_and_the_seed_matters() {
     let f = Fixture::new();
-    let m = GroundTruthMatcher::new(GroundTruthParams::default()).unwrap();
-    let a = m.find(&f.input(7, Some(truth()))).unwrap();
-    assert_eq!(a, m.find(&f.input(7, Some(truth()))).unwrap());
-    assert_ne!(a, m.find(&f.input(8, Some(truth()))).unwrap());
+    let m = GroundTruthMatcher::new(GroundTruthParams::default(), no_truth()).unwrap();
+    let a = with_truth(&m, Some(truth())).find(&f.input(7)).unwrap();
+    assert_eq!(a, with_truth(&m, Some(truth())).find(&f.input(7)).unwrap());
+    assert_ne!(a, with_truth(&m, Some(truth())).find(&f.input(8)).unwrap());
 }
 
 #[test]
 fn the_instrument_needs_a_valid_truth() {
     let f = Fixture::new();
-    let m = GroundTruthMatcher::new(GroundTruthParams::default()).unwrap();
-    let err = m.find(&f.input(1, None)).unwrap_err();
+    let m = GroundTruthMatcher::new(GroundTruthParams::default(), no_truth()).unwrap();
+    let err = with_truth(&m, None).find(&f.input(1)).unwrap_err();
     assert_eq!(
         err,
         MatcherError::MissingTruth {
@@ -194,7 +215,7 @@ fn the_instrument_needs_a_valid_truth() {
     assert!(err.to_string().contains("test instrument"));
     let bad = Sim2::new(0.0, 0.1, Vector2::zeros());
     assert_eq!(
-        m.find(&f.input(1, Some(bad))),
+        with_truth(&m, Some(bad)).find(&f.input(1)),
         Err(MatcherError::InvalidTruth {
             scale: 0.0,
             rotation_rad: 0.1
@@ -237,31 +258,34 @@ fn invalid_parameters_are_rejected() {
     for p in bad {
         assert!(
             matches!(
-                GroundTruthMatcher::new(p),
+                GroundTruthMatcher::new(p, no_truth()),
                 Err(MatcherError::InvalidParam { .. })
             ),
             "{p:?}"
         );
     }
     // All outliers is allowed (a stress test of the RANSAC), and gives score 0.
-    let all = GroundTruthMatcher::new(GroundTruthParams {
-        outlier_fraction: 1.0,
-        ..ok
-    })
+    let all = GroundTruthMatcher::new(
+        GroundTruthParams {
+            outlier_fraction: 1.0,
+            ..ok
+        },
+        no_truth(),
+    )
     .unwrap();
     let f = Fixture::new();
-    let result = all.find(&f.input(1, Some(truth()))).unwrap();
+    let result = with_truth(&all, Some(truth())).find(&f.input(1)).unwrap();
     assert_eq!(result.score, 0.0);
     assert_eq!(result.correspondences.len(), 500);
 }
 
 #[test]
 fn bad_density_maps_and_floorplans_are_rejected() {
-    let m = GroundTruthMatcher::new(GroundTruthParams::default()).unwrap();
+    let m = GroundTruthMatcher::new(GroundTruthParams::default(), no_truth()).unwrap();
     let mut f = Fixture::new();
     f.density.pixels.pop();
     assert_eq!(
-        m.find(&f.input(1, Some(truth()))),
+        with_truth(&m, Some(truth())).find(&f.input(1)),
         Err(MatcherError::DensitySize {
             pixels: 512 * 512 - 1,
             size_px: 512
@@ -270,19 +294,19 @@ fn bad_density_maps_and_floorplans_are_rejected() {
     let mut f = Fixture::new();
     f.density.pixels.iter_mut().for_each(|p| *p = (*p).max(240));
     assert_eq!(
-        m.find(&f.input(1, Some(truth()))),
+        with_truth(&m, Some(truth())).find(&f.input(1)),
         Err(MatcherError::NoDarkPixels { min_weight: 20 })
     );
     let mut f = Fixture::new();
     f.density.projection.scale = 0.0;
     assert_eq!(
-        m.find(&f.input(1, Some(truth()))),
+        with_truth(&m, Some(truth())).find(&f.input(1)),
         Err(MatcherError::InvalidProjection { scale: 0.0 })
     );
     let mut f = Fixture::new();
     f.floorplan = RgbImage::new(0, 0);
     assert_eq!(
-        m.find(&f.input(1, Some(truth()))),
+        with_truth(&m, Some(truth())).find(&f.input(1)),
         Err(MatcherError::EmptyFloorplan {
             width: 0,
             height: 0
@@ -291,7 +315,7 @@ fn bad_density_maps_and_floorplans_are_rejected() {
     let mut f = Fixture::new();
     f.floorplan = RgbImage::new(200, 300);
     assert_eq!(
-        m.find(&f.input(1, Some(truth()))),
+        with_truth(&m, Some(truth())).find(&f.input(1)),
         Err(MatcherError::GeometryMismatch {
             image_width: 200,
             image_height: 300,
@@ -302,7 +326,7 @@ fn bad_density_maps_and_floorplans_are_rejected() {
     let mut f = Fixture::new();
     f.geometry.resolution_m_per_px = -1.0;
     assert!(matches!(
-        m.find(&f.input(1, Some(truth()))),
+        with_truth(&m, Some(truth())).find(&f.input(1)),
         Err(MatcherError::Geometry(PoseError::InvalidGeometry { .. }))
     ));
 }
