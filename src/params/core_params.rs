@@ -77,6 +77,9 @@ fn depth_name(field: &str) -> &'static str {
 }
 
 fn invalid(name: &str, value: f64, expected: &str) -> ParamsError {
+    // Cross-field rules name the other field as the stage spells it.
+    let expected = expected.replace("height_low_percentile", "density.height_percentile_min");
+    let expected = expected.replace("min_depth_m", "reconstruction.min_depth_m");
     ParamsError::Invalid {
         name: name.to_string(),
         value: value.to_string(),
@@ -134,4 +137,137 @@ pub(super) fn validate_ransac(p: &RansacParams) -> Result<(), ParamsError> {
             reason: other.to_string(),
         },
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::density::density_map;
+    use crate::core::ground_frame::GroundFrame;
+    use crate::params::{ParamValue, Params};
+    use crate::reconstruction::reconstruct_depth;
+    use crate::reconstruction::synthetic::{intrinsics, level_camera, room, view};
+    use nalgebra::{Point3, Vector3};
+
+    /// Each stage parameter with values on and just beyond both ends of its range.
+    fn boundaries() -> Vec<(&'static str, Vec<ParamValue>)> {
+        let d = |v: &[f64]| v.iter().map(|x| ParamValue::Double(*x)).collect::<Vec<_>>();
+        let i = |v: &[i64]| {
+            v.iter()
+                .map(|x| ParamValue::Integer(*x))
+                .collect::<Vec<_>>()
+        };
+        let eps = 1e-9;
+        vec![
+            ("density.size_px", i(&[15, 16, 17, 512, 8192, 8193])),
+            (
+                "density.margin_fraction",
+                d(&[-eps, 0.0, 0.25, 0.5 - eps, 0.5]),
+            ),
+            (
+                "density.confidence_percentile",
+                d(&[-eps, 0.0, 45.0, 100.0 - 1e-6, 100.0, f64::NAN]),
+            ),
+            (
+                "density.height_percentile_min",
+                d(&[-eps, 0.0, 80.0 - 1e-6, 80.0]),
+            ),
+            (
+                "density.height_percentile_max",
+                d(&[5.0, 5.0 + 1e-6, 100.0, 100.0 + eps]),
+            ),
+            (
+                "density.horizontal_percentile",
+                d(&[-eps, 0.0, 50.0 - 1e-6, 50.0]),
+            ),
+            (
+                "density.gamma",
+                d(&[0.0, eps, 16.0, 16.0 + 1e-6, 20.0, f64::INFINITY]),
+            ),
+            ("reconstruction.depth_stride_px", i(&[0, 1, 64, 65])),
+            (
+                "reconstruction.min_depth_m",
+                d(&[-eps, 0.0, 20.0 - 1e-6, 20.0]),
+            ),
+            (
+                "reconstruction.max_depth_m",
+                d(&[0.1, 0.1 + 1e-6, 1e6, f64::INFINITY]),
+            ),
+            ("ransac.threshold_px", d(&[0.0, eps, 1e6, f64::INFINITY])),
+            ("ransac.confidence", d(&[0.0, eps, 1.0 - eps, 1.0])),
+            ("ransac.max_iterations", i(&[0, 1, 100_000])),
+        ]
+    }
+
+    /// Runs the stages a parameter feeds; `Err` when a stage refuses its parameters.
+    fn stages_accept(p: &Params) -> Result<(), String> {
+        let k = intrinsics(64, 48, 40.0);
+        let planes = room(6.0, 4.0, 2.5);
+        let views: Vec<_> = (0..3)
+            .map(|j| {
+                let cam = level_camera(
+                    Point3::new(2.0 + 0.5 * f64::from(j), 2.0, 1.2),
+                    0.9 * f64::from(j),
+                    0.0,
+                );
+                view(&k, cam, &planes, i64::from(j))
+            })
+            .collect();
+        let rec = match reconstruct_depth(&views, &DepthParams::from(&p.reconstruction)) {
+            Err(ReconstructionError::InvalidParam { name, .. }) => {
+                return Err(format!("depth refused {name}"));
+            }
+            // No depth in range is the data's fault, not a refusal of the parameters: the
+            // density stage then gets the default reconstruction.
+            Err(_) => reconstruct_depth(&views, &DepthParams::default())
+                .map_err(|e| format!("default depth failed: {e}"))?,
+            Ok(rec) => rec,
+        };
+        let ground =
+            GroundFrame::from_gravity(Vector3::new(0.0, 1.0, 0.0)).map_err(|e| e.to_string())?;
+        if let Err(DensityError::InvalidParam { name, .. }) =
+            density_map(&rec.cloud, &ground, &CoreDensity::from(&p.density))
+        {
+            return Err(format!("density refused {name}"));
+        }
+        crate::core::ransac::Ransac::new(RansacConfig::from(&p.ransac))
+            .map(|_| ())
+            .map_err(|e| format!("ransac refused: {e}"))
+    }
+
+    #[test]
+    fn params_valid_exactly_when_the_stages_accept() {
+        for (name, values) in boundaries() {
+            for value in values {
+                let mut p = Params::default();
+                p.set(name, &value).unwrap();
+                let params_ok = p.validate();
+                let stages_ok = stages_accept(&p);
+                assert_eq!(
+                    params_ok.is_ok(),
+                    stages_ok.is_ok(),
+                    "{name} = {value:?}: params {params_ok:?}, stages {stages_ok:?}"
+                );
+                if let Err(e) = params_ok {
+                    let text = e.to_string();
+                    assert!(
+                        text.contains(name),
+                        "{name} = {value:?}: `{text}` names another parameter"
+                    );
+                    assert!(text.contains("must be"), "{text}: no range given");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn gamma_above_the_density_range_is_refused_at_load_time() {
+        let mut p = Params::default();
+        p.set("density.gamma", &ParamValue::Double(20.0)).unwrap();
+        let text = p.validate().unwrap_err().to_string();
+        assert!(
+            text.contains("density.gamma") && text.contains("(0, 16]"),
+            "{text}"
+        );
+    }
 }
