@@ -31,6 +31,7 @@ floorplan_localizer:
       backend: classical    # classical | learned | ground_truth (test instrument)
       model_path: ""
       min_confidence: 0.6   # reject a chunk whose matcher confidence is below this (see README: score curve)
+      threads: 2            # worker threads of the classical search (1 or 2); poses do not depend on it
     alignment:
       known_scale: false
       min_score: 0.0        # reject a chunk whose inlier fraction is below this

@@ -93,6 +93,7 @@ pub struct MatcherSetup {
 fn classical_matcher(params: &Params) -> Result<MatcherSetup, EngineError> {
     let matcher = ClassicalMatcher::new(ClassicalParams {
         known_scale: params.alignment.known_scale,
+        threads: params.matcher.threads,
         ..ClassicalParams::default()
     })?;
     Ok(MatcherSetup {

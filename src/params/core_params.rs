@@ -3,6 +3,7 @@
 //!
 //! - `density.*` -> [`core::density::DensityParams`](CoreDensity) (SPEC 1.3);
 //! - `reconstruction.depth_stride_px / min_depth_m / max_depth_m` -> [`DepthParams`];
+//! - `matcher.threads` -> [`ClassicalParams`];
 //! - `ransac.*` -> [`RansacConfig`] (threshold in pixels of the 512 px canvas; the alignment
 //!   stage scales it to the original drawing and sets the seed per chunk).
 //!
@@ -11,9 +12,10 @@
 //! refused with the same range a chunk would apply.
 
 use super::error::ParamsError;
-use super::groups::{DensityParams, RansacParams, ReconstructionParams};
+use super::groups::{DensityParams, MatcherParams, RansacParams, ReconstructionParams};
 use crate::core::density::{DensityError, DensityParams as CoreDensity};
 use crate::core::ransac::{RansacConfig, RansacError};
+use crate::matcher::{ClassicalParams, MatcherError};
 use crate::reconstruction::{DepthParams, ReconstructionError};
 
 impl From<&DensityParams> for CoreDensity {
@@ -119,6 +121,26 @@ pub(super) fn validate_depth(p: &ReconstructionParams) -> Result<(), ParamsError
     })
 }
 
+/// `matcher.threads` checked by the classical matcher.
+pub(super) fn validate_matcher(p: &MatcherParams) -> Result<(), ParamsError> {
+    let classical = ClassicalParams {
+        threads: p.threads,
+        ..ClassicalParams::default()
+    };
+    classical.validate().map_err(|e| match e {
+        MatcherError::InvalidParam {
+            name: "threads",
+            value,
+            expected,
+        } => invalid("matcher.threads", value, expected),
+        other => ParamsError::Invalid {
+            name: "matcher".to_string(),
+            value: String::new(),
+            reason: other.to_string(),
+        },
+    })
+}
+
 /// `ransac.*` checked by the RANSAC driver.
 pub(super) fn validate_ransac(p: &RansacParams) -> Result<(), ParamsError> {
     RansacConfig::from(p).validate().map_err(|e| match e {
@@ -196,6 +218,7 @@ mod tests {
             ("ransac.threshold_px", d(&[0.0, eps, 1e6, f64::INFINITY])),
             ("ransac.confidence", d(&[0.0, eps, 1.0 - eps, 1.0])),
             ("ransac.max_iterations", i(&[0, 1, 100_000])),
+            ("matcher.threads", i(&[0, 1, 2, 3])),
         ]
     }
 
@@ -230,6 +253,11 @@ mod tests {
         {
             return Err(format!("density refused {name}"));
         }
+        crate::matcher::ClassicalMatcher::new(ClassicalParams {
+            threads: p.matcher.threads,
+            ..ClassicalParams::default()
+        })
+        .map_err(|e| format!("classical matcher refused: {e}"))?;
         crate::core::ransac::Ransac::new(RansacConfig::from(&p.ransac))
             .map(|_| ())
             .map_err(|e| format!("ransac refused: {e}"))

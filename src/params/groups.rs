@@ -163,6 +163,8 @@ param_group! {
         model_path: String = String::new(),
         /// Reject a chunk whose matcher confidence (in [0, 1]) is below this.
         min_confidence: f64 = 0.6,
+        /// Worker threads of the classical search (1 or 2); the poses do not depend on it.
+        threads: usize = 2,
     }
 }
 

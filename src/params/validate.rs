@@ -23,6 +23,7 @@ impl Params {
         self.validate_chunk()?;
         self.validate_density()?;
         self.validate_ransac()?;
+        core_params::validate_matcher(&self.matcher)?;
         self.validate_tf()?;
         self.validate_node()
     }

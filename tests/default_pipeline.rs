@@ -1,0 +1,123 @@
+//! The default pipeline (classical matcher, no model files) on simulated scenes: published
+//! poses are right, replays are byte-identical, and the matcher's thread count does not
+//! change a single output byte.
+
+use floorplan_localizer::replay::{self, ReplayOptions};
+use floorplan_localizer::sim::recipe::{Recipe, WorldChoice, default_data_dir};
+use floorplan_localizer::sim::sensor::{DepthNoise, PinholeCamera};
+use floorplan_localizer::sim::{SceneOptions, TrajectoryKind, WorldKind, make_scene, write_scene};
+use floorplan_localizer::suite::run_scene;
+use std::path::{Path, PathBuf};
+
+/// The demo's scene: an office floor drawn in the architect style, a robot walk of 30 views
+/// in chunks of 10, 160 x 120 noisy depth.
+fn recipe(world: WorldKind, style: &str, seed: u64) -> Recipe {
+    Recipe {
+        world: WorldChoice::Generated(world),
+        style: style.into(),
+        options: SceneOptions {
+            trajectory: TrajectoryKind::Robot,
+            views: 30,
+            camera: PinholeCamera {
+                width_px: 160,
+                height_px: 120,
+                focal_px: 100.0,
+            },
+            noise: DepthNoise::default(),
+            seed,
+            ..SceneOptions::default()
+        },
+        data_dir: default_data_dir(),
+    }
+}
+
+#[test]
+fn published_poses_of_the_default_pipeline_are_right() {
+    let mut published = 0;
+    for (world, style, seed) in [
+        (WorldKind::Rooms, "architect", 1),
+        (WorldKind::Hall, "plain", 2),
+    ] {
+        let dir = tempfile::tempdir().unwrap();
+        let run = run_scene(&recipe(world, style, seed), dir.path(), &[], false).unwrap();
+        let r = &run.report;
+        assert!(
+            r.notes.iter().any(|n| n == "matcher.backend: classical"),
+            "{:?}",
+            r.notes
+        );
+        assert_eq!(r.chunks.num_chunks, 3, "{world}");
+        for v in r.views.iter().filter(|v| v.posed) {
+            published += 1;
+            let ang = v.angular_error_deg.unwrap();
+            let pos = v.position_error_m.unwrap();
+            assert!(
+                ang < 5.0 && pos < 0.5,
+                "{world} seed {seed}: a published pose is wrong: {ang:.2} deg, {pos:.2} m"
+            );
+        }
+        let ok = r.chunks.num_ok;
+        assert!(
+            ok >= 2,
+            "{world} seed {seed}: only {ok} of 3 chunks aligned"
+        );
+    }
+    assert!(published >= 40, "{published} poses published");
+}
+
+/// Every file under `dir`, relative path and bytes, in a stable order.
+fn files(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for entry in std::fs::read_dir(&d).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                stack.push(path);
+            } else {
+                let rel = path.strip_prefix(dir).unwrap().to_path_buf();
+                out.push((rel, std::fs::read(&path).unwrap()));
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+#[test]
+fn classical_replays_are_byte_identical_whatever_the_thread_count() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = make_scene(&recipe(WorldKind::Rooms, "architect", 1)).unwrap();
+    let written = write_scene(&scene, &dir.path().join("scene")).unwrap();
+    let replay = |name: &str, threads: usize| {
+        // The bag's folder name is written into its metadata: the same name for every run.
+        let out = dir.path().join(name).join("out");
+        let options = ReplayOptions {
+            bag: written.bag.clone(),
+            params_file: written.params.clone(),
+            overrides: vec![format!("matcher.threads:={threads}")],
+            output: out.clone(),
+            ..ReplayOptions::default()
+        };
+        let summary = replay::run(&options).unwrap();
+        assert!(summary.chunks_ok >= 1, "{:?}", summary.logs);
+        files(&out)
+    };
+    let same = |a: &[(PathBuf, Vec<u8>)], b: &[(PathBuf, Vec<u8>)], what: &str| {
+        let names = |f: &[(PathBuf, Vec<u8>)]| f.iter().map(|(p, _)| p.clone()).collect::<Vec<_>>();
+        assert_eq!(names(a), names(b), "{what}: different files");
+        for ((path, x), (_, y)) in a.iter().zip(b) {
+            assert!(
+                x == y,
+                "{what}: {} differs ({} vs {} bytes)",
+                path.display(),
+                x.len(),
+                y.len()
+            );
+        }
+    };
+    let first = replay("a", 2);
+    assert!(!first.is_empty());
+    same(&first, &replay("b", 2), "two replays");
+    same(&first, &replay("c", 1), "one thread vs two threads");
+}
