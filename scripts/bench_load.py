@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Bounded load benchmark of the live node (issue 8): a real ROS 2 Jazzy rclpy peer publishes
+"""Bounded load benchmark of the live node: a real ROS 2 Jazzy rclpy peer publishes
 640 x 480 16UC1 depth + CameraInfo + ground truth at 30 Hz for `--seconds` (60 by default),
 a Cyclone DDS peer publishes the matching /tf, and the node (ground-truth matcher, every view
 kept, chunks of `--max-views`) localizes. Reported:

@@ -14,6 +14,7 @@
 //! - [`node`]: the live ROS 2 node over ros2-client / rustdds (SPEC 3, 5).
 //! - [`sim`]: the simulator: seeded buildings, drawings and depth recordings with ground truth.
 //! - [`suite`]: named benchmark suites over simulated scenes, and the demo's scene run.
+//! - [`named_enum`]: enums whose variants have fixed names (parameters, CLI choices).
 #![deny(missing_docs)]
 
 pub mod bag;
@@ -22,6 +23,7 @@ pub mod engine;
 pub mod io;
 pub mod matcher;
 pub mod messages;
+pub mod named_enum;
 pub mod node;
 pub mod params;
 pub mod reconstruction;

@@ -1,4 +1,4 @@
-//! The ROS users' examples in `launch_examples/` work with this node (issue 6): every params
+//! The ROS users' examples in `launch_examples/` work with this node: every params
 //! file there loads and validates with `Params` (as tests/config_files.rs does for config/),
 //! and the node command of every XML launch file, with its arguments' defaults substituted,
 //! is accepted by the node's own `--ros-args` parser and yields valid parameters (the params

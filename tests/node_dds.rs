@@ -1,4 +1,4 @@
-//! The live node over DDS, end to end (issue 6): the built binary is started as a child
+//! The live node over DDS, end to end: the built binary is started as a child
 //! process with `--ros-args`; a second ros2-client Context (one per node, SPEC 5) publishes
 //! the box-room scene of `replay_scene` (floorplan, TF, CameraInfo, depth images, ground
 //! truth) and receives `floorplan_pose`, `~/alignment`, `/tf` map -> odom and

@@ -1,4 +1,4 @@
-//! `msg/` is a ROS 2 interface package (SPEC 3.2; issue 6): colcon is not installable here,
+//! `msg/` is a ROS 2 interface package (SPEC 3.2): colcon is not installable here,
 //! so this test checks what colcon + rosidl would reject or get wrong: `package.xml` is
 //! format 3 with the rosidl build/exec dependencies and `rosidl_interface_packages` group,
 //! `CMakeLists.txt` lists every `.msg` file (and only those) in `rosidl_generate_interfaces`,

@@ -43,7 +43,7 @@ enum Command {
     Replay(replay::ReplayArgs),
     /// Run the live ROS 2 node (also the default with no subcommand or with --ros-args).
     Node(node::NodeArgs),
-    /// Write a synthetic rosbag2 with ground truth from a seeded building (issue 4).
+    /// Write a synthetic rosbag2 with ground truth from a seeded building.
     Simulate(simulate::SimulateArgs),
     /// Simulate a building, replay it with the default pipeline and write the results.
     Demo(demo::DemoArgs),

@@ -1,5 +1,5 @@
 //! `floorplan_localizer simulate --world ... --style ... --trajectory ... --seed N --out DIR`
-//! (issue 4, SPEC 3.4): writes a synthetic rosbag2 (`DIR/bag`) with ground truth, the params
+//! (SPEC 3.4): writes a synthetic rosbag2 (`DIR/bag`) with ground truth, the params
 //! file `DIR/params.yaml` that `replay` needs, and the drawing `DIR/floorplan.png`.
 
 use anyhow::{Context, Result};

@@ -1,4 +1,4 @@
-//! The node's time (issue 6, item 3): with `use_sim_time` the latest `/clock`
+//! The node's time: with `use_sim_time` the latest `/clock`
 //! (rosgraph_msgs/Clock through our own subscription: ros2-client's built-in one listens with
 //! the wrong type, SPEC 5), else the system clock. The time is only the *receive* time the
 //! engine uses for waiting and latency; published stamps come from sensor stamps.

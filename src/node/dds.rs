@@ -1,4 +1,4 @@
-//! The node's DDS entities (issue 6, item 1): one participant and one ros2-client Context per
+//! The node's DDS entities: one participant and one ros2-client Context per
 //! node (two nodes in one Context do not see each other, SPEC 5), restricted to 127.0.0.1
 //! when `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST` or `dds.only_loopback` (SPEC 5: rustdds
 //! announces on every interface otherwise), on the domain of `ROS_DOMAIN_ID`; topics named

@@ -1,4 +1,4 @@
-//! The node's log (issue 6, item 5): every line goes to stderr as rcutils formats it
+//! The node's log: every line goes to stderr as rcutils formats it
 //! (`[WARN] [<stamp>] [<name>]: message`) and to `/rosout` (rcl_interfaces/Log, through
 //! ros2-client's rosout writer), filtered by `--log-level` (rcl's default level is info).
 //! `--disable-rosout-logs` / `--disable-stdout-logs` switch the outputs off, as in rcl.

@@ -1,4 +1,4 @@
-//! `ros2 param get/set/list/describe` (issue 6, item 2) through ros2-client's parameter
+//! `ros2 param get/set/list/describe` through ros2-client's parameter
 //! services: every parameter of [`Params`] is declared with its value; a set is checked by
 //! [`ParamGate::check`]: the same value is always accepted, a parameter the node applies at
 //! run time ([`is_live_param`]) is accepted when the whole set validates, the rest are

@@ -1,4 +1,4 @@
-//! The bounded queue between the DDS readers and the engine worker (issue 6: "slow alignment
+//! The bounded queue between the DDS readers and the engine worker ("slow alignment
 //! never grows memory"). One lane per input stream, each keeping at most its capacity; a push
 //! onto a full lane drops that lane's oldest item and counts it. Items leave in arrival order
 //! across lanes (a sequence number), so the engine sees what a replay of the same arrivals

@@ -1,4 +1,4 @@
-//! Starting and stopping the node (issue 6): `--ros-args` parsed and resolved as rcl does
+//! Starting and stopping the node: `--ros-args` parsed and resolved as rcl does
 //! ([`crate::params::ros_args`]), parameters from params files and `-p` in order, the DDS
 //! entities of [`super::dds`], one tokio task per subscription feeding the bounded
 //! [`InputQueue`], the [`Worker`] thread running the engine, ros2-client's spinner for the

@@ -1,4 +1,4 @@
-//! The transform the node broadcasts (issue 6, item 4; REP-105; nav2_amcl's conventions).
+//! The transform the node broadcasts (REP-105; nav2_amcl's conventions).
 //!
 //! - `tf_mode: map_odom`: map -> odom from each accepted chunk (the engine computes it),
 //!   future-dated by `transform_tolerance` as amcl does, so that lookups at the newest sensor

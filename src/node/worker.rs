@@ -1,4 +1,4 @@
-//! The engine worker (issue 6, item 5): one thread that owns the [`Engine`] and the
+//! The engine worker: one thread that owns the [`Engine`] and the
 //! publishers, off the DDS I/O path. It takes inputs from the bounded [`InputQueue`] in
 //! arrival order, feeds them to the same engine `replay` uses, publishes what comes out,
 //! republishes the transform at `tf_publish_rate`, sends `/diagnostics` at

@@ -2,10 +2,9 @@
 //! writes them (`reconstruction.backend: pi3`), so a typo is an error, not a silent default.
 
 use super::value::{ParamField, ParamValue};
-use serde::{Deserialize, Serialize};
-use std::fmt;
 
-/// Declares a lowercase string enum with its parameter conversion and `Display`.
+/// Declares a string enum ([`named_enum!`](crate::named_enum::named_enum)) with its
+/// parameter conversion.
 macro_rules! choice_enum {
     (
         $(#[doc = $doc:literal])*
@@ -13,36 +12,10 @@ macro_rules! choice_enum {
             $( $(#[doc = $vdoc:literal])* $variant:ident = $text:literal, )+
         }
     ) => {
-        $(#[doc = $doc])*
-        #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-        #[serde(rename_all = "lowercase")]
-        pub enum $name {
-            $( $(#[doc = $vdoc])* $variant, )+
-        }
-
-        impl $name {
-            /// Every choice, in SPEC order.
-            pub const ALL: &'static [$name] = &[$($name::$variant),+];
-
-            /// The lowercase name used in parameters.
-            pub fn as_str(&self) -> &'static str {
-                match self {
-                    $( $name::$variant => $text, )+
-                }
-            }
-
-            /// The choice named `text` (exact lowercase spelling).
-            pub fn from_name(text: &str) -> Option<Self> {
-                match text {
-                    $( $text => Some($name::$variant), )+
-                    _ => None,
-                }
-            }
-        }
-
-        impl fmt::Display for $name {
-            fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-                f.write_str(self.as_str())
+        crate::named_enum::named_enum! {
+            $(#[doc = $doc])*
+            pub enum $name ($type_text) {
+                $( $(#[doc = $vdoc])* $variant = $text, )+
             }
         }
 
@@ -100,53 +73,15 @@ choice_enum! {
     }
 }
 
-/// Which transform the node broadcasts (`tf_mode`; REP-105, nav2_amcl's conventions).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum TfMode {
-    /// map -> odom from the alignment and odom -> base (the default, as amcl).
-    MapOdom,
-    /// No transform: a fusing node (robot_localization) consumes `floorplan_pose`.
-    None,
-    /// map -> frames.base, only for robots without odometry.
-    MapBase,
-}
-
-impl TfMode {
-    /// Every choice.
-    pub const ALL: &'static [TfMode] = &[Self::MapOdom, Self::None, Self::MapBase];
-
-    /// The name used in parameters.
-    pub fn as_str(&self) -> &'static str {
-        match self {
-            Self::MapOdom => "map_odom",
-            Self::None => "none",
-            Self::MapBase => "map_base",
-        }
-    }
-
-    /// The choice named `text` (exact spelling).
-    pub fn from_name(text: &str) -> Option<Self> {
-        Self::ALL.iter().copied().find(|m| m.as_str() == text)
-    }
-}
-
-impl fmt::Display for TfMode {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.as_str())
-    }
-}
-
-impl ParamField for TfMode {
-    const TYPE: &'static str = "string (map_odom | none | map_base)";
-    fn to_param(&self) -> ParamValue {
-        ParamValue::String(self.as_str().to_string())
-    }
-    fn from_param(value: &ParamValue) -> Option<Self> {
-        match value {
-            ParamValue::String(s) => Self::from_name(s),
-            _ => None,
-        }
+choice_enum! {
+    /// Which transform the node broadcasts (`tf_mode`; REP-105, nav2_amcl's conventions).
+    TfMode, "string (map_odom | none | map_base)" {
+        /// map -> odom from the alignment and odom -> base (the default, as amcl).
+        MapOdom = "map_odom",
+        /// No transform: a fusing node (robot_localization) consumes `floorplan_pose`.
+        None = "none",
+        /// map -> frames.base, only for robots without odometry.
+        MapBase = "map_base",
     }
 }
 

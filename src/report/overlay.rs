@@ -1,6 +1,6 @@
 //! The overlay: an aligned density map drawn over its floorplan, for eyes.
 //!
-//! `align` (issue 5) and the benchmark suites show what a matcher found by drawing the density
+//! `align` and the benchmark suites show what a matcher found by drawing the density
 //! map (SPEC 1.4: dark = dense) where `plan_from_density` puts it on the floorplan. The plan is
 //! lightened so the density stands out; each output pixel is mapped back to the plan, then to
 //! density pixels by the inverse Sim(2), and the density pixel found there (nearest) is blended

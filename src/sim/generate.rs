@@ -1,71 +1,27 @@
-//! Seeded procedural buildings (issue 4, "worlds"): rooms along a corridor with doors, open
+//! Seeded procedural buildings: rooms along a corridor with doors, open
 //! halls with columns, L/T/U and cross-shaped churches, hotel-like rows of identical rooms,
 //! and near-symmetric layouts (the structural and symmetric ambiguities of SceneAligner
 //! Sec. 5 / SPEC 1.7). Same kind and seed, same world.
 
-use super::SimError;
 use super::builder::Builder;
 use super::world::World;
 use nalgebra::{Point2, Vector2};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use std::fmt;
-use std::str::FromStr;
 
-/// Which procedural building.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum WorldKind {
-    /// Offices along a corridor, one door each.
-    Rooms,
-    /// An open hall with a grid of columns and side rooms.
-    Hall,
-    /// An L, T, U or cross-shaped church with nave columns.
-    Church,
-    /// A corridor with identical rooms on both sides.
-    Hotel,
-    /// A mirror-symmetric hall with one small asymmetry.
-    Symmetric,
-}
-
-impl WorldKind {
-    /// Every kind.
-    pub const ALL: [WorldKind; 5] = [
-        Self::Rooms,
-        Self::Hall,
-        Self::Church,
-        Self::Hotel,
-        Self::Symmetric,
-    ];
-
-    /// The CLI name.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Rooms => "rooms",
-            Self::Hall => "hall",
-            Self::Church => "church",
-            Self::Hotel => "hotel",
-            Self::Symmetric => "symmetric",
-        }
-    }
-}
-
-impl fmt::Display for WorldKind {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-impl FromStr for WorldKind {
-    type Err = SimError;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        Self::ALL
-            .into_iter()
-            .find(|k| k.name() == s)
-            .ok_or_else(|| SimError::UnknownName {
-                what: "world",
-                name: s.into(),
-                choices: Self::ALL.map(Self::name).join(", "),
-            })
+crate::named_enum::named_enum! {
+    /// Which procedural building.
+    pub enum WorldKind ("world") {
+        /// Offices along a corridor, one door each.
+        Rooms = "rooms",
+        /// An open hall with a grid of columns and side rooms.
+        Hall = "hall",
+        /// An L, T, U or cross-shaped church with nave columns.
+        Church = "church",
+        /// A corridor with identical rooms on both sides.
+        Hotel = "hotel",
+        /// A mirror-symmetric hall with one small asymmetry.
+        Symmetric = "symmetric",
     }
 }
 
@@ -324,7 +280,7 @@ mod tests {
 
     #[test]
     fn every_kind_is_reproducible_and_has_walls_and_floor() {
-        for kind in WorldKind::ALL {
+        for &kind in WorldKind::ALL {
             let a = generate_world(kind, 7);
             assert_eq!(a, generate_world(kind, 7), "{kind}");
             assert_ne!(a, generate_world(kind, 8), "{kind}");
@@ -343,8 +299,8 @@ mod tests {
 
     #[test]
     fn names_parse() {
-        for kind in WorldKind::ALL {
-            assert_eq!(kind.name().parse::<WorldKind>().unwrap(), kind);
+        for &kind in WorldKind::ALL {
+            assert_eq!(kind.as_str().parse::<WorldKind>().unwrap(), kind);
         }
         assert!("castle".parse::<WorldKind>().is_err());
     }

@@ -1,4 +1,4 @@
-//! The simulator (issue 4): seeded buildings, their drawings and depth-camera recordings with
+//! The simulator: seeded buildings, their drawings and depth-camera recordings with
 //! ground truth, written as ordinary rosbag2 files in the SPEC 3.1 input contract, so
 //! `replay` and the live node consume them unchanged and every accuracy claim has exact
 //! ground truth (no public dataset can be downloaded here).
@@ -78,4 +78,14 @@ pub enum SimError {
     /// The output could not be written.
     #[error("write: {0}")]
     Write(String),
+}
+
+impl From<crate::named_enum::UnknownName> for SimError {
+    fn from(e: crate::named_enum::UnknownName) -> Self {
+        Self::UnknownName {
+            what: e.what,
+            name: e.name,
+            choices: e.choices,
+        }
+    }
 }

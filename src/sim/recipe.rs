@@ -46,18 +46,13 @@ impl FromStr for WorldChoice {
             })?;
             return Ok(Self::Real { floor_id });
         }
-        s.parse().map(Self::Generated).map_err(|e| match e {
-            SimError::UnknownName {
-                what,
-                name,
-                choices,
-            } => SimError::UnknownName {
-                what,
-                name,
-                choices: format!("{choices}, mlstructfp:<floor id>"),
-            },
-            other => other,
-        })
+        s.parse()
+            .map(Self::Generated)
+            .map_err(|e: crate::named_enum::UnknownName| SimError::UnknownName {
+                what: e.what,
+                name: e.name,
+                choices: format!("{}, mlstructfp:<floor id>", e.choices),
+            })
     }
 }
 

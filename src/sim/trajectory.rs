@@ -10,54 +10,19 @@ use crate::core::frames::rigid::Rigid3;
 use nalgebra::{Matrix3, Point2, Rotation3, Translation3, UnitQuaternion, Vector2, Vector3};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
-use std::fmt;
-use std::str::FromStr;
 
 /// Distance kept from every block, metres.
 pub const CLEARANCE_M: f64 = 0.45;
 
-/// How the camera moves.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum TrajectoryKind {
-    /// A ground robot: camera 1 m up, roll/pitch under 2 degrees, 0.35 m per view.
-    Robot,
-    /// A person walking: camera about 1.5 m up, looking around, tilt up to 8 degrees.
-    Handheld,
-    /// A loop around the outside of the building, looking at it.
-    Exterior,
-}
-
-impl TrajectoryKind {
-    /// Every kind.
-    pub const ALL: [TrajectoryKind; 3] = [Self::Robot, Self::Handheld, Self::Exterior];
-
-    /// The CLI name.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Robot => "robot",
-            Self::Handheld => "handheld",
-            Self::Exterior => "exterior",
-        }
-    }
-}
-
-impl fmt::Display for TrajectoryKind {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-impl FromStr for TrajectoryKind {
-    type Err = SimError;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        Self::ALL
-            .into_iter()
-            .find(|k| k.name() == s)
-            .ok_or_else(|| SimError::UnknownName {
-                what: "trajectory",
-                name: s.into(),
-                choices: Self::ALL.map(Self::name).join(", "),
-            })
+crate::named_enum::named_enum! {
+    /// How the camera moves.
+    pub enum TrajectoryKind ("trajectory") {
+        /// A ground robot: camera 1 m up, roll/pitch under 2 degrees, 0.35 m per view.
+        Robot = "robot",
+        /// A person walking: camera about 1.5 m up, looking around, tilt up to 8 degrees.
+        Handheld = "handheld",
+        /// A loop around the outside of the building, looking at it.
+        Exterior = "exterior",
     }
 }
 
@@ -237,7 +202,7 @@ mod tests {
 
     #[test]
     fn walks_stay_in_free_space() {
-        for kind in WorldKind::ALL {
+        for &kind in WorldKind::ALL {
             let world = generate_world(kind, 3);
             let mut rng = ChaCha8Rng::seed_from_u64(1);
             let t = make_trajectory(&world, TrajectoryKind::Robot, 30, &mut rng).unwrap();

@@ -1,4 +1,4 @@
-//! Named, versioned benchmark suites over simulated scenes (issue 4): each suite is a fixed
+//! Named, versioned benchmark suites over simulated scenes: each suite is a fixed
 //! list of scene recipes ([`catalog`]) that one call generates, replays through the engine
 //! and scores ([`runner`]) into one table per suite plus a CSV row per chunk ([`table`]):
 //! SPEC 4 metrics averaged over scenes, coverage, published-pose precision, rejection rate,

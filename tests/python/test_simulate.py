@@ -1,4 +1,4 @@
-"""`floorplan_localizer simulate` writes ordinary rosbag2 bags (issue 4): the independent
+"""`floorplan_localizer simulate` writes ordinary rosbag2 bags: the independent
 `rosbags` reader opens one with only the embedded schemas and finds the SPEC 3.1 topics,
 types and counts, a floorplan of the size and encoding the params file's geometry assumes,
 and one ground-truth camera pose per depth image stamp, inside the floorplan's extent.

@@ -1,5 +1,5 @@
 """Fixtures for the interoperability tests against real ROS 2 Jazzy (rclpy on Fast DDS) and
-Cyclone DDS peers (issue 7).
+Cyclone DDS peers.
 
 Safety (SPEC 5): every test that opens a DDS participant runs inside a network namespace that
 holds only `lo` (scripts/test_dds.sh enters one with `unshare -n`); `loopback_only` refuses to

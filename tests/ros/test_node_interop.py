@@ -1,4 +1,4 @@
-"""The live node against real ROS 2 peers (issue 7), inside a loopback-only namespace.
+"""The live node against real ROS 2 peers, inside a loopback-only namespace.
 
 One run of a simulated drive (tests/python/sim_bag.py's three-room world, 15 depth views,
 chunks of 5) is shared by the tests below:
