@@ -193,35 +193,47 @@ fn an_unwritable_folder_is_a_typed_error() {
     }
 }
 
-/// Writes the files of a richer run (a noisy loop with misses) to `FPL_REPORT_PREVIEW`, for a
-/// person to look at; does nothing without it.
+/// A richer run (a noisy loop with misses and gross errors): every file is written, the
+/// misses are counted as unposed and the gross errors show in the tail of the distributions.
+/// With `FPL_REPORT_PREVIEW` set the files go there, for a person to look at.
 #[test]
-fn preview_when_asked() {
+fn a_noisy_loop_with_misses_is_reported_as_such() {
     use rand::{Rng, SeedableRng};
-    let Some(dir) = std::env::var_os("FPL_REPORT_PREVIEW") else {
-        return;
-    };
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = std::env::var_os("FPL_REPORT_PREVIEW")
+        .map_or_else(|| tmp.path().to_path_buf(), std::path::PathBuf::from);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
     let mut input = input(Some(floorplan()));
+    let mut posed = 0;
     input.views = (0..60)
         .map(|i| {
             let a = f64::from(i) / 60.0 * std::f64::consts::TAU;
             let (x, y) = (10.0 + 6.0 * a.cos(), 6.0 + 4.0 * a.sin());
             let yaw = a + std::f64::consts::FRAC_PI_2;
             let noise = if rng.random_bool(0.1) { 3.0 } else { 0.4 };
+            let estimate = rng.random_bool(0.9).then(|| {
+                camera(
+                    x + rng.random_range(-noise..noise),
+                    y + rng.random_range(-noise..noise),
+                    yaw + rng.random_range(-0.3..0.3),
+                )
+            });
+            posed += usize::from(estimate.is_some());
             ReportView {
                 stamp_ns: i64::from(i) * 100_000_000,
                 chunk_id: Some(i / 10),
                 truth_map_from_camera: Some(camera(x, y, yaw)),
-                estimate_map_from_camera: rng.random_bool(0.9).then(|| {
-                    camera(
-                        x + rng.random_range(-noise..noise),
-                        y + rng.random_range(-noise..noise),
-                        yaw + rng.random_range(-0.3..0.3),
-                    )
-                }),
+                estimate_map_from_camera: estimate,
             }
         })
         .collect();
-    write_report(&build_report(&input).unwrap(), &input, Path::new(&dir)).unwrap();
+    let report = build_report(&input).unwrap();
+    let files = write_report(&report, &input, &dir).unwrap();
+    assert!(files.iter().all(|f| f.is_file()), "{files:?}");
+    assert!(dir.join(TRAJECTORY_PNG).is_file());
+    assert_eq!(report.counts.total, 60);
+    assert!(posed < 60 && posed > 40, "{posed} posed");
+    assert_eq!(report.counts.evaluated_posed, posed);
+    let pos = report.errors.position_error_m.unwrap();
+    assert!(pos.max > 1.0 && pos.median < 0.6, "{pos:?}");
 }
