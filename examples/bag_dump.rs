@@ -4,6 +4,7 @@
 //!
 //! `cargo run --example bag_dump -- BAG` (a rosbag2 directory, .mcap or .db3). With
 //! `--topics`, prints the topic list (one JSON line per topic) instead.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // a benchmark or example stops at its first failure
 
 use floorplan_localizer::bag::BagReader;
 use floorplan_localizer::messages::AnyMessage;

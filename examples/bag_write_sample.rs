@@ -6,6 +6,7 @@
 //! - `/floorplan_pose` PoseWithCovarianceStamped x3 (latched: reliable + transient local),
 //! - `/tf` TFMessage x3 (map -> odom), `/tf_static` TFMessage x1 (latched),
 //! - `/floorplan_localizer/density_map` Image mono8 4x3 x1 (pixel value = 10 * row + column).
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // a benchmark or example stops at its first failure
 
 use floorplan_localizer::bag::{BagWriter, TopicQos, WriterOptions};
 use floorplan_localizer::messages::builtin_interfaces::Time;

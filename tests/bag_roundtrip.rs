@@ -1,5 +1,6 @@
 //! Bags written by our writer read back by our reader; multi-file merges; sqlite3 bags;
 //! truncated and corrupt files give the good records, then an error naming file and position.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test helpers fail the test
 
 use floorplan_localizer::bag::writer::ChunkCompression;
 use floorplan_localizer::bag::{

@@ -1,6 +1,7 @@
 //! Every params file in `config/` loads and validates (STYLE: "A test loads every file in
 //! `config/`"); the directory is iterated, so a new file is covered automatically. The
 //! defaults file must equal `Params::default()` and list every parameter.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test helpers fail the test
 
 use floorplan_localizer::params::file::ParamsFile;
 use floorplan_localizer::params::{DEFAULT_NODE_NAME, Params};

@@ -3,6 +3,7 @@
 //! message-driven engine in `src/engine` (shared by the live node and bag replay) must not
 //! depend on DDS, async runtimes or the wall clock. This test reads every source file under
 //! those folders and fails on any forbidden path or keyword.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test helpers fail the test
 
 use std::fs;
 use std::path::{Path, PathBuf};

@@ -1,6 +1,7 @@
 //! The default pipeline (classical matcher, no model files) on simulated scenes: published
 //! poses are right, replays are byte-identical, and the matcher's thread count does not
 //! change a single output byte.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test helpers fail the test
 
 use floorplan_localizer::replay::{self, ReplayOptions};
 use floorplan_localizer::sim::recipe::{Recipe, WorldChoice, default_data_dir};

@@ -6,6 +6,7 @@
 //! after decoding (palette + tRNS composited on white) and letterboxing, the 3 x 3
 //! neighbourhood of each such midpoint, mapped with `letterboxed_from_original`, must be darker
 //! than the white paper, while random points of the drawing mostly are not.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test helpers fail the test
 
 use floorplan_localizer::core::floorplan::{LetterboxParams, decode_floorplan, letterbox};
 use image::RgbImage;

@@ -5,6 +5,7 @@
 //! file it names exists, remaps and the namespace are valid ROS names). XML comments must not
 //! contain `--` (the XML rule `ros2 launch` enforces). The Python launch file is evaluated
 //! with stand-in launch classes by tests/ros/test_launch_examples.py.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test helpers fail the test
 
 use floorplan_localizer::params::ros_args::parse_command_line;
 use floorplan_localizer::params::{DEFAULT_NODE_NAME, Params};

@@ -4,6 +4,7 @@
 //! of the building (wall faces extruded 0.1 - 2.5 m, floor and ceiling), seen under a known yaw
 //! and offset; its density map is matched against the original PNG and the recovered
 //! `plan_from_density` is compared with the truth. Each PNG is decoded once.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test helpers fail the test
 
 use floorplan_localizer::core::cloud::PointCloud;
 use floorplan_localizer::core::density::{DensityMap, DensityParams, density_map};

@@ -11,6 +11,7 @@
 //! `unshare -n sh -c 'ip link set lo up; ...'`. It is `test = false` in Cargo.toml (plain
 //! `cargo test` does not build it) and refuses to run, failing, where it can see any
 //! interface other than `lo`.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test helpers fail the test
 
 mod node_peer;
 mod replay_scene;

@@ -1,5 +1,6 @@
 //! The engine fed directly, message by message, as the live node feeds it: transforms that
 //! arrive after their image, IMU gravity, an OccupancyGrid floorplan, and bounded memory.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test helpers fail the test
 
 mod replay_scene;
 

@@ -1,6 +1,7 @@
 //! What a replay says when the input is incomplete or damaged: a missing CameraInfo, a missing
 //! floorplan, a wrong depth encoding, an unimplemented backend, a truncated bag. Each reason
 //! must appear in the output (Log line, ChunkAlignment status, diagnostics, exit error).
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test helpers fail the test
 
 mod replay_scene;
 

@@ -2,6 +2,7 @@
 //! matcher; the published view poses, floorplan_pose and map -> odom must match the truth
 //! within a few cm / degrees, with one ChunkAlignment per chunk, and two replays must give
 //! byte-identical output bags.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test helpers fail the test
 
 mod replay_scene;
 

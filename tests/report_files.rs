@@ -1,6 +1,7 @@
 //! The replay report's files: `write_report` writes JSON that parses back into the report,
 //! Markdown with the summary, and PNG plots of the expected sizes with the trajectories in
 //! green (truth) and red (estimate) where their plan pixels are; write failures are typed.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test helpers fail the test
 
 use floorplan_localizer::core::frames::Rigid3;
 use floorplan_localizer::core::poses::MapGeometry;

@@ -6,6 +6,7 @@
 //! rules (REP-144 package names, CamelCase types, lower_snake_case fields, see
 //! `rosidl_adapter/parser.py`). `tests/ros/test_interface_package.py` additionally runs the
 //! real `rosidl_adapter` from the ROS venv on the same files.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test helpers fail the test
 
 use floorplan_localizer::messages::definitions::dependencies;
 use std::collections::BTreeSet;

@@ -2,6 +2,7 @@
 //! truth; simulated bags are deterministic; a real MLStructFP floor extrudes to walls with
 //! free space inside; the suite runner (ground-truth matcher) and the demo (default pipeline)
 //! run end to end on tiny settings.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test helpers fail the test
 
 use floorplan_localizer::bag::BagReader;
 use floorplan_localizer::replay::{self, ReplayOptions};

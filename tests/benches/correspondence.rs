@@ -2,6 +2,7 @@
 //! feature maps: a 7.9 G multiply-add similarity) and of letterboxing a 9600 x 6784 drawing.
 //!
 //! Run: `cargo bench --bench correspondence`.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // a benchmark or example stops at its first failure
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use floorplan_localizer::core::correspondence::{

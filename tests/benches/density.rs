@@ -1,6 +1,7 @@
 //! Density-map speed on one chunk of ten pi3 views: 10 x 518 x 518 = 2,683,240 points
 //! (SPEC 1.1, 1.3). Single-threaded, in memory: ground frame through rendering, plus the
 //! percentile selection alone. `cargo bench --bench density`.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // a benchmark or example stops at its first failure
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use floorplan_localizer::core::cloud::PointCloud;

@@ -3,6 +3,7 @@
 //! first call builds them; the loop reuses them). `cargo bench --bench matcher`. The one-thread
 //! runs measure the work itself (the two-thread ones depend on what else the machine runs); the
 //! full-precision results printed first show whether a speed change kept the results.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // a benchmark or example stops at its first failure
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use floorplan_localizer::core::cloud::PointCloud;

@@ -1,6 +1,7 @@
 //! Criterion benchmark of the Sim(2) RANSAC on 5,000 correspondences with 50 % outliers
 //! (the speed target of the foundation work: no slower than OpenCV's
 //! `estimateAffinePartial2D`; `scripts/bench/ransac.py` times both on the same input).
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // a benchmark or example stops at its first failure
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use floorplan_localizer::core::correspondence::Correspondence;

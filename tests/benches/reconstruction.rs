@@ -1,6 +1,7 @@
 //! Depth-backend speed on one chunk of ten 640 x 480 depth views (the `depth` reconstruction
 //! backend, stride 1 and the default stride 2), and the ground-truth matcher on the density map
 //! of that chunk. Single-threaded, in memory. `cargo bench --bench reconstruction`.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // a benchmark or example stops at its first failure
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use floorplan_localizer::core::density::{DensityParams, density_map};

@@ -1,6 +1,7 @@
 //! Replay speed benchmark (`cargo bench --bench replay`): 60 VGA depth views (640 x 480,
 //! 32FC1) in chunks of 10, with the ground-truth matcher. Prints the wall time of the replay
 //! and per view, against the bag's recorded duration (faster-than-real-time factor).
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // a benchmark or example stops at its first failure
 
 #[path = "../replay_scene/mod.rs"]
 mod replay_scene;
