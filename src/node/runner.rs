@@ -148,9 +148,10 @@ pub fn run<S: AsRef<str>>(args: &[S]) -> Result<(), NodeError> {
     let local = LocalSet::new();
     subscribe_all(&local, &context, &mut node, &setup, &readers)?;
     let spinner = node.spinner().map_err(|e| NodeError::dds("spinner", e))?;
+    let spin_logger = Arc::clone(&logger);
     local.spawn_local(async move {
         if let Err(e) = spinner.spin().await {
-            eprintln!("[WARN] [floorplan_localizer]: parameter services stopped: {e:?}");
+            spin_logger.warn(&format!("parameter services stopped: {e:?}"));
         }
     });
     if let Some(file) = floorplan {
@@ -207,7 +208,12 @@ pub fn run<S: AsRef<str>>(args: &[S]) -> Result<(), NodeError> {
     queue.close_and_clear();
     if done_rx.recv_timeout(SHUTDOWN_GRACE).is_err() {
         logger.warn("the engine is still busy with a chunk: leaving without it");
-        std::process::exit(0);
+        // The worker still holds publishers: tearing the DDS entities down under it would
+        // wait for the chunk. The process is about to end, which releases them.
+        std::mem::forget(local);
+        std::mem::forget(node);
+        std::mem::forget(context);
+        return Ok(());
     }
     drop(local);
     drop(node);

@@ -34,8 +34,32 @@ pub enum SuiteError {
     Sim(#[from] SimError),
     /// The replay failed.
     #[error("replay: {0}")]
-    Replay(String),
+    Replay(#[from] crate::replay::ReplayError),
     /// A file could not be read or written.
-    #[error("{0}")]
-    Io(String),
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: std::path::PathBuf,
+        /// What went wrong.
+        #[source]
+        source: std::io::Error,
+    },
+    /// An image could not be written.
+    #[error("{}: {source}", path.display())]
+    Image {
+        /// The file.
+        path: std::path::PathBuf,
+        /// What went wrong.
+        #[source]
+        source: image::ImageError,
+    },
+    /// A report file could not be parsed.
+    #[error("{}: {source}", path.display())]
+    Report {
+        /// The file.
+        path: std::path::PathBuf,
+        /// What went wrong.
+        #[source]
+        source: serde_json::Error,
+    },
 }

@@ -33,8 +33,18 @@ pub struct SceneRun {
     pub report_dir: PathBuf,
 }
 
-fn io_err(path: &Path, e: impl std::fmt::Display) -> SuiteError {
-    SuiteError::Io(format!("{}: {e}", path.display()))
+fn io_err(path: &Path, source: std::io::Error) -> SuiteError {
+    SuiteError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+fn image_err(path: &Path, source: image::ImageError) -> SuiteError {
+    SuiteError::Image {
+        path: path.to_path_buf(),
+        source,
+    }
 }
 
 /// Removes the run's own sub-folders of `dir` (a previous run's), nothing else.
@@ -68,11 +78,13 @@ pub fn run_scene(
         progress: false,
         echo_logs: false,
     };
-    let (_, detail) =
-        run_detailed(&options, keep_details).map_err(|e| SuiteError::Replay(e.to_string()))?;
+    let (_, detail) = run_detailed(&options, keep_details)?;
     let json_path = report_dir.join(REPORT_JSON);
     let text = std::fs::read_to_string(&json_path).map_err(|e| io_err(&json_path, e))?;
-    let report: Report = serde_json::from_str(&text).map_err(|e| io_err(&json_path, e))?;
+    let report: Report = serde_json::from_str(&text).map_err(|source| SuiteError::Report {
+        path: json_path.clone(),
+        source,
+    })?;
     Ok(SceneRun {
         scene,
         written,
@@ -96,12 +108,12 @@ pub fn write_chunk_images(run: &SceneRun, dir: &Path) -> Result<Vec<PathBuf>, Su
             continue;
         };
         let p = out.join(format!("chunk_{:03}_density.png", d.chunk_id));
-        gray.save(&p).map_err(|e| io_err(&p, e))?;
+        gray.save(&p).map_err(|e| image_err(&p, e))?;
         files.push(p);
         if let Some(plan_from_density) = &d.plan_from_density {
             let overlay = draw_overlay(&run.scene.plan.image, &gray, plan_from_density);
             let p = out.join(format!("chunk_{:03}_overlay.png", d.chunk_id));
-            overlay.save(&p).map_err(|e| io_err(&p, e))?;
+            overlay.save(&p).map_err(|e| image_err(&p, e))?;
             files.push(p);
         }
     }

@@ -74,7 +74,10 @@ pub fn chunk_records(suite: &str, scene: &str, run: &SceneRun) -> Vec<ChunkRecor
 }
 
 fn write(path: &Path, text: &str) -> Result<(), SuiteError> {
-    std::fs::write(path, text).map_err(|e| SuiteError::Io(format!("{}: {e}", path.display())))
+    std::fs::write(path, text).map_err(|source| SuiteError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
 }
 
 /// Runs the suite; `progress` is called with each finished scene's one-line summary.
@@ -141,8 +144,10 @@ pub fn run_suite(
         if !options.keep_bags {
             for sub in [SCENE_DIR, OUTPUT_DIR] {
                 let p = dir.join(sub);
-                std::fs::remove_dir_all(&p)
-                    .map_err(|e| SuiteError::Io(format!("{}: {e}", p.display())))?;
+                std::fs::remove_dir_all(&p).map_err(|source| SuiteError::Io {
+                    path: p.clone(),
+                    source,
+                })?;
             }
         }
     }
