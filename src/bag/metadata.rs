@@ -166,59 +166,21 @@ impl QosTime {
     };
 }
 
-/// The QoS choices a writer needs: reliability, durability and depth (SPEC 3.2).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct TopicQos {
-    /// Reliable (true) or best effort.
-    pub reliable: bool,
-    /// Transient local (latched) or volatile.
-    pub transient_local: bool,
-    /// Keep-last depth.
-    pub depth: u32,
-}
+pub use crate::messages::qos::TopicQos;
 
-impl Default for TopicQos {
-    /// rclcpp's default: reliable, volatile, depth 10.
-    fn default() -> Self {
-        Self {
-            reliable: true,
-            transient_local: false,
-            depth: 10,
-        }
-    }
-}
-
-impl TopicQos {
-    /// Reliable + transient local, depth 1: latched topics (`floorplan_pose`, `/tf_static`).
-    pub fn latched() -> Self {
-        Self {
-            reliable: true,
-            transient_local: true,
-            depth: 1,
-        }
-    }
-
-    /// Best effort, volatile: sensor data.
-    pub fn sensor_data(depth: u32) -> Self {
-        Self {
-            reliable: false,
-            transient_local: false,
-            depth,
-        }
-    }
-
+impl From<&TopicQos> for QosProfile {
     /// The version 9 profile rosbag2 records for a publisher with this QoS.
-    pub fn profile(&self) -> QosProfile {
+    fn from(qos: &TopicQos) -> Self {
         let name = |s: &str| QosValue::Name(s.to_string());
         QosProfile {
             history: name("keep_last"),
-            depth: self.depth,
-            reliability: name(if self.reliable {
+            depth: qos.depth,
+            reliability: name(if qos.reliable {
                 "reliable"
             } else {
                 "best_effort"
             }),
-            durability: name(if self.transient_local {
+            durability: name(if qos.transient_local {
                 "transient_local"
             } else {
                 "volatile"
@@ -254,8 +216,8 @@ mod tests {
     #[test]
     fn version_9_profiles_round_trip() {
         let profiles = vec![
-            TopicQos::latched().profile(),
-            TopicQos::sensor_data(5).profile(),
+            QosProfile::from(&TopicQos::latched()),
+            QosProfile::from(&TopicQos::sensor_data(5)),
         ];
         let text = serde_saphyr::to_string(&profiles).unwrap();
         assert!(text.contains("durability: transient_local"), "{text}");

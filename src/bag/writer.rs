@@ -9,8 +9,8 @@
 
 use super::BagError;
 use super::metadata::{
-    BagInfo, DurationNanos, FileInfo, MetadataFile, QosProfiles, StartingTime, TopicMetadata,
-    TopicQos, TopicWithMessageCount,
+    BagInfo, DurationNanos, FileInfo, MetadataFile, QosProfile, QosProfiles, StartingTime,
+    TopicMetadata, TopicQos, TopicWithMessageCount,
 };
 use crate::messages::RosMessage;
 use mcap::records::MessageHeader;
@@ -189,7 +189,7 @@ impl BagWriter {
                 id
             }
         };
-        let qos_text = serde_saphyr::to_string(&vec![qos.profile()])
+        let qos_text = serde_saphyr::to_string(&vec![QosProfile::from(&qos)])
             .map_err(|err| self.writer_error(format!("QoS profile YAML: {err}")))?;
         let metadata = BTreeMap::from([("offered_qos_profiles".to_string(), qos_text)]);
         let channel_id = self
@@ -291,7 +291,7 @@ impl BagWriter {
                         name: topic.name.clone(),
                         type_name: topic.type_name.clone(),
                         serialization_format: "cdr".into(),
-                        offered_qos_profiles: QosProfiles::List(vec![topic.qos.profile()]),
+                        offered_qos_profiles: QosProfiles::List(vec![QosProfile::from(&topic.qos)]),
                         type_description_hash: String::new(),
                     },
                     message_count: topic.message_count,

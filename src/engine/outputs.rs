@@ -2,12 +2,12 @@
 //! topic, [`OutputTopics`] the resolved topic names, so the live node and the replayer write
 //! the same messages to the same names.
 
-use crate::bag::TopicQos;
 use crate::core::density::DensityMap;
 use crate::core::frames::Sim2;
 use crate::messages::diagnostic_msgs::DiagnosticArray;
 use crate::messages::floorplan_localizer::ChunkAlignment;
 use crate::messages::geometry_msgs::PoseWithCovarianceStamped;
+use crate::messages::qos::TopicQos;
 use crate::messages::sensor_msgs::Image;
 use crate::messages::tf2_msgs::TFMessage;
 use crate::params::names::{NameError, NodeIdentity, RemapKind, RemapRule, resolve_name};

@@ -19,6 +19,7 @@ pub mod diagnostic_msgs;
 pub mod floorplan_localizer;
 pub mod geometry_msgs;
 pub mod nav_msgs;
+pub mod qos;
 pub mod rosgraph_msgs;
 pub mod sensor_msgs;
 pub mod serde_fields;

@@ -6,8 +6,8 @@
 
 use super::error::NodeError;
 use super::qos::profile;
-use crate::bag::TopicQos;
 use crate::messages::RosMessage;
+use crate::messages::qos::TopicQos;
 use crate::params::names::NodeIdentity;
 use ros2_client::{Context, MessageTypeName, Node, NodeName, NodeOptions, Publisher, Subscription};
 use rustdds::DomainParticipantBuilder;

@@ -6,8 +6,8 @@
 //! listener), `/clock` best effort (rclcpp's `ClockQoS`). Outputs follow
 //! [`OutputTopic::qos`]: `floorplan_pose` reliable + transient local depth 1.
 
-use crate::bag::TopicQos;
 use crate::engine::{InputTopic, OutputTopic};
+use crate::messages::qos::TopicQos;
 use ros2_client::QosProfile;
 use ros2_client::qos::{Durability, History, Reliability, WhenFull};
 
