@@ -16,6 +16,9 @@ cargo fmt --all -- --check
 step "cargo clippy --all-targets -- -D warnings"
 cargo clippy --all-targets -- -D warnings
 
+step "layering: the pure layers compile without the adapter crates (layering/)"
+cargo check -p floorplan_localizer_layering
+
 step "cargo test"
 cargo test
 

@@ -1,8 +1,10 @@
 //! The pure method in `src/core` must not depend on ROS, DDS, async runtimes, ONNX or file and
 //! network I/O (STYLE.md: "the algorithm is a pure library; ROS is a thin adapter"), and the
 //! message-driven engine in `src/engine` (shared by the live node and bag replay) must not
-//! depend on DDS, async runtimes or the wall clock. This test reads every source file under
-//! those folders and fails on any forbidden path or keyword.
+//! depend on DDS, async runtimes or the wall clock. The crate dependencies are enforced by
+//! the compiler (`layering/` builds those layers without the adapter crates); this test adds
+//! what the compiler cannot see, the use of the standard library's files, network and clock,
+//! by reading every source file under those folders.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test helpers fail the test
 
 use std::fs;
