@@ -10,7 +10,7 @@
 //! `geocalib` needs a model and is refused by [`super::Engine::new`] until it exists.
 
 use super::stamped_buffer::StampedBuffer;
-use super::tf_buffer::TfBuffer;
+use super::tf_buffer::{TfBuffer, TfError};
 use crate::core::frames::rigid::Rigid3;
 use crate::core::gravity::{
     GravityError, ImuParams, UprightParams, down_from_imu, down_from_odometry,
@@ -46,19 +46,45 @@ pub struct GravityInput<'a> {
     pub odom_frame: &'a str,
 }
 
+/// Why a chunk has no gravity direction.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum GravityStepError {
+    /// The chunk has no views.
+    #[error("no views")]
+    NoViews,
+    /// The source is not implemented.
+    #[error("gravity.source {0} is not implemented yet")]
+    NotImplemented(GravitySource),
+    /// No IMU sample falls in the chunk's window.
+    #[error("no IMU samples in the chunk window")]
+    NoImuSamples,
+    /// IMU samples exist but none can be put into the odometry frame.
+    #[error("none of {in_window} IMU samples in the chunk window has a transform: {source}")]
+    NoImuTransform {
+        /// Samples in the window.
+        in_window: usize,
+        /// The last lookup's error.
+        #[source]
+        source: TfError,
+    },
+    /// The gravity estimator failed.
+    #[error(transparent)]
+    Estimate(#[from] GravityError),
+}
+
 /// The down direction in the reference frame.
 pub fn chunk_gravity(
     input: &GravityInput<'_>,
     imu: &StampedBuffer<ImuSample>,
     tf: &TfBuffer,
-) -> Result<UnitVector3<f64>, String> {
+) -> Result<UnitVector3<f64>, GravityStepError> {
     let odom_from_reference = input
         .odom_from_cameras
         .first()
-        .ok_or_else(|| "no views".to_string())?;
+        .ok_or(GravityStepError::NoViews)?;
     let reference_from_odom = odom_from_reference.rotation.inverse().to_rotation_matrix();
     match input.source {
-        GravitySource::Odom => down_from_odometry(&reference_from_odom).map_err(text),
+        GravitySource::Odom => Ok(down_from_odometry(&reference_from_odom)?),
         GravitySource::Imu => imu_gravity(input, &reference_from_odom, imu, tf),
         GravitySource::Upright => {
             let rotations: Vec<Rotation3<f64>> = input
@@ -66,14 +92,13 @@ pub fn chunk_gravity(
                 .iter()
                 .map(|p| p.rotation.to_rotation_matrix())
                 .collect();
-            down_from_upright_cameras(&rotations, &UprightParams::default()).map_err(text)
+            Ok(down_from_upright_cameras(
+                &rotations,
+                &UprightParams::default(),
+            )?)
         }
-        GravitySource::Geocalib => Err("gravity.source geocalib is not implemented yet".into()),
+        GravitySource::Geocalib => Err(GravityStepError::NotImplemented(input.source)),
     }
-}
-
-fn text(e: GravityError) -> String {
-    e.to_string()
 }
 
 /// IMU gravity: samples in the window, rotated into odom, then into the reference frame.
@@ -82,7 +107,7 @@ fn imu_gravity(
     reference_from_odom: &Rotation3<f64>,
     imu: &StampedBuffer<ImuSample>,
     tf: &TfBuffer,
-) -> Result<UnitVector3<f64>, String> {
+) -> Result<UnitVector3<f64>, GravityStepError> {
     let (first, last) = input.window_ns;
     let from = first.saturating_sub(IMU_WINDOW_MARGIN_NS);
     let to = last.saturating_add(IMU_WINDOW_MARGIN_NS);
@@ -95,18 +120,20 @@ fn imu_gravity(
             Ok(odom_from_imu) => {
                 samples_in_odom.push(odom_from_imu.rotation * sample.linear_acceleration_mps2)
             }
-            Err(e) => last_error = Some(e.to_string()),
+            Err(e) => last_error = Some(e),
         }
     }
     if samples_in_odom.is_empty() {
         return Err(match last_error {
-            Some(e) if in_window > 0 => {
-                format!("none of {in_window} IMU samples in the chunk window has a transform: {e}")
-            }
-            _ => "no IMU samples in the chunk window".to_string(),
+            Some(source) if in_window > 0 => GravityStepError::NoImuTransform { in_window, source },
+            _ => GravityStepError::NoImuSamples,
         });
     }
-    down_from_imu(&samples_in_odom, reference_from_odom, &ImuParams::default()).map_err(text)
+    Ok(down_from_imu(
+        &samples_in_odom,
+        reference_from_odom,
+        &ImuParams::default(),
+    )?)
 }
 
 #[cfg(test)]
@@ -168,7 +195,7 @@ mod tests {
         tf.insert(&t, TfKind::Static).unwrap();
         let mut imu = StampedBuffer::new(10_000_000_000, 100);
         let no_samples = chunk_gravity(&input(GravitySource::Imu, &odom, &reference), &imu, &tf);
-        assert!(no_samples.unwrap_err().contains("no IMU samples"));
+        assert_eq!(no_samples.unwrap_err(), GravityStepError::NoImuSamples);
         imu.insert(
             1_500_000_000,
             ImuSample {

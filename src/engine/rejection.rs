@@ -1,6 +1,7 @@
 //! Why a chunk got no pose: the `status` text of its `ChunkAlignment` (SPEC 3.2: "ok" or the
 //! reason it was rejected). Each variant says what failed with the numbers that matter.
 
+use super::gravity_step::GravityStepError;
 use crate::core::density::DensityError;
 use crate::core::gravity::GravityError;
 use crate::core::ground_frame::GroundFrameError;
@@ -21,7 +22,7 @@ pub enum ChunkRejection {
     Reconstruction(#[source] ReconstructionError),
     /// No gravity direction.
     #[error("gravity failed: {0}")]
-    Gravity(String),
+    Gravity(#[source] GravityStepError),
     /// The ground frame could not be built.
     #[error("ground frame failed: {0}")]
     GroundFrame(#[source] GroundFrameError),
@@ -80,7 +81,7 @@ impl From<ReconstructionError> for ChunkRejection {
 
 impl From<GravityError> for ChunkRejection {
     fn from(e: GravityError) -> Self {
-        Self::Gravity(e.to_string())
+        Self::Gravity(GravityStepError::Estimate(e))
     }
 }
 
