@@ -41,7 +41,7 @@ pub enum NodeError {
     },
     /// The async runtime could not start.
     #[error("runtime: {0}")]
-    Runtime(String),
+    Runtime(#[source] std::io::Error),
 }
 
 impl NodeError {

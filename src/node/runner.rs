@@ -197,11 +197,11 @@ pub fn run<S: AsRef<str>>(args: &[S]) -> Result<(), NodeError> {
             worker.run();
             let _ = done_tx.send(());
         })
-        .map_err(|e| NodeError::Runtime(e.to_string()))?;
+        .map_err(NodeError::Runtime)?;
     let runtime = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()
-        .map_err(|e| NodeError::Runtime(e.to_string()))?;
+        .map_err(NodeError::Runtime)?;
     let signal = local.block_on(&runtime, wait_for_signal());
     logger.info(&format!("{signal}: shutting down"));
     stop.store(true, Ordering::SeqCst);
