@@ -128,8 +128,7 @@ def test_density_matches_numpy(tmp_path, run_fpl, seed, encoding, with_conf, par
     assert got.dtype == np.uint8 and got.shape == want.image.shape, got.shape
 
     diff = np.abs(got.astype(int) - want.image.astype(int))
-    assert diff.max() <= 1, f"max gray difference {diff.max()}"
-    assert (diff == 0).mean() >= 0.999, f"{(diff != 0).sum()} pixels differ"
+    assert diff.max() == 0, f"{(diff != 0).sum()} pixels differ, by up to {diff.max()} gray levels"
 
     proj = meta["projection"]
     for key in ("scale", "min_x", "min_z", "cx", "cz"):
