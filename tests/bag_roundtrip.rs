@@ -350,6 +350,29 @@ fn truncated_sqlite_gives_good_records_then_error_with_index() {
 }
 
 #[test]
+fn truncated_sqlite_with_64_kib_pages_is_salvaged_too() {
+    // Page size 65536 is stored as 1 in the header (SQLite file format section 1.3.2).
+    let tmp = tempfile::tempdir().unwrap();
+    let path = tmp.path().join("big_pages.db3");
+    write_db3(&path, 200, false);
+    rusqlite::Connection::open(&path)
+        .unwrap()
+        .execute_batch("PRAGMA page_size = 65536; VACUUM;")
+        .unwrap();
+    let full = std::fs::read(&path).unwrap();
+    assert_eq!(&full[16..18], &[0, 1]);
+    assert!(full.len() >= 4 * 65_536, "{}", full.len());
+    let cut = tmp.path().join("cut.db3");
+    std::fs::write(&cut, &full[..full.len() * 2 / 3]).unwrap();
+    let (records, err) = read_all(&cut);
+    let text = err
+        .expect("a truncated database must end in an error")
+        .to_string();
+    assert!(text.contains("message index"), "{text}");
+    assert!(!records.is_empty());
+}
+
+#[test]
 fn bad_paths_and_writer_misuse_are_typed_errors() {
     let tmp = tempfile::tempdir().unwrap();
     assert!(matches!(

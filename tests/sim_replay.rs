@@ -31,7 +31,9 @@ fn recipe(world: WorldKind, trajectory: TrajectoryKind, seed: u64) -> Recipe {
             seed,
             ..SceneOptions::default()
         },
-        data_dir: Path::new(env!("CARGO_MANIFEST_DIR")).join("data/mlstructfp").into(),
+        data_dir: Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("data/mlstructfp")
+            .into(),
     }
 }
 
@@ -118,7 +120,11 @@ fn same_seed_same_bag() {
 
 #[test]
 fn mlstructfp_floors_extrude_with_free_space() {
-    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/data/mlstructfp/fp.json")).unwrap();
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/data/mlstructfp/fp.json"
+    ))
+    .unwrap();
     let ids = floorplan_localizer::sim::mlstructfp::floor_ids(&text).unwrap();
     assert_eq!(ids.len(), 7);
     for id in ids {

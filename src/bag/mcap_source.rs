@@ -6,6 +6,10 @@
 //! order, which is log-time order up to small reorderings inside a chunk); the reader's k-way
 //! merge orders across files. CRCs are checked when the file has them (0 = absent): each
 //! chunk's before its messages are used, the data section's and the summary's at their end.
+//!
+//! Lengths in the file are untrusted. The reader is offered at most [`READ_BLOCK`] bytes per
+//! read, so its buffer holds only bytes the file has, whatever a record's length field claims;
+//! a chunk's declared uncompressed size is refused beyond what the file could expand to.
 
 use super::{BagError, BagRecord, TopicInfo};
 use mcap::records::Record;
@@ -15,8 +19,15 @@ use std::fs::File;
 use std::io::{ErrorKind, Read};
 use std::path::{Path, PathBuf};
 
-/// Largest record accepted (guards allocations against corrupt length fields).
+/// Largest record or decompressed chunk accepted, whatever the file's size.
 const RECORD_LENGTH_LIMIT: usize = 1 << 31;
+/// Most bytes one decompressed byte of input can become: a 4-byte zstd RLE block yields at
+/// most 128 KiB (zstd format, "Blocks"); LZ4 expands less. A chunk's declared uncompressed
+/// size is only believed up to this many times the file's length.
+const MAX_EXPANSION: u64 = 1 << 15;
+/// Most bytes offered to a reader per read. A reader asks for a whole record at once, as its
+/// header claims; offering at most this much grows its buffer only with bytes that are there.
+const READ_BLOCK: usize = 1 << 20;
 /// Messages buffered before a batch is released even without a chunk boundary (unchunked files).
 const MAX_BATCH_BYTES: usize = 64 << 20;
 
@@ -53,15 +64,17 @@ enum Failure {
 impl McapSource {
     /// Opens `path`; nothing is read yet.
     pub(crate) fn open(path: &Path) -> Result<Self, BagError> {
-        let file = File::open(path).map_err(|source| BagError::Io {
+        let io_error = |source| BagError::Io {
             path: path.to_path_buf(),
             source,
-        })?;
+        };
+        let file = File::open(path).map_err(io_error)?;
+        let file_len = file.metadata().map_err(io_error)?.len();
         let options = LinearReaderOptions::default()
             .with_prevalidate_chunk_crcs(true)
             .with_validate_data_section_crc(true)
             .with_validate_summary_section_crc(true)
-            .with_record_length_limit(RECORD_LENGTH_LIMIT);
+            .with_record_length_limit(record_length_limit(file_len));
         Ok(Self {
             path: path.to_path_buf(),
             file,
@@ -110,7 +123,7 @@ impl McapSource {
         };
         match event {
             LinearReadEvent::ReadRequest(wanted) => {
-                let buffer = self.reader.insert(wanted);
+                let buffer = self.reader.insert(wanted.min(READ_BLOCK));
                 let read = read_some(&mut self.file, buffer).map_err(Failure::Io)?;
                 self.reader.notify_read(read);
                 self.bytes_read += read as u64;
@@ -225,6 +238,14 @@ impl Iterator for McapSource {
     }
 }
 
+/// The longest record (or decompressed chunk) a file of `file_len` bytes can hold: an
+/// uncompressed record is no longer than the file, a chunk expands at most [`MAX_EXPANSION`]
+/// times; never more than [`RECORD_LENGTH_LIMIT`].
+fn record_length_limit(file_len: u64) -> usize {
+    let most = file_len.saturating_mul(MAX_EXPANSION);
+    usize::try_from(most).map_or(RECORD_LENGTH_LIMIT, |most| most.min(RECORD_LENGTH_LIMIT))
+}
+
 /// `read` that retries when interrupted.
 fn read_some(file: &mut File, buffer: &mut [u8]) -> std::io::Result<usize> {
     loop {
@@ -259,7 +280,8 @@ fn summary_topics(path: &Path) -> Result<Option<Vec<TopicInfo>>, BagError> {
         match event {
             Err(_) => return Ok(None),
             Ok(SummaryReadEvent::ReadRequest(wanted)) => {
-                let read = read_some(&mut file, reader.insert(wanted)).map_err(io_error)?;
+                let buffer = reader.insert(wanted.min(READ_BLOCK));
+                let read = read_some(&mut file, buffer).map_err(io_error)?;
                 reader.notify_read(read);
             }
             Ok(SummaryReadEvent::SeekRequest(to)) => {
@@ -296,4 +318,17 @@ fn summary_topics(path: &Path) -> Result<Option<Vec<TopicInfo>>, BagError> {
         })
         .collect();
     Ok(Some(topics))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn limit_follows_the_file_length() {
+        assert_eq!(record_length_limit(0), 0);
+        assert_eq!(record_length_limit(100), 100 << 15);
+        assert_eq!(record_length_limit(1 << 20), RECORD_LENGTH_LIMIT);
+        assert_eq!(record_length_limit(u64::MAX), RECORD_LENGTH_LIMIT);
+    }
 }

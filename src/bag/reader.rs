@@ -203,7 +203,7 @@ fn directory_files(dir: &Path) -> Result<(Vec<PathBuf>, Option<Vec<TopicInfo>>),
         source,
     })?;
     let metadata: MetadataFile =
-        serde_saphyr::from_str(&text).map_err(|err| BagError::Metadata {
+        crate::io::yaml::from_str_bounded(&text).map_err(|err| BagError::Metadata {
             path: metadata_path.clone(),
             reason: err.to_string(),
         })?;

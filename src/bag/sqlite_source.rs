@@ -218,7 +218,8 @@ impl TruncatedCopy {
         };
         let mut bytes = std::fs::read(original).map_err(io_error)?;
         let page_size = match bytes.get(16..18) {
-            Some([1, 0]) => 65_536,
+            // The value 1 stands for 65536, which does not fit the field.
+            Some([0, 1]) => 65_536,
             Some(&[high, low]) => usize::from(u16::from_be_bytes([high, low])),
             _ => 0,
         };

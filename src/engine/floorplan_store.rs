@@ -223,6 +223,21 @@ mod tests {
             from_grid(&short, "x"),
             Err(FloorplanStoreError::GridSize { got: 5, .. })
         ));
+        // Dimensions claiming 2^64 cells around six: refused before an image is made.
+        let mut huge = grid();
+        (huge.info.width, huge.info.height) = (u32::MAX, u32::MAX);
+        assert!(matches!(
+            from_grid(&huge, "x"),
+            Err(FloorplanStoreError::GridSize { got: 6, required, .. })
+                if required == u64::from(u32::MAX) * u64::from(u32::MAX)
+        ));
+        let mut empty = grid();
+        (empty.info.width, empty.info.height) = (0, u32::MAX);
+        empty.data.clear();
+        assert!(matches!(
+            from_grid(&empty, "x"),
+            Err(FloorplanStoreError::Geometry(_))
+        ));
         let mut zero = grid();
         zero.info.resolution = 0.0;
         assert!(matches!(

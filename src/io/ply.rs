@@ -5,6 +5,10 @@
 //! element is skipped, `list` properties (faces) included. Big-endian files are refused with
 //! a clear error. Writes binary little-endian clouds (x y z as float or double, optional
 //! float confidence) for tests and tools. Every error names the file.
+//!
+//! The header's element counts are untrusted: before any of them sizes an allocation or a
+//! loop, the elements that are read (those up to `vertex`) are checked against the data
+//! bytes, each record at its smallest encoding ([`PlyError::CountExceedsData`]).
 //! Format reference: <http://paulbourke.net/dataformats/ply/>.
 
 use crate::core::cloud::PointCloud;
@@ -76,6 +80,24 @@ pub enum PlyError {
         record: usize,
         /// Records announced by the header.
         count: usize,
+    },
+    /// The header announces more records than the data after it could hold, even with every
+    /// record at its smallest (checked before anything is allocated for them).
+    #[error(
+        "{path}: element '{element}' claims {count} records of at least {min_record_bytes} \
+         bytes each, but only {available_bytes} bytes of data follow the header"
+    )]
+    CountExceedsData {
+        /// The file.
+        path: String,
+        /// Element whose count is impossible.
+        element: String,
+        /// Records announced by the header.
+        count: usize,
+        /// Smallest encoding of one record in the file's format.
+        min_record_bytes: usize,
+        /// Data bytes left for this element once the earlier elements take their minimum.
+        available_bytes: usize,
     },
     /// An ASCII value does not parse as its declared type.
     #[error("{path}: bad value '{token}' for property '{property}' of {element} record {record}")]
@@ -189,6 +211,19 @@ struct Element {
 }
 
 impl Element {
+    /// Smallest number of bytes one record can take: binary, every list empty (its count
+    /// alone); ASCII, one character and one separator per value (lists: their count).
+    fn min_record_bytes(&self, format: Format) -> usize {
+        self.properties
+            .iter()
+            .map(|p| match (format, &p.kind) {
+                (Format::Ascii, _) => 2,
+                (Format::BinaryLe, Kind::Scalar(s)) => s.size(),
+                (Format::BinaryLe, Kind::List { count, .. }) => count.size(),
+            })
+            .sum()
+    }
+
     /// Record size in bytes when no property is a list.
     fn fixed_stride(&self) -> Option<usize> {
         self.properties.iter().try_fold(0, |acc, p| match p.kind {
@@ -296,6 +331,37 @@ fn parse_header(bytes: &[u8], path: &str) -> Result<Header, PlyError> {
     })
 }
 
+/// Checks the counts of the elements that are read (those up to the vertex element) against
+/// the data bytes: those elements, each record at its smallest, must fit. Counts from the
+/// header size allocations and loops only after this check.
+fn check_counts(
+    elements: &[Element],
+    format: Format,
+    data_len: usize,
+    path: &str,
+) -> Result<(), PlyError> {
+    // ASCII: the last value of the file needs no separator after it.
+    let slack = usize::from(format == Format::Ascii);
+    let mut available = data_len.saturating_add(slack);
+    for element in elements {
+        let min_record_bytes = element.min_record_bytes(format);
+        let needed = element.count.checked_mul(min_record_bytes);
+        match needed {
+            Some(needed) if needed <= available => available -= needed,
+            _ => {
+                return Err(PlyError::CountExceedsData {
+                    path: path.to_owned(),
+                    element: element.name.clone(),
+                    count: element.count,
+                    min_record_bytes,
+                    available_bytes: available.saturating_sub(slack),
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
 fn push_property(
     elements: &mut [Element],
     path: &str,
@@ -372,6 +438,8 @@ pub fn parse_ply(bytes: &[u8], path: &str) -> Result<PointCloud, PlyError> {
         });
     }
     let data = bytes.get(header.data_start..).unwrap_or_default();
+    let read = header.elements.get(..=vertex_index).unwrap_or_default();
+    check_counts(read, header.format, data.len(), path)?;
     let before = header.elements.get(..vertex_index).unwrap_or_default();
     match header.format {
         Format::BinaryLe => {
@@ -582,6 +650,10 @@ impl<'a, I: Iterator<Item = &'a str>> AsciiReader<'a, I> {
         element: &Element,
         mut sink: Option<&mut VertexSink>,
     ) -> Result<(), PlyError> {
+        if element.properties.is_empty() {
+            // Records without properties take no text, however many the header announces.
+            return Ok(());
+        }
         let mut values = vec![0.0; element.properties.len()];
         for record in 0..element.count {
             for (i, p) in element.properties.iter().enumerate() {
@@ -747,8 +819,10 @@ element vertex 2\nproperty float x\nproperty list uchar uint n\nproperty float y
         assert!(err(zero).contains("zero vertices"));
         let no_z = b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nend_header\n1 2\n";
         assert!(err(no_z).contains("no scalar property 'z'"));
-        let short = b"ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty float z\nend_header\n1 2 3\n4\n";
+        let short = b"ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty float z\nend_header\n1 2 3\n4      \n";
         assert!(err(short).contains("truncated in element 'vertex' record 1 of 2"));
+        let shorter = b"ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty float z\nend_header\n1 2 3\n4\n";
+        assert!(err(shorter).contains("claims 2 records of at least 6 bytes each, but only 8"));
         let bad = b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\nend_header\n1 a 3\n";
         assert!(err(bad).contains("bad value 'a' for property 'y'"));
         assert!(err(b"ply\nformat ascii 1.0\nelement vertex 1\n").contains("end_header"));
@@ -760,6 +834,76 @@ element vertex 2\nproperty float x\nproperty list uchar uint n\nproperty float y
             .unwrap_err()
             .to_string();
         assert!(missing.contains("/nonexistent/cloud.ply"), "{missing}");
+    }
+
+    fn count_error(text: &[u8]) -> (String, usize, usize, usize) {
+        match parse_ply(text, "t.ply") {
+            Err(PlyError::CountExceedsData {
+                element,
+                count,
+                min_record_bytes,
+                available_bytes,
+                ..
+            }) => (element, count, min_record_bytes, available_bytes),
+            other => panic!("expected CountExceedsData, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn hostile_counts_are_refused_before_allocating() {
+        let mut binary = b"ply\nformat binary_little_endian 1.0\nelement vertex 1000000000000\n\
+property float x\nproperty float y\nproperty float z\nend_header\n"
+            .to_vec();
+        binary.extend_from_slice(&[0; 12]);
+        assert_eq!(
+            count_error(&binary),
+            ("vertex".into(), 1_000_000_000_000, 12, 12)
+        );
+        let message = err(&binary);
+        assert!(
+            message.contains("'vertex' claims 1000000000000 records")
+                && message.contains("only 12 bytes"),
+            "{message}"
+        );
+        let ascii = b"ply\nformat ascii 1.0\nelement vertex 1000000000000\nproperty float x\n\
+property float y\nproperty float z\nproperty uchar confidence\nend_header\n1 2 3 4\n";
+        assert_eq!(
+            count_error(ascii),
+            ("vertex".into(), 1_000_000_000_000, 8, 8)
+        );
+        // A count whose byte total overflows usize.
+        let overflow = format!(
+            "ply\nformat binary_little_endian 1.0\nelement vertex {}\nproperty double x\n\
+property double y\nproperty double z\nend_header\n",
+            usize::MAX / 2
+        );
+        assert_eq!(count_error(overflow.as_bytes()).1, usize::MAX / 2);
+        // An element before the vertices: its records at their smallest (empty lists) must fit
+        // along with the vertices'.
+        let mut lists = b"ply\nformat binary_little_endian 1.0\nelement meta 4000000000\n\
+property list uint int v\nelement vertex 1\nproperty float x\nproperty float y\n\
+property float z\nend_header\n"
+            .to_vec();
+        lists.extend_from_slice(&[0; 16]);
+        assert_eq!(count_error(&lists), ("meta".into(), 4_000_000_000, 4, 16));
+        let short_vertices = b"ply\nformat ascii 1.0\nelement meta 2\nproperty int a\n\
+element vertex 2\nproperty int x\nproperty int y\nproperty int z\nend_header\n5 6 1 2 3\n";
+        assert_eq!(count_error(short_vertices), ("vertex".into(), 2, 6, 6));
+    }
+
+    #[test]
+    fn counts_that_fit_still_read() {
+        // Exactly the smallest ASCII text (no newline at the end), records without
+        // properties (no text at all, however many), and an unread element after the vertices
+        // whose count the data do not hold.
+        let text = b"ply\nformat ascii 1.0\nelement marker 1000000000000\nelement vertex 2\n\
+property int x\nproperty int y\nproperty int z\nelement face 1000000000000\n\
+property list uchar int vertex_indices\nend_header\n1 2 3 4 5 6";
+        let c = parse_ply(text, "a.ply").unwrap();
+        assert_eq!(
+            c.points,
+            vec![Point3::new(1.0, 2.0, 3.0), Point3::new(4.0, 5.0, 6.0)]
+        );
     }
 
     #[test]

@@ -383,3 +383,178 @@ fn huge_sequence_lengths_fail_without_allocating_them() {
     ];
     assert!(AnyMessage::decode(Image::ROS_NAME, &image).is_err());
 }
+
+/// `one`'s payload with the length field where it first differs from `empty` (a sequence
+/// count or string length: 0 or 1 element, or one more byte) set to `u32::MAX`, and the
+/// payload cut 8 bytes after that field.
+fn claim_huge_length(empty: AnyMessage, one: AnyMessage) -> Vec<u8> {
+    let (a, b) = (empty.to_cdr().unwrap(), one.to_cdr().unwrap());
+    let first = a.iter().zip(&b).position(|(x, y)| x != y).unwrap();
+    assert_eq!(
+        (first - super::cdr::HEADER_LEN) % 4,
+        0,
+        "{}",
+        one.ros_name()
+    );
+    let mut out = b[..(first + 12).min(b.len())].to_vec();
+    out[first..first + 4].copy_from_slice(&[0xff; 4]);
+    out
+}
+
+#[test]
+fn every_sequence_and_string_length_is_checked_against_the_bytes() {
+    let stamped = PoseStamped {
+        header: header(1, "map"),
+        pose: pose(1.0),
+    };
+    let field = PointField {
+        name: "x".into(),
+        offset: 0,
+        datatype: 7,
+        count: 1,
+    };
+    let status = DiagnosticStatus {
+        name: "n".into(),
+        ..DiagnosticStatus::default()
+    };
+    let key_value = KeyValue {
+        key: "k".into(),
+        value: "v".into(),
+    };
+    let cases: Vec<(&str, AnyMessage, AnyMessage)> = vec![
+        (
+            "Header.frame_id",
+            Header::default().into(),
+            Header {
+                frame_id: "map".into(),
+                ..Header::default()
+            }
+            .into(),
+        ),
+        (
+            "Image.data",
+            Image::default().into(),
+            Image {
+                data: vec![7],
+                ..Image::default()
+            }
+            .into(),
+        ),
+        (
+            "CompressedImage.data",
+            CompressedImage::default().into(),
+            CompressedImage {
+                data: vec![7],
+                ..CompressedImage::default()
+            }
+            .into(),
+        ),
+        (
+            "CameraInfo.distortion_model",
+            CameraInfo::default().into(),
+            CameraInfo {
+                distortion_model: "plumb_bob".into(),
+                ..CameraInfo::default()
+            }
+            .into(),
+        ),
+        (
+            "CameraInfo.d",
+            CameraInfo::default().into(),
+            CameraInfo {
+                d: vec![0.1],
+                ..CameraInfo::default()
+            }
+            .into(),
+        ),
+        (
+            "PointCloud2.fields",
+            PointCloud2::default().into(),
+            PointCloud2 {
+                fields: vec![field],
+                ..PointCloud2::default()
+            }
+            .into(),
+        ),
+        (
+            "PointCloud2.data",
+            PointCloud2::default().into(),
+            PointCloud2 {
+                data: vec![1],
+                ..PointCloud2::default()
+            }
+            .into(),
+        ),
+        (
+            "TFMessage.transforms",
+            TFMessage::default().into(),
+            TFMessage {
+                transforms: vec![transform_stamped("base_link")],
+            }
+            .into(),
+        ),
+        (
+            "OccupancyGrid.data",
+            OccupancyGrid::default().into(),
+            OccupancyGrid {
+                data: vec![0],
+                ..OccupancyGrid::default()
+            }
+            .into(),
+        ),
+        (
+            "ChunkAlignment.status",
+            ChunkAlignment::default().into(),
+            ChunkAlignment {
+                status: "ok".into(),
+                ..ChunkAlignment::default()
+            }
+            .into(),
+        ),
+        (
+            "ChunkAlignment.view_poses",
+            ChunkAlignment::default().into(),
+            ChunkAlignment {
+                view_poses: vec![stamped],
+                ..ChunkAlignment::default()
+            }
+            .into(),
+        ),
+        (
+            "DiagnosticArray.status",
+            DiagnosticArray::default().into(),
+            DiagnosticArray {
+                status: vec![status.clone()],
+                ..DiagnosticArray::default()
+            }
+            .into(),
+        ),
+        (
+            "DiagnosticStatus.values",
+            DiagnosticArray {
+                status: vec![status.clone()],
+                ..DiagnosticArray::default()
+            }
+            .into(),
+            DiagnosticArray {
+                status: vec![DiagnosticStatus {
+                    values: vec![key_value],
+                    ..status
+                }],
+                ..DiagnosticArray::default()
+            }
+            .into(),
+        ),
+    ];
+    for (field, empty, one) in cases {
+        let name = one.ros_name();
+        let bytes = claim_huge_length(empty, one);
+        match AnyMessage::decode(name, &bytes) {
+            Err(super::CdrError::Body {
+                source: cdr_encoding::Error::Eof,
+                ..
+            }) => {}
+            other => panic!("{field}: expected an end-of-data error, got {other:?}"),
+        }
+    }
+}

@@ -284,6 +284,12 @@ mod tests {
                 step: 4
             })
         );
+        // A header claiming 2^62 pixels over eight bytes: refused before any allocation.
+        let huge = image("32FC1", u32::MAX / 4, u32::MAX, u32::MAX, data.clone());
+        assert!(matches!(
+            depth_from_image(&huge),
+            Err(ReconstructionError::ShortBuffer { got: 8, .. })
+        ));
         let narrow = image("16UC1", 2, 2, 3, data.clone());
         assert!(matches!(
             depth_from_image(&narrow),

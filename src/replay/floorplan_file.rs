@@ -70,7 +70,7 @@ pub fn load_floorplan(path: &Path) -> Result<FloorplanFile, FloorplanFileError> 
         });
     }
     let text = std::fs::read_to_string(path).map_err(|e| error(e.to_string()))?;
-    let yaml: MapServerYaml = serde_saphyr::from_str(&text).map_err(|e| {
+    let yaml: MapServerYaml = crate::io::yaml::from_str_bounded(&text).map_err(|e| {
         error(format!(
             "not a map_server YAML: {}",
             first_line(&e.to_string())

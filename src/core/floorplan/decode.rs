@@ -9,7 +9,9 @@
 
 use super::FloorplanError;
 use image::codecs::gif::GifDecoder;
-use image::{AnimationDecoder, DynamicImage, ImageFormat, RgbImage, RgbaImage};
+use image::{
+    AnimationDecoder, DynamicImage, ImageDecoder, ImageFormat, Limits, RgbImage, RgbaImage,
+};
 use std::io::Cursor;
 
 /// Decodes a PNG, JPEG or GIF floorplan to RGB8, alpha composited on white.
@@ -44,16 +46,18 @@ fn decode_still(
 }
 
 /// The composited frame `n_frames // 2` of a GIF. Two passes (count, then decode up to the
-/// middle) keep at most one full frame in memory.
+/// middle) keep at most one full frame in memory. The canvas size in the file is checked
+/// against the same default memory limits as the still formats before any frame is allocated
+/// (the GIF decoder alone has none).
 fn decode_gif_middle_frame(bytes: &[u8]) -> Result<RgbaImage, FloorplanError> {
     let gif_error = |source| FloorplanError::Decode {
         format: "GIF",
         source,
     };
     let frames = || -> Result<image::Frames<'_>, FloorplanError> {
-        Ok(GifDecoder::new(Cursor::new(bytes))
-            .map_err(gif_error)?
-            .into_frames())
+        let mut decoder = GifDecoder::new(Cursor::new(bytes)).map_err(gif_error)?;
+        decoder.set_limits(Limits::default()).map_err(gif_error)?;
+        Ok(decoder.into_frames())
     };
     let mut n_frames = 0usize;
     for frame in frames()? {
@@ -257,6 +261,31 @@ mod tests {
         // One frame: index 0.
         let rgb = decode_floorplan(&three_frame_gif(&colours[2..])).unwrap();
         assert!(rgb.get_pixel(0, 0).0[2] > 230);
+    }
+
+    /// A clean decode error that names the memory limit.
+    fn assert_limit_error(result: Result<RgbImage, FloorplanError>, format: &str) {
+        match result {
+            Err(FloorplanError::Decode { format: f, source }) => {
+                assert_eq!(f, format);
+                assert!(
+                    matches!(source, image::ImageError::Limits(_)),
+                    "{format}: {source}"
+                );
+            }
+            other => panic!("{format}: expected a limits error, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn dimension_bombs_are_refused_before_allocating() {
+        // A PNG whose header claims 100000 x 100000 px (40 GB as RGBA) with one row of data.
+        let png = palette_png(100_000, 100_000, &[[0, 0, 0]], &[255], &[0]);
+        assert_limit_error(decode_floorplan(&png), "PNG");
+        // A GIF whose canvas claims 65535 x 65535 px (17 GB as RGBA) around a 1 x 1 frame.
+        let mut gif = three_frame_gif(&[[1, 2, 3]]);
+        gif[6..10].copy_from_slice(&[0xff; 4]);
+        assert_limit_error(decode_floorplan(&gif), "GIF");
     }
 
     #[test]

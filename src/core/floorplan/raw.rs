@@ -200,6 +200,12 @@ mod tests {
                 required: 12
             })
         ));
+        // A 65535 x 65535 rgba8 header over 16 bytes: refused before the image is made.
+        assert!(matches!(
+            floorplan_from_raw(&raw(65_535, 65_535, "rgba8", 65_535 * 4, &[0; 16])),
+            Err(FloorplanError::BufferTooShort { got: 16, required })
+                if required == 65_534 * 65_535 * 4 + 65_535 * 4
+        ));
         assert!(matches!(
             floorplan_from_raw(&raw(0, 2, "mono8", 0, &[])),
             Err(FloorplanError::Empty {
