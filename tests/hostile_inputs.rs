@@ -330,7 +330,7 @@ fn metadata_yaml_alias_bomb() {
     let mut yaml = String::from("l0: &l0 [x, x, x, x, x, x, x, x, x, x]\n");
     for level in 1..9 {
         let prev = format!("*l{}", level - 1);
-        let items = vec![prev.as_str(); 10].join(", ");
+        let items = [prev.as_str(); 10].join(", ");
         yaml.push_str(&format!("l{level}: &l{level} [{items}]\n"));
     }
     yaml.push_str("rosbag2_bagfile_information:\n  relative_file_paths: *l8\n");

@@ -1,7 +1,7 @@
 //! The live node over DDS, end to end (issue 6): the built binary is started as a child
 //! process with `--ros-args`; a second ros2-client Context (one per node, SPEC 5) publishes
-//! the box-room scene of `replay_scene` (floorplan, TF, CameraInfo, depth images, ground
-//! truth) and receives `floorplan_pose`, `~/alignment`, `/tf` map -> odom and
+//! the simulated box-room run of `replay_scene` (floorplan, TF, CameraInfo, IMU, depth
+//! images, ground truth) and receives `floorplan_pose`, `~/alignment`, `/tf` map -> odom and
 //! `/diagnostics`, checked against the truth; a malformed message is skipped and counted; a
 //! late subscriber still gets the latched `floorplan_pose`; SIGTERM ends the node with
 //! status 0 within 2 s.
@@ -16,16 +16,92 @@ mod node_peer;
 mod replay_scene;
 
 use floorplan_localizer::bag::TopicQos;
+use floorplan_localizer::engine::convert::{rigid_from_pose, rigid_from_transform};
 use floorplan_localizer::messages::diagnostic_msgs::DiagnosticArray;
 use floorplan_localizer::messages::floorplan_localizer::ChunkAlignment;
 use floorplan_localizer::messages::geometry_msgs::{PoseStamped, PoseWithCovarianceStamped};
-use floorplan_localizer::messages::sensor_msgs::{CameraInfo, Image};
+use floorplan_localizer::messages::sensor_msgs::{CameraInfo, Image, Imu};
 use floorplan_localizer::messages::tf2_msgs::TFMessage;
 use floorplan_localizer::node::dds;
+use floorplan_localizer::sim::{Recorded, Scene, Stamped, recording};
 use node_peer::*;
 use replay_scene::*;
 use ros2_client::Publisher;
 use std::time::Duration;
+
+/// Publishers of the recorded topics.
+struct Inputs {
+    tf_static: Publisher<TFMessage>,
+    tf: Publisher<TFMessage>,
+    plan: Publisher<Image>,
+    info: Publisher<CameraInfo>,
+    imu: Publisher<Imu>,
+    depth: Publisher<Image>,
+    truth: Publisher<PoseStamped>,
+}
+
+impl Inputs {
+    fn new(peer: &mut Peer) -> Self {
+        Self {
+            tf_static: peer.publisher("/tf_static", TopicQos::latched()),
+            tf: peer.publisher("/tf", reliable(100)),
+            plan: peer.publisher("/floorplan", TopicQos::latched()),
+            info: peer.publisher("/camera/camera_info", reliable(10)),
+            imu: peer.publisher("/imu/data", reliable(50)),
+            depth: peer.publisher("/camera/depth/image_raw", reliable(10)),
+            truth: peer.publisher("/ground_truth/camera_pose", reliable(50)),
+        }
+    }
+
+    /// Publishes one recorded message; a short pause before each depth image and a longer
+    /// one after it (a camera's frame rate, and time for the transforms to arrive first).
+    fn publish(&self, stamped: Stamped) {
+        match stamped.message {
+            Recorded::TfStatic(m) => self.tf_static.publish(m).unwrap(),
+            Recorded::Floorplan(m) => self.plan.publish(m).unwrap(),
+            Recorded::Tf(m) => self.tf.publish(m).unwrap(),
+            Recorded::CameraInfo(m) => self.info.publish(m).unwrap(),
+            Recorded::Imu(m) => self.imu.publish(m).unwrap(),
+            Recorded::Depth(m) => {
+                std::thread::sleep(Duration::from_millis(20));
+                self.depth.publish(m).unwrap();
+                std::thread::sleep(Duration::from_millis(80));
+            }
+            Recorded::GroundTruth(m) => self.truth.publish(m).unwrap(),
+        }
+    }
+}
+
+/// Publishes the latched messages of `scene`, then (after `after_latched` and a pause) its
+/// first `images` images, calling `before_image(stamp)` before each; an image's depth goes
+/// after its other messages, as a camera driver's frame follows its metadata.
+fn publish_run(
+    inputs: &Inputs,
+    scene: &Scene,
+    images: usize,
+    after_latched: impl FnOnce(),
+    mut before_image: impl FnMut(i64),
+) {
+    let (latched, messages): (Vec<Stamped>, Vec<Stamped>) =
+        recording(scene).partition(|m| m.log_time_ns < scene.stamp_ns(0));
+    for m in latched {
+        inputs.publish(m);
+    }
+    after_latched();
+    std::thread::sleep(Duration::from_millis(300));
+    for image in messages
+        .chunk_by(|a, b| a.log_time_ns == b.log_time_ns)
+        .take(images)
+    {
+        before_image(image[0].log_time_ns);
+        let (depth, others): (Vec<&Stamped>, Vec<&Stamped>) = image
+            .iter()
+            .partition(|m| matches!(m.message, Recorded::Depth(_)));
+        for m in others.into_iter().chain(depth) {
+            inputs.publish(m.clone());
+        }
+    }
+}
 
 /// One DDS domain per test, so that they may also run in parallel.
 const DOMAIN: u32 = 17;
@@ -44,12 +120,8 @@ fn node_localizes_the_scene_over_dds_and_stops_on_sigterm() {
     let mut node = NodeProcess::start(dir.path(), DOMAIN, &["-p", "tf_publish_rate:=20.0"]);
     let mut peer = Peer::new(DOMAIN);
 
-    let tf_static = peer.publisher::<TFMessage>("/tf_static", TopicQos::latched());
-    let tf = peer.publisher::<TFMessage>("/tf", reliable(100));
-    let plan = peer.publisher::<Image>("/floorplan", TopicQos::latched());
-    let info = peer.publisher::<CameraInfo>("/camera/camera_info", reliable(10));
-    let depth = peer.publisher::<Image>("/camera/depth/image_raw", reliable(10));
-    let truth = peer.publisher::<PoseStamped>("/ground_truth/camera_pose", reliable(50));
+    let scene = run();
+    let inputs = Inputs::new(&mut peer);
     let bogus_topic = peer
         .context
         .create_topic(
@@ -85,39 +157,13 @@ fn node_localizes_the_scene_over_dds_and_stops_on_sigterm() {
     );
     std::thread::sleep(Duration::from_millis(1500));
 
-    let start = T0_NS - 1_000_000_000;
-    let statics = TFMessage {
-        transforms: vec![transform(
-            start,
-            "base_link",
-            CAMERA_FRAME,
-            &base_from_camera(),
-        )],
-    };
-    tf_static.publish(statics).unwrap();
-    plan.publish(floorplan_msg(start)).unwrap();
-    bogus.publish(NotAnImage { x: 7 }).unwrap();
-    std::thread::sleep(Duration::from_millis(300));
-    let cam = Camera::SMALL;
-    let views = 12;
-    for i in 0..views {
-        let t = stamp_ns(i);
-        tf.publish(TFMessage {
-            transforms: vec![transform(t, "odom", "base_link", &odom_from_base(i))],
-        })
-        .unwrap();
-        info.publish(camera_info(&cam, t)).unwrap();
-        truth
-            .publish(PoseStamped {
-                header: header(t, "map"),
-                pose: pose(&map_from_camera(i)),
-            })
-            .unwrap();
-        std::thread::sleep(Duration::from_millis(20));
-        let d = render_depth(&cam, &map_from_camera(i));
-        depth.publish(depth_image(&cam, t, &d, "32FC1")).unwrap();
-        std::thread::sleep(Duration::from_millis(80));
-    }
+    publish_run(
+        &inputs,
+        &scene,
+        12,
+        || bogus.publish(NotAnImage { x: 7 }).unwrap(),
+        |_| {},
+    );
 
     let (mut poses, mut alignments, mut tfs) = (Vec::new(), Vec::new(), Vec::new());
     let got_all = wait_until(Duration::from_secs(20), || {
@@ -143,20 +189,23 @@ fn node_localizes_the_scene_over_dds_and_stops_on_sigterm() {
         assert_eq!(a.status, "ok", "chunk {k}: {}", a.status);
         assert_eq!(a.chunk_id, k as u32);
         assert_eq!(a.num_views, 4);
-        assert_eq!(a.header.stamp.as_nanos(), stamp_ns(4 * k + 3));
+        assert_eq!(a.header.stamp.as_nanos(), scene.stamp_ns(4 * k + 3));
         for (j, view) in a.view_poses.iter().enumerate() {
             let i = 4 * k + j;
-            assert_eq!(view.header.stamp.as_nanos(), stamp_ns(i));
-            let d = rigid(&view.pose).translation.vector - map_from_camera(i).translation.vector;
+            assert_eq!(view.header.stamp.as_nanos(), scene.stamp_ns(i));
+            let truth = scene.trajectory.map_from_camera(i).unwrap();
+            let d =
+                rigid_from_pose(&view.pose).unwrap().translation.vector - truth.translation.vector;
             assert!(d.xy().norm() < 0.05, "view {i}: {d:?}");
         }
     }
     // floorplan_pose: base_link in the map at each chunk's newest view, stamped with it.
     for (k, p) in poses.iter().enumerate() {
         let i = 4 * k + 3;
-        assert_eq!(p.header.stamp.as_nanos(), stamp_ns(i));
+        assert_eq!(p.header.stamp.as_nanos(), scene.stamp_ns(i));
         assert_eq!(p.header.frame_id, "map");
-        let (dt, dr) = pose_error(&rigid(&p.pose.pose), &map_from_base(i));
+        let got = rigid_from_pose(&p.pose.pose).unwrap();
+        let (dt, dr) = pose_error(&got, &scene.trajectory.map_from_base[i]);
         assert!(
             dt < 0.45 && dr < 1.0,
             "floorplan_pose {k}: {dt} m, {dr} deg"
@@ -177,18 +226,11 @@ fn node_localizes_the_scene_over_dds_and_stops_on_sigterm() {
         "never map -> base"
     );
     for t in &map_odom {
-        let pose = floorplan_localizer::messages::geometry_msgs::Pose {
-            position: floorplan_localizer::messages::geometry_msgs::Point {
-                x: t.transform.translation.x,
-                y: t.transform.translation.y,
-                z: t.transform.translation.z,
-            },
-            orientation: t.transform.rotation,
-        };
-        let (dt, dr) = pose_error(&rigid(&pose), &map_from_odom());
+        let got = rigid_from_transform(&t.transform).unwrap();
+        let (dt, dr) = pose_error(&got, &scene.map_from_odom);
         assert!(dt < 0.05 && dr < 1.0, "map->odom: {dt} m, {dr} deg");
     }
-    let first_chunk_stamp = stamp_ns(3) + 100_000_000;
+    let first_chunk_stamp = scene.stamp_ns(3) + 100_000_000;
     assert!(
         map_odom
             .iter()
@@ -224,7 +266,11 @@ fn node_localizes_the_scene_over_dds_and_stops_on_sigterm() {
         .iter()
         .map(|p| p.header.stamp.as_nanos())
         .collect();
-    assert_eq!(late_stamps.last(), Some(&stamp_ns(11)), "{late_stamps:?}");
+    assert_eq!(
+        late_stamps.last(),
+        Some(&scene.stamp_ns(11)),
+        "{late_stamps:?}"
+    );
 
     let (status, took) = node.terminate();
     assert!(
@@ -292,52 +338,24 @@ fn parameters_are_served_validated_and_applied_and_sim_time_jumps_reset() {
 
     // Sim time: the first chunk is now rejected for too few inliers.
     let clock = peer.publisher::<Clock>("/clock", reliable(10));
-    let tf_static = peer.publisher::<TFMessage>("/tf_static", TopicQos::latched());
-    let tf = peer.publisher::<TFMessage>("/tf", reliable(100));
-    let plan = peer.publisher::<Image>("/floorplan", TopicQos::latched());
-    let info = peer.publisher::<CameraInfo>("/camera/camera_info", reliable(10));
-    let depth = peer.publisher::<Image>("/camera/depth/image_raw", reliable(10));
-    let truth = peer.publisher::<PoseStamped>("/ground_truth/camera_pose", reliable(50));
+    let scene = run();
+    let inputs = Inputs::new(&mut peer);
     let alignments_sub =
         peer.subscription::<ChunkAlignment>("/floorplan_localizer/alignment", reliable(10));
     std::thread::sleep(Duration::from_millis(1500));
     let tick = |ns: i64| Clock {
         clock: floorplan_localizer::messages::builtin_interfaces::Time::from_nanos(ns),
     };
-    let start = T0_NS - 1_000_000_000;
-    clock.publish(tick(start)).unwrap();
-    tf_static
-        .publish(TFMessage {
-            transforms: vec![transform(
-                start,
-                "base_link",
-                CAMERA_FRAME,
-                &base_from_camera(),
-            )],
-        })
+    clock
+        .publish(tick(scene.stamp_ns(0) - 1_000_000_000))
         .unwrap();
-    plan.publish(floorplan_msg(start)).unwrap();
-    std::thread::sleep(Duration::from_millis(300));
-    let cam = Camera::SMALL;
-    for i in 0..4 {
-        let t = stamp_ns(i);
-        clock.publish(tick(t)).unwrap();
-        tf.publish(TFMessage {
-            transforms: vec![transform(t, "odom", "base_link", &odom_from_base(i))],
-        })
-        .unwrap();
-        info.publish(camera_info(&cam, t)).unwrap();
-        truth
-            .publish(PoseStamped {
-                header: header(t, "map"),
-                pose: pose(&map_from_camera(i)),
-            })
-            .unwrap();
-        std::thread::sleep(Duration::from_millis(20));
-        let d = render_depth(&cam, &map_from_camera(i));
-        depth.publish(depth_image(&cam, t, &d, "32FC1")).unwrap();
-        std::thread::sleep(Duration::from_millis(80));
-    }
+    publish_run(
+        &inputs,
+        &scene,
+        4,
+        || {},
+        |t| clock.publish(tick(t)).unwrap(),
+    );
     let mut alignments = Vec::new();
     assert!(
         wait_until(Duration::from_secs(15), || {
@@ -355,7 +373,9 @@ fn parameters_are_served_validated_and_applied_and_sim_time_jumps_reset() {
     );
 
     // A bag loop: /clock jumps back by 100 s.
-    clock.publish(tick(T0_NS - 100_000_000_000)).unwrap();
+    clock
+        .publish(tick(scene.stamp_ns(0) - 100_000_000_000))
+        .unwrap();
     assert!(
         wait_until(Duration::from_secs(5), || node
             .log_text()

@@ -3,69 +3,51 @@
 
 mod replay_scene;
 
+use floorplan_localizer::engine::convert::{rigid_from_pose, rigid_from_transform};
 use floorplan_localizer::engine::{Engine, Input, Output};
-use floorplan_localizer::messages::geometry_msgs::PoseStamped;
 use floorplan_localizer::messages::nav_msgs::{MapMetaData, OccupancyGrid};
-use floorplan_localizer::messages::sensor_msgs::Imu;
-use floorplan_localizer::messages::tf2_msgs::TFMessage;
 use floorplan_localizer::params::{GravitySource, Params};
+use floorplan_localizer::sim::scene::T0_NS;
+use floorplan_localizer::sim::{
+    Recorded, RecordingOptions, Scene, SceneOptions, Stamped, recording,
+};
 use replay_scene::*;
 
-fn params(extra: &str) -> Params {
-    let mut p = Params::from_yaml_str(&params_yaml(extra), "/floorplan_localizer").unwrap();
+fn params(scene: &Scene) -> Params {
+    let mut p = Params::from_yaml_str(&scene.params_yaml(), "/floorplan_localizer").unwrap();
     p.validate().unwrap();
     p.tf.message_wait_s = 1.0;
     p
 }
 
-/// The scene's messages for view `i`, transform last (it arrives after the image).
-fn view_inputs(i: usize, imu: bool) -> Vec<Input> {
-    let t = stamp_ns(i);
-    let mut inputs = vec![
-        Input::CameraInfo(camera_info(&Camera::SMALL, t)),
-        Input::Depth(depth_image(
-            &Camera::SMALL,
-            t,
-            &render_depth(&Camera::SMALL, &map_from_camera(i)),
-            "32FC1",
-        )),
-        Input::GroundTruth(PoseStamped {
-            header: header(t, "map"),
-            pose: pose(&map_from_camera(i)),
-        }),
-    ];
-    if imu {
-        let mut m = Imu {
-            header: header(t, "base_link"),
-            ..Imu::default()
-        };
-        m.linear_acceleration.z = 9.81;
-        inputs.push(Input::Imu(m));
-    }
-    inputs.push(Input::Tf(TFMessage {
-        transforms: vec![transform(t, "odom", "base_link", &odom_from_base(i))],
-    }));
-    inputs
-}
-
-fn statics() -> Input {
-    Input::TfStatic(TFMessage {
-        transforms: vec![transform(
-            T0_NS,
-            "base_link",
-            CAMERA_FRAME,
-            &base_from_camera(),
-        )],
+/// The run with `recording`.
+fn scene_with(recording: RecordingOptions) -> Scene {
+    scene(&SceneOptions {
+        recording,
+        ..run_options()
     })
 }
 
-/// Feeds 12 views; returns every output.
-fn run(engine: &mut Engine, floorplan: Input, imu: bool) -> Vec<Output> {
-    let mut out = engine.feed(statics(), T0_NS - 1);
-    out.extend(engine.feed(floorplan, T0_NS - 1));
-    for i in 0..12 {
-        for input in view_inputs(i, imu) {
-            out.extend(engine.feed(input, stamp_ns(i) + 1_000_000));
+/// Feeds the scene's recording: the latched messages, then `floorplan` if given, then each
+/// image's messages 1 ms after their stamp with the odometry last (it arrives after the
+/// image). Returns every output.
+fn feed(engine: &mut Engine, scene: &Scene, floorplan: Option<Input>) -> Vec<Output> {
+    let (latched, images): (Vec<Stamped>, Vec<Stamped>) =
+        recording(scene).partition(|m| m.log_time_ns < T0_NS);
+    let mut out = Vec::new();
+    for m in latched {
+        out.extend(engine.feed(engine_input(m.message), m.log_time_ns));
+    }
+    if let Some(input) = floorplan {
+        out.extend(engine.feed(input, T0_NS - 1));
+    }
+    for image in images.chunk_by(|a, b| a.log_time_ns == b.log_time_ns) {
+        let (tf, others): (Vec<&Stamped>, Vec<&Stamped>) = image
+            .iter()
+            .partition(|m| matches!(m.message, Recorded::Tf(_)));
+        for m in others.into_iter().chain(tf) {
+            let input = engine_input(m.message.clone());
+            out.extend(engine.feed(input, m.log_time_ns + 1_000_000));
         }
     }
     out.extend(engine.finish());
@@ -83,10 +65,11 @@ fn statuses(out: &[Output]) -> Vec<String> {
 
 #[test]
 fn late_transforms_and_imu_gravity() {
-    let mut p = params("");
+    let scene = run();
+    let mut p = params(&scene);
     p.gravity.source = GravitySource::Imu;
     let mut engine = Engine::new(p).unwrap();
-    let out = run(&mut engine, Input::Floorplan(floorplan_msg(T0_NS)), true);
+    let out = feed(&mut engine, &scene, None);
     assert_eq!(statuses(&out), vec!["ok"; 3], "{out:#?}");
     assert_eq!(engine.stats().views, 12);
     let poses: Vec<_> = out
@@ -97,17 +80,21 @@ fn late_transforms_and_imu_gravity() {
         })
         .collect();
     assert_eq!(poses.len(), 3);
-    let got = rigid(&poses[2].pose.pose);
-    let d = got.translation.vector - map_from_base(11).translation.vector;
+    let got = rigid_from_pose(&poses[2].pose.pose).unwrap();
+    let d = got.translation.vector - scene.trajectory.map_from_base[11].translation.vector;
     assert!(d.xy().norm() < 0.05, "{d:?}");
 }
 
 #[test]
 fn imu_gravity_without_imu_rejects_with_the_reason() {
-    let mut p = params("");
+    let scene = scene_with(RecordingOptions {
+        imu: false,
+        ..RecordingOptions::default()
+    });
+    let mut p = params(&scene);
     p.gravity.source = GravitySource::Imu;
     let mut engine = Engine::new(p).unwrap();
-    let out = run(&mut engine, Input::Floorplan(floorplan_msg(T0_NS)), false);
+    let out = feed(&mut engine, &scene, None);
     let s = statuses(&out);
     assert_eq!(s.len(), 3);
     assert!(s[0].contains("no IMU samples"), "{s:?}");
@@ -115,11 +102,16 @@ fn imu_gravity_without_imu_rejects_with_the_reason() {
 
 #[test]
 fn occupancy_grid_floorplan_sets_resolution_and_origin() {
-    // Params say nothing of the resolution: the grid's metadata must place the plan.
-    let mut p = params("");
+    // No floorplan image and params that say nothing of the resolution: the grid's metadata
+    // must place the plan.
+    let scene = scene_with(RecordingOptions {
+        floorplan_topic: false,
+        ..RecordingOptions::default()
+    });
+    let mut p = params(&scene);
     p.floorplan.resolution = 0.0;
     p.alignment.known_scale = false;
-    let img = floorplan_image();
+    let img = &scene.plan.image;
     let (w, h) = img.dimensions();
     let mut data = Vec::with_capacity((w * h) as usize);
     for row in (0..h).rev() {
@@ -131,22 +123,22 @@ fn occupancy_grid_floorplan_sets_resolution_and_origin() {
             });
         }
     }
-    let o = floorplan_origin();
+    let g = &scene.plan.geometry;
     let mut info = MapMetaData {
-        resolution: RESOLUTION as f32,
+        resolution: g.resolution_m_per_px as f32,
         width: w,
         height: h,
         ..MapMetaData::default()
     };
-    info.origin.position.x = o[0];
-    info.origin.position.y = o[1];
+    info.origin.position.x = g.origin[0];
+    info.origin.position.y = g.origin[1];
     let grid = OccupancyGrid {
-        header: header(T0_NS, "map"),
+        header: floorplan_localizer::engine::convert::header(T0_NS, "map"),
         info,
         data,
     };
     let mut engine = Engine::new(p).unwrap();
-    let out = run(&mut engine, Input::FloorplanGrid(grid), false);
+    let out = feed(&mut engine, &scene, Some(Input::FloorplanGrid(grid)));
     assert_eq!(statuses(&out), vec!["ok"; 3]);
     assert!(engine.floorplan().unwrap().geometry.has_metric_scale());
     let tf = out
@@ -156,31 +148,32 @@ fn occupancy_grid_floorplan_sets_resolution_and_origin() {
             _ => None,
         })
         .unwrap();
-    let t = &tf.transforms[0].transform.translation;
-    let truth = map_from_odom();
+    let got = rigid_from_transform(&tf.transforms[0].transform).unwrap();
+    let truth = scene.map_from_odom;
     // f32 resolution and a free scale: a little looser than with the exact resolution.
-    assert!((t.x - truth.translation.x).abs() < 0.05 && (t.y - truth.translation.y).abs() < 0.05);
+    let d = got.translation.vector - truth.translation.vector;
+    assert!(d.x.abs() < 0.05 && d.y.abs() < 0.05, "{d:?}");
 }
 
 #[test]
 fn a_long_run_keeps_bounded_state() {
-    let mut p = params("");
+    // 500 depth images without CameraInfo: each is skipped, nothing accumulates.
+    let scene = scene(&SceneOptions {
+        views: 500,
+        recording: RecordingOptions {
+            camera_info: false,
+            imu: false,
+            ..RecordingOptions::default()
+        },
+        ..run_options()
+    });
+    let mut p = params(&scene);
     p.chunk.max_views = 2;
     let mut engine = Engine::new(p).unwrap();
-    engine.feed(statics(), 0);
-    // Many depth images without CameraInfo: each is skipped, nothing accumulates.
-    for i in 0..500 {
-        let t = stamp_ns(i);
-        engine.feed(
-            Input::Depth(depth_image(&Camera::SMALL, t, &[1.0; 3072], "32FC1")),
-            t,
-        );
-        engine.feed(
-            Input::Tf(TFMessage {
-                transforms: vec![transform(t, "odom", "base_link", &odom_from_base(i % 12))],
-            }),
-            t,
-        );
+    for stamped in recording(&scene) {
+        if !matches!(stamped.message, Recorded::GroundTruth(_)) {
+            engine.feed(engine_input(stamped.message), stamped.log_time_ns);
+        }
     }
     assert_eq!(engine.stats().views_skipped, 500);
     let out = engine.finish();

@@ -4,25 +4,37 @@
 
 mod replay_scene;
 
+use floorplan_localizer::bag::BagReader;
 use floorplan_localizer::engine::{Engine, EngineError, LogLevel};
 use floorplan_localizer::params::Params;
 use floorplan_localizer::replay::{self, ReplayError, ReplayOptions, ReplaySummary};
+use floorplan_localizer::sim::{RecordingOptions, SceneOptions, WrittenScene};
 use replay_scene::*;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
-fn replay_scene(
+/// The run with `recording` and the `extra` params, written into `dir`.
+fn write(dir: &Path, recording: RecordingOptions, extra: &[(&str, &str)]) -> WrittenScene {
+    let mut options = SceneOptions {
+        recording,
+        ..run_options()
+    };
+    options
+        .extra_params
+        .extend(extra.iter().map(|(k, v)| (k.to_string(), v.to_string())));
+    write_run(&dir.join("run"), &options)
+}
+
+/// Writes the run (see [`write`]) and replays it into `dir/out`.
+fn replay_run(
     dir: &Path,
-    scene: &SceneOptions,
-    extra: &str,
+    recording: RecordingOptions,
+    extra: &[(&str, &str)],
 ) -> Result<ReplaySummary, ReplayError> {
-    let bag = dir.join("run");
-    write_bag(&bag, scene);
-    let params = dir.join("params.yaml");
-    std::fs::write(&params, params_yaml(extra)).unwrap();
+    let written = write(dir, recording, extra);
     replay::run(&ReplayOptions {
-        bag,
-        params_file: params,
+        bag: written.bag,
+        params_file: written.params,
         output: dir.join("out"),
         ..ReplayOptions::default()
     })
@@ -40,11 +52,11 @@ fn warnings(summary: &ReplaySummary) -> Vec<&str> {
 #[test]
 fn missing_camera_info_is_said_once_and_counted() {
     let dir = tempfile::tempdir().unwrap();
-    let scene = SceneOptions {
+    let recording = RecordingOptions {
         camera_info: false,
-        ..SceneOptions::default()
+        ..RecordingOptions::default()
     };
-    let summary = replay_scene(dir.path(), &scene, "").unwrap();
+    let summary = replay_run(dir.path(), recording, &[]).unwrap();
     assert_eq!(summary.views, 0);
     assert_eq!(summary.chunks_ok + summary.chunks_rejected, 0);
     let w = warnings(&summary);
@@ -74,11 +86,11 @@ fn missing_camera_info_is_said_once_and_counted() {
 #[test]
 fn missing_floorplan_rejects_every_chunk_without_pose_or_tf() {
     let dir = tempfile::tempdir().unwrap();
-    let scene = SceneOptions {
+    let recording = RecordingOptions {
         floorplan_topic: false,
-        ..SceneOptions::default()
+        ..RecordingOptions::default()
     };
-    let summary = replay_scene(dir.path(), &scene, "").unwrap();
+    let summary = replay_run(dir.path(), recording, &[]).unwrap();
     assert_eq!((summary.chunks_ok, summary.chunks_rejected), (0, 3));
     let published = read_published(&dir.path().join("out"));
     assert_eq!(published.alignments.len(), 3);
@@ -100,11 +112,11 @@ fn missing_floorplan_rejects_every_chunk_without_pose_or_tf() {
 #[test]
 fn wrong_depth_encoding_names_the_encoding() {
     let dir = tempfile::tempdir().unwrap();
-    let scene = SceneOptions {
+    let recording = RecordingOptions {
         depth_encoding: "rgba8".into(),
-        ..SceneOptions::default()
+        ..RecordingOptions::default()
     };
-    let summary = replay_scene(dir.path(), &scene, "").unwrap();
+    let summary = replay_run(dir.path(), recording, &[]).unwrap();
     assert_eq!(summary.views, 0);
     let w = warnings(&summary);
     assert!(
@@ -117,10 +129,10 @@ fn wrong_depth_encoding_names_the_encoding() {
 #[test]
 fn too_few_inliers_is_a_status() {
     let dir = tempfile::tempdir().unwrap();
-    let summary = replay_scene(
+    let summary = replay_run(
         dir.path(),
-        &SceneOptions::default(),
-        "    alignment.min_inliers: 100000\n",
+        RecordingOptions::default(),
+        &[("alignment.min_inliers", "100000")],
     )
     .unwrap();
     assert_eq!(summary.chunks_rejected, 3);
@@ -158,26 +170,24 @@ fn unimplemented_backends_are_refused_clearly() {
     assert!(err.to_string().contains("gravity.source"), "{err}");
 }
 
-/// Writes the scene with small MCAP chunks and cuts the file at 60 %.
-fn truncated_bag(dir: &Path) -> std::path::PathBuf {
-    let bag = dir.join("run");
-    let scene = SceneOptions {
+/// Writes the run with small MCAP chunks and cuts its storage file at 60 %; returns the
+/// file and the params file.
+fn truncated_bag(dir: &Path) -> (PathBuf, PathBuf) {
+    let recording = RecordingOptions {
         chunk_size_bytes: 4096,
-        ..SceneOptions::default()
+        ..RecordingOptions::default()
     };
-    write_bag(&bag, &scene);
-    let mcap = bag.join("run_0.mcap");
+    let written = write(dir, recording, &[]);
+    let mcap = BagReader::open(&written.bag).unwrap().storage_files()[0].clone();
     let bytes = std::fs::read(&mcap).unwrap();
     std::fs::write(&mcap, &bytes[..bytes.len() * 6 / 10]).unwrap();
-    mcap
+    (mcap, written.params)
 }
 
 #[test]
 fn truncated_bag_processes_what_it_can_then_fails() {
     let dir = tempfile::tempdir().unwrap();
-    let mcap = truncated_bag(dir.path());
-    let params = dir.path().join("params.yaml");
-    std::fs::write(&params, params_yaml("")).unwrap();
+    let (mcap, params) = truncated_bag(dir.path());
     let out = dir.path().join("out");
     let err = replay::run(&ReplayOptions {
         bag: mcap,
@@ -209,9 +219,7 @@ fn truncated_bag_processes_what_it_can_then_fails() {
 fn cli_exit_status_and_one_line_reason() {
     let bin = env!("CARGO_BIN_EXE_floorplan_localizer");
     let dir = tempfile::tempdir().unwrap();
-    let mcap = truncated_bag(dir.path());
-    let params = dir.path().join("params.yaml");
-    std::fs::write(&params, params_yaml("")).unwrap();
+    let (mcap, params) = truncated_bag(dir.path());
     let run = |bag: &Path, out: &str, extra: &[&str]| {
         Command::new(bin)
             .arg("replay")
@@ -240,8 +248,7 @@ fn cli_exit_status_and_one_line_reason() {
             .is_file()
     );
 
-    let good = dir.path().join("good");
-    write_bag(&good, &SceneOptions::default());
+    let good = write_run(&dir.path().join("good"), &run_options()).bag;
     let ok = run(&good, "out_ok", &["-p", "random_seed:=5"]);
     assert!(
         ok.status.success(),

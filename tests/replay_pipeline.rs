@@ -1,14 +1,16 @@
-//! End to end: a synthetic recorded run (tests/replay_scene) replayed with the ground-truth
+//! End to end: the simulated run of tests/replay_scene replayed with the ground-truth
 //! matcher; the published view poses, floorplan_pose and map -> odom must match the truth
 //! within a few cm / degrees, with one ChunkAlignment per chunk, and two replays must give
 //! byte-identical output bags.
 
 mod replay_scene;
 
+use floorplan_localizer::engine::convert::{rigid_from_pose, rigid_from_transform};
 use floorplan_localizer::messages::diagnostic_msgs::DiagnosticStatus;
 use floorplan_localizer::replay::{self, ReplayOptions};
+use floorplan_localizer::sim::{RecordingOptions, Scene, SceneOptions, write_scene};
 use replay_scene::*;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 fn options(bag: &Path, params: &Path, output: &Path) -> ReplayOptions {
     ReplayOptions {
@@ -19,19 +21,17 @@ fn options(bag: &Path, params: &Path, output: &Path) -> ReplayOptions {
     }
 }
 
-/// Writes the default scene and its params; returns (bag dir, params file).
-fn scene(dir: &Path, extra_params: &str) -> (std::path::PathBuf, std::path::PathBuf) {
-    let bag = dir.join("run");
-    write_bag(&bag, &SceneOptions::default());
-    let params = dir.join("params.yaml");
-    std::fs::write(&params, params_yaml(extra_params)).unwrap();
-    (bag, params)
+/// Writes the default run into `dir`; returns the scene, its bag dir and params file.
+fn scene_in(dir: &Path) -> (Scene, PathBuf, PathBuf) {
+    let scene = run();
+    let written = write_scene(&scene, &dir.join("run")).unwrap();
+    (scene, written.bag, written.params)
 }
 
 #[test]
 fn replay_recovers_poses_floorplan_pose_and_map_to_odom() {
     let dir = tempfile::tempdir().unwrap();
-    let (bag, params) = scene(dir.path(), "");
+    let (scene, bag, params) = scene_in(dir.path());
     let out = dir.path().join("out");
     let summary = replay::run(&options(&bag, &params, &out)).unwrap();
     assert_eq!(summary.views, 12, "{:?}", summary.logs);
@@ -52,7 +52,7 @@ fn replay_recovers_poses_floorplan_pose_and_map_to_odom() {
         assert_eq!(a.view_poses.len(), 4);
         assert_eq!(a.header.frame_id, "map");
         assert_eq!(a.matcher, "ground_truth");
-        let newest = stamp_ns(4 * k + 3);
+        let newest = scene.stamp_ns(4 * k + 3);
         assert_eq!(a.header.stamp.as_nanos(), newest);
         // Written at the log time of the depth image that closed the chunk.
         assert_eq!(*log_time, newest);
@@ -60,9 +60,9 @@ fn replay_recovers_poses_floorplan_pose_and_map_to_odom() {
         assert!(a.num_inliers >= 300, "{}", a.num_inliers);
         for (j, view) in a.view_poses.iter().enumerate() {
             let i = 4 * k + j;
-            assert_eq!(view.header.stamp.as_nanos(), stamp_ns(i));
-            let got = rigid(&view.pose);
-            let truth = map_from_camera(i);
+            assert_eq!(view.header.stamp.as_nanos(), scene.stamp_ns(i));
+            let got = rigid_from_pose(&view.pose).unwrap();
+            let truth = scene.trajectory.map_from_camera(i).unwrap();
             let d = got.translation.vector - truth.translation.vector;
             let dr = got.rotation.angle_to(&truth.rotation).to_degrees();
             assert!(
@@ -79,9 +79,9 @@ fn replay_recovers_poses_floorplan_pose_and_map_to_odom() {
     assert_eq!(published.poses.len(), 3);
     for (k, (_, p)) in published.poses.iter().enumerate() {
         let i = 4 * k + 3;
-        assert_eq!(p.header.stamp.as_nanos(), stamp_ns(i));
-        let got = rigid(&p.pose.pose);
-        let truth = map_from_base(i);
+        assert_eq!(p.header.stamp.as_nanos(), scene.stamp_ns(i));
+        let got = rigid_from_pose(&p.pose.pose).unwrap();
+        let truth = scene.trajectory.map_from_base[i];
         let d = got.translation.vector - truth.translation.vector;
         let dr = got.rotation.angle_to(&truth.rotation).to_degrees();
         assert!(
@@ -105,17 +105,10 @@ fn replay_recovers_poses_floorplan_pose_and_map_to_odom() {
             (t.header.frame_id.as_str(), t.child_frame_id.as_str()),
             ("map", "odom")
         );
-        assert_eq!(t.header.stamp.as_nanos(), stamp_ns(4 * k + 3));
-        let got = rigid(&floorplan_localizer::messages::geometry_msgs::Pose {
-            position: floorplan_localizer::messages::geometry_msgs::Point {
-                x: t.transform.translation.x,
-                y: t.transform.translation.y,
-                z: t.transform.translation.z,
-            },
-            orientation: t.transform.rotation,
-        });
+        assert_eq!(t.header.stamp.as_nanos(), scene.stamp_ns(4 * k + 3));
+        let got = rigid_from_transform(&t.transform).unwrap();
         assert_eq!(got.translation.z, 0.0);
-        let (dt, dr) = pose_error(&got, &map_from_odom());
+        let (dt, dr) = pose_error(&got, &scene.map_from_odom);
         assert!(dt < 0.05 && dr < 1.0, "map->odom {k}: {dt} m, {dr} deg");
     }
 
@@ -147,7 +140,7 @@ fn replay_recovers_poses_floorplan_pose_and_map_to_odom() {
 #[test]
 fn two_replays_give_byte_identical_bags() {
     let dir = tempfile::tempdir().unwrap();
-    let (bag, params) = scene(dir.path(), "");
+    let (_, bag, params) = scene_in(dir.path());
     let (a, b) = (dir.path().join("a"), dir.path().join("b"));
     std::fs::create_dir_all(&a).unwrap();
     std::fs::create_dir_all(&b).unwrap();
@@ -173,32 +166,49 @@ fn two_replays_give_byte_identical_bags() {
 #[test]
 fn floorplan_path_map_server_yaml_replaces_the_topic() {
     let dir = tempfile::tempdir().unwrap();
-    let bag = dir.path().join("run");
-    let scene_options = SceneOptions {
-        floorplan_topic: false,
-        ..SceneOptions::default()
-    };
-    write_bag(&bag, &scene_options);
-    let yaml = write_map_server_yaml(dir.path());
-    // Resolution and origin come from the YAML: the params say otherwise.
-    let params = dir.path().join("params.yaml");
-    let text = params_yaml("").replace(&format!("resolution: {RESOLUTION}"), "resolution: 0.5");
-    std::fs::write(&params, text).unwrap();
-    let mut opts = options(&bag, &params, &dir.path().join("out"));
+    let scene = scene(&SceneOptions {
+        recording: RecordingOptions {
+            floorplan_topic: false,
+            ..RecordingOptions::default()
+        },
+        ..run_options()
+    });
+    let written = write_scene(&scene, &dir.path().join("run")).unwrap();
+    // A map_server YAML beside the drawing the simulator wrote: resolution and origin come
+    // from it, and the params say otherwise.
+    let g = &scene.plan.geometry;
+    let yaml = dir.path().join("run").join("room.yaml");
+    std::fs::write(
+        &yaml,
+        format!(
+            "image: floorplan.png\nresolution: {}\norigin: [{}, {}, {}]\nnegate: 0\n\
+             occupied_thresh: 0.65\nfree_thresh: 0.196\n",
+            g.resolution_m_per_px, g.origin[0], g.origin[1], g.origin[2]
+        ),
+    )
+    .unwrap();
+    let text = scene.params_yaml().replace(
+        &format!("resolution: {}", g.resolution_m_per_px),
+        "resolution: 0.5",
+    );
+    assert!(text.contains("resolution: 0.5"), "{text}");
+    std::fs::write(&written.params, text).unwrap();
+    let mut opts = options(&written.bag, &written.params, &dir.path().join("out"));
     opts.overrides = vec![format!("floorplan.path:={}", yaml.display())];
     let summary = replay::run(&opts).unwrap();
     assert_eq!(summary.chunks_ok, 3, "{:?}", summary.logs);
     let published = read_published(&dir.path().join("out"));
     let a = &published.alignments[1].1;
-    let got = rigid(&a.view_poses[2].pose);
-    let d = got.translation.vector - map_from_camera(6).translation.vector;
+    let got = rigid_from_pose(&a.view_poses[2].pose).unwrap();
+    let truth = scene.trajectory.map_from_camera(6).unwrap();
+    let d = got.translation.vector - truth.translation.vector;
     assert!(d.xy().norm() < 0.05, "{d:?}");
 }
 
 #[test]
 fn report_is_written_from_the_ground_truth() {
     let dir = tempfile::tempdir().unwrap();
-    let (bag, params) = scene(dir.path(), "");
+    let (_, bag, params) = scene_in(dir.path());
     let mut opts = options(&bag, &params, &dir.path().join("out"));
     let report_dir = dir.path().join("report");
     opts.report = Some(report_dir.clone());

@@ -31,9 +31,7 @@ fn recipe(world: WorldKind, trajectory: TrajectoryKind, seed: u64) -> Recipe {
             seed,
             ..SceneOptions::default()
         },
-        data_dir: Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("data/mlstructfp")
-            .into(),
+        data_dir: Path::new(env!("CARGO_MANIFEST_DIR")).join("data/mlstructfp"),
     }
 }
 

@@ -53,6 +53,19 @@ pub fn rigid_from_pose(pose: &Pose) -> Result<Rigid3, ConvertError> {
     ))
 }
 
+/// `parent_from_child` of a `geometry_msgs/Transform` (the inverse of [`transform_msg`]).
+pub fn rigid_from_transform(transform: &Transform) -> Result<Rigid3, ConvertError> {
+    let t = &transform.translation;
+    rigid_from_pose(&Pose {
+        position: Point {
+            x: t.x,
+            y: t.y,
+            z: t.z,
+        },
+        orientation: transform.rotation,
+    })
+}
+
 /// A message quaternion of a rotation.
 pub fn quaternion_msg(rotation: &UnitQuaternion<f64>) -> Quaternion {
     let q = rotation.quaternion();
@@ -120,6 +133,20 @@ mod tests {
     use super::*;
     use approx::assert_relative_eq;
     use nalgebra::Vector3 as V3;
+
+    #[test]
+    fn transform_round_trips() {
+        let pose = Rigid3::new(V3::new(-1.0, 2.5, 0.25), V3::new(-0.4, 0.1, 2.0));
+        let back = rigid_from_transform(&transform_msg(&pose)).unwrap();
+        assert_relative_eq!(
+            back.to_homogeneous(),
+            pose.to_homogeneous(),
+            epsilon = 1e-12
+        );
+        let mut bad = transform_msg(&pose);
+        bad.translation.y = f64::INFINITY;
+        assert_eq!(rigid_from_transform(&bad), Err(ConvertError::NonFinite));
+    }
 
     #[test]
     fn pose_round_trips() {

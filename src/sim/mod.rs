@@ -9,10 +9,12 @@
 //! - [`style`], [`drawing`]: floorplan drawings in several styles with exact SPEC 3.3 geometry.
 //! - [`trajectory`], [`raycast`], [`sensor`]: camera motion in free space and pinhole depth by
 //!   ray casting with noise, dropouts, outliers and far background.
-//! - [`scene`]: one recording's contents and params file; [`writer`]: the bag (the only file I/O).
+//! - [`scene`]: one recording's contents and params file; [`recording`]: its messages in
+//!   log-time order (what the engine, DDS or a bag gets); [`writer`]: the bag (the only file
+//!   I/O).
 //!
-//! Conventions follow `tests/replay_scene` (the replay tests' ray-cast room): optical frame
-//! x right, y down, z forward; odom -> base_link on `/tf`, base_link -> optical on `/tf_static`.
+//! Conventions: optical frame x right, y down, z forward; odom -> base_link on `/tf`,
+//! base_link -> optical on `/tf_static`.
 
 pub mod builder;
 pub mod drawing;
@@ -20,6 +22,7 @@ pub mod generate;
 pub mod mlstructfp;
 pub mod raycast;
 pub mod recipe;
+pub mod recording;
 pub mod scene;
 pub mod sensor;
 pub mod style;
@@ -30,7 +33,8 @@ pub mod writer;
 pub use drawing::{Plan, render_plan};
 pub use generate::{WorldKind, generate_world};
 pub use recipe::{Recipe, WorldChoice, make_scene};
-pub use scene::{Scene, SceneOptions, build_scene};
+pub use recording::{Recorded, RecordingOptions, Stamped, recording};
+pub use scene::{Scene, SceneOptions, build_scene, scripted_scene};
 pub use style::{STYLE_NAMES, Style, style};
 pub use trajectory::TrajectoryKind;
 pub use writer::{WrittenScene, load_real_floor, write_scene};

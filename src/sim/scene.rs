@@ -1,10 +1,12 @@
 //! A simulated recording: a world, its drawing, a trajectory, the odometry the robot would
 //! report (map -> odom offset, optional drift), the camera and the depth imperfections, plus
 //! the params a replay needs (SPEC 3.3). [`SceneOptions`] says what to make; [`build_scene`]
-//! makes it deterministically from the seed.
+//! makes it deterministically from the seed; [`scripted_scene`] takes a given trajectory and
+//! map -> odom instead, for runs whose every pose a test names.
 
 use super::SimError;
 use super::drawing::Plan;
+use super::recording::RecordingOptions;
 use super::sensor::{DepthNoise, PinholeCamera, gaussian};
 use super::trajectory::{Trajectory, TrajectoryKind, make_trajectory};
 use super::world::World;
@@ -41,6 +43,8 @@ pub struct SceneOptions {
     pub extra_params: Vec<(String, String)>,
     /// The seed of every random choice.
     pub seed: u64,
+    /// What the recording contains (everything, by default).
+    pub recording: RecordingOptions,
 }
 
 impl Default for SceneOptions {
@@ -56,6 +60,7 @@ impl Default for SceneOptions {
             max_views: 10,
             extra_params: Vec::new(),
             seed: 0,
+            recording: RecordingOptions::default(),
         }
     }
 }
@@ -177,6 +182,39 @@ pub fn build_scene(
         .map(|b| map_from_odom.inverse() * b)
         .collect();
     let odom_from_base = drifted(&odom_true, options.drift_rad_per_m, &mut rng);
+    Ok(Scene {
+        world,
+        plan,
+        trajectory,
+        map_from_odom,
+        odom_from_base,
+        options,
+    })
+}
+
+/// A scene on `trajectory` (its views are the scene's: `options.trajectory`, `views` and
+/// `drift_rad_per_m` are not used) with the given map -> odom and exact odometry. Nothing is
+/// random but the depth noise of `options.noise`, none with [`DepthNoise::none`].
+///
+/// [`DepthNoise::none`]: super::sensor::DepthNoise::none
+pub fn scripted_scene(
+    world: World,
+    plan: Plan,
+    trajectory: Trajectory,
+    map_from_odom: Rigid3,
+    options: &SceneOptions,
+) -> Result<Scene, SimError> {
+    let options = SceneOptions {
+        views: trajectory.map_from_base.len(),
+        drift_rad_per_m: 0.0,
+        ..options.clone()
+    };
+    options.validate()?;
+    let odom_from_base = trajectory
+        .map_from_base
+        .iter()
+        .map(|b| map_from_odom.inverse() * b)
+        .collect();
     Ok(Scene {
         world,
         plan,

@@ -46,7 +46,7 @@ impl NodeProcess {
     /// Starts the node with the scene params file, the ground-truth matcher and `extra`.
     pub fn start(dir: &std::path::Path, domain: u32, extra: &[&str]) -> Self {
         let params = dir.join("params.yaml");
-        std::fs::write(&params, crate::replay_scene::params_yaml("")).unwrap();
+        std::fs::write(&params, crate::replay_scene::run().params_yaml()).unwrap();
         let log = dir.join("node.log");
         let mut args = vec![
             "--ros-args".to_string(),
