@@ -1,653 +1,437 @@
-//! A small iterative radix-2 FFT (Cooley-Tukey, decimation in time) in one and two dimensions.
+//! 2D real-input FFTs for the coarse search's cross-correlations, on `rustfft` and `realfft`.
 //!
 //! The classical matcher finds translations by cross-correlating a rotated and scaled density
 //! raster with the floorplan's wall-proximity map (the correlation theorem: correlation is a
 //! product in the frequency domain; e.g. Reddy & Chatterji 1996, "An FFT-based technique for
-//! translation, rotation, and scale-invariant image registration"). Sizes are `2^a`, `3 * 2^a`
-//! or `5 * 2^a` ([`good_size`]; mixed-radix Cooley-Tukey, e.g. Duhamel & Vetterli 1990); the
-//! caller pads. Two real rasters are packed into one complex transform (real and
-//! imaginary part) since correlation against a real map is linear.
+//! translation, rotation, and scale-invariant image registration").
 //!
-//! Speed (the coarse search is mostly transforms): each stage's butterflies run over
-//! contiguous slices with a per-stage twiddle table (no bounds checks, vectorisable), and the
-//! column pass transforms blocks of [`COLUMN_BLOCK`] columns at once, gathered into a scratch
-//! buffer that stays in cache, so the butterflies of a stage run across the block's columns.
-//! The arithmetic of every butterfly is that of the textbook loop (same twiddles, same order),
-//! so results are bit-identical to it. [`Fft2::forward_sparse`] skips rows that are all zero
-//! (their transform is zero) and [`Fft2::inverse_columns`] transforms only the columns the
-//! caller reads.
+//! [`Fft2`] transforms a row-major real `width x height` raster: a real-to-complex transform of
+//! every row (`realfft`, half the work of a complex one), giving `width / 2 + 1` complex
+//! columns, then a complex transform (`rustfft`) of each of those columns, which are
+//! transposed to be contiguous first. A [`Spectrum`] keeps that column-major half spectrum;
+//! the other half is its Hermitian mirror. The inverse undoes the two passes in reverse order,
+//! so its last pass is per row: [`Fft2::inverse`] computes only the rows the caller reads, and
+//! [`Fft2::forward`] skips rows that are all zero (their transform is zero), which the
+//! density rasters mostly are. Sizes are even `2^a 3^b 5^c` ([`good_size`]): the caller pads.
+//!
+//! Determinism: `rustfft`'s default planner picks AVX, SSE or NEON code at run time, and those
+//! use other algorithms (other rounding) than the scalar code. Both crates are built without
+//! their SIMD features (Cargo.toml), so the planner `realfft` uses is the scalar one, and the
+//! column transforms are planned with [`FftPlannerScalar`] explicitly: plain IEEE `f32`
+//! arithmetic, no fused multiply-add, twiddles computed in `f64`, so the output is the same on
+//! every CPU (a test checks that `realfft`'s planner gives the scalar plan's bits). The SIMD
+//! planners would make the coarse search faster on CPUs that have them (`cargo bench --bench
+//! matcher --features rustfft/avx,rustfft/sse` measures it) but results would then depend
+//! on the machine.
 
-use std::f32::consts::PI;
-
-/// Columns transformed together by the 2D column pass.
-pub const COLUMN_BLOCK: usize = 16;
+use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
+use rustfft::{Fft, FftPlannerScalar};
+use std::sync::Arc;
 
 /// A complex number in single precision.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Complex {
-    /// Real part.
-    pub re: f32,
-    /// Imaginary part.
-    pub im: f32,
+pub type Complex = rustfft::num_complex::Complex32;
+
+/// What can go wrong planning or running a transform.
+#[derive(Debug, thiserror::Error)]
+pub enum FftError {
+    /// The raster sides are not ones [`Fft2`] plans.
+    #[error("cannot plan a {width} x {height} FFT: the width must be even and both sides positive")]
+    Size {
+        /// Columns.
+        width: usize,
+        /// Rows.
+        height: usize,
+    },
+    /// A buffer does not match the plan.
+    #[error("FFT buffer of {got} values where the plan needs {expected}")]
+    Length {
+        /// Values the plan needs.
+        expected: usize,
+        /// Values given.
+        got: usize,
+    },
+    /// The real-input transform refused its buffers.
+    #[error("real FFT failed")]
+    Real(#[from] realfft::FftError),
 }
 
-impl Complex {
-    /// `a + ib`.
-    pub fn new(re: f32, im: f32) -> Self {
-        Self { re, im }
-    }
-
-    /// `self * other`.
-    #[inline]
-    pub fn times(self, o: Self) -> Self {
-        Self::new(
-            self.re * o.re - self.im * o.im,
-            self.re * o.im + self.im * o.re,
-        )
-    }
-
-    /// `conj(self) * other`.
-    #[inline]
-    pub fn conj_mul(self, o: Self) -> Self {
-        Self::new(
-            self.re * o.re + self.im * o.im,
-            self.re * o.im - self.im * o.re,
-        )
-    }
-}
-
-/// One radix-2 butterfly: `(x, y) <- (x + w y, x - w y)`.
-#[inline(always)]
-fn butterfly(x: &mut Complex, y: &mut Complex, w: Complex) {
-    let t = w.times(*y);
-    let a = *x;
-    *x = Complex::new(a.re + t.re, a.im + t.im);
-    *y = Complex::new(a.re - t.re, a.im - t.im);
-}
-
-/// A planned radix-2 transform of one power-of-two length.
-#[derive(Debug, Clone)]
-struct Radix2 {
-    len: usize,
-    /// Per stage (half = 1, 2, 4, ...), the `half` twiddles `exp(-2 pi i k / (2 half))`,
-    /// concatenated: stage `half` starts at `half - 1`.
-    forward: Vec<Complex>,
-    /// The same, conjugated.
-    inverse: Vec<Complex>,
-    /// Index pairs `(i, j)`, `i < j`, swapped by the bit-reversal permutation.
-    swaps: Vec<(usize, usize)>,
-}
-
-impl Radix2 {
-    /// Plans a transform of `len` points; `None` unless `len` is a power of two.
-    pub fn new(len: usize) -> Option<Self> {
-        if !len.is_power_of_two() {
-            return None;
-        }
-        let bits = len.trailing_zeros();
-        // The textbook table, sampled per stage exactly as the textbook loop does.
-        let table: Vec<Complex> = (0..len / 2)
-            .map(|k| {
-                let a = -2.0 * PI * k as f32 / len as f32;
-                Complex::new(a.cos(), a.sin())
-            })
-            .collect();
-        let mut forward = Vec::with_capacity(len);
-        let mut half = 1;
-        while half < len {
-            let stride = len / (2 * half);
-            forward.extend((0..half).map(|k| table.get(k * stride).copied().unwrap_or_default()));
-            half *= 2;
-        }
-        let inverse = forward.iter().map(|w| Complex::new(w.re, -w.im)).collect();
-        let swaps = (0..len)
-            .filter_map(|i| {
-                let j = if bits == 0 {
-                    0
-                } else {
-                    i.reverse_bits() >> (usize::BITS - bits)
-                };
-                (i < j).then_some((i, j))
-            })
-            .collect();
-        Some(Self {
-            len,
-            forward,
-            inverse,
-            swaps,
-        })
-    }
-
-    /// The twiddles of the stage with `half` butterflies per block.
-    fn stage(&self, half: usize, inverse: bool) -> &[Complex] {
-        let table = if inverse {
-            &self.inverse
-        } else {
-            &self.forward
-        };
-        table.get(half - 1..2 * half - 1).unwrap_or(&[])
-    }
-
-    /// Transforms `data` (length `len`) in place; `inverse` conjugates the twiddles and
-    /// divides by `len`. Does nothing to a slice of another length.
-    fn run(&self, data: &mut [Complex], inverse: bool) {
-        if data.len() != self.len {
-            return;
-        }
-        for &(i, j) in &self.swaps {
-            data.swap(i, j);
-        }
-        let mut half = 1;
-        while half < self.len {
-            let tw = self.stage(half, inverse);
-            for block in data.chunks_exact_mut(2 * half) {
-                let (a, b) = block.split_at_mut(half);
-                for ((x, y), &w) in a.iter_mut().zip(b.iter_mut()).zip(tw) {
-                    butterfly(x, y, w);
-                }
-            }
-            half *= 2;
-        }
-        if inverse {
-            scale(data, 1.0 / self.len as f32);
-        }
-    }
-
-    /// Transforms `lanes` interleaved sequences at once: element `k` of lane `j` is
-    /// `data[k * lanes + j]` (a block of columns gathered row by row).
-    fn run_lanes(&self, data: &mut [Complex], lanes: usize, inverse: bool) {
-        if lanes == 0 || data.len() != self.len * lanes {
-            return;
-        }
-        for &(i, j) in &self.swaps {
-            let (lo, hi) = data.split_at_mut(j * lanes);
-            if let (Some(a), Some(b)) =
-                (lo.get_mut(i * lanes..(i + 1) * lanes), hi.get_mut(..lanes))
-            {
-                a.swap_with_slice(b);
-            }
-        }
-        let mut half = 1;
-        while half < self.len {
-            let tw = self.stage(half, inverse);
-            for block in data.chunks_exact_mut(2 * half * lanes) {
-                let (a, b) = block.split_at_mut(half * lanes);
-                for ((xs, ys), &w) in a
-                    .chunks_exact_mut(lanes)
-                    .zip(b.chunks_exact_mut(lanes))
-                    .zip(tw)
-                {
-                    for (x, y) in xs.iter_mut().zip(ys.iter_mut()) {
-                        butterfly(x, y, w);
-                    }
-                }
-            }
-            half *= 2;
-        }
-        if inverse {
-            scale(data, 1.0 / self.len as f32);
-        }
-    }
-}
-
-/// A planned 1D transform of `len = 2^a * 3^b * 5^c` points: radix 2 (bit-identical to the
-/// textbook loop) for powers of two, otherwise one mixed-radix Cooley-Tukey step of radix 3 or
-/// 5 (`X[k + qM] = sum_r w_p^(rq) W_N^(rk) F_r[k]` over the `M = N / p` point transforms `F_r`
-/// of the decimated sequences `x[pm + r]`) over a smaller plan.
-#[derive(Debug, Clone)]
-pub struct Fft1 {
-    len: usize,
-    kind: Kind,
-}
-
-/// How a [`Fft1`] is computed.
-#[derive(Debug, Clone)]
-enum Kind {
-    Radix2(Radix2),
-    Split(Box<Split>),
-}
-
-/// One mixed-radix step.
-#[derive(Debug, Clone)]
-struct Split {
-    radix: usize,
-    inner: Fft1,
-    /// `W_N^(r k)` at `k * radix + r`, `k < M`, `r < radix`.
-    twiddles: Vec<Complex>,
-    /// `w_p^j = exp(-2 pi i j / p)`, `j < p`.
-    roots: Vec<Complex>,
-}
-
-/// `exp(-2 pi i num / den)` (in f64, then rounded).
-fn root(num: usize, den: usize) -> Complex {
-    let a = -std::f64::consts::TAU * num as f64 / den as f64;
-    Complex::new(a.cos() as f32, a.sin() as f32)
-}
-
-/// The conjugate of `w` when `inverse`.
-#[inline(always)]
-fn conj_if(w: Complex, inverse: bool) -> Complex {
-    if inverse {
-        Complex::new(w.re, -w.im)
-    } else {
-        w
-    }
-}
-
-/// The smallest transform length `>= n` that [`Fft1`] plans cheaply: `2^a`, `3 * 2^a` or
-/// `5 * 2^a` (the power of two at least 16, so the radix-2 part does most of the work).
+/// The smallest even length `>= n` of the form `2^a 3^b 5^c`, which both crates transform
+/// fast (`realfft` runs an even length as a complex transform of half of it).
 pub fn good_size(n: usize) -> usize {
-    let n = n.max(1);
-    [1, 3, 5]
-        .iter()
-        .map(|&m| {
-            m * n
-                .div_ceil(m)
-                .next_power_of_two()
-                .max(if m == 1 { 1 } else { 16 })
-        })
-        .min()
-        .unwrap_or(n)
+    let mut m = n.max(2);
+    loop {
+        if m % 2 == 0 {
+            let mut r = m;
+            for p in [2, 3, 5] {
+                while r % p == 0 {
+                    r /= p;
+                }
+            }
+            if r == 1 {
+                return m;
+            }
+        }
+        m += 1;
+    }
 }
 
-impl Fft1 {
-    /// Plans a transform of `len` points; `None` unless `len = 2^a * 3^b * 5^c`, `len > 0`.
-    pub fn new(len: usize) -> Option<Self> {
-        if len == 0 {
+/// The half spectrum of a real `width x height` raster: `width / 2 + 1` frequency columns of
+/// `height` values each, column-major.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Spectrum {
+    width: usize,
+    height: usize,
+    values: Vec<Complex>,
+}
+
+impl Spectrum {
+    /// Raster columns.
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// Raster rows.
+    pub fn height(&self) -> usize {
+        self.height
+    }
+
+    /// The coefficient of horizontal frequency `u` (`u <= width / 2`) and vertical frequency
+    /// `v` (`v < height`), unnormalised (`sum_x f(x) exp(-2 pi i (u x / W + v y / H))`).
+    pub fn get(&self, u: usize, v: usize) -> Option<Complex> {
+        if u > self.width / 2 || v >= self.height {
             return None;
         }
-        if len.is_power_of_two() {
-            return Some(Self {
-                len,
-                kind: Kind::Radix2(Radix2::new(len)?),
+        self.values.get(u * self.height + v).copied()
+    }
+
+    /// Replaces `self`, the spectrum of `a`, by that of the circular cross-correlation
+    /// `c(t) = sum_x a(x) b(x + t)` with `b`, the raster of `other`:
+    /// `conj(A) B / (width * height)`, the normalisation of the inverse folded in.
+    pub fn correlate_with(&mut self, other: &Spectrum) -> Result<(), FftError> {
+        if (other.width, other.height) != (self.width, self.height) {
+            return Err(FftError::Length {
+                expected: self.values.len(),
+                got: other.values.len(),
             });
         }
-        let radix = [3, 5].into_iter().find(|p| len % p == 0)?;
-        let m = len / radix;
-        let inner = Fft1::new(m)?;
-        let twiddles = (0..m)
-            .flat_map(|k| (0..radix).map(move |r| root(r * k, len)))
-            .collect();
-        let roots = (0..radix).map(|j| root(j, radix)).collect();
-        Some(Self {
-            len,
-            kind: Kind::Split(Box::new(Split {
-                radix,
-                inner,
-                twiddles,
-                roots,
-            })),
-        })
-    }
-
-    /// Transforms `data` (length `len`) in place; `inverse` conjugates the twiddles and
-    /// divides by `len`. Does nothing to a slice of another length.
-    pub fn run(&self, data: &mut [Complex], inverse: bool) {
-        self.run_lanes(data, 1, inverse);
-    }
-
-    /// Transforms `lanes` interleaved sequences at once: element `k` of lane `j` is
-    /// `data[k * lanes + j]` (a block of columns gathered row by row).
-    fn run_lanes(&self, data: &mut [Complex], lanes: usize, inverse: bool) {
-        if lanes == 0 || data.len() != self.len * lanes {
-            return;
+        let s = 1.0 / (self.width * self.height) as f32;
+        for (a, b) in self.values.iter_mut().zip(&other.values) {
+            *a = a.conj() * b * s;
         }
-        match &self.kind {
-            Kind::Radix2(plan) if lanes == 1 => plan.run(data, inverse),
-            Kind::Radix2(plan) => plan.run_lanes(data, lanes, inverse),
-            Kind::Split(split) => split.run_lanes(data, lanes, inverse),
-        }
+        Ok(())
     }
 }
 
-impl Split {
-    fn run_lanes(&self, data: &mut [Complex], lanes: usize, inverse: bool) {
-        let (p, m) = (self.radix, self.inner.len);
-        // Decimate: sub-sequence r holds x[p i + r], lane-interleaved.
-        let mut sub = vec![Complex::default(); data.len()];
-        for (i, group) in data.chunks_exact(p * lanes).enumerate() {
-            for (r, x) in group.chunks_exact(lanes).enumerate() {
-                let at = (r * m + i) * lanes;
-                if let Some(dst) = sub.get_mut(at..at + lanes) {
-                    dst.copy_from_slice(x);
-                }
-            }
-        }
-        for s in sub.chunks_exact_mut(m * lanes) {
-            self.inner.run_lanes(s, lanes, inverse);
-        }
-        let s = if inverse { 1.0 / p as f32 } else { 1.0 };
-        let mut t = [Complex::default(); 5];
-        for k in 0..m {
-            for j in 0..lanes {
-                for (r, tr) in t.iter_mut().enumerate().take(p) {
-                    let w = self.twiddles.get(k * p + r).copied().unwrap_or_default();
-                    let f = sub
-                        .get((r * m + k) * lanes + j)
-                        .copied()
-                        .unwrap_or_default();
-                    *tr = conj_if(w, inverse).times(f);
-                }
-                for q in 0..p {
-                    let mut acc = Complex::default();
-                    for (r, tr) in t.iter().enumerate().take(p) {
-                        let w = self.roots.get(r * q % p).copied().unwrap_or_default();
-                        let v = conj_if(w, inverse).times(*tr);
-                        acc = Complex::new(acc.re + v.re, acc.im + v.im);
-                    }
-                    if let Some(x) = data.get_mut(((q * m) + k) * lanes + j) {
-                        *x = Complex::new(acc.re * s, acc.im * s);
-                    }
-                }
-            }
-        }
-    }
-}
-
-/// Multiplies every value by `s`.
-fn scale(data: &mut [Complex], s: f32) {
-    for v in data {
-        v.re *= s;
-        v.im *= s;
-    }
-}
-
-/// A planned 2D transform of a row-major `width x height` buffer (sides as for [`Fft1`]).
-#[derive(Debug, Clone)]
+/// A planned 2D transform of a row-major real `width x height` raster.
+#[derive(Clone)]
 pub struct Fft2 {
-    /// Columns.
+    /// Columns (even).
     pub width: usize,
     /// Rows.
     pub height: usize,
-    rows: Fft1,
-    cols: Fft1,
+    rows_forward: Arc<dyn RealToComplex<f32>>,
+    rows_inverse: Arc<dyn ComplexToReal<f32>>,
+    cols_forward: Arc<dyn Fft<f32>>,
+    cols_inverse: Arc<dyn Fft<f32>>,
+}
+
+impl std::fmt::Debug for Fft2 {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Fft2")
+            .field("width", &self.width)
+            .field("height", &self.height)
+            .finish()
+    }
 }
 
 impl Fft2 {
-    /// Plans a transform; `None` unless both sides are lengths [`Fft1`] plans.
-    pub fn new(width: usize, height: usize) -> Option<Self> {
-        Some(Self {
+    /// Plans a transform; `width` must be even and both sides positive.
+    pub fn new(width: usize, height: usize) -> Result<Self, FftError> {
+        if width == 0 || width % 2 != 0 || height == 0 {
+            return Err(FftError::Size { width, height });
+        }
+        let mut rows = RealFftPlanner::<f32>::new();
+        let mut cols = FftPlannerScalar::<f32>::new();
+        Ok(Self {
             width,
             height,
-            rows: Fft1::new(width)?,
-            cols: Fft1::new(height)?,
+            rows_forward: rows.plan_fft_forward(width),
+            rows_inverse: rows.plan_fft_inverse(width),
+            cols_forward: cols.plan_fft_forward(height),
+            cols_inverse: cols.plan_fft_inverse(height),
         })
     }
 
-    /// Transforms `data` (`width * height` values) in place: rows, then columns.
-    pub fn run(&self, data: &mut [Complex], inverse: bool) {
-        if data.len() != self.width * self.height {
-            return;
-        }
-        for row in data.chunks_exact_mut(self.width) {
-            self.rows.run(row, inverse);
-        }
-        self.columns(data, inverse, &|_| true);
+    /// Frequency columns of the half spectrum.
+    fn half_width(&self) -> usize {
+        self.width / 2 + 1
     }
 
-    /// The forward transform of `data`, skipping rows that are all zero (the same result as
-    /// [`Fft2::run`]: such a row transforms to zeros).
-    pub fn forward_sparse(&self, data: &mut [Complex]) {
-        if data.len() != self.width * self.height {
-            return;
+    /// The spectrum of `raster` (`width * height` values, row-major; overwritten, it serves as
+    /// scratch space). Rows that are all zero are skipped: their transform is zero.
+    pub fn forward(&self, raster: &mut [f32]) -> Result<Spectrum, FftError> {
+        let (w, h, hw) = (self.width, self.height, self.half_width());
+        if raster.len() != w * h {
+            return Err(FftError::Length {
+                expected: w * h,
+                got: raster.len(),
+            });
         }
-        for row in data.chunks_exact_mut(self.width) {
-            if row.iter().any(|v| v.re != 0.0 || v.im != 0.0) {
-                self.rows.run(row, false);
+        let mut rows = vec![Complex::default(); hw * h];
+        let mut scratch = vec![
+            Complex::default();
+            self.rows_forward
+                .get_scratch_len()
+                .max(self.cols_forward.get_inplace_scratch_len())
+        ];
+        for (src, dst) in raster.chunks_exact_mut(w).zip(rows.chunks_exact_mut(hw)) {
+            if src.iter().any(|&v| v != 0.0) {
+                self.rows_forward
+                    .process_with_scratch(src, dst, &mut scratch)?;
             }
         }
-        self.columns(data, false, &|_| true);
+        let mut values = vec![Complex::default(); hw * h];
+        transpose::transpose(&rows, &mut values, hw, h);
+        self.cols_forward
+            .process_with_scratch(&mut values, &mut scratch);
+        Ok(Spectrum {
+            width: w,
+            height: h,
+            values,
+        })
     }
 
-    /// The inverse transform of `data`, correct in the columns `c` with `wanted(c)` only (the
-    /// others hold a half-transformed state); same values there as [`Fft2::run`].
-    pub fn inverse_columns(&self, data: &mut [Complex], wanted: &dyn Fn(usize) -> bool) {
-        if data.len() != self.width * self.height {
-            return;
+    /// The inverse transform of `spectrum` (unnormalised: `width * height` times the raster
+    /// unless [`Spectrum::correlate_with`] folded that in), row-major, in the rows `r` with
+    /// `wanted(r)`; the other rows are zero.
+    pub fn inverse(
+        &self,
+        mut spectrum: Spectrum,
+        wanted: &dyn Fn(usize) -> bool,
+    ) -> Result<Vec<f32>, FftError> {
+        let (w, h, hw) = (self.width, self.height, self.half_width());
+        if (spectrum.width, spectrum.height) != (w, h) || spectrum.values.len() != hw * h {
+            return Err(FftError::Length {
+                expected: hw * h,
+                got: spectrum.values.len(),
+            });
         }
-        for row in data.chunks_exact_mut(self.width) {
-            self.rows.run(row, true);
-        }
-        self.columns(data, true, wanted);
-    }
-
-    /// The column pass over the blocks of [`COLUMN_BLOCK`] columns holding a wanted column.
-    fn columns(&self, data: &mut [Complex], inverse: bool, wanted: &dyn Fn(usize) -> bool) {
-        let (w, h) = (self.width, self.height);
-        let lanes = COLUMN_BLOCK.min(w);
-        let mut scratch = vec![Complex::default(); h * lanes];
-        for c0 in (0..w).step_by(lanes) {
-            let n = lanes.min(w - c0);
-            if !(c0..c0 + n).any(wanted) {
+        let mut scratch = vec![
+            Complex::default();
+            self.rows_inverse
+                .get_scratch_len()
+                .max(self.cols_inverse.get_inplace_scratch_len())
+        ];
+        self.cols_inverse
+            .process_with_scratch(&mut spectrum.values, &mut scratch);
+        let mut rows = vec![Complex::default(); hw * h];
+        transpose::transpose(&spectrum.values, &mut rows, h, hw);
+        let mut out = vec![0.0f32; w * h];
+        for (r, (src, dst)) in rows
+            .chunks_exact_mut(hw)
+            .zip(out.chunks_exact_mut(w))
+            .enumerate()
+        {
+            if !wanted(r) {
                 continue;
             }
-            let scratch = &mut scratch[..h * n];
-            for (dst, row) in scratch.chunks_exact_mut(n).zip(data.chunks_exact(w)) {
-                if let Some(src) = row.get(c0..c0 + n) {
-                    dst.copy_from_slice(src);
-                }
+            // The spectrum of a real row has real DC and Nyquist terms; drop the rounding.
+            if let Some(first) = src.first_mut() {
+                first.im = 0.0;
             }
-            self.cols.run_lanes(scratch, n, inverse);
-            for (src, row) in scratch.chunks_exact(n).zip(data.chunks_exact_mut(w)) {
-                if let Some(dst) = row.get_mut(c0..c0 + n) {
-                    dst.copy_from_slice(src);
-                }
+            if let Some(last) = src.last_mut() {
+                last.im = 0.0;
             }
+            self.rows_inverse
+                .process_with_scratch(src, dst, &mut scratch)?;
         }
+        Ok(out)
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::f64::consts::TAU;
 
-    /// The textbook radix-2 loop the planned transforms must reproduce bit for bit.
-    fn textbook(data: &mut [Complex], inverse: bool) {
-        let n = data.len();
-        let bits = n.trailing_zeros();
-        for i in 0..n {
-            let j = i
-                .reverse_bits()
-                .checked_shr(usize::BITS - bits)
-                .unwrap_or(0);
-            if i < j {
-                data.swap(i, j);
-            }
-        }
-        let table: Vec<Complex> = (0..n / 2)
+    /// A deterministic test raster: smooth plus a few spikes, with rows of zeros.
+    fn raster(w: usize, h: usize, zero_rows_from: usize) -> Vec<f32> {
+        (0..w * h)
+            .map(|i| {
+                let (x, y) = ((i % w) as f32, (i / w) as f32);
+                if i / w >= zero_rows_from {
+                    0.0
+                } else {
+                    (x * 0.37).sin() * (y * 0.21).cos() + if i % 97 == 5 { 3.0 } else { 0.0 }
+                }
+            })
+            .collect()
+    }
+
+    /// The direct 1D DFT in f64 (`sign` -1 forward).
+    fn dft(x: &[(f64, f64)], sign: f64) -> Vec<(f64, f64)> {
+        let n = x.len();
+        (0..n)
             .map(|k| {
-                let a = -2.0 * PI * k as f32 / n as f32;
-                Complex::new(a.cos(), a.sin())
+                x.iter()
+                    .enumerate()
+                    .fold((0.0, 0.0), |acc, (j, &(re, im))| {
+                        let a = sign * TAU * ((j * k) % n) as f64 / n as f64;
+                        let (s, c) = a.sin_cos();
+                        (acc.0 + re * c - im * s, acc.1 + re * s + im * c)
+                    })
+            })
+            .collect()
+    }
+
+    /// The direct 2D DFT of a real raster in f64, row-major `(re, im)`.
+    fn dft2(x: &[f32], w: usize, h: usize) -> Vec<(f64, f64)> {
+        let mut rows: Vec<(f64, f64)> = x
+            .chunks_exact(w)
+            .flat_map(|r| {
+                dft(
+                    &r.iter().map(|&v| (f64::from(v), 0.0)).collect::<Vec<_>>(),
+                    -1.0,
+                )
             })
             .collect();
-        let mut half = 1;
-        while half < n {
-            let stride = n / (2 * half);
-            for start in (0..n).step_by(2 * half) {
-                for k in 0..half {
-                    let mut w = table[k * stride];
-                    if inverse {
-                        w.im = -w.im;
-                    }
-                    let (x, y) = (data[start + k], data[start + k + half]);
-                    let t = w.times(y);
-                    data[start + k] = Complex::new(x.re + t.re, x.im + t.im);
-                    data[start + k + half] = Complex::new(x.re - t.re, x.im - t.im);
-                }
-            }
-            half *= 2;
-        }
-        if inverse {
-            let s = 1.0 / n as f32;
-            for v in data.iter_mut() {
-                v.re *= s;
-                v.im *= s;
-            }
-        }
-    }
-
-    fn signal(n: usize) -> Vec<Complex> {
-        (0..n)
-            .map(|i| Complex::new((i as f32 * 0.7).sin(), (i as f32 * 0.3).cos()))
-            .collect()
-    }
-
-    #[test]
-    fn matches_the_direct_dft_and_inverts() {
-        let n = 16;
-        let x = signal(n);
-        let mut y = x.clone();
-        let plan = Fft1::new(n).unwrap();
-        plan.run(&mut y, false);
-        for (k, yk) in y.iter().enumerate() {
-            let mut acc = Complex::default();
-            for (j, xj) in x.iter().enumerate() {
-                let a = -2.0 * PI * (j * k) as f32 / n as f32;
-                acc = Complex::new(
-                    acc.re + xj.re * a.cos() - xj.im * a.sin(),
-                    acc.im + xj.re * a.sin() + xj.im * a.cos(),
-                );
-            }
-            assert!((acc.re - yk.re).abs() < 1e-4 && (acc.im - yk.im).abs() < 1e-4);
-        }
-        plan.run(&mut y, true);
-        for (a, b) in x.iter().zip(&y) {
-            assert!((a.re - b.re).abs() < 1e-5 && (a.im - b.im).abs() < 1e-5);
-        }
-        assert!(Fft1::new(14).is_none() && Fft1::new(0).is_none());
-    }
-
-    fn direct_dft(x: &[Complex], inverse: bool) -> Vec<Complex> {
-        let n = x.len();
-        let sign = if inverse { 1.0 } else { -1.0 };
-        (0..n)
-            .map(|k| {
-                let mut acc = (0.0f64, 0.0f64);
-                for (j, xj) in x.iter().enumerate() {
-                    let a = sign * std::f64::consts::TAU * ((j * k) % n) as f64 / n as f64;
-                    let (re, im) = (f64::from(xj.re), f64::from(xj.im));
-                    acc.0 += re * a.cos() - im * a.sin();
-                    acc.1 += re * a.sin() + im * a.cos();
-                }
-                let s = if inverse { 1.0 / n as f64 } else { 1.0 };
-                Complex::new((acc.0 * s) as f32, (acc.1 * s) as f32)
-            })
-            .collect()
-    }
-
-    #[test]
-    fn mixed_radix_lengths_match_the_direct_dft() {
-        for n in [3, 5, 9, 12, 20, 48, 80, 96, 15] {
-            let plan = Fft1::new(n).unwrap();
-            for inverse in [false, true] {
-                let mut y = signal(n);
-                plan.run(&mut y, inverse);
-                let expected = direct_dft(&signal(n), inverse);
-                for (a, b) in y.iter().zip(&expected) {
-                    assert!(
-                        (a.re - b.re).abs() < 1e-4 && (a.im - b.im).abs() < 1e-4,
-                        "n {n}"
-                    );
-                }
-            }
-        }
-        // The blocked column pass of a 24 x 40 transform equals per-column transforms.
-        let (w, h) = (24, 40);
-        let plan = Fft2::new(w, h).unwrap();
-        let mut data = signal(w * h);
-        let mut expected = data.clone();
-        for row in expected.chunks_exact_mut(w) {
-            plan.rows.run(row, false);
-        }
         for c in 0..w {
-            let mut col: Vec<Complex> = (0..h).map(|r| expected[r * w + c]).collect();
-            plan.cols.run(&mut col, false);
-            for (r, v) in col.into_iter().enumerate() {
-                expected[r * w + c] = v;
+            let col: Vec<(f64, f64)> = (0..h).map(|r| rows[r * w + c]).collect();
+            for (r, v) in dft(&col, -1.0).into_iter().enumerate() {
+                rows[r * w + c] = v;
             }
         }
-        plan.run(&mut data, false);
-        assert_eq!(data, expected);
-        assert_eq!(
-            (good_size(651), good_size(600), good_size(512)),
-            (768, 640, 512)
-        );
-        assert_eq!((good_size(1), good_size(17), good_size(0)), (1, 32, 1));
+        rows
     }
 
     #[test]
-    fn planned_transforms_are_bit_identical_to_the_textbook_loop() {
-        for n in [1, 2, 4, 64, 512] {
-            let plan = Fft1::new(n).unwrap();
-            for inverse in [false, true] {
-                let (mut a, mut b) = (signal(n), signal(n));
-                plan.run(&mut a, inverse);
-                textbook(&mut b, inverse);
-                assert_eq!(a, b, "n {n} inverse {inverse}");
+    fn forward_matches_the_direct_dft_on_mixed_radix_sizes() {
+        // Relative to the largest coefficient: f32 transforms of a few hundred points round
+        // to about 1e-6 of it.
+        const TOL: f64 = 1e-5;
+        for (w, h) in [
+            (48, 80),
+            (96, 100),
+            (120, 48),
+            (360, 20),
+            (20, 360),
+            (2, 1),
+            (6, 5),
+        ] {
+            let plan = Fft2::new(w, h).unwrap();
+            let x = raster(w, h, h * 2 / 3 + 1);
+            let spectrum = plan.forward(&mut x.clone()).unwrap();
+            let expected = dft2(&x, w, h);
+            let peak = expected.iter().map(|v| v.0.hypot(v.1)).fold(0.0, f64::max);
+            let mut worst = 0.0f64;
+            for u in 0..=w / 2 {
+                for v in 0..h {
+                    let got = spectrum.get(u, v).unwrap();
+                    let e = expected[v * w + u];
+                    worst = worst.max((f64::from(got.re) - e.0).hypot(f64::from(got.im) - e.1));
+                }
             }
-        }
-        // 2D: rows then columns, the column pass in blocks (40 columns: a partial block).
-        let (w, h) = (64, 32);
-        let plan = Fft2::new(w, h).unwrap();
-        let mut data = signal(w * h);
-        for row in data.chunks_exact_mut(w).skip(5) {
-            row.fill(Complex::default());
-        }
-        let mut expected = data.clone();
-        for row in expected.chunks_exact_mut(w) {
-            textbook(row, false);
-        }
-        for c in 0..w {
-            let mut col: Vec<Complex> = (0..h).map(|r| expected[r * w + c]).collect();
-            textbook(&mut col, false);
-            for (r, v) in col.into_iter().enumerate() {
-                expected[r * w + c] = v;
-            }
-        }
-        let mut dense = data.clone();
-        plan.run(&mut dense, false);
-        plan.forward_sparse(&mut data);
-        assert_eq!(dense, expected);
-        assert_eq!(data, expected);
-        // The inverse of the wanted columns equals the full inverse there.
-        let mut full = expected.clone();
-        plan.run(&mut full, true);
-        let wanted = |c: usize| (20..23).contains(&c);
-        plan.inverse_columns(&mut expected, &wanted);
-        for r in 0..h {
-            for c in (0..w).filter(|&c| wanted(c)) {
-                assert_eq!(expected[r * w + c], full[r * w + c]);
-            }
-        }
-        let narrow = Fft2::new(8, 4).unwrap();
-        let mut x = signal(32);
-        let y = x.clone();
-        narrow.run(&mut x, false);
-        narrow.run(&mut x, true);
-        for (a, b) in x.iter().zip(&y) {
-            assert!((a.re - b.re).abs() < 1e-5 && (a.im - b.im).abs() < 1e-5);
+            assert!(
+                worst <= TOL * peak,
+                "{w} x {h}: error {worst} of peak {peak}"
+            );
+            assert!(spectrum.get(w / 2 + 1, 0).is_none() && spectrum.get(0, h).is_none());
         }
     }
 
     #[test]
-    fn two_dimensional_correlation_finds_a_shift() {
+    fn correlation_matches_the_direct_sum_and_skips_only_unwanted_rows() {
+        // Relative to the largest |correlation|.
+        const TOL: f64 = 1e-5;
+        for (w, h) in [(48, 40), (100, 24), (80, 30)] {
+            let plan = Fft2::new(w, h).unwrap();
+            let a = raster(w, h, h / 3);
+            let b: Vec<f32> = (0..w * h)
+                .map(|i| ((i * 7919) % 23) as f32 / 23.0 - 0.4)
+                .collect();
+            let mut sa = plan.forward(&mut a.clone()).unwrap();
+            let sb = plan.forward(&mut b.clone()).unwrap();
+            sa.correlate_with(&sb).unwrap();
+            let wanted = |r: usize| r % 3 != 1;
+            let got = plan.inverse(sa, &wanted).unwrap();
+            let mut expected = vec![0.0f64; w * h];
+            for (t, e) in expected.iter_mut().enumerate() {
+                let (tx, ty) = (t % w, t / w);
+                for (i, &av) in a.iter().enumerate() {
+                    let (x, y) = ((i % w + tx) % w, (i / w + ty) % h);
+                    *e += f64::from(av) * f64::from(b[y * w + x]);
+                }
+            }
+            let peak = expected.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            for (t, (&g, &e)) in got.iter().zip(&expected).enumerate() {
+                if wanted(t / w) {
+                    let err = (f64::from(g) - e).abs();
+                    assert!(err <= TOL * peak, "{w} x {h} at {t}: {g} vs {e}");
+                } else {
+                    assert_eq!(g, 0.0);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn correlation_finds_a_shift() {
         let (w, h) = (16, 8);
         let plan = Fft2::new(w, h).unwrap();
-        let mut map = vec![Complex::default(); w * h];
-        map[3 * w + 9] = Complex::new(1.0, 0.0);
-        let mut probe = vec![Complex::default(); w * h];
-        probe[w + 2] = Complex::new(1.0, 0.0);
-        plan.run(&mut map, false);
-        plan.forward_sparse(&mut probe);
-        let mut corr: Vec<Complex> = probe
-            .iter()
-            .zip(&map)
-            .map(|(p, m)| p.conj_mul(*m))
-            .collect();
-        plan.run(&mut corr, true);
-        let best = (0..w * h)
-            .max_by(|&a, &b| corr[a].re.total_cmp(&corr[b].re))
-            .unwrap();
+        let mut map = vec![0.0f32; w * h];
+        map[3 * w + 9] = 1.0;
+        let mut probe = vec![0.0f32; w * h];
+        probe[w + 2] = 1.0;
+        let map = plan.forward(&mut map).unwrap();
+        let mut corr = plan.forward(&mut probe).unwrap();
+        corr.correlate_with(&map).unwrap();
+        let c = plan.inverse(corr, &|_| true).unwrap();
+        let best = (0..w * h).max_by(|&a, &b| c[a].total_cmp(&c[b])).unwrap();
         assert_eq!((best % w, best / w), (7, 2));
+        assert!((c[best] - 1.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn real_planner_is_the_scalar_planner() {
+        // realfft plans its inner complex transform with rustfft's default planner, which uses
+        // SIMD code when rustfft's SIMD features are on and the CPU has it; built as in
+        // Cargo.toml it is the scalar planner, whose bits are the same on every CPU.
+        for n in [24usize, 60, 64, 96, 120, 360, 768] {
+            let x: Vec<Complex> = (0..n)
+                .map(|i| Complex::new((i as f32 * 0.3).sin(), (i as f32 * 0.11).cos()))
+                .collect();
+            let mut default = x.clone();
+            rustfft::FftPlanner::<f32>::new()
+                .plan_fft_forward(n)
+                .process(&mut default);
+            let mut scalar = x;
+            FftPlannerScalar::<f32>::new()
+                .plan_fft_forward(n)
+                .process(&mut scalar);
+            assert_eq!(default, scalar, "n {n}");
+        }
+    }
+
+    #[test]
+    fn sizes_and_errors() {
+        assert_eq!(
+            [1, 2, 3, 7, 17, 651, 600, 512, 652].map(good_size),
+            [2, 2, 4, 8, 18, 720, 600, 512, 720]
+        );
+        assert!(matches!(Fft2::new(7, 4), Err(FftError::Size { .. })));
+        assert!(matches!(Fft2::new(8, 0), Err(FftError::Size { .. })));
+        let plan = Fft2::new(8, 4).unwrap();
+        assert!(matches!(
+            plan.forward(&mut [0.0; 31]),
+            Err(FftError::Length {
+                expected: 32,
+                got: 31
+            })
+        ));
+        let other = Fft2::new(8, 6).unwrap();
+        let mut a = plan.forward(&mut [1.0; 32]).unwrap();
+        let b = other.forward(&mut [1.0; 48]).unwrap();
+        assert!(a.correlate_with(&b).is_err());
+        assert!(other.inverse(a, &|_| true).is_err());
     }
 }

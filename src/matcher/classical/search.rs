@@ -9,11 +9,10 @@
 //! Chatterji 1996, here with the plain rather than the whitened spectrum). `C / sum w` is the
 //! mean score of the density mass, the coarse fit. Rasters are padded to at least
 //! `plan + footprint / 2` (translations keep half the footprint on the plan), so circular
-//! wrap-around cannot alias them; two hypotheses share one
-//! complex transform (real and imaginary part). Each hypothesis keeps its best few local maxima.
+//! wrap-around cannot alias them. Each hypothesis keeps its best few local maxima.
 
 use super::density_points::WallPoint;
-use super::fft::{self, Complex, Fft2};
+use super::fft::{self, Fft2, Spectrum};
 use super::plan_features::{PlanFeatures, WallLevel};
 use crate::core::frames::Sim2;
 use nalgebra::{Point2, Vector2};
@@ -83,12 +82,12 @@ pub fn sigma_quarters(sigma_density_px: f64, scale: f64, original_per_level: f64
     (((s * 2.0).round() * 2.0) as i32).max(3)
 }
 
-/// One correlation job: up to two hypotheses on one level, FFT size and sigma.
+/// One correlation job: a hypothesis with its level, FFT size and sigma.
 struct Job {
     level: usize,
     sigma_q: i32,
     size: (usize, usize),
-    hypotheses: Vec<Hypothesis2>,
+    hypothesis: Hypothesis2,
 }
 
 /// Runs the coarse search over `hypotheses`; candidates sorted by fit, best first.
@@ -104,27 +103,43 @@ pub fn coarse_search(
         return Vec::new();
     }
     let jobs = make_jobs(plan, hypotheses, extent_density_px, s);
-    // Plan spectra, one per (level, size).
+    // Transform plans, one per size (shared by the workers).
+    let mut sizes: Vec<(usize, usize)> = jobs.iter().map(|j| j.size).collect();
+    sizes.sort_unstable();
+    sizes.dedup();
+    let ffts: Vec<Option<Fft2>> = sizes
+        .iter()
+        .map(|&(nx, ny)| Fft2::new(nx, ny).ok())
+        .collect();
+    let fft_of = |size| {
+        let k = sizes.binary_search(&size).ok()?;
+        ffts.get(k)?.as_ref()
+    };
+    // Plan spectra, one per (level, sigma, size).
     let mut keys: Vec<(usize, i32, (usize, usize))> =
         jobs.iter().map(|j| (j.level, j.sigma_q, j.size)).collect();
     keys.sort_unstable();
     keys.dedup();
-    let spectra: Vec<Option<Vec<Complex>>> = in_parallel(keys.len(), s.threads, |i| {
+    let spectra: Vec<Option<Spectrum>> = in_parallel(keys.len(), s.threads, |i| {
         let &(l, q, size) = keys.get(i)?;
-        plan.levels
-            .get(l)
-            .and_then(|lv| plan_spectrum(lv, size, f64::from(q) / 4.0, s))
+        plan_spectrum(plan.levels.get(l)?, fft_of(size)?, f64::from(q) / 4.0, s)
     });
     let per_job = in_parallel(jobs.len(), s.threads, |i| {
         let job = jobs.get(i)?;
         let k = keys
-            .iter()
-            .position(|&k| k == (job.level, job.sigma_q, job.size))?;
-        let (Some(Some(spectrum)), Some(level)) = (spectra.get(k), plan.levels.get(job.level))
-        else {
-            return None;
-        };
-        Some(correlate(level, job, spectrum, points, total_weight, s))
+            .binary_search(&(job.level, job.sigma_q, job.size))
+            .ok()?;
+        let spectrum = spectra.get(k)?.as_ref()?;
+        let level = plan.levels.get(job.level)?;
+        correlate(
+            level,
+            job,
+            fft_of(job.size)?,
+            spectrum,
+            points,
+            total_weight,
+            s,
+        )
     });
     let mut found: Vec<Candidate> = per_job.into_iter().flatten().flatten().collect();
     found.sort_by(|a, b| b.fit.total_cmp(&a.fit));
@@ -162,14 +177,14 @@ fn in_parallel<T: Send>(
     all.into_iter().map(|e| e.1).collect()
 }
 
-/// Groups hypotheses by level and FFT size, two per job.
+/// One job per hypothesis, ordered by level, sigma and FFT size.
 fn make_jobs(
     plan: &PlanFeatures,
     hyps: &[Hypothesis2],
     extent: f64,
     s: &SearchSettings,
 ) -> Vec<Job> {
-    let mut keyed: Vec<(usize, i32, (usize, usize), Hypothesis2)> = hyps
+    let mut jobs: Vec<Job> = hyps
         .iter()
         .filter_map(|h| {
             let level = level_for(plan, h.scale, extent, s);
@@ -184,51 +199,38 @@ fn make_jobs(
                 fft::good_size(lv.height + foot),
             );
             let q = sigma_quarters(s.sigma_density_px, h.scale, lv.original_per_level);
-            Some((level, q, size, *h))
+            Some(Job {
+                level,
+                sigma_q: q,
+                size,
+                hypothesis: *h,
+            })
         })
         .collect();
-    keyed.sort_by_key(|a| (a.0, a.1, a.2));
-    let mut jobs: Vec<Job> = Vec::new();
-    for (level, sigma_q, size, h) in keyed {
-        match jobs.last_mut() {
-            Some(j)
-                if j.level == level
-                    && j.sigma_q == sigma_q
-                    && j.size == size
-                    && j.hypotheses.len() < 2 =>
-            {
-                j.hypotheses.push(h)
-            }
-            _ => jobs.push(Job {
-                level,
-                sigma_q,
-                size,
-                hypotheses: vec![h],
-            }),
-        }
-    }
+    jobs.sort_by_key(|j| (j.level, j.sigma_q, j.size));
     jobs
 }
 
 /// The spectrum of a level's score map padded with the exterior penalty.
 fn plan_spectrum(
     level: &WallLevel,
-    (nx, ny): (usize, usize),
+    fft: &Fft2,
     sigma_px: f64,
     s: &SearchSettings,
-) -> Option<Vec<Complex>> {
-    let fft = Fft2::new(nx, ny)?;
+) -> Option<Spectrum> {
+    let nx = fft.width;
     let map = level.score_map(sigma_px, s.exterior_penalty);
-    let mut buf = vec![Complex::new(-s.exterior_penalty as f32, 0.0); nx * ny];
-    for r in 0..level.height {
-        for c in 0..level.width {
-            if let (Some(b), Some(&m)) = (buf.get_mut(r * nx + c), map.get(r * level.width + c)) {
-                b.re = m;
-            }
+    let mut buf = vec![-s.exterior_penalty as f32; nx * fft.height];
+    for (dst, src) in buf
+        .chunks_exact_mut(nx)
+        .zip(map.chunks_exact(level.width.max(1)))
+        .take(level.height)
+    {
+        if let Some(dst) = dst.get_mut(..src.len()) {
+            dst.copy_from_slice(src);
         }
     }
-    fft.run(&mut buf, false);
-    Some(buf)
+    fft.forward(&mut buf).ok()
 }
 
 /// The rotated, scaled density points in level px, shifted so the raster starts at 0.
@@ -239,14 +241,13 @@ struct Placed {
     size: (usize, usize),
 }
 
-/// Splats the points of `h` into `plane` (`true` = imaginary part, negated) of `buf`.
+/// Splats the points of `h` into the raster `buf` (`nx` columns).
 fn splat(
-    buf: &mut [Complex],
+    buf: &mut [f32],
     nx: usize,
     points: &[WallPoint],
     h: &Hypothesis2,
     per_level: f64,
-    imaginary: bool,
 ) -> Placed {
     let s = h.scale / per_level;
     let (sin, cos) = h.rotation_rad.sin_cos();
@@ -275,11 +276,7 @@ fn splat(
             let (c, r) = (c0 as usize + dc, r0 as usize + dr);
             if c < nx && r < ny {
                 if let Some(b) = buf.get_mut(r * nx + c) {
-                    if imaginary {
-                        b.im -= (w * k) as f32;
-                    } else {
-                        b.re += (w * k) as f32;
-                    }
+                    *b += (w * k) as f32;
                 }
             }
         }
@@ -291,46 +288,38 @@ fn splat(
     Placed { offset, size }
 }
 
-/// Correlates one job's hypotheses with the plan spectrum; their peaks as candidates.
+/// Correlates one job's hypothesis with the plan spectrum; its peaks as candidates.
 fn correlate(
     level: &WallLevel,
     job: &Job,
-    spectrum: &[Complex],
+    fft: &Fft2,
+    spectrum: &Spectrum,
     points: &[WallPoint],
     total_weight: f64,
     s: &SearchSettings,
-) -> Vec<Candidate> {
-    let (nx, ny) = job.size;
-    let Some(fft) = Fft2::new(nx, ny) else {
-        return Vec::new();
-    };
-    let mut buf = vec![Complex::default(); nx * ny];
-    let placed: Vec<Placed> = job
-        .hypotheses
-        .iter()
-        .enumerate()
-        .map(|(i, h)| splat(&mut buf, nx, points, h, level.original_per_level, i == 1))
-        .collect();
-    fft.forward_sparse(&mut buf);
-    for (b, m) in buf.iter_mut().zip(spectrum) {
-        *b = b.conj_mul(*m);
-    }
-    let windows: Vec<Window> = placed.iter().map(|p| Window::of(level, p)).collect();
-    fft.inverse_columns(&mut buf, &|c| windows.iter().any(|w| w.wants_column(c, nx)));
-    let mut out = Vec::new();
-    for (i, ((h, p), win)) in job.hypotheses.iter().zip(&placed).zip(&windows).enumerate() {
-        let grid = win.values(&buf, nx, ny, i == 1);
-        for (tx, ty, v) in peaks(&grid, win, p, s.peaks_per_hypothesis) {
+) -> Option<Vec<Candidate>> {
+    let (nx, ny) = (fft.width, fft.height);
+    let h = &job.hypothesis;
+    let mut buf = vec![0.0f32; nx * ny];
+    let placed = splat(&mut buf, nx, points, h, level.original_per_level);
+    let mut corr = fft.forward(&mut buf).ok()?;
+    corr.correlate_with(spectrum).ok()?;
+    let win = Window::of(level, &placed);
+    let values = fft.inverse(corr, &|r| win.wants_row(r, ny)).ok()?;
+    let grid = win.values(&values, nx, ny);
+    let out = peaks(&grid, &win, &placed, s.peaks_per_hypothesis)
+        .into_iter()
+        .map(|(tx, ty, v)| {
             // plan_level = s R p - offset + t, so plan_orig = S R p + F (t - offset).
-            let t = (Vector2::new(tx as f64, ty as f64) - p.offset) * level.original_per_level;
-            out.push(Candidate {
+            let t = (Vector2::new(tx as f64, ty as f64) - placed.offset) * level.original_per_level;
+            Candidate {
                 plan_from_density: Sim2::new(h.scale, h.rotation_rad, t),
                 fit: f64::from(v) / total_weight,
                 level: job.level,
-            });
-        }
-    }
-    out
+            }
+        })
+        .collect();
+    Some(out)
 }
 
 /// The translations searched for one placed hypothesis: those that keep at least half of the
@@ -354,15 +343,15 @@ impl Window {
         }
     }
 
-    /// Whether correlation column `c` is read: a translation column or its neighbour.
-    fn wants_column(&self, c: usize, nx: usize) -> bool {
-        let span = self.x1 - self.x0 + 2;
-        span >= nx as i64 || (c as i64 - (self.x0 - 1)).rem_euclid(nx as i64) < span
+    /// Whether correlation row `r` is read: a translation row or its neighbour.
+    fn wants_row(&self, r: usize, ny: usize) -> bool {
+        let span = self.y1 - self.y0 + 2;
+        span >= ny as i64 || (r as i64 - (self.y0 - 1)).rem_euclid(ny as i64) < span
     }
 
     /// The correlation values of the window plus a one-pixel border (for the neighbour
     /// test), row-major with `x1 - x0 + 2` columns; wrapped circularly into the buffer.
-    fn values(&self, buf: &[Complex], nx: usize, ny: usize, imaginary: bool) -> Grid {
+    fn values(&self, buf: &[f32], nx: usize, ny: usize) -> Grid {
         let (w, h) = (
             (self.x1 - self.x0 + 2).max(0),
             (self.y1 - self.y0 + 2).max(0),
@@ -373,10 +362,7 @@ impl Window {
             let row = buf.get(r * nx..(r + 1) * nx).unwrap_or(&[]);
             for tx in self.x0 - 1..=self.x1 {
                 let c = tx.rem_euclid(nx as i64) as usize;
-                values.push(
-                    row.get(c)
-                        .map_or(f32::MIN, |v| if imaginary { v.im } else { v.re }),
-                );
+                values.push(row.get(c).copied().unwrap_or(f32::MIN));
             }
         }
         Grid {
