@@ -10,6 +10,7 @@
 //! - [`tf_buffer`]: the transform tree of `/tf` and `/tf_static`, looked up at message stamps;
 //! - [`floorplan_store`], [`gravity_step`], [`covariance`], [`diagnostics`], [`warnings`],
 //!   [`stamped_buffer`], [`seeds`], [`convert`]: the pieces those use;
+//! - [`sensor_decode`]: depth `Image` and `CameraInfo` -> the reconstruction's typed inputs;
 //! - [`live_hooks`]: what the live node changes at run time (parameters, a clock reset).
 //!
 //! Like [`crate::core`], nothing here touches DDS, async runtimes, files or the wall clock:
@@ -33,6 +34,7 @@ pub mod pipeline;
 pub mod publish;
 pub mod rejection;
 pub mod seeds;
+pub mod sensor_decode;
 pub mod stamped_buffer;
 pub mod tf_buffer;
 pub mod view_intake;

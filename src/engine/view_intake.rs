@@ -10,13 +10,11 @@
 //! ([`MAX_WAITING_IMAGES`]). An image that cannot become a view is reported with its reason
 //! and skipped; nothing here panics on bad input.
 
+use super::sensor_decode::{depth_from_image, intrinsics_from_camera_info};
 use super::tf_buffer::{TfBuffer, TfError};
 use crate::core::frames::rigid::Rigid3;
 use crate::messages::sensor_msgs::{CameraInfo, Image};
-use crate::reconstruction::{
-    DepthImage, PinholeIntrinsics, ReconstructionError, depth_from_image,
-    intrinsics_from_camera_info,
-};
+use crate::reconstruction::{DepthImage, PinholeIntrinsics, ReconstructionError};
 use std::collections::VecDeque;
 use thiserror::Error;
 

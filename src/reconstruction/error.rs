@@ -2,7 +2,7 @@
 
 use thiserror::Error;
 
-/// The depth encodings [`depth_from_image`](super::depth_from_image) decodes.
+/// The depth encodings the engine decodes (`crate::engine::sensor_decode`).
 pub const SUPPORTED_DEPTH_ENCODINGS: &str = "16UC1 (millimetres), 32FC1 (metres)";
 
 /// Why a view could not be decoded or a scene not reconstructed.

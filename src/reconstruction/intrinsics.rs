@@ -5,10 +5,9 @@
 //! depth (distortion already removed, `D` all zero), and ROS `depth_image_proc` likewise
 //! back-projects through `K` alone. Binning and the region of interest are not applied either:
 //! the depth image must have the calibration's full size, which
-//! [`DepthView::from_messages`](super::DepthView::from_messages) checks.
+//! the engine's view decoding checks.
 
 use super::ReconstructionError;
-use crate::messages::sensor_msgs::CameraInfo;
 use serde::{Deserialize, Serialize};
 
 /// A pinhole camera: image size and the entries of K, in pixels.
@@ -50,94 +49,5 @@ impl PinholeIntrinsics {
             }
         }
         Ok(())
-    }
-}
-
-/// Reads and checks the intrinsics of a `CameraInfo` (K row-major; distortion ignored, see
-/// the module doc).
-pub fn intrinsics_from_camera_info(
-    info: &CameraInfo,
-) -> Result<PinholeIntrinsics, ReconstructionError> {
-    let [fx, _, cx, _, fy, cy, _, _, _] = info.k;
-    let intrinsics = PinholeIntrinsics {
-        width: info.width,
-        height: info.height,
-        fx,
-        fy,
-        cx,
-        cy,
-    };
-    intrinsics.validate()?;
-    Ok(intrinsics)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn info(k: [f64; 9], width: u32, height: u32) -> CameraInfo {
-        CameraInfo {
-            width,
-            height,
-            k,
-            distortion_model: "plumb_bob".into(),
-            d: vec![0.1, -0.2, 0.0, 0.0, 0.0],
-            ..CameraInfo::default()
-        }
-    }
-
-    const K: [f64; 9] = [525.0, 0.0, 319.5, 0.0, 520.0, 239.5, 0.0, 0.0, 1.0];
-
-    #[test]
-    fn reads_k_row_major() {
-        let got = intrinsics_from_camera_info(&info(K, 640, 480)).unwrap();
-        assert_eq!(
-            got,
-            PinholeIntrinsics {
-                width: 640,
-                height: 480,
-                fx: 525.0,
-                fy: 520.0,
-                cx: 319.5,
-                cy: 239.5,
-            }
-        );
-    }
-
-    #[test]
-    fn rejects_bad_focal_lengths_principal_points_and_sizes() {
-        let with = |i: usize, v: f64| {
-            let mut k = K;
-            k[i] = v;
-            intrinsics_from_camera_info(&info(k, 640, 480))
-        };
-        assert_eq!(
-            with(0, 0.0),
-            Err(ReconstructionError::InvalidFocalLength {
-                name: "fx",
-                value: 0.0
-            })
-        );
-        assert!(matches!(
-            with(4, f64::NAN),
-            Err(ReconstructionError::InvalidFocalLength { name: "fy", .. })
-        ));
-        assert!(matches!(
-            with(0, -3.0),
-            Err(ReconstructionError::InvalidFocalLength { name: "fx", .. })
-        ));
-        assert!(matches!(
-            with(5, f64::INFINITY),
-            Err(ReconstructionError::InvalidPrincipalPoint { name: "cy", .. })
-        ));
-        assert_eq!(
-            intrinsics_from_camera_info(&info(K, 0, 480)),
-            Err(ReconstructionError::EmptyImage {
-                what: "camera info",
-                width: 0,
-                height: 480
-            })
-        );
-        assert!(intrinsics_from_camera_info(&CameraInfo::default()).is_err());
     }
 }

@@ -5,10 +5,11 @@
 //! network for this step: the `depth` backend ([`reconstruct_depth`]) back-projects registered
 //! depth images (REP-118 encodings) through the pinhole intrinsics of their `CameraInfo` and
 //! chains the odometry poses into camera 0's frame, producing the same [`Reconstruction`] a
-//! learned backend (`pi3`, `vggt`) will. Pure: it decodes message bytes but does no I/O.
+//! learned backend (`pi3`, `vggt`) will. Pure: typed inputs (the engine decodes the sensor
+//! messages, `crate::engine::sensor_decode`), no I/O.
 //!
-//! - [`intrinsics`]: `CameraInfo` -> [`PinholeIntrinsics`].
-//! - [`depth_image`]: `sensor_msgs/Image` (`16UC1`, `32FC1`) -> [`DepthImage`] in metres.
+//! - [`intrinsics`]: the pinhole camera model, [`PinholeIntrinsics`].
+//! - [`depth_image`]: depth images in metres, [`DepthImage`].
 //! - [`view`]: [`DepthView`], one image with its calibration and pose.
 //! - [`params`]: the stride and depth range ([`DepthParams`]).
 //! - [`backproject`]: [`reconstruct_depth`] and [`Reconstruction`].
@@ -24,8 +25,8 @@ pub mod view;
 pub(crate) mod synthetic;
 
 pub use backproject::{Reconstruction, reconstruct_depth};
-pub use depth_image::{DepthImage, depth_from_image};
+pub use depth_image::DepthImage;
 pub use error::{ReconstructionError, SUPPORTED_DEPTH_ENCODINGS};
-pub use intrinsics::{PinholeIntrinsics, intrinsics_from_camera_info};
+pub use intrinsics::PinholeIntrinsics;
 pub use params::DepthParams;
 pub use view::DepthView;
