@@ -52,6 +52,12 @@ def main():
         ratio = results[name]["ratio"]
         verdict = "meets" if ratio >= target else "MISSES"
         print(f"  {name:8s} ratio {ratio:7.2f} x  ({verdict} the target: {what})")
+        if "bound_ms" in results[name]:
+            r = results[name]
+            within = "within" if r["rust_over_bound"] <= 3.0 else "NOT within"
+            print(f"  {'':8s} rust {r['rust_ms']:.1f} ms, bound {r['bound_ms']:.1f} ms "
+                  f"(input bytes / single-threaded numpy max() read bandwidth {r['bandwidth_gb_s']:.1f} GB/s): "
+                  f"{r['rust_over_bound']:.1f} x, {within} 3x of the bound")
     if args.json:
         args.json.write_text(json.dumps(results, indent=2))
     return 0

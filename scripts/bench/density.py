@@ -4,8 +4,15 @@
 Generates a seeded cloud of 10 x 518 x 518 = 2,683,240 points (a chunk of ten pi3 views:
 walls, floor, ceiling, clutter, outliers, confidences; tilted gravity), writes it as binary
 PLY, times `tests/python/density_reference.density_map` (median of a few runs) and the
-binary's `--bench-repeat` (in-memory computation, ground frame through rendering,
-single-threaded), and prints `density: numpy X ms, rust Y ms, ratio Z x`.
+binary's `--bench-repeat` (in-memory computation, ground frame through rendering, on the
+default thread count of `DensityWorkspace`: 2, or 1 on a single-threaded machine), and prints
+`density: numpy X ms, rust Y ms, ratio Z x`.
+
+It also prints the memory-bandwidth bound: the bytes the computation must read at least once
+(3 x f64 coordinates + 1 x f32 confidence per point, the layout the binary holds in memory)
+divided by the single-threaded streaming read bandwidth measured here in numpy (the best of
+several `ndarray.max()` over a float64 buffer the size of the input; see
+`streaming_bandwidth`), as `rust X ms, bound Y ms`.
 
 Build first: `cargo build --release`, then
 `FPL_BIN=target/release/floorplan_localizer python3 scripts/bench/density.py`.
@@ -18,6 +25,7 @@ import pathlib
 import subprocess
 import sys
 import tempfile
+import time
 
 import numpy as np
 
@@ -51,6 +59,24 @@ def make_cloud(seed=0, n=N_POINTS):
     return pts @ tilt.T, conf, gravity
 
 
+BYTES_PER_POINT = 3 * 8 + 4
+BANDWIDTH_REPEATS = int(os.environ.get("DENSITY_BANDWIDTH_REPEATS", "15"))
+
+
+def streaming_bandwidth(nbytes, repeats=BANDWIDTH_REPEATS):
+    """Single-threaded read bandwidth in bytes/s: the best of `repeats` `ndarray.max()` over
+    a float64 buffer of `nbytes` (a numpy ufunc reduction: one thread, SIMD, one compare per
+    element, so bound by reading the buffer). Same size as the input, so it sees the same
+    caches as the computation it bounds."""
+    buf = np.random.default_rng(1).random(max(1, nbytes // 8))
+    best = float("inf")
+    for _ in range(repeats):
+        start = time.perf_counter()
+        buf.max()
+        best = min(best, time.perf_counter() - start)
+    return buf.nbytes / best
+
+
 def binary_path():
     env = os.environ.get("FPL_BIN")
     return pathlib.Path(env) if env else REPO / "target" / "release" / "floorplan_localizer"
@@ -69,16 +95,28 @@ def main() -> dict:
                "--out", str(tmp / "d.png"), "--meta", str(meta), "--bench-repeat", str(RUST_REPEATS)]
         subprocess.run(cmd, check=True, capture_output=True, text=True)
         rust_ms = json.loads(meta.read_text())["timing_ms"]
+    input_bytes = N_POINTS * BYTES_PER_POINT
+    bandwidth = streaming_bandwidth(input_bytes)
+    bound_ms = input_bytes / bandwidth * 1e3
     result = {
         "points": N_POINTS,
+        "input_bytes": input_bytes,
+        "bandwidth_gb_s": bandwidth / 1e9,
+        "bound_ms": bound_ms,
         "numpy_ms": numpy_ms["median"],
         "numpy_min_ms": numpy_ms["min"],
         "rust_ms": rust_ms["median"],
         "rust_min_ms": rust_ms["min"],
         "ratio": numpy_ms["median"] / rust_ms["median"],
+        "ratio_best": numpy_ms["min"] / rust_ms["min"],
+        "rust_over_bound": rust_ms["median"] / bound_ms,
     }
-    print(f"density: numpy {result['numpy_ms']:.1f} ms, rust {result['rust_ms']:.1f} ms, "
-          f"ratio {result['ratio']:.1f} x")
+    print(f"density: numpy {result['numpy_ms']:.1f} ms (best {result['numpy_min_ms']:.1f}), "
+          f"rust {result['rust_ms']:.1f} ms (best {result['rust_min_ms']:.1f}), "
+          f"ratio {result['ratio']:.1f} x (best-of ratio {result['ratio_best']:.1f} x); "
+          f"rust {result['rust_ms']:.1f} ms, bound {bound_ms:.1f} ms "
+          f"({input_bytes / 1e6:.1f} MB at {bandwidth / 1e9:.1f} GB/s numpy max() read bandwidth, 1 thread; "
+          f"rust = {result['rust_over_bound']:.1f} x bound)")
     return result
 
 

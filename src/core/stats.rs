@@ -415,6 +415,153 @@ fn select_in_place<T: Sample>(scratch: &mut [T], ranks: &[usize]) -> Vec<T> {
     out
 }
 
+/// A value interval `[lo, hi]` (inclusive, in the order of `<`) expected to hold the order
+/// statistics of values at one rank fraction `rank / (n - 1)`, chosen from a regular sample
+/// of those values (Floyd & Rivest). Streaming passes count the values below it and keep
+/// those inside ([`WindowTally`]); [`percentile_in_window`] then selects among the few kept.
+///
+/// With `below = {v < lo}` and `inside = {lo <= v <= hi}` the values below, inside and above
+/// are ordered in the IEEE total order too (`-0.0` and `0.0` land on the same side of every
+/// bound), so the rank of a value inside is `below` plus its rank among the kept values.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RankWindow<T> {
+    /// Smallest value of the window (`-inf`: unbounded).
+    pub lo: T,
+    /// Largest value of the window (`+inf`: unbounded).
+    pub hi: T,
+}
+
+/// Standard deviations of a sample rank that a [`RankWindow`] spans on each side.
+const WINDOW_SIGMAS: f64 = 4.0;
+/// Sample positions added on each side of a [`RankWindow`] (ties, tiny samples).
+const WINDOW_SLACK: f64 = 8.0;
+
+impl<T: Sample> RankWindow<T> {
+    /// The window holding every value.
+    pub const ALL: Self = Self {
+        lo: T::LOWEST,
+        hi: T::HIGHEST,
+    };
+
+    /// The window for rank fraction `fraction` (in `[0, 1]`) from a regular sample of the
+    /// values (reordered; no NaN): the sample values a few standard deviations of the sample
+    /// rank on either side of `fraction * (m - 1)`. An empty sample gives [`Self::ALL`].
+    pub fn from_sample(sample: &mut [T], fraction: f64) -> Self {
+        let m = sample.len();
+        if m == 0 {
+            return Self::ALL;
+        }
+        let f = fraction.clamp(0.0, 1.0);
+        let centre = f * (m - 1) as f64;
+        let spread = WINDOW_SIGMAS * (m as f64 * f * (1.0 - f)).sqrt() + WINDOW_SLACK;
+        let lo_i = (centre - spread).floor();
+        let hi_i = (centre + spread).ceil();
+        let lo_i = (lo_i >= 0.0).then_some(lo_i as usize);
+        let hi_i = (hi_i < m as f64).then_some(hi_i as usize);
+        let positions: Vec<usize> = [lo_i, hi_i].into_iter().flatten().collect();
+        let picked = select_in_place(sample, &positions);
+        let mut picked = picked.into_iter();
+        let lo = match lo_i {
+            Some(_) => picked.next().unwrap_or(T::LOWEST),
+            None => T::LOWEST,
+        };
+        let hi = match hi_i {
+            Some(_) => picked.next().unwrap_or(T::HIGHEST),
+            None => T::HIGHEST,
+        };
+        Self { lo, hi }
+    }
+
+    /// True when `v` lies in the window.
+    #[inline(always)]
+    pub fn contains(&self, v: T) -> bool {
+        (self.lo <= v) & (v <= self.hi)
+    }
+
+    /// True when `v` lies below the window.
+    #[inline(always)]
+    pub fn is_below(&self, v: T) -> bool {
+        v < self.lo
+    }
+
+    /// What a pass over `values` sees of the window (one vectorisable pass, no NaN).
+    pub fn tally(&self, values: &[T]) -> WindowTally<T> {
+        let mut tally = WindowTally::default();
+        for block in values.chunks(GATHER_BLOCK) {
+            tally.below += block
+                .iter()
+                .fold(0usize, |n, &v| n + usize::from(self.is_below(v)));
+            tally
+                .inside
+                .extend(block.iter().copied().filter(|&v| self.contains(v)));
+        }
+        tally
+    }
+}
+
+/// What a pass saw of one [`RankWindow`]: how many values fell below it and the values inside
+/// (in any order). Tallies of disjoint parts of the values add up with [`Self::merge`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct WindowTally<T> {
+    /// Number of values below the window.
+    pub below: usize,
+    /// The values inside the window.
+    pub inside: Vec<T>,
+}
+
+impl<T> Default for WindowTally<T> {
+    fn default() -> Self {
+        Self {
+            below: 0,
+            inside: Vec::new(),
+        }
+    }
+}
+
+impl<T: Sample> WindowTally<T> {
+    /// Adds the tally of another part of the values.
+    pub fn merge(&mut self, other: &Self) {
+        self.below += other.below;
+        self.inside.extend_from_slice(&other.inside);
+    }
+
+    /// Forgets what was seen (keeps the memory).
+    pub fn clear(&mut self) {
+        self.below = 0;
+        self.inside.clear();
+    }
+}
+
+/// `np.percentile(values, q_percent)` of `n` values (no NaN), exactly, from the tally of a
+/// window over all of them; `Ok(None)` when the ranks needed are not inside the window (the
+/// caller then computes it another way). Reorders `tally.inside`.
+pub fn percentile_in_window<T: Sample>(
+    n: usize,
+    q_percent: f64,
+    tally: &mut WindowTally<T>,
+) -> Result<Option<T>, StatsError> {
+    if n == 0 {
+        return Err(StatsError::Empty);
+    }
+    let vi = virtual_index(n, q_percent)?;
+    let (Some(prev), Some(next)) = (
+        vi.prev.checked_sub(tally.below),
+        vi.next.checked_sub(tally.below),
+    ) else {
+        return Ok(None);
+    };
+    if next >= tally.inside.len() {
+        return Ok(None);
+    }
+    let ranks: &[usize] = if prev == next { &[prev] } else { &[prev, next] };
+    let got = select_in_place(&mut tally.inside, ranks);
+    Ok(match got.as_slice() {
+        [a] => Some(T::lerp(*a, *a, vi.t)),
+        [a, b] => Some(T::lerp(*a, *b, vi.t)),
+        _ => None,
+    })
+}
+
 /// The baseline: numpy's percentile by one exact selection per needed rank on a scratch copy.
 /// Kept public as the reference for tests and benchmarks of [`percentiles`].
 pub fn percentiles_by_selection<T: Sample>(
@@ -557,6 +704,108 @@ mod tests {
         v.push(f64::NEG_INFINITY);
         let got = percentiles(&v, &[50.0]).unwrap();
         assert_eq!(got[0], sorted_reference(&v, 50.0));
+    }
+
+    /// The percentiles of the density filters through [`RankWindow`]s from a strided
+    /// sample, as the density passes use them.
+    fn windowed<T: Sample>(values: &[T], q: f64, sample_size: usize) -> Option<T> {
+        let stride = (values.len() / sample_size).max(1);
+        let mut sample: Vec<T> = values.iter().step_by(stride).copied().collect();
+        let window = RankWindow::from_sample(&mut sample, q / 100.0);
+        let mut tally = WindowTally::default();
+        // Tallies of parts add up: tally two halves and merge.
+        let (a, b) = values.split_at(values.len() / 2);
+        tally.merge(&window.tally(a));
+        tally.merge(&window.tally(b));
+        percentile_in_window(values.len(), q, &mut tally).unwrap()
+    }
+
+    fn sorted_reference_f32(values: &[f32], q: f64) -> f32 {
+        let mut s = values.to_vec();
+        s.sort_by(f32::total_cmp);
+        let vi = virtual_index(s.len(), q).unwrap();
+        f32::lerp(s[vi.prev], s[vi.next], vi.t)
+    }
+
+    #[test]
+    fn windowed_percentiles_match_sorting() {
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let qs = [45.0, 5.0, 80.0, 2.5, 97.5, 0.0, 100.0];
+        for n in [1usize, 2, 3, 17, 1_000, 40_000, 300_000] {
+            for kind in 0..3 {
+                let values: Vec<f64> = (0..n)
+                    .map(|_| match kind {
+                        // many ties
+                        0 => f64::from(rng.random_range(0..7u8)) * 0.5 - 1.0,
+                        // signed zeros among ties
+                        1 => [-0.0, 0.0, 1.0][rng.random_range(0..3usize)],
+                        _ => rng.random::<f64>() * 10.0 - 5.0,
+                    })
+                    .collect();
+                let conf: Vec<f32> = values.iter().map(|&v| v as f32 * 0.1).collect();
+                for &q in &qs {
+                    for sample_size in [16, 32_768] {
+                        let got = windowed(&values, q, sample_size);
+                        let want = sorted_reference(&values, q);
+                        assert_eq!(
+                            got.map(f64::to_bits),
+                            Some(want.to_bits()),
+                            "n {n} kind {kind} q {q}"
+                        );
+                        let got = windowed(&conf, q, sample_size);
+                        let want = sorted_reference_f32(&conf, q);
+                        assert_eq!(
+                            got.map(f32::to_bits),
+                            Some(want.to_bits()),
+                            "f32 n {n} kind {kind} q {q}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn window_that_misses_its_ranks_says_so() {
+        let values: Vec<f64> = (0..10_000).map(f64::from).collect();
+        for window in [
+            RankWindow {
+                lo: 9_000.0,
+                hi: 9_500.0,
+            },
+            RankWindow {
+                lo: 0.0,
+                hi: 4_499.0,
+            },
+            RankWindow { lo: -5.0, hi: -1.0 },
+        ] {
+            let mut tally = window.tally(&values);
+            assert_eq!(
+                percentile_in_window(values.len(), 45.0, &mut tally),
+                Ok(None)
+            );
+        }
+        let mut tally = RankWindow::ALL.tally(&values);
+        let got = percentile_in_window(values.len(), 45.0, &mut tally).unwrap();
+        assert_eq!(got, Some(sorted_reference(&values, 45.0)));
+        let mut empty = WindowTally::<f64>::default();
+        assert_eq!(
+            percentile_in_window(0, 45.0, &mut empty),
+            Err(StatsError::Empty)
+        );
+    }
+
+    #[test]
+    fn window_from_sample_brackets_its_fraction() {
+        let mut sample: Vec<f64> = (0..1_000).rev().map(f64::from).collect();
+        let w = RankWindow::from_sample(&mut sample, 0.5);
+        assert!(w.lo < 499.5 && 499.5 < w.hi && w.hi - w.lo < 200.0, "{w:?}");
+        assert_eq!(
+            RankWindow::<f64>::from_sample(&mut [], 0.5),
+            RankWindow::ALL
+        );
+        let w = RankWindow::from_sample(&mut [3.0f32], 0.0);
+        assert_eq!((w.lo, w.hi), (f32::NEG_INFINITY, f32::INFINITY));
     }
 
     proptest! {

@@ -1,5 +1,6 @@
 //! Density-map speed on one chunk of ten pi3 views: 10 x 518 x 518 = 2,683,240 points
-//! (SPEC 1.1, 1.3). Single-threaded, in memory: ground frame through rendering, plus the
+//! (SPEC 1.1, 1.3). In memory: ground frame through rendering on 1 thread and on the default
+//! thread count of `DensityWorkspace` (2 where available), a fresh workspace, plus the
 //! percentile selection alone. `cargo bench --bench density`.
 
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -63,8 +64,18 @@ fn bench_density(c: &mut Criterion) {
     let params = DensityParams::default();
     let mut group = c.benchmark_group("density");
     group.sample_size(10);
+    let mut single = DensityWorkspace::with_threads(1);
+    group.bench_function("density_map_2.7M_reused_buffers_1_thread", |b| {
+        b.iter(|| {
+            let ground = GroundFrame::from_gravity(gravity).ok();
+            let map = ground.and_then(|g| {
+                density::density_map_in(&mut single, black_box(&cloud), &g, &params).ok()
+            });
+            black_box(map)
+        })
+    });
     let mut workspace = DensityWorkspace::default();
-    group.bench_function("density_map_2.7M_reused_buffers", |b| {
+    group.bench_function("density_map_2.7M_reused_buffers_default_threads", |b| {
         b.iter(|| {
             let ground = GroundFrame::from_gravity(gravity).ok();
             let map = ground.and_then(|g| {

@@ -10,7 +10,10 @@
 //! - [`filter`]: the three filters and their counts.
 //! - [`projection`]: ground `(x, z)` <-> density pixel `(u, v)`, and the Sim(2) over `(x, -z)`.
 //! - [`render`]: counting and shading.
+//! - `fast`: the same map in four streaming passes, the path [`density_map`] takes (it hands
+//!   over to the plain filters whenever one of its assumptions fails).
 
+mod fast;
 pub mod filter;
 pub mod params;
 pub mod projection;
@@ -128,15 +131,66 @@ pub fn density_map(
 }
 
 /// Buffers reused across [`density_map_in`] calls (same results as [`density_map`], without
-/// faulting in tens of megabytes of fresh memory per map on large clouds).
-#[derive(Debug, Clone, Default)]
+/// faulting in tens of megabytes of fresh memory per map on large clouds), and the number of
+/// threads the passes use.
+#[derive(Debug, Clone)]
 pub struct DensityWorkspace {
     filter: FilterBuffers,
     counts: Vec<u32>,
+    fast: fast::FastBuffers,
+    threads: usize,
+}
+
+impl Default for DensityWorkspace {
+    /// [`Self::default_threads`] threads.
+    fn default() -> Self {
+        Self::with_threads(Self::default_threads())
+    }
+}
+
+impl DensityWorkspace {
+    /// A workspace whose passes run on `threads` threads (clamped to `1..=8`). The map does
+    /// not depend on the number of threads.
+    pub fn with_threads(threads: usize) -> Self {
+        Self {
+            filter: FilterBuffers::default(),
+            counts: Vec::new(),
+            fast: fast::FastBuffers::default(),
+            threads: threads.clamp(1, fast::MAX_THREADS),
+        }
+    }
+
+    /// The default thread count: 2, or 1 on a machine with a single hardware thread (the
+    /// passes are bound by memory bandwidth, which more threads rarely add to).
+    pub fn default_threads() -> usize {
+        std::thread::available_parallelism().map_or(1, |n| n.get().min(2))
+    }
+
+    /// The number of threads the passes use.
+    pub fn threads(&self) -> usize {
+        self.threads
+    }
 }
 
 /// [`density_map`] with reusable buffers.
 pub fn density_map_in(
+    workspace: &mut DensityWorkspace,
+    cloud: &PointCloud,
+    ground: &GroundFrame,
+    params: &DensityParams,
+) -> Result<DensityMap, DensityError> {
+    params.validate()?;
+    cloud.check()?;
+    let threads = workspace.threads;
+    match fast::density_map_fast(&mut workspace.fast, threads, cloud, ground, params)? {
+        Some(map) => Ok(map),
+        None => density_map_plain(workspace, cloud, ground, params),
+    }
+}
+
+/// The map by the plain filters ([`filter_points_in`]) and [`render`]: the reference of the
+/// streaming passes, and the path for clouds with non-finite values.
+fn density_map_plain(
     workspace: &mut DensityWorkspace,
     cloud: &PointCloud,
     ground: &GroundFrame,

@@ -77,13 +77,13 @@ pub fn count_pixels_into(
 /// Points whose pixel index is computed per block by [`count_pixels_into`].
 const RENDER_BLOCK: usize = 512;
 /// Slot of a point outside the image (beyond any grid).
-const OUTSIDE: u32 = u32::MAX;
+pub(super) const OUTSIDE: u32 = u32::MAX;
 
 /// The row-major slot of continuous pixel `(u, v)` in a `side x side` grid, or [`OUTSIDE`]:
 /// the same rule as [`pixel_index`] (f64 -> f32 -> truncation toward zero), written without
 /// branches. The i32 cast saturates, and every saturated value is outside `[0, side)`.
 #[inline(always)]
-fn pixel_slot(u: f64, v: f64, side: i32) -> u32 {
+pub(super) fn pixel_slot(u: f64, v: f64, side: i32) -> u32 {
     let iu = (u as f32) as i32;
     let iv = (v as f32) as i32;
     let inside = (iu >= 0) & (iu < side) & (iv >= 0) & (iv < side);

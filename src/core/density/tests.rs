@@ -219,3 +219,146 @@ fn reused_workspace_gives_the_same_maps() {
         assert_eq!(fresh, reused, "seed {seed}");
     }
 }
+
+/// The map by the streaming passes on `threads` threads, which must not hand over.
+fn fast_map(
+    cloud: &PointCloud,
+    ground: &GroundFrame,
+    params: &DensityParams,
+    threads: usize,
+) -> Result<DensityMap, DensityError> {
+    let mut buffers = fast::FastBuffers::default();
+    fast::density_map_fast(&mut buffers, threads, cloud, ground, params)
+        .map(|m| m.expect("the streaming passes handed over to the plain filters"))
+}
+
+fn plain_map(
+    cloud: &PointCloud,
+    ground: &GroundFrame,
+    params: &DensityParams,
+) -> Result<DensityMap, DensityError> {
+    density_map_plain(
+        &mut DensityWorkspace::with_threads(1),
+        cloud,
+        ground,
+        params,
+    )
+}
+
+#[test]
+fn streaming_passes_equal_the_plain_filters() {
+    let variants = [
+        DensityParams::default(),
+        DensityParams {
+            confidence_percentile: 90.0,
+            horizontal_percentile: 0.0,
+            gamma: 0.25,
+            ..Default::default()
+        },
+        DensityParams {
+            confidence_percentile: 0.0,
+            height_low_percentile: 20.0,
+            height_high_percentile: 95.0,
+            horizontal_percentile: 5.0,
+            size_px: 300,
+            ..Default::default()
+        },
+    ];
+    for (seed, n) in [(21, 300), (22, 4_000), (23, 70_000), (24, 250_000)] {
+        let (cloud, ground, _) = tilted_room(seed, n);
+        let mut no_conf = cloud.clone();
+        no_conf.confidence = None;
+        for params in &variants {
+            for c in [&cloud, &no_conf] {
+                let want = plain_map(c, &ground, params).unwrap();
+                for threads in [1, 2, 3] {
+                    let got = fast_map(c, &ground, params, threads).unwrap();
+                    assert_eq!(got, want, "seed {seed} n {n} threads {threads} {params:?}");
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn quantized_coordinates_with_many_ties_equal_the_plain_filters() {
+    // Centimetre grid: many points share their x, y or z, also at the thresholds.
+    let (cloud, ground, _) = tilted_room(25, 60_000);
+    let ground_from_reference = ground.ground_from_reference();
+    let reference_from_ground = ground_from_reference.inverse();
+    let points = cloud
+        .points
+        .iter()
+        .map(|p| {
+            let g = ground_from_reference * p;
+            reference_from_ground * g.map(|v| (v * 20.0).round() / 20.0)
+        })
+        .collect();
+    let conf = cloud
+        .confidence
+        .as_ref()
+        .map(|c| c.iter().map(|v| (v * 10.0).round() / 10.0 + 0.05).collect());
+    let cloud = PointCloud::new(points, conf).unwrap();
+    let params = DensityParams::default();
+    let want = plain_map(&cloud, &ground, &params).unwrap();
+    assert_eq!(fast_map(&cloud, &ground, &params, 2).unwrap(), want);
+}
+
+#[test]
+fn unrepresentative_sample_hands_over_to_the_plain_filters() {
+    // The regular sample sees only the points at multiples of its stride: give those a
+    // confidence of 1 and the window of the confidence percentile misses the real one.
+    let (mut cloud, ground, _) = tilted_room(26, 100_000);
+    let stride = (cloud.len() / 32_768).max(1);
+    let conf = cloud.confidence.as_mut().unwrap();
+    for c in conf.iter_mut().step_by(stride) {
+        *c = 1.0;
+    }
+    let params = DensityParams::default();
+    let mut buffers = fast::FastBuffers::default();
+    let fast = fast::density_map_fast(&mut buffers, 2, &cloud, &ground, &params).unwrap();
+    assert!(fast.is_none(), "the window should have missed");
+    let want = plain_map(&cloud, &ground, &params).unwrap();
+    assert_eq!(density_map(&cloud, &ground, &params).unwrap(), want);
+}
+
+#[test]
+fn streaming_errors_equal_the_plain_filters() {
+    let ground = GroundFrame::from_gravity(Vector3::y()).unwrap();
+    // All points on one vertical line: degenerate extent in both.
+    let points: Vec<_> = (0..5_000)
+        .map(|i| Point3::new(1.0, f64::from(i) * 0.001, 2.0))
+        .collect();
+    let cloud = PointCloud::new(points, None).unwrap();
+    let params = DensityParams::default();
+    let want = plain_map(&cloud, &ground, &params);
+    assert!(matches!(want, Err(DensityError::DegenerateExtent { .. })));
+    let mut buffers = fast::FastBuffers::default();
+    let got = fast::density_map_fast(&mut buffers, 2, &cloud, &ground, &params);
+    assert!(
+        matches!(got, Ok(None)) || got == want.clone().map(Some),
+        "{got:?}"
+    );
+    assert_eq!(density_map(&cloud, &ground, &params), want);
+}
+
+#[test]
+fn thread_count_does_not_change_the_map() {
+    let (cloud, ground, _) = tilted_room(27, 120_000);
+    let params = DensityParams::default();
+    let maps: Vec<DensityMap> = [1, 2, 4, 8]
+        .into_iter()
+        .map(|t| {
+            density_map_in(
+                &mut DensityWorkspace::with_threads(t),
+                &cloud,
+                &ground,
+                &params,
+            )
+            .unwrap()
+        })
+        .collect();
+    assert!(maps.windows(2).all(|w| w[0] == w[1]));
+    assert!(DensityWorkspace::default().threads() >= 1);
+    assert_eq!(DensityWorkspace::with_threads(0).threads(), 1);
+}
