@@ -2,8 +2,11 @@
 //! unknown scale, default parameters (2 threads), plan features cached as in the node (the
 //! first call builds them; the loop reuses them). `cargo bench --bench matcher`. The one-thread
 //! runs measure the work itself (the two-thread ones depend on what else the machine runs); the
-//! full-precision results printed first show whether a speed change kept the results.
+//! full-precision results printed first show whether a speed change kept the results. The
+//! `classical_matcher_512_cpu` group times the one-thread runs in on-CPU time of the thread
+//! (Linux), which other load on the machine barely changes.
 
+use criterion::measurement::{Measurement, ValueFormatter, WallTime};
 use criterion::{Criterion, criterion_group, criterion_main};
 use floorplan_localizer::core::cloud::PointCloud;
 use floorplan_localizer::core::density::{DensityMap, DensityParams, density_map};
@@ -88,15 +91,17 @@ fn density() -> DensityMap {
     .unwrap()
 }
 
+const GEOMETRY: MapGeometry = MapGeometry {
+    width_px: 512,
+    height_px: 512,
+    resolution_m_per_px: RES,
+    origin: [0.0; 3],
+};
+
 fn bench(c: &mut Criterion) {
     let plan = plan();
     let density = density();
-    let geometry = MapGeometry {
-        width_px: 512,
-        height_px: 512,
-        resolution_m_per_px: RES,
-        origin: [0.0; 3],
-    };
+    let geometry = GEOMETRY;
     let input = MatchInput {
         view_positions_px: &[],
         density: &density,
@@ -144,4 +149,90 @@ fn bench(c: &mut Criterion) {
 }
 
 criterion_group!(benches, bench);
-criterion_main!(benches);
+
+/// On-CPU time of the calling thread in nanoseconds (`/proc/thread-self/schedstat`, Linux).
+fn thread_cpu_ns() -> Option<u64> {
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()?
+        .split_whitespace()
+        .next()?
+        .parse()
+        .ok()
+}
+
+/// Criterion measurement of the benchmarking thread's on-CPU time.
+struct ThreadCpuTime;
+
+static WALL: WallTime = WallTime;
+
+impl Measurement for ThreadCpuTime {
+    type Intermediate = u64;
+    type Value = u64;
+
+    fn start(&self) -> u64 {
+        thread_cpu_ns().unwrap_or(0)
+    }
+
+    fn end(&self, start: u64) -> u64 {
+        thread_cpu_ns().unwrap_or(0).saturating_sub(start)
+    }
+
+    fn add(&self, a: &u64, b: &u64) -> u64 {
+        a + b
+    }
+
+    fn zero(&self) -> u64 {
+        0
+    }
+
+    fn to_f64(&self, v: &u64) -> f64 {
+        *v as f64
+    }
+
+    fn formatter(&self) -> &dyn ValueFormatter {
+        WALL.formatter()
+    }
+}
+
+/// The one-thread runs (all work on the benchmarking thread) in on-CPU time.
+fn bench_cpu(c: &mut Criterion<ThreadCpuTime>) {
+    if thread_cpu_ns().is_none() {
+        eprintln!("no /proc/thread-self/schedstat: on-CPU timing skipped");
+        return;
+    }
+    let plan = plan();
+    let density = density();
+    let geometry = GEOMETRY;
+    let input = MatchInput {
+        view_positions_px: &[],
+        density: &density,
+        floorplan: &plan,
+        geometry: &geometry,
+        seed: 0,
+        truth_map_from_ground: None,
+    };
+    let mut group = c.benchmark_group("classical_matcher_512_cpu");
+    group.sample_size(10);
+    for (name, known_scale) in [
+        ("known_scale_1_thread", true),
+        ("unknown_scale_1_thread", false),
+    ] {
+        let matcher = ClassicalMatcher::new(ClassicalParams {
+            known_scale,
+            threads: 1,
+            ..ClassicalParams::default()
+        })
+        .unwrap();
+        group.bench_function(name, |b| {
+            b.iter(|| black_box(matcher.find(&input).unwrap()))
+        });
+    }
+    group.finish();
+}
+
+criterion_group! {
+    name = cpu;
+    config = Criterion::default().with_measurement(ThreadCpuTime);
+    targets = bench_cpu
+}
+criterion_main!(benches, cpu);

@@ -23,15 +23,14 @@
 //! 5. [`correspondences`]: density pixels paired with their nearest plan wall pixel under the
 //!    refined pose, in original plan pixels.
 //!
-//! Speed (issue 5: at most 1 s per chunk on 2 cores; `cargo bench --bench matcher`, a 512 x 512
-//! density map against a 512 x 512 plan, release, on a shared 2-core machine): plan features
-//! 25 ms (cached across chunks), known scale 0.15-0.26 s, unknown scale 1.4-1.7 s with 2 threads
-//! and 2.0 s with one (was 0.33 s and 5.3 s, same session, before the changes; the machine's
-//! load varied); the unknown-scale suite's chunks take 0.6-1.1 s (were 1.2-2.7 s). The FFTs are
-//! about 70 % of it, the peak scan and splatting 13 %, refinement 5 %. The transforms are
-//! blocked radix-2 with radix-3/5 steps so a padded raster need not double ([`fft`]); zero rows
-//! and unread columns are skipped; jobs share a work queue. Results are bit-identical to the
-//! textbook transforms on the bench.
+//! Speed (at most 1 s per chunk on 2 cores; `cargo bench --bench matcher`, a 512 x 512 density
+//! map against a 512 x 512 plan): the coarse search is mostly 2D FFTs ([`fft`]: `rustfft` and
+//! `realfft`, real-input transforms of even `2^a 3^b 5^c` sizes, so a padded raster need not
+//! double), then the peak scan, splatting and refinement. The forward transform of a density
+//! raster skips its all-zero rows and the inverse computes only the rows of the translation
+//! window; each hypothesis is one job on a queue the threads share, with one transform plan per
+//! size. The transforms use `rustfft`'s scalar code on every CPU, so results do not depend on
+//! the machine's SIMD support.
 
 pub mod correspondences;
 pub mod density_points;

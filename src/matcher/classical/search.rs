@@ -356,19 +356,25 @@ impl Window {
             (self.x1 - self.x0 + 2).max(0),
             (self.y1 - self.y0 + 2).max(0),
         );
-        let mut values = Vec::with_capacity((w * h) as usize);
+        let (w, h) = (w as usize, h as usize);
+        let first = (self.x0 - 1).rem_euclid(nx.max(1) as i64) as usize;
+        let mut values = Vec::with_capacity(w * h);
         for ty in self.y0 - 1..=self.y1 {
             let r = ty.rem_euclid(ny as i64) as usize;
             let row = buf.get(r * nx..(r + 1) * nx).unwrap_or(&[]);
-            for tx in self.x0 - 1..=self.x1 {
-                let c = tx.rem_euclid(nx as i64) as usize;
-                values.push(row.get(c).copied().unwrap_or(f32::MIN));
+            if row.is_empty() {
+                values.resize(values.len() + w, f32::MIN);
+                continue;
             }
+            // Columns x0 - 1 ..= x1, wrapped circularly.
+            let wrapped = row
+                .get(first..)
+                .unwrap_or(&[])
+                .iter()
+                .chain(row.iter().cycle());
+            values.extend(wrapped.take(w));
         }
-        Grid {
-            width: w as usize,
-            values,
-        }
+        Grid { width: w, values }
     }
 }
 
