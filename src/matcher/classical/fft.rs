@@ -18,11 +18,13 @@
 //! use other algorithms (other rounding) than the scalar code. Both crates are built without
 //! their SIMD features (Cargo.toml), so the planner `realfft` uses is the scalar one, and the
 //! column transforms are planned with [`FftPlannerScalar`] explicitly: plain IEEE `f32`
-//! arithmetic, no fused multiply-add, twiddles computed in `f64`, so the output is the same on
-//! every CPU (a test checks that `realfft`'s planner gives the scalar plan's bits). The SIMD
-//! planners would make the coarse search faster on CPUs that have them (`cargo bench --bench
-//! matcher --features rustfft/avx,rustfft/sse` measures it) but results would then depend
-//! on the machine.
+//! arithmetic in a fixed order, no fused multiply-add, so the output is the same on every CPU
+//! (a test checks that `realfft`'s planner gives the scalar plan's bits). Both crates compute
+//! their twiddles with the platform's `f64` `sin` / `cos` and round them to `f32`, so another
+//! libm could change a twiddle only where its `f64` result straddles an `f32` rounding. The AVX
+//! planner takes about 15 % off the on-CPU time of the whole unknown-scale match on an x86-64
+//! machine with AVX-512 (`cargo bench --bench matcher` against the same with `--features
+//! rustfft/avx,rustfft/sse`), which does not pay for results that depend on the CPU.
 
 use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
 use rustfft::{Fft, FftPlannerScalar};
