@@ -118,3 +118,20 @@ def test_bad_inputs_give_one_error_line(run_fpl, scene, tmp_path):
         lines = [line for line in proc.stderr.splitlines() if line.strip()]
         assert len(lines) == 1 and lines[0].startswith("error:"), proc.stderr
         assert "panicked" not in proc.stderr
+
+
+def test_a_rejected_alignment_is_reported_not_published(run_fpl, scene, tmp_path):
+    """The node's rule: below `matcher.min_confidence` there is no pose, only the reason."""
+    out = tmp_path / "rejected"
+    proc = run_fpl("align", "--points", scene / "cloud.ply", "--gravity", "0,1,0",
+                   "--floorplan", scene / "plan.png", "--out", out, "--seed", "4",
+                   "--min-confidence", "1.0", check=False)
+    assert proc.returncode == 1, proc.stderr
+    lines = [line for line in proc.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1 and "rejected: matcher confidence below minimum" in lines[0], proc.stderr
+    alignment = json.loads((out / "alignment.json").read_text())
+    assert alignment["status"].startswith("matcher confidence below minimum")
+    assert alignment["plan_from_density"] is None
+    assert alignment["min_confidence"] == 1.0 and alignment["score"] < 1.0
+    assert (out / "density.png").stat().st_size > 1000
+    assert not (out / "overlay.png").exists()
