@@ -37,6 +37,7 @@ pub mod seeds;
 pub mod sensor_decode;
 pub mod stamped_buffer;
 pub mod tf_buffer;
+pub mod tracker;
 pub mod view_intake;
 pub mod warnings;
 
