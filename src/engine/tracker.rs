@@ -80,6 +80,34 @@ impl Pose2 {
     }
 }
 
+/// The planar `map <- odom` implied by views whose cameras are known both in the map (an
+/// alignment) and in odometry: per view `map_from_camera * inverse(odom_from_camera)`,
+/// reduced to x, y and the yaw about map z (REP-103/105 frames are z-up), averaged over the
+/// views (yaw on the circle). `None` without views, for lists of different lengths, or for
+/// non-finite poses.
+pub fn implied_map_from_odom(
+    map_from_cameras: &[crate::core::frames::Rigid3],
+    odom_from_cameras: &[crate::core::frames::Rigid3],
+) -> Option<Pose2> {
+    if map_from_cameras.is_empty() || map_from_cameras.len() != odom_from_cameras.len() {
+        return None;
+    }
+    let n = map_from_cameras.len() as f64;
+    let (mut x, mut y, mut c, mut s) = (0.0, 0.0, 0.0, 0.0);
+    for (m, o) in map_from_cameras.iter().zip(odom_from_cameras) {
+        let map_from_odom = m * o.inverse();
+        let t = map_from_odom.translation.vector;
+        let r = map_from_odom.rotation.to_rotation_matrix();
+        let yaw = r[(1, 0)].atan2(r[(0, 0)]);
+        x += t.x;
+        y += t.y;
+        c += yaw.cos();
+        s += yaw.sin();
+    }
+    let pose = Pose2::new(x / n, y / n, s.atan2(c));
+    pose.is_finite().then_some(pose)
+}
+
 /// The tracker's parameters (see the module doc for their roles).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TrackerParams {
@@ -765,6 +793,38 @@ mod tests {
         assert!((after[(2, 2)] - before[(2, 2)] - sd_yaw * sd_yaw).abs() < 1e-12);
         assert!(t.predict(f64::NAN, 0.0).is_err());
         assert!(t.predict(-1.0, 0.0).is_err());
+    }
+
+    #[test]
+    fn implied_map_from_odom_recovers_the_offset_of_the_views() {
+        use crate::core::frames::Rigid3;
+        use nalgebra::{Translation3, UnitQuaternion};
+        let map_from_odom = Rigid3::from_parts(
+            Translation3::new(4.0, -2.0, 0.0),
+            UnitQuaternion::from_euler_angles(0.0, 0.0, 3.0),
+        );
+        // Optical frames (z forward) looking around at different places and tilts.
+        let odom_from_cameras: Vec<Rigid3> = (0..5)
+            .map(|i| {
+                let i = f64::from(i);
+                Rigid3::from_parts(
+                    Translation3::new(i, 0.5 * i, 1.0),
+                    UnitQuaternion::from_euler_angles(-1.5 + 0.02 * i, 0.01, 0.7 * i),
+                )
+            })
+            .collect();
+        let map_from_cameras: Vec<Rigid3> = odom_from_cameras
+            .iter()
+            .map(|o| map_from_odom * o)
+            .collect();
+        let got = implied_map_from_odom(&map_from_cameras, &odom_from_cameras).unwrap();
+        assert!(
+            (got.x - 4.0).abs() < 1e-9 && (got.y + 2.0).abs() < 1e-9,
+            "{got:?}"
+        );
+        assert!(wrap(got.yaw - 3.0).abs() < 1e-9, "{got:?}");
+        assert!(implied_map_from_odom(&map_from_cameras[..2], &odom_from_cameras).is_none());
+        assert!(implied_map_from_odom(&[], &[]).is_none());
     }
 
     #[test]
