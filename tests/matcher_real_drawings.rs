@@ -133,16 +133,12 @@ fn check(floor: &Floor, density: &DensityMap, truth: &Sim2, known_scale: bool) -
     })
     .unwrap();
     let found = matcher
-        .align(&MatchInput {
-            view_positions_px: &[],
+        .align(&MatchInput::without_views(
             density,
-            floorplan: &floor.image,
-            geometry: &geometry,
-            seed: 1,
-            view_stamps_ns: &[],
-            ground_from_cameras: &[],
-            metric: true,
-        })
+            &floor.image,
+            &geometry,
+            1,
+        ))
         .unwrap();
     let c = Point2::new(256.0, 256.0);
     let best = found.best.plan_from_density;

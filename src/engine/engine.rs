@@ -275,14 +275,13 @@ impl Engine {
                 );
             }
             Input::Clock(clock) => self.clock_ns = Some(clock.clock.as_nanos()),
-            Input::GroundTruth(_) if self.truth.is_none() => {}
-            Input::GroundTruth(pose) => match rigid_from_pose(&pose.pose) {
-                Ok(map_from_camera) => {
-                    if let Some(truth) = &self.truth {
-                        truth.insert(pose.header.stamp.as_nanos(), map_from_camera);
-                    }
+            Input::GroundTruth(pose) => match (&self.truth, rigid_from_pose(&pose.pose)) {
+                // Only the ground-truth instrument reads the truth.
+                (None, _) => {}
+                (Some(truth), Ok(map_from_camera)) => {
+                    truth.insert(pose.header.stamp.as_nanos(), map_from_camera);
                 }
-                Err(e) => self.warn(
+                (Some(_), Err(e)) => self.warn(
                     out,
                     &self.params.topics.ground_truth.clone(),
                     "bad pose",

@@ -39,6 +39,28 @@ pub struct MatchInput<'a> {
     pub seed: u64,
 }
 
+impl<'a> MatchInput<'a> {
+    /// The input of a density map whose cameras are unknown (a bare point cloud): no view
+    /// positions, stamps or ground-frame cameras; a metric scene.
+    pub fn without_views(
+        density: &'a DensityMap,
+        floorplan: &'a RgbImage,
+        geometry: &'a MapGeometry,
+        seed: u64,
+    ) -> Self {
+        Self {
+            density,
+            floorplan,
+            geometry,
+            view_positions_px: &[],
+            view_stamps_ns: &[],
+            ground_from_cameras: &[],
+            metric: true,
+            seed,
+        }
+    }
+}
+
 /// An alternative alignment a matcher considered (structural or symmetric ambiguity,
 /// SPEC 1.7).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

@@ -89,6 +89,15 @@ fn invalid(name: &str, value: f64, expected: &str) -> ParamsError {
     }
 }
 
+/// A stage's error that names no single field, reported under the parameter group.
+fn refused(group: &str, e: &dyn std::fmt::Display) -> ParamsError {
+    ParamsError::Invalid {
+        name: group.to_string(),
+        value: String::new(),
+        reason: e.to_string(),
+    }
+}
+
 /// `density.*` checked by the density stage.
 pub(super) fn validate_density(p: &DensityParams) -> Result<(), ParamsError> {
     CoreDensity::from(p).validate().map_err(|e| match e {
@@ -97,11 +106,7 @@ pub(super) fn validate_density(p: &DensityParams) -> Result<(), ParamsError> {
             value,
             expected,
         } => invalid(density_name(name), value, expected),
-        other => ParamsError::Invalid {
-            name: "density".to_string(),
-            value: String::new(),
-            reason: other.to_string(),
-        },
+        other => refused("density", &other),
     })
 }
 
@@ -113,11 +118,7 @@ pub(super) fn validate_depth(p: &ReconstructionParams) -> Result<(), ParamsError
             value,
             expected,
         } => invalid(depth_name(name), value, expected),
-        other => ParamsError::Invalid {
-            name: "reconstruction".to_string(),
-            value: String::new(),
-            reason: other.to_string(),
-        },
+        other => refused("reconstruction", &other),
     })
 }
 
@@ -133,11 +134,7 @@ pub(super) fn validate_matcher(p: &MatcherParams) -> Result<(), ParamsError> {
             value,
             expected,
         } => invalid("matcher.threads", value, expected),
-        other => ParamsError::Invalid {
-            name: "matcher".to_string(),
-            value: String::new(),
-            reason: other.to_string(),
-        },
+        other => refused("matcher", &other),
     })
 }
 
@@ -153,11 +150,7 @@ pub(super) fn validate_ransac(p: &RansacParams) -> Result<(), ParamsError> {
         RansacError::InvalidMaxIterations { max_iterations } => {
             invalid("ransac.max_iterations", max_iterations as f64, ">= 1")
         }
-        other => ParamsError::Invalid {
-            name: "ransac".to_string(),
-            value: String::new(),
-            reason: other.to_string(),
-        },
+        other => refused("ransac", &other),
     })
 }
 

@@ -176,11 +176,7 @@ pub fn build_scene(
         ),
         UnitQuaternion::from_axis_angle(&Vector3::z_axis(), rng.random_range(-3.1..3.1)),
     );
-    let odom_true: Vec<Rigid3> = trajectory
-        .map_from_base
-        .iter()
-        .map(|b| map_from_odom.inverse() * b)
-        .collect();
+    let odom_true = odom_from_base_of(&trajectory, &map_from_odom);
     let odom_from_base = drifted(&odom_true, options.drift_rad_per_m, &mut rng);
     Ok(Scene {
         world,
@@ -210,11 +206,7 @@ pub fn scripted_scene(
         ..options.clone()
     };
     options.validate()?;
-    let odom_from_base = trajectory
-        .map_from_base
-        .iter()
-        .map(|b| map_from_odom.inverse() * b)
-        .collect();
+    let odom_from_base = odom_from_base_of(&trajectory, &map_from_odom);
     Ok(Scene {
         world,
         plan,
@@ -223,6 +215,16 @@ pub fn scripted_scene(
         odom_from_base,
         options,
     })
+}
+
+/// The base in odom along `trajectory`, exact: `inverse(map_from_odom) * map_from_base`.
+fn odom_from_base_of(trajectory: &Trajectory, map_from_odom: &Rigid3) -> Vec<Rigid3> {
+    let odom_from_map = map_from_odom.inverse();
+    trajectory
+        .map_from_base
+        .iter()
+        .map(|b| odom_from_map * b)
+        .collect()
 }
 
 /// Odometry with a yaw error growing with the distance travelled (each step's motion is

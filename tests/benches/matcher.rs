@@ -103,16 +103,7 @@ fn bench(c: &mut Criterion) {
     let plan = plan();
     let density = density();
     let geometry = GEOMETRY;
-    let input = MatchInput {
-        view_positions_px: &[],
-        density: &density,
-        floorplan: &plan,
-        geometry: &geometry,
-        seed: 0,
-        view_stamps_ns: &[],
-        ground_from_cameras: &[],
-        metric: true,
-    };
+    let input = MatchInput::without_views(&density, &plan, &geometry, 0);
     let mut group = c.benchmark_group("classical_matcher_512");
     group.sample_size(10);
     group.bench_function("plan_features", |b| {
@@ -206,16 +197,7 @@ fn bench_cpu(c: &mut Criterion<ThreadCpuTime>) {
     let plan = plan();
     let density = density();
     let geometry = GEOMETRY;
-    let input = MatchInput {
-        view_positions_px: &[],
-        density: &density,
-        floorplan: &plan,
-        geometry: &geometry,
-        seed: 0,
-        view_stamps_ns: &[],
-        ground_from_cameras: &[],
-        metric: true,
-    };
+    let input = MatchInput::without_views(&density, &plan, &geometry, 0);
     let mut group = c.benchmark_group("classical_matcher_512_cpu");
     group.sample_size(10);
     for (name, known_scale) in [

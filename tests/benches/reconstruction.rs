@@ -76,16 +76,7 @@ fn bench(c: &mut Criterion) {
     let density = density_map(&rec.cloud, &ground, &DensityParams::default()).unwrap();
     let geometry = MapGeometry::unscaled(800, 600);
     let floorplan = RgbImage::new(800, 600);
-    let input = MatchInput {
-        view_positions_px: &[],
-        density: &density,
-        floorplan: &floorplan,
-        geometry: &geometry,
-        seed: 3,
-        view_stamps_ns: &[],
-        ground_from_cameras: &[],
-        metric: true,
-    };
+    let input = MatchInput::without_views(&density, &floorplan, &geometry, 3);
     let truth = TruthSource::Fixed(Sim2::new(20.0, 0.5, Vector2::new(400.0, 300.0)));
     let matcher = GroundTruthMatcher::new(GroundTruthParams::default(), truth).unwrap();
     c.bench_function("ground_truth_matcher_500", |b| {

@@ -32,16 +32,12 @@ fn run(
     .unwrap();
     let geometry = synthetic::geometry(plan, res);
     matcher
-        .align(&MatchInput {
-            view_positions_px: &[],
-            density: &chunk.density,
-            floorplan: plan,
-            geometry: &geometry,
-            seed: 3,
-            view_stamps_ns: &[],
-            ground_from_cameras: &[],
-            metric: true,
-        })
+        .align(&MatchInput::without_views(
+            &chunk.density,
+            plan,
+            &geometry,
+            3,
+        ))
         .unwrap()
 }
 
@@ -211,16 +207,7 @@ fn find_returns_correspondences_and_caches_the_plan() {
     })
     .unwrap();
     let geometry = synthetic::geometry(&plan, res);
-    let input = MatchInput {
-        view_positions_px: &[],
-        density: &chunk.density,
-        floorplan: &plan,
-        geometry: &geometry,
-        seed: 1,
-        view_stamps_ns: &[],
-        ground_from_cameras: &[],
-        metric: true,
-    };
+    let input = MatchInput::without_views(&chunk.density, &plan, &geometry, 1);
     let first = matcher.find(&input).unwrap();
     let f1 = matcher.plan_features(&plan).unwrap();
     let second = matcher.find(&input).unwrap();

@@ -61,16 +61,7 @@ impl Fixture {
     }
 
     fn input(&self, seed: u64) -> MatchInput<'_> {
-        MatchInput {
-            view_positions_px: &[],
-            view_stamps_ns: &[],
-            ground_from_cameras: &[],
-            metric: true,
-            density: &self.density,
-            floorplan: &self.floorplan,
-            geometry: &self.geometry,
-            seed,
-        }
+        MatchInput::without_views(&self.density, &self.floorplan, &self.geometry, seed)
     }
 }
 
