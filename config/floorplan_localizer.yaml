@@ -14,6 +14,7 @@ floorplan_localizer:
       floorplan: floorplan
       imu: imu/data
       ground_truth: ground_truth/camera_pose
+      initial_pose: /initialpose
     floorplan:
       path: ""              # PNG/JPG or map_server YAML; empty = use the floorplan topic
       resolution: 0.0       # metres per floorplan pixel; 0 = unknown (poses in plan pixels)
@@ -36,6 +37,21 @@ floorplan_localizer:
       known_scale: false
       min_score: 0.0        # reject a chunk whose inlier fraction is below this
       min_inliers: 10       # reject a chunk with fewer RANSAC inliers
+    tracker:                # localization over time (robot mode)
+      enabled: true         # false = each chunk on its own (photo collections, no odometry)
+      drift_m_per_m: 0.05   # odometry drift: sd per metre travelled
+      drift_rad_per_rad: 0.05  # sd per radian turned
+      drift_rad_per_m: 0.01    # yaw sd per metre travelled
+      localized_probability: 0.9  # publish only when the leader is this probable ...
+      localized_ratio: 10.0    # ... this many times the runner-up (null included) ...
+      min_support: 2           # ... matched by this many chunks ...
+      min_travel_m: 1.0        # ... after this much travel
+      switch_chunks: 2         # chunks a new leader must lead before poses switch to it
+      max_hypotheses: 20
+      set_initial_pose: false  # start from initial_pose instead of global localization
+      initial_pose: [0.0, 0.0, 0.0]  # [x, y, yaw] of frames.base in frames.map
+      initial_pose_sigma_m: 0.5
+      initial_pose_sigma_rad: 0.26
     chunk:
       max_views: 10         # 1..=150 (SPEC 1.1)
       min_translation_m: 0.25  # skip a view that moved less than this ...

@@ -114,6 +114,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             matcher: "classical".into(),
             gravity_source: "upright".into(),
             view_poses: views,
+            state: if k == 1 { "NOT_LOCALIZED" } else { "LOCALIZED" }.into(),
+            probability: 0.5 + 0.1 * kf,
+            num_hypotheses: 1 + k,
         };
         bag.write(alignment, stamp, &chunk)?;
         let floorplan_pose = PoseWithCovarianceStamped {

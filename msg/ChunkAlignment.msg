@@ -17,3 +17,8 @@ uint32 num_correspondences              # correspondences given to RANSAC
 string matcher                          # matcher backend ("classical" | "learned")
 string gravity_source                   # "odom" | "imu" | "geocalib" | "upright"
 geometry_msgs/PoseStamped[] view_poses  # per view: camera optical frame in frames.map, stamp = image stamp
+# Localization over time (robot mode: odometry chains the chunks). Photo collections without
+# odometry (tracker.enabled false) report "per_chunk", 0 and 0.
+string state                            # NOT_LOCALIZED | AMBIGUOUS | LOCALIZED | LOST | FLOORPLAN_MISMATCH | per_chunk
+float64 probability                     # the leading hypothesis' probability (or the chunk's calibrated probability)
+uint32 num_hypotheses                   # hypotheses the tracker holds after this chunk

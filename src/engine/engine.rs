@@ -32,6 +32,7 @@ use crate::matcher::{
     TruthSource,
 };
 use crate::messages::diagnostic_msgs::DiagnosticStatus;
+use crate::messages::geometry_msgs::PoseWithCovarianceStamped;
 use crate::messages::sensor_msgs::Image;
 use crate::messages::tf2_msgs::TFMessage;
 use crate::params::{GravitySource, MatcherBackend, Params, ReconstructionBackend};
@@ -304,8 +305,23 @@ impl Engine {
                 let result = floorplan_store::from_file(&file, &self.params.floorplan);
                 self.set_floorplan(result, true, out);
             }
+            Input::InitialPose(pose) => self.initial_pose(&pose, out),
             Input::Depth(_) | Input::Tf(_) | Input::TfStatic(_) => {}
         }
+    }
+
+    /// A pose prior for the tracker.
+    fn initial_pose(&mut self, _pose: &PoseWithCovarianceStamped, out: &mut Vec<Output>) {
+        out.push(log(LogLevel::Info, "initial pose received".into()));
+    }
+
+    /// Forgets every hypothesis: the next chunks localize from scratch (amcl's
+    /// `reinitialize_global_localization`).
+    pub fn reinitialize_global_localization(&mut self) -> Vec<Output> {
+        vec![log(
+            LogLevel::Info,
+            "global localization reinitialized".into(),
+        )]
     }
 
     /// Stores a new floorplan, or logs why it was refused. A file given by `floorplan.path`

@@ -2,7 +2,7 @@
 //! edge"; SPEC 3.1 lists the topics). The live node and the bag replayer build the same
 //! [`Input`]s, so both run the same code from here on.
 
-use crate::messages::geometry_msgs::PoseStamped;
+use crate::messages::geometry_msgs::{PoseStamped, PoseWithCovarianceStamped};
 use crate::messages::nav_msgs::OccupancyGrid;
 use crate::messages::rosgraph_msgs::Clock;
 use crate::messages::sensor_msgs::{CameraInfo, Image, Imu};
@@ -52,6 +52,9 @@ pub enum Input {
     /// Ground truth (`topics.ground_truth`): the camera optical frame in the map, stamped
     /// with the image stamp. Used only by `matcher.backend: ground_truth` and reports.
     GroundTruth(PoseStamped),
+    /// A pose prior (`topics.initial_pose`, RViz "2D Pose Estimate"): `frames.base` in
+    /// `frames.map`; the tracker's hypotheses are reweighted towards it.
+    InitialPose(PoseWithCovarianceStamped),
 }
 
 impl Input {
@@ -69,6 +72,7 @@ impl Input {
             Self::FloorplanFile(_) => "floorplan_file",
             Self::Clock(_) => "clock",
             Self::GroundTruth(_) => "ground_truth",
+            Self::InitialPose(_) => "initial_pose",
         }
     }
 }

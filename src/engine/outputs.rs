@@ -6,7 +6,7 @@ use crate::core::density::DensityMap;
 use crate::core::frames::Sim2;
 use crate::messages::diagnostic_msgs::DiagnosticArray;
 use crate::messages::floorplan_localizer::ChunkAlignment;
-use crate::messages::geometry_msgs::PoseWithCovarianceStamped;
+use crate::messages::geometry_msgs::{PoseArray, PoseWithCovarianceStamped};
 use crate::messages::qos::TopicQos;
 use crate::messages::sensor_msgs::Image;
 use crate::messages::tf2_msgs::TFMessage;
@@ -51,6 +51,8 @@ pub enum Output {
     DensityMap(Image),
     /// `/tf`: map -> odom.
     Tf(TFMessage),
+    /// `~/hypotheses`: the tracker's hypotheses of the base pose in `frames.map`, best first.
+    Hypotheses(PoseArray),
     /// `/diagnostics`.
     Diagnostics(DiagnosticArray),
     /// A log line (the node's logger; the replayer prints it).
@@ -92,16 +94,19 @@ pub enum OutputTopic {
     Tf,
     /// `/diagnostics`.
     Diagnostics,
+    /// `~/hypotheses`.
+    Hypotheses,
 }
 
 impl OutputTopic {
     /// Every published topic.
-    pub const ALL: [OutputTopic; 5] = [
+    pub const ALL: [OutputTopic; 6] = [
         Self::FloorplanPose,
         Self::Alignment,
         Self::DensityMap,
         Self::Tf,
         Self::Diagnostics,
+        Self::Hypotheses,
     ];
 
     /// The unresolved name of SPEC 3.2.
@@ -112,6 +117,7 @@ impl OutputTopic {
             Self::DensityMap => "~/density_map",
             Self::Tf => "/tf",
             Self::Diagnostics => "/diagnostics",
+            Self::Hypotheses => "~/hypotheses",
         }
     }
 
@@ -124,7 +130,9 @@ impl OutputTopic {
                 depth: 100,
                 ..TopicQos::default()
             },
-            Self::Alignment | Self::DensityMap | Self::Diagnostics => TopicQos::default(),
+            Self::Alignment | Self::DensityMap | Self::Diagnostics | Self::Hypotheses => {
+                TopicQos::default()
+            }
         }
     }
 }
@@ -138,6 +146,7 @@ impl Output {
             Self::DensityMap(_) => Some(OutputTopic::DensityMap),
             Self::Tf(_) => Some(OutputTopic::Tf),
             Self::Diagnostics(_) => Some(OutputTopic::Diagnostics),
+            Self::Hypotheses(_) => Some(OutputTopic::Hypotheses),
             Self::Log { .. } => None,
         }
     }
@@ -156,6 +165,8 @@ pub struct OutputTopics {
     pub tf: String,
     /// `/diagnostics`.
     pub diagnostics: String,
+    /// `~/hypotheses`.
+    pub hypotheses: String,
 }
 
 impl OutputTopics {
@@ -168,6 +179,7 @@ impl OutputTopics {
             density_map: r(OutputTopic::DensityMap)?,
             tf: r(OutputTopic::Tf)?,
             diagnostics: r(OutputTopic::Diagnostics)?,
+            hypotheses: r(OutputTopic::Hypotheses)?,
         })
     }
 
@@ -179,6 +191,7 @@ impl OutputTopics {
             OutputTopic::DensityMap => "/floorplan_localizer/density_map",
             OutputTopic::Tf => "/tf",
             OutputTopic::Diagnostics => "/diagnostics",
+            OutputTopic::Hypotheses => "/floorplan_localizer/hypotheses",
         };
         Self {
             floorplan_pose: names(OutputTopic::FloorplanPose).into(),
@@ -186,6 +199,7 @@ impl OutputTopics {
             density_map: names(OutputTopic::DensityMap).into(),
             tf: names(OutputTopic::Tf).into(),
             diagnostics: names(OutputTopic::Diagnostics).into(),
+            hypotheses: names(OutputTopic::Hypotheses).into(),
         }
     }
 
@@ -197,6 +211,7 @@ impl OutputTopics {
             OutputTopic::DensityMap => &self.density_map,
             OutputTopic::Tf => &self.tf,
             OutputTopic::Diagnostics => &self.diagnostics,
+            OutputTopic::Hypotheses => &self.hypotheses,
         }
     }
 }

@@ -103,6 +103,10 @@ pub const DEFINITIONS: &[(&str, &str)] = &[
         include_str!("definitions/geometry_msgs__PoseStamped.msg"),
     ),
     (
+        "geometry_msgs/msg/PoseArray",
+        include_str!("definitions/geometry_msgs__PoseArray.msg"),
+    ),
+    (
         "geometry_msgs/msg/PoseWithCovariance",
         include_str!("definitions/geometry_msgs__PoseWithCovariance.msg"),
     ),

@@ -37,5 +37,12 @@ pub struct ChunkAlignment {
     pub gravity_source: String,
     /// Per view: camera optical frame in `frames.map`, stamp = image stamp.
     pub view_poses: Vec<PoseStamped>,
+    /// The tracker's state after this chunk (`NOT_LOCALIZED`, `AMBIGUOUS`, `LOCALIZED`,
+    /// `LOST`, `FLOORPLAN_MISMATCH`), or `per_chunk` without the tracker.
+    pub state: String,
+    /// The leading hypothesis' probability (per chunk: the chunk's calibrated probability).
+    pub probability: f64,
+    /// Hypotheses the tracker holds after this chunk.
+    pub num_hypotheses: u32,
 }
 ros_message!(ChunkAlignment, "floorplan_localizer", "ChunkAlignment");

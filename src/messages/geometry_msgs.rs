@@ -75,6 +75,16 @@ pub struct PoseStamped {
 }
 ros_message!(PoseStamped, "geometry_msgs", "PoseStamped");
 
+/// `geometry_msgs/msg/PoseArray` (`~/hypotheses`, like amcl's particle cloud).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct PoseArray {
+    /// Stamp and frame of the poses.
+    pub header: Header,
+    /// The poses.
+    pub poses: Vec<Pose>,
+}
+ros_message!(PoseArray, "geometry_msgs", "PoseArray");
+
 /// `geometry_msgs/msg/PoseWithCovariance`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct PoseWithCovariance {

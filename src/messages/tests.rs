@@ -291,6 +291,9 @@ fn samples() -> Vec<AnyMessage> {
                     pose: pose(2.0),
                 },
             ],
+            state: "LOCALIZED".into(),
+            probability: 0.97,
+            num_hypotheses: 3,
         }
         .into(),
     ]

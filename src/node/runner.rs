@@ -294,6 +294,12 @@ fn make_publishers(
             &outputs.diagnostics,
             &qos(OutputTopic::Diagnostics),
         )?,
+        hypotheses: dds::publisher(
+            context,
+            node,
+            &outputs.hypotheses,
+            &qos(OutputTopic::Hypotheses),
+        )?,
     })
 }
 

@@ -12,7 +12,7 @@ use crate::engine::diagnostics::diagnostics;
 use crate::engine::{Engine, Input, LogLevel, Output};
 use crate::messages::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
 use crate::messages::floorplan_localizer::ChunkAlignment;
-use crate::messages::geometry_msgs::PoseWithCovarianceStamped;
+use crate::messages::geometry_msgs::{PoseArray, PoseWithCovarianceStamped};
 use crate::messages::sensor_msgs::Image;
 use crate::messages::tf2_msgs::TFMessage;
 use crate::params::Params;
@@ -60,6 +60,8 @@ pub struct Publishers {
     pub tf: Publisher<TFMessage>,
     /// `/diagnostics`.
     pub diagnostics: Publisher<DiagnosticArray>,
+    /// `~/hypotheses`.
+    pub hypotheses: Publisher<PoseArray>,
 }
 
 /// Period of a rate in Hz; `None` for 0.
@@ -198,6 +200,10 @@ impl Worker {
                     if let Some(tf) = self.tf.on_map_odom(&msg) {
                         self.send_tf(tf);
                     }
+                }
+                Output::Hypotheses(msg) => {
+                    let e = self.publishers.hypotheses.publish(msg).err();
+                    self.report("~/hypotheses", e);
                 }
                 Output::Diagnostics(mut msg) => {
                     msg.status.push(self.node_status());

@@ -12,9 +12,12 @@
 //! refused with the same range a chunk would apply.
 
 use super::error::ParamsError;
-use super::groups::{DensityParams, MatcherParams, RansacParams, ReconstructionParams};
+use super::groups::{
+    DensityParams, MatcherParams, RansacParams, ReconstructionParams, TrackingParams,
+};
 use crate::core::density::{DensityError, DensityParams as CoreDensity};
 use crate::core::ransac::{RansacConfig, RansacError};
+use crate::engine::tracker::{TrackerError, TrackerParams};
 use crate::matcher::{ClassicalParams, MatcherError};
 use crate::reconstruction::{DepthParams, ReconstructionError};
 
@@ -52,6 +55,74 @@ impl From<&RansacParams> for RansacConfig {
             ..RansacConfig::default()
         }
     }
+}
+
+impl From<&TrackingParams> for TrackerParams {
+    fn from(p: &TrackingParams) -> Self {
+        Self {
+            drift_m_per_m: p.drift_m_per_m,
+            drift_rad_per_rad: p.drift_rad_per_rad,
+            drift_rad_per_m: p.drift_rad_per_m,
+            localized_probability: p.localized_probability,
+            localized_ratio: p.localized_ratio,
+            min_support: u32::try_from(p.min_support).unwrap_or(u32::MAX),
+            max_hypotheses: p.max_hypotheses,
+            ..TrackerParams::default()
+        }
+    }
+}
+
+/// `tracker.*` checked by the tracker, plus the fields only the engine reads.
+pub(super) fn validate_tracker(p: &TrackingParams) -> Result<(), ParamsError> {
+    TrackerParams::from(p).validate().map_err(|e| match e {
+        TrackerError::InvalidParam {
+            name,
+            value,
+            expected,
+        } => match name {
+            "drift_m_per_m"
+            | "drift_rad_per_rad"
+            | "drift_rad_per_m"
+            | "localized_probability"
+            | "localized_ratio"
+            | "max_hypotheses" => invalid(&format!("tracker.{name}"), value, expected),
+            _ => refused("tracker", &e),
+        },
+        other => refused("tracker", &other),
+    })?;
+    let finite_nonneg = |v: f64| v.is_finite() && v >= 0.0;
+    if !finite_nonneg(p.min_travel_m) {
+        return Err(invalid(
+            "tracker.min_travel_m",
+            p.min_travel_m,
+            "finite and >= 0",
+        ));
+    }
+    if !(p.initial_pose_sigma_m.is_finite() && p.initial_pose_sigma_m > 0.0) {
+        return Err(invalid(
+            "tracker.initial_pose_sigma_m",
+            p.initial_pose_sigma_m,
+            "finite and > 0",
+        ));
+    }
+    if !(p.initial_pose_sigma_rad.is_finite() && p.initial_pose_sigma_rad > 0.0) {
+        return Err(invalid(
+            "tracker.initial_pose_sigma_rad",
+            p.initial_pose_sigma_rad,
+            "finite and > 0",
+        ));
+    }
+    if let Some(v) = p.initial_pose.iter().find(|v| !v.is_finite()) {
+        return Err(invalid("tracker.initial_pose", *v, "finite"));
+    }
+    if !(1..=1000).contains(&p.switch_chunks) {
+        return Err(invalid(
+            "tracker.switch_chunks",
+            p.switch_chunks as f64,
+            "in 1..=1000",
+        ));
+    }
+    Ok(())
 }
 
 /// The dotted parameter name of a field of the core density struct.

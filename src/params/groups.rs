@@ -113,6 +113,8 @@ param_group! {
         imu: String = "imu/data".to_string(),
         /// Ground-truth camera poses, read by replay reports only.
         ground_truth: String = "ground_truth/camera_pose".to_string(),
+        /// Initial pose prior for the tracker (PoseWithCovarianceStamped in frames.map, RViz).
+        initial_pose: String = "/initialpose".to_string(),
     }
 }
 
@@ -177,6 +179,40 @@ param_group! {
         min_score: f64 = 0.0,
         /// Reject a chunk with fewer RANSAC inliers than this.
         min_inliers: usize = 10,
+    }
+}
+
+param_group! {
+    /// Localization over time (`tracker.*`): hypotheses of map <- odom chained by odometry.
+    pub struct TrackingParams {
+        /// Robot mode: chain chunks by odometry and publish only when LOCALIZED; false = each chunk on its own.
+        enabled: bool = true,
+        /// Odometry translation drift, standard deviation per metre travelled.
+        drift_m_per_m: f64 = 0.05,
+        /// Odometry yaw drift, standard deviation per radian turned.
+        drift_rad_per_rad: f64 = 0.05,
+        /// Odometry yaw drift, standard deviation (rad) per metre travelled.
+        drift_rad_per_m: f64 = 0.01,
+        /// LOCALIZED needs the leading hypothesis at least this probable.
+        localized_probability: f64 = 0.9,
+        /// LOCALIZED needs the leader this many times as probable as the runner-up (null included).
+        localized_ratio: f64 = 10.0,
+        /// LOCALIZED needs the leader matched by at least this many chunks.
+        min_support: usize = 2,
+        /// LOCALIZED needs the chunks since the tracker started to span at least this much travel (m).
+        min_travel_m: f64 = 1.0,
+        /// A new leader must lead this many consecutive chunks before poses switch to it.
+        switch_chunks: usize = 2,
+        /// Most hypotheses kept.
+        max_hypotheses: usize = 20,
+        /// Start from tracker.initial_pose instead of global localization.
+        set_initial_pose: bool = false,
+        /// [x, y, yaw] of frames.base in frames.map used when set_initial_pose is true.
+        initial_pose: [f64; 3] = [0.0, 0.0, 0.0],
+        /// Standard deviation of the initial pose's x and y (m).
+        initial_pose_sigma_m: f64 = 0.5,
+        /// Standard deviation of the initial pose's yaw (rad).
+        initial_pose_sigma_rad: f64 = 0.26,
     }
 }
 

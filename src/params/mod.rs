@@ -25,7 +25,7 @@ pub use error::ParamsError;
 pub use groups::{
     AlignmentParams, ChunkParams, DdsParams, DensityParams, FloorplanParams, FrameParams,
     GravityParams, MatcherParams, QueueParams, RansacParams, ReconstructionParams, TfParams,
-    TopicParams,
+    TopicParams, TrackingParams,
 };
 pub use validate::MAX_VIEWS_PER_CHUNK;
 pub use value::ParamValue;
@@ -128,6 +128,8 @@ params_root! {
         matcher: MatcherParams,
         /// The Sim(2) alignment and chunk rejection.
         alignment: AlignmentParams,
+        /// Localization over time.
+        tracker: TrackingParams,
         /// Chunking of the view stream.
         chunk: ChunkParams,
         /// Density-map constants.

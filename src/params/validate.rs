@@ -24,6 +24,7 @@ impl Params {
         self.validate_density()?;
         self.validate_ransac()?;
         core_params::validate_matcher(&self.matcher)?;
+        core_params::validate_tracker(&self.tracker)?;
         self.validate_tf()?;
         self.validate_node()
     }

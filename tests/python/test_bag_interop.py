@@ -127,6 +127,9 @@ def test_rosbags_opens_our_bag_from_embedded_schemas(our_bag):
         assert (chunk.num_inliers, chunk.num_correspondences) == (40 + k, 100 + k)
         assert (chunk.matcher, chunk.gravity_source) == ("classical", "upright")
         assert len(chunk.view_poses) == 2
+        assert chunk.state == ("NOT_LOCALIZED" if k == 1 else "LOCALIZED")
+        assert chunk.probability == pytest.approx(0.5 + 0.1 * k, abs=1e-12)
+        assert chunk.num_hypotheses == 1 + k
         assert chunk.view_poses[1].pose.position.x == 2.0 + k
         assert chunk.view_poses[0].header.stamp == chunk.header.stamp
     poses = seen["/floorplan_pose"]
