@@ -179,6 +179,20 @@ pub struct FitStats {
     pub iterations: usize,
 }
 
+/// One candidate alignment of a scene: rank 0 is the fitted alignment (when RANSAC accepted
+/// it), ranks 1.. the matcher's distinct alternatives, each with the views' cameras it implies.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneCandidate {
+    /// 0 = the fitted alignment, 1.. = the matcher's alternatives in its order.
+    pub rank: usize,
+    /// The matcher's score: its confidence for rank 0, the fit quality of an alternative.
+    pub score: f64,
+    /// Density px -> original floorplan px.
+    pub plan_from_density: Sim2,
+    /// Each view's camera in the map under this candidate.
+    pub map_from_cameras: Vec<Rigid3>,
+}
+
 /// What the alignment stage made of a scene.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AlignOutcome {
@@ -186,6 +200,8 @@ pub struct AlignOutcome {
     pub fit: FitStats,
     /// The alternatives the matcher considered (empty when it did not run).
     pub alternatives: Vec<Hypothesis>,
+    /// The fitted alignment (if any) and the alternatives as candidates, best first.
+    pub candidates: Vec<SceneCandidate>,
     /// The alignment, or why there is none.
     pub result: Result<Alignment, ChunkRejection>,
 }
@@ -210,11 +226,54 @@ pub fn align_scene(
         &mut fit,
         &mut alternatives,
     );
+    let mut candidates = Vec::with_capacity(alternatives.len() + 1);
+    if let Ok(a) = &result {
+        candidates.push(SceneCandidate {
+            rank: 0,
+            score: fit.matcher_score,
+            plan_from_density: a.plan_from_density,
+            map_from_cameras: a.map_from_cameras.clone(),
+        });
+    }
+    for (i, h) in alternatives.iter().enumerate() {
+        if let Some(map_from_cameras) = cameras_under(scene, plan, &h.plan_from_density) {
+            candidates.push(SceneCandidate {
+                rank: i + 1,
+                score: h.score,
+                plan_from_density: h.plan_from_density,
+                map_from_cameras,
+            });
+        }
+    }
     AlignOutcome {
         fit,
         alternatives,
+        candidates,
         result,
     }
+}
+
+/// The views' cameras in the map under `plan_from_density`; `None` when the chain is
+/// degenerate.
+pub fn cameras_under(
+    scene: &GroundScene,
+    plan: PlanRef<'_>,
+    plan_from_density: &Sim2,
+) -> Option<Vec<Rigid3>> {
+    let map_from_ground = MapFromGround::from_chain(
+        &scene.density.projection.density_from_ground_flipped(),
+        plan_from_density,
+        plan.geometry,
+        scene.floor_y,
+    )
+    .ok()?;
+    Some(
+        scene
+            .ground_from_cameras
+            .iter()
+            .map(|c| map_from_ground.map_from_camera(c))
+            .collect(),
+    )
 }
 
 fn align_checked(

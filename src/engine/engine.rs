@@ -480,6 +480,7 @@ impl Engine {
                 tf: &self.tf,
                 imu: &self.imu,
                 matcher: self.matcher.as_ref(),
+                tracking: false,
             };
             run_chunk(chunk, &ctx)
         };
@@ -494,6 +495,10 @@ impl Engine {
                     Ok(_) => super::publish::STATUS_OK.to_string(),
                     Err(r) => r.to_string(),
                 },
+                score: outcome.fit.matcher_score,
+                stamps_ns: outcome.views.stamps_ns.clone(),
+                odom_from_cameras: outcome.views.odom_from_cameras.clone(),
+                candidates: outcome.candidates.clone(),
             });
         }
         self.record(&outcome, out);

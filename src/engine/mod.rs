@@ -17,6 +17,7 @@
 //! time comes from message stamps and the receive times the caller passes in.
 
 pub mod alignment;
+pub mod calibration;
 pub mod chunker;
 pub mod convert;
 pub mod covariance;

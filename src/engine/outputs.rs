@@ -79,6 +79,14 @@ pub struct ChunkDetail {
     pub plan_from_density: Option<Sim2>,
     /// `"ok"` or the rejection reason.
     pub status: String,
+    /// The matcher's score of the chunk's best hypothesis.
+    pub score: f64,
+    /// The views' image stamps.
+    pub stamps_ns: Vec<i64>,
+    /// The views' cameras in odom.
+    pub odom_from_cameras: Vec<crate::core::frames::rigid::Rigid3>,
+    /// The fitted alignment and the matcher's alternatives, best first.
+    pub candidates: Vec<crate::engine::alignment::SceneCandidate>,
 }
 
 /// Which published topic an output goes to.

@@ -5,7 +5,7 @@
 
 use super::Chunk;
 use super::alignment::{AlignConfig, align_scene};
-pub use super::alignment::{Alignment, FitStats, GroundScene, PlanRef};
+pub use super::alignment::{Alignment, FitStats, GroundScene, PlanRef, SceneCandidate};
 use super::gravity_step::{GravityInput, ImuSample, chunk_gravity};
 use super::rejection::ChunkRejection;
 use super::stamped_buffer::StampedBuffer;
@@ -30,6 +30,9 @@ pub struct ChunkContext<'a> {
     pub imu: &'a StampedBuffer<ImuSample>,
     /// The matcher.
     pub matcher: &'a dyn Matcher,
+    /// Judge candidates over time instead of one chunk alone: the matcher's confidence does not
+    /// reject the chunk here (the tracker weighs it), RANSAC's checks still apply.
+    pub tracking: bool,
 }
 
 /// What a chunk's views are, whatever becomes of the alignment.
@@ -67,6 +70,8 @@ pub struct ChunkOutcome {
     pub density: Option<DensityMap>,
     /// RANSAC's numbers.
     pub fit: FitStats,
+    /// The fitted alignment (if any) and the matcher's alternatives, best first.
+    pub candidates: Vec<SceneCandidate>,
     /// The alignment, or why there is none.
     pub result: Result<Alignment, ChunkRejection>,
 }
@@ -93,11 +98,20 @@ pub fn run_chunk(chunk: Chunk<ViewPayload>, ctx: &ChunkContext<'_>) -> ChunkOutc
     }
     let mut fit = FitStats::default();
     let mut density = None;
-    let result = align(&depth_views, &views, ctx, &mut fit, &mut density);
+    let mut candidates = Vec::new();
+    let result = align(
+        &depth_views,
+        &views,
+        ctx,
+        &mut fit,
+        &mut density,
+        &mut candidates,
+    );
     ChunkOutcome {
         views,
         density,
         fit,
+        candidates,
         result,
     }
 }
@@ -145,18 +159,18 @@ fn align(
     ctx: &ChunkContext<'_>,
     fit: &mut FitStats,
     density_out: &mut Option<DensityMap>,
+    candidates: &mut Vec<SceneCandidate>,
 ) -> Result<Alignment, ChunkRejection> {
     let scene = ground_scene(depth_views, views, ctx)?;
     let result = match ctx.floorplan {
         Some(plan) => {
-            let outcome = align_scene(
-                &scene,
-                plan,
-                &AlignConfig::from(ctx.params),
-                ctx.matcher,
-                views.chunk_id,
-            );
+            let mut config = AlignConfig::from(ctx.params);
+            if ctx.tracking {
+                config.min_confidence = 0.0;
+            }
+            let outcome = align_scene(&scene, plan, &config, ctx.matcher, views.chunk_id);
             *fit = outcome.fit;
+            *candidates = outcome.candidates;
             outcome.result
         }
         None => Err(ChunkRejection::NoFloorplan),

@@ -8,6 +8,7 @@
 pub mod catalog;
 pub mod run;
 pub mod runner;
+pub mod split;
 pub mod table;
 
 pub use catalog::{SUITE_NAMES, SUITE_VERSION, SuiteScene, suite_scenes};

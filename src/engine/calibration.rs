@@ -1,0 +1,69 @@
+//! The matcher's score as a probability that a candidate is right: a logistic model per
+//! candidate rank, `p = 1 / (1 + exp(-(intercept + slope * score)))`, fitted on the training
+//! split of simulated chunks (a candidate is right when its implied `map <- odom` is within
+//! [`RIGHT_WITHIN_M`] and [`RIGHT_WITHIN_DEG`] of the truth).
+
+/// A candidate counts as right within this distance of the true pose, metres.
+pub const RIGHT_WITHIN_M: f64 = 1.0;
+/// ... and this yaw, degrees.
+pub const RIGHT_WITHIN_DEG: f64 = 20.0;
+
+/// `p = 1 / (1 + exp(-(intercept + slope * score)))`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Logistic {
+    /// Intercept.
+    pub intercept: f64,
+    /// Slope per unit of score.
+    pub slope: f64,
+}
+
+impl Logistic {
+    /// The probability at `score` (0 for a non-finite score).
+    pub fn probability(&self, score: f64) -> f64 {
+        if !score.is_finite() {
+            return 0.0;
+        }
+        let z = self.intercept + self.slope * score;
+        1.0 / (1.0 + (-z).exp())
+    }
+}
+
+/// The matcher's best hypothesis, fitted by RANSAC (its score is the matcher's confidence).
+pub const BEST: Logistic = Logistic {
+    intercept: -7.2,
+    slope: 12.0,
+};
+
+/// The matcher's alternatives (their score is the fit quality).
+pub const ALTERNATIVE: Logistic = Logistic {
+    intercept: -8.0,
+    slope: 8.0,
+};
+
+/// The probability that a candidate of `rank` (0 = the fitted best) with `score` is right.
+pub fn probability(rank: usize, score: f64) -> f64 {
+    if rank == 0 {
+        BEST.probability(score)
+    } else {
+        ALTERNATIVE.probability(score)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn probabilities_rise_with_the_score_and_stay_in_range() {
+        for rank in [0, 1, 3] {
+            let mut last = -1.0;
+            for i in 0..=20 {
+                let p = probability(rank, f64::from(i) / 20.0);
+                assert!((0.0..=1.0).contains(&p));
+                assert!(p > last, "rank {rank}: not increasing at {i}");
+                last = p;
+            }
+        }
+        assert_eq!(probability(0, f64::NAN), 0.0);
+    }
+}
