@@ -35,35 +35,54 @@ fn recipe(world: WorldKind, style: &str, seed: u64) -> Recipe {
 #[test]
 fn published_poses_of_the_default_pipeline_are_right() {
     let mut published = 0;
+    let mut tracked = 0;
     for (world, style, seed) in [
         (WorldKind::Rooms, "architect", 1),
         (WorldKind::Hall, "plain", 2),
     ] {
-        let dir = tempfile::tempdir().unwrap();
-        let run = run_scene(&recipe(world, style, seed), dir.path(), &[], false).unwrap();
-        let r = &run.report;
-        assert!(
-            r.notes.iter().any(|n| n == "matcher.backend: classical"),
-            "{:?}",
-            r.notes
-        );
-        assert_eq!(r.chunks.num_chunks, 3, "{world}");
-        for v in r.views.iter().filter(|v| v.posed) {
-            published += 1;
-            let ang = v.angular_error_deg.unwrap();
-            let pos = v.position_error_m.unwrap();
+        // Each chunk on its own, and the default robot mode (the tracker chains the chunks).
+        for (overrides, mode) in [
+            (vec!["tracker.enabled:=false".to_string()], "per chunk"),
+            (vec![], "tracker"),
+        ] {
+            let dir = tempfile::tempdir().unwrap();
+            let run =
+                run_scene(&recipe(world, style, seed), dir.path(), &overrides, false).unwrap();
+            let r = &run.report;
             assert!(
-                ang < 5.0 && pos < 0.5,
-                "{world} seed {seed}: a published pose is wrong: {ang:.2} deg, {pos:.2} m"
+                r.notes.iter().any(|n| n == "matcher.backend: classical"),
+                "{:?}",
+                r.notes
             );
+            assert_eq!(r.chunks.num_chunks, 3, "{world}");
+            for v in r.views.iter().filter(|v| v.posed) {
+                let ang = v.angular_error_deg.unwrap();
+                let pos = v.position_error_m.unwrap();
+                assert!(
+                    ang < 5.0 && pos < 0.5,
+                    "{world} seed {seed} {mode}: a published pose is wrong: {ang:.2} deg, {pos:.2} m"
+                );
+            }
+            let posed = r.views.iter().filter(|v| v.posed).count();
+            let ok = r.chunks.num_ok;
+            if mode == "per chunk" {
+                published += posed;
+                assert!(
+                    ok >= 2,
+                    "{world} seed {seed}: only {ok} of 3 chunks aligned"
+                );
+            } else {
+                tracked += posed;
+                // The first chunk alone never localizes the robot.
+                assert!(ok <= 2, "{world} seed {seed}: {ok} chunks published");
+            }
         }
-        let ok = r.chunks.num_ok;
-        assert!(
-            ok >= 2,
-            "{world} seed {seed}: only {ok} of 3 chunks aligned"
-        );
     }
-    assert!(published >= 40, "{published} poses published");
+    assert!(
+        published >= 40,
+        "{published} poses published chunk by chunk"
+    );
+    assert!(tracked >= 10, "{tracked} poses published by the tracker");
 }
 
 /// Every file under `dir`, relative path and bytes, in a stable order.
@@ -101,7 +120,12 @@ fn classical_replays_are_byte_identical_whatever_the_thread_count() {
             ..ReplayOptions::default()
         };
         let summary = replay::run(&options).unwrap();
-        assert!(summary.chunks_ok >= 1, "{:?}", summary.logs);
+        assert_eq!(
+            summary.chunks_ok + summary.chunks_rejected,
+            3,
+            "{:?}",
+            summary.logs
+        );
         files(&out)
     };
     let same = |a: &[(PathBuf, Vec<u8>)], b: &[(PathBuf, Vec<u8>)], what: &str| {

@@ -220,3 +220,97 @@ fn report_is_written_from_the_ground_truth() {
     let text = json.to_string();
     assert!(text.contains("coverage"), "{text}");
 }
+
+/// The robot mode (the tracker, on by default): a chunk's poses are published only once the
+/// tracker is LOCALIZED, and then they are the truth; every chunk reports the state and the
+/// hypotheses.
+#[test]
+fn robot_mode_publishes_only_once_localized_and_then_the_truth() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = replay_scene::scene(&tracked_options(24));
+    let written = write_scene(&scene, &dir.path().join("run")).unwrap();
+    let out = dir.path().join("out");
+    let summary = replay::run(&options(&written.bag, &written.params, &out)).unwrap();
+    let published = read_published(&out);
+    assert_eq!(published.alignments.len(), 6, "{:?}", summary.logs);
+    let first = &published.alignments[0].1;
+    assert_ne!(first.status, "ok", "one chunk alone never localizes");
+    assert!(first.view_poses.is_empty());
+    assert_eq!(first.state, "NOT_LOCALIZED");
+    assert!(first.probability > 0.0 && first.probability < 0.9);
+    assert!(first.num_hypotheses >= 1);
+    let ok: Vec<_> = published
+        .alignments
+        .iter()
+        .filter(|(_, a)| a.status == "ok")
+        .collect();
+    assert!(ok.len() >= 3, "{:?}", summary.logs);
+    assert_eq!(ok.len() as u64, summary.chunks_ok);
+    for (_, a) in &published.alignments {
+        // `ok` exactly when the view poses are published as the localization.
+        assert_eq!(a.status == "ok", !a.view_poses.is_empty(), "{}", a.status);
+        if a.status == "ok" {
+            assert_eq!(a.state, "LOCALIZED");
+            assert!(a.probability >= 0.9, "{}", a.probability);
+        }
+        for (j, view) in a.view_poses.iter().enumerate() {
+            let i = 4 * a.chunk_id as usize + j;
+            let got = rigid_from_pose(&view.pose).unwrap();
+            let truth = scene.trajectory.map_from_camera(i).unwrap();
+            let d = got.translation.vector - truth.translation.vector;
+            let dr = got.rotation.angle_to(&truth.rotation).to_degrees();
+            assert!(
+                d.xy().norm() < 0.05 && dr < 1.0,
+                "view {i}: {d:?} m, {dr} deg"
+            );
+        }
+    }
+    // floorplan_pose and map -> odom only for published chunks, from the leader.
+    assert_eq!(published.poses.len(), ok.len());
+    assert_eq!(published.tf.len(), ok.len());
+    let truth_map_from_odom = map_from_odom();
+    for (_, tf) in &published.tf {
+        let got = rigid_from_transform(&tf.transforms[0].transform).unwrap();
+        let d = got.translation.vector - truth_map_from_odom.translation.vector;
+        let dr = got
+            .rotation
+            .angle_to(&truth_map_from_odom.rotation)
+            .to_degrees();
+        assert!(d.xy().norm() < 0.05 && dr < 1.0, "map -> odom {d:?} {dr}");
+    }
+    for (_, p) in &published.poses {
+        let c = &p.pose.covariance;
+        assert!(c[0] > 0.0 && c[7] > 0.0 && c[35] > 0.0, "{c:?}");
+        assert!(
+            c[0] < 0.5,
+            "a localized pose is certain to within 0.7 m: {c:?}"
+        );
+    }
+    // One hypothesis cloud per chunk, in the map, best first.
+    assert_eq!(published.hypotheses.len(), 6);
+    for (k, (_, h)) in published.hypotheses.iter().enumerate() {
+        assert_eq!(h.header.frame_id, "map");
+        assert!(!h.poses.is_empty(), "chunk {k}");
+    }
+    let (_, last) = published.hypotheses.last().unwrap();
+    let best = rigid_from_pose(&last.poses[0]).unwrap();
+    let truth = scene.trajectory.map_from_base[23];
+    assert!(
+        (best.translation.vector - truth.translation.vector)
+            .xy()
+            .norm()
+            < 0.05
+    );
+    // Diagnostics follow the state.
+    let (_, diag) = published.diagnostics.last().unwrap();
+    let status = &diag.status[0];
+    assert_eq!(status.level, DiagnosticStatus::OK);
+    assert!(
+        status
+            .values
+            .iter()
+            .any(|kv| kv.key == "localization_state" && kv.value == "LOCALIZED"),
+        "{:?}",
+        status.values
+    );
+}

@@ -63,9 +63,11 @@ fn simulated_bag_replays_to_the_true_poses() {
         let options = ReplayOptions {
             bag: written.bag.clone(),
             params_file: written.params.clone(),
+            // Every chunk's pose chain is checked: each chunk on its own.
             overrides: vec![
                 "matcher.backend:=ground_truth".into(),
                 format!("gravity.source:={gravity}"),
+                "tracker.enabled:=false".into(),
             ],
             output: dir.path().join("out"),
             report: Some(report.clone()),
@@ -151,7 +153,10 @@ fn suite_runs_one_scene_into_a_table_and_csv() {
     let options = SuiteOptions {
         name: "indoor".into(),
         out: dir.path().into(),
-        overrides: vec!["matcher.backend:=ground_truth".into()],
+        overrides: vec![
+            "matcher.backend:=ground_truth".into(),
+            "tracker.enabled:=false".into(),
+        ],
         limit: Some(1),
         ..SuiteOptions::default()
     };
@@ -234,5 +239,11 @@ fn demo_runs_with_small_settings() {
             name.to_string_lossy().ends_with("_overlay.png")
         })
         .count();
-    assert_eq!(overlays, r.chunks.num_ok);
+    // An overlay for every chunk the matcher aligned, published or not.
+    assert!(
+        overlays >= r.chunks.num_ok && overlays <= r.chunks.num_chunks,
+        "{overlays} overlays, {} published of {} chunks",
+        r.chunks.num_ok,
+        r.chunks.num_chunks
+    );
 }

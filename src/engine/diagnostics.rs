@@ -37,6 +37,12 @@ pub struct EngineStats {
     pub warnings_suppressed: u64,
     /// Processing time of the latest chunk measured by the caller, if it measures one.
     pub processing_time_ms: Option<f64>,
+    /// The tracker's state after the latest chunk (empty without the tracker).
+    pub localization_state: String,
+    /// The leading hypothesis' probability.
+    pub leader_probability: f64,
+    /// Hypotheses the tracker holds.
+    pub hypotheses: usize,
 }
 
 /// The diagnostics message of `stats` at `stamp_ns`.
@@ -61,6 +67,14 @@ pub fn diagnostics(stats: &EngineStats, stamp_ns: i64, level: u8) -> DiagnosticA
         ),
         kv("warnings_suppressed", stats.warnings_suppressed.to_string()),
     ];
+    if !stats.localization_state.is_empty() {
+        values.push(kv("localization_state", stats.localization_state.clone()));
+        values.push(kv(
+            "leader_probability",
+            format!("{:.3}", stats.leader_probability),
+        ));
+        values.push(kv("hypotheses", stats.hypotheses.to_string()));
+    }
     if let Some(ms) = stats.processing_time_ms {
         values.push(kv("processing_time_ms", format!("{ms:.1}")));
     }

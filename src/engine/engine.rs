@@ -20,13 +20,16 @@ use super::floorplan_store::{self, StoredFloorplan};
 use super::gravity_step::ImuSample;
 use super::inputs::Input;
 use super::live_hooks::{RuntimeParamError, changed_params, is_runtime_param};
+use super::localization::{Decision, Localization};
 use super::outputs::{LogLevel, Output};
 use super::pipeline::{ChunkContext, ChunkOutcome, PlanRef, run_chunk};
 use super::publish::chunk_outputs;
 use super::stamped_buffer::StampedBuffer;
 use super::tf_buffer::{TfBuffer, TfBufferConfig, TfInsert, TfKind};
+use super::tracker::TrackerState;
 use super::view_intake::{IntakeEvent, ViewIntake, ViewPayload};
 use super::warnings::RateLimitedWarnings;
+use crate::core::frames::rigid::Rigid3;
 use crate::matcher::{
     ClassicalMatcher, ClassicalParams, GroundTruthMatcher, GroundTruthParams, Matcher, TruthPoses,
     TruthSource,
@@ -36,7 +39,7 @@ use crate::messages::geometry_msgs::PoseWithCovarianceStamped;
 use crate::messages::sensor_msgs::Image;
 use crate::messages::tf2_msgs::TFMessage;
 use crate::params::{GravitySource, MatcherBackend, Params, ReconstructionBackend};
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 
 pub(super) const NANOS_PER_SEC: f64 = 1e9;
 /// Most IMU samples kept (about 100 s at 200 Hz).
@@ -61,6 +64,8 @@ pub struct Engine {
     clock_ns: Option<i64>,
     last_receive_ns: i64,
     chunk_details: Option<Vec<super::outputs::ChunkDetail>>,
+    localization: Option<Localization>,
+    initial_pose_pending: bool,
 }
 
 /// Refuses a backend that does not exist yet.
@@ -163,6 +168,8 @@ impl Engine {
             clock_ns: None,
             last_receive_ns: 0,
             chunk_details: None,
+            localization: None,
+            initial_pose_pending: params.tracker.set_initial_pose,
             params,
         })
     }
@@ -310,18 +317,139 @@ impl Engine {
         }
     }
 
-    /// A pose prior for the tracker.
-    fn initial_pose(&mut self, _pose: &PoseWithCovarianceStamped, out: &mut Vec<Output>) {
-        out.push(log(LogLevel::Info, "initial pose received".into()));
+    /// The tracker's state after the latest chunk; `None` without the tracker or before its
+    /// first chunk.
+    pub fn localization_state(&self) -> Option<TrackerState> {
+        self.localization.as_ref().and_then(Localization::state)
+    }
+
+    /// A pose prior for the tracker: `frames.base` in `frames.map` at the message's stamp
+    /// (the latest odometry when the stamp is 0 or not buffered).
+    fn initial_pose(&mut self, pose: &PoseWithCovarianceStamped, out: &mut Vec<Output>) {
+        let topic = self.params.topics.initial_pose.clone();
+        let frame = pose.header.frame_id.trim_start_matches('/');
+        if !frame.is_empty() && frame != self.params.frames.map.trim_start_matches('/') {
+            let why = format!(
+                "{topic}: initial pose ignored: frame '{frame}' is not frames.map '{}'",
+                self.params.frames.map
+            );
+            self.warn(out, &topic, "wrong frame", why);
+            return;
+        }
+        let map_from_base = match rigid_from_pose(&pose.pose.pose) {
+            Ok(p) => p,
+            Err(e) => {
+                self.warn(
+                    out,
+                    &topic,
+                    "bad pose",
+                    format!("{topic}: initial pose ignored: {e}"),
+                );
+                return;
+            }
+        };
+        let c = &pose.pose.covariance;
+        let cov = Matrix3::new(c[0], c[1], c[5], c[6], c[7], c[11], c[30], c[31], c[35]);
+        let sigma = |s: f64| s * s;
+        let cov = if cov.iter().all(|v| v.is_finite()) && cov.cholesky().is_some() {
+            cov
+        } else {
+            let t = &self.params.tracker;
+            Matrix3::from_diagonal(&Vector3::new(
+                sigma(t.initial_pose_sigma_m),
+                sigma(t.initial_pose_sigma_m),
+                sigma(t.initial_pose_sigma_rad),
+            ))
+        };
+        self.apply_initial_pose(&map_from_base, &cov, pose.header.stamp.as_nanos(), out);
+    }
+
+    /// Puts an operator's pose of the base into the tracker.
+    fn apply_initial_pose(
+        &mut self,
+        map_from_base: &Rigid3,
+        cov: &Matrix3<f64>,
+        stamp_ns: i64,
+        out: &mut Vec<Output>,
+    ) {
+        let topic = self.params.topics.initial_pose.clone();
+        let (odom, base) = (&self.params.frames.odom, &self.params.frames.base);
+        let odom_from_base = match self.tf.lookup(odom, base, stamp_ns) {
+            Ok(t) => Ok(t),
+            Err(_) => self
+                .tf
+                .lookup_latest(odom, base)
+                .map(|l| l.target_from_source),
+        };
+        let odom_from_base = match odom_from_base {
+            Ok(t) => t,
+            Err(e) => {
+                let why = format!("{topic}: initial pose ignored: no {odom} -> {base}: {e}");
+                self.warn(out, &topic, "no odometry", why);
+                return;
+            }
+        };
+        let Some(loc) = self.localization.as_mut() else {
+            let why = format!(
+                "{topic}: initial pose ignored: the tracker needs a floorplan with a known \
+                 resolution and tracker.enabled"
+            );
+            self.warn(out, &topic, "no tracker", why);
+            return;
+        };
+        match loc.initial_pose(map_from_base, cov, &odom_from_base) {
+            Ok(()) => {
+                let t = map_from_base.translation.vector;
+                out.push(log(
+                    LogLevel::Info,
+                    format!(
+                        "initial pose ({:.2}, {:.2}) accepted as a prior of the tracker",
+                        t.x, t.y
+                    ),
+                ));
+            }
+            Err(e) => self.warn(
+                out,
+                &topic,
+                "bad prior",
+                format!("{topic}: initial pose ignored: {e}"),
+            ),
+        }
     }
 
     /// Forgets every hypothesis: the next chunks localize from scratch (amcl's
     /// `reinitialize_global_localization`).
     pub fn reinitialize_global_localization(&mut self) -> Vec<Output> {
-        vec![log(
-            LogLevel::Info,
-            "global localization reinitialized".into(),
-        )]
+        let message = match self.localization.as_mut() {
+            Some(loc) => {
+                loc.reset();
+                "global localization reinitialized: every hypothesis forgotten".to_string()
+            }
+            None => "global localization reinitialized (no tracker is running)".to_string(),
+        };
+        vec![log(LogLevel::Info, message)]
+    }
+
+    /// A new tracker for the floorplan in use, when the robot mode applies: `tracker.enabled`
+    /// and a metric floorplan (odometry is in metres).
+    fn restart_localization(&mut self, out: &mut Vec<Output>) {
+        self.localization = None;
+        let Some(plan) = self.floorplan.as_ref() else {
+            return;
+        };
+        let g = &plan.geometry;
+        if !self.params.tracker.enabled || !g.has_metric_scale() {
+            return;
+        }
+        let r = g.effective_resolution_m_per_px();
+        let area = (f64::from(g.width_px) * r) * (f64::from(g.height_px) * r);
+        match Localization::new(&self.params.tracker, area.max(1.0)) {
+            Ok(loc) => self.localization = Some(loc),
+            Err(e) => out.push(log(
+                LogLevel::Error,
+                format!("tracker not started: {e}; chunks are judged one by one"),
+            )),
+        }
     }
 
     /// Stores a new floorplan, or logs why it was refused. A file given by `floorplan.path`
@@ -358,8 +486,21 @@ impl Engine {
                         g.origin[2]
                     ),
                 ));
+                let replaced = self.floorplan.as_ref().is_some_and(|old| {
+                    old.image != stored.image || old.geometry != stored.geometry
+                });
+                if replaced {
+                    out.push(log(
+                        LogLevel::Info,
+                        "floorplan replaced: localization starts from scratch".into(),
+                    ));
+                }
+                let first = self.floorplan.is_none();
                 self.floorplan = Some(stored);
                 self.floorplan_from_file |= from_file;
+                if first || replaced {
+                    self.restart_localization(out);
+                }
             }
             Err(e) => {
                 let source = if from_file {
@@ -480,11 +621,18 @@ impl Engine {
                 tf: &self.tf,
                 imu: &self.imu,
                 matcher: self.matcher.as_ref(),
-                tracking: false,
+                tracking: self.localization.is_some(),
             };
             run_chunk(chunk, &ctx)
         };
-        out.extend(chunk_outputs(&outcome, &self.params, &self.tf, metric_map));
+        let decision = self.track(&outcome, out);
+        out.extend(chunk_outputs(
+            &outcome,
+            &self.params,
+            &self.tf,
+            metric_map,
+            decision.as_ref(),
+        ));
         if let Some(details) = self.chunk_details.as_mut() {
             details.push(super::outputs::ChunkDetail {
                 chunk_id: outcome.views.chunk_id,
@@ -501,7 +649,7 @@ impl Engine {
                 candidates: outcome.candidates.clone(),
             });
         }
-        self.record(&outcome, out);
+        self.record(&outcome, decision.as_ref(), out);
         out.push(Output::Diagnostics(diagnostics(
             &self.stats,
             outcome.views.stamps_ns.last().copied().unwrap_or(0),
@@ -509,8 +657,49 @@ impl Engine {
         )));
     }
 
+    /// The tracker's decision on a chunk; `None` without the tracker.
+    fn track(&mut self, outcome: &ChunkOutcome, out: &mut Vec<Output>) -> Option<Decision> {
+        if self.initial_pose_pending && self.localization.is_some() {
+            self.initial_pose_pending = false;
+            let [x, y, yaw] = self.params.tracker.initial_pose;
+            let map_from_base =
+                super::localization::rigid_of(&super::tracker::Pose2::new(x, y, yaw));
+            let t = &self.params.tracker;
+            let cov = Matrix3::from_diagonal(&Vector3::new(
+                t.initial_pose_sigma_m.powi(2),
+                t.initial_pose_sigma_m.powi(2),
+                t.initial_pose_sigma_rad.powi(2),
+            ));
+            let stamp = outcome.views.stamps_ns.first().copied().unwrap_or(0);
+            self.apply_initial_pose(&map_from_base, &cov, stamp, out);
+        }
+        let loc = self.localization.as_mut()?;
+        match loc.on_chunk(&outcome.views.odom_from_cameras, &outcome.candidates) {
+            Ok(d) => Some(d),
+            Err(e) => {
+                out.push(log(
+                    LogLevel::Error,
+                    format!(
+                        "chunk {}: tracker update failed: {e}",
+                        outcome.views.chunk_id
+                    ),
+                ));
+                None
+            }
+        }
+    }
+
     /// Updates the statistics with a chunk's outcome and logs a rejection.
-    fn record(&mut self, outcome: &ChunkOutcome, out: &mut Vec<Output>) {
+    fn record(
+        &mut self,
+        outcome: &ChunkOutcome,
+        decision: Option<&Decision>,
+        out: &mut Vec<Output>,
+    ) {
+        if let Some(d) = decision {
+            self.record_tracked(outcome, d, out);
+            return;
+        }
         let stamps = &outcome.views.stamps_ns;
         let (first, last) = (
             stamps.first().copied().unwrap_or(0),
@@ -546,8 +735,53 @@ impl Engine {
         }
     }
 
-    /// The diagnostics level: OK after an accepted chunk, WARN otherwise.
+    /// The statistics and the log line of a chunk the tracker judged.
+    fn record_tracked(&mut self, outcome: &ChunkOutcome, d: &Decision, out: &mut Vec<Output>) {
+        let stamps = &outcome.views.stamps_ns;
+        let (first, last) = (
+            stamps.first().copied().unwrap_or(0),
+            stamps.last().copied().unwrap_or(0),
+        );
+        self.stats.last_chunk_span_s = (last - first) as f64 / NANOS_PER_SEC;
+        self.stats.last_chunk_latency_s = (self.last_receive_ns - last) as f64 / NANOS_PER_SEC;
+        self.stats.warnings_suppressed = self.warnings.suppressed();
+        self.stats.localization_state = d.status.state.to_string();
+        self.stats.leader_probability = d.status.leader.map_or(0.0, |l| l.probability);
+        self.stats.hypotheses = d.status.hypotheses;
+        let status = super::publish::tracked_status(outcome, d);
+        self.stats.last_status = status.clone();
+        if d.publish.is_some() {
+            self.stats.chunks_ok += 1;
+            return;
+        }
+        self.stats.chunks_rejected += 1;
+        self.stats.last_error = status.clone();
+        let level = match (&outcome.result, d.status.state) {
+            (Err(r), _) if !r.is_quality() => LogLevel::Error,
+            (_, TrackerState::Lost | TrackerState::FloorplanMismatch) => LogLevel::Warn,
+            (Err(_), _) => LogLevel::Warn,
+            _ => LogLevel::Info,
+        };
+        out.push(log(
+            level,
+            format!(
+                "chunk {} ({} views) not published: {status}",
+                outcome.views.chunk_id,
+                stamps.len()
+            ),
+        ));
+    }
+
+    /// The diagnostics level: with the tracker, OK when LOCALIZED, ERROR when LOST or on the
+    /// wrong floorplan, WARN otherwise; without it, OK after an accepted chunk, WARN otherwise.
     fn level(&self) -> u8 {
+        if let Some(state) = self.localization_state() {
+            return match state {
+                TrackerState::Localized => DiagnosticStatus::OK,
+                TrackerState::Lost | TrackerState::FloorplanMismatch => DiagnosticStatus::ERROR,
+                TrackerState::NotLocalized | TrackerState::Ambiguous => DiagnosticStatus::WARN,
+            };
+        }
         if self.stats.last_status == super::publish::STATUS_OK {
             DiagnosticStatus::OK
         } else {
@@ -604,5 +838,8 @@ impl Engine {
         }
         self.clock_ns = None;
         self.last_receive_ns = 0;
+        if let Some(loc) = self.localization.as_mut() {
+            loc.reset();
+        }
     }
 }

@@ -30,6 +30,7 @@ pub mod gravity_step;
 pub mod input_topics;
 pub mod inputs;
 pub mod live_hooks;
+pub mod localization;
 pub mod outputs;
 pub mod pipeline;
 pub mod publish;

@@ -26,7 +26,8 @@
 //! - **decide** ([`Tracker::status`]): LOCALIZED when the leader's probability and its ratio
 //!   over the runner-up (the null included) pass their thresholds and it has been supported by
 //!   enough chunks; LOST when a localized leader falls below `lost_probability`;
-//!   FLOORPLAN_MISMATCH when the null dominates after enough chunks with candidates;
+//!   FLOORPLAN_MISMATCH when, after enough chunks with candidates, the hypotheses that more
+//!   than one chunk supported hold at most `1 - mismatch_probability` of the mass;
 //!   AMBIGUOUS when the two leading hypotheses both hold `ambiguous_probability`;
 //!   NOT_LOCALIZED otherwise.
 
@@ -62,7 +63,7 @@ impl Pose2 {
     }
 
     /// `self - other` as a vector, yaw wrapped.
-    fn minus(&self, other: &Pose2) -> Vector3<f64> {
+    pub fn minus(&self, other: &Pose2) -> Vector3<f64> {
         Vector3::new(
             self.x - other.x,
             self.y - other.y,
@@ -75,7 +76,8 @@ impl Pose2 {
         Pose2::new(self.x + v.x, self.y + v.y, self.yaw + v.z)
     }
 
-    fn is_finite(&self) -> bool {
+    /// Whether every component is finite.
+    pub fn is_finite(&self) -> bool {
         self.x.is_finite() && self.y.is_finite() && self.yaw.is_finite()
     }
 }
@@ -146,7 +148,8 @@ pub struct TrackerParams {
     pub lost_probability: f64,
     /// AMBIGUOUS when the two most probable hypotheses each have at least this.
     pub ambiguous_probability: f64,
-    /// FLOORPLAN_MISMATCH when the null's probability is at least this ...
+    /// FLOORPLAN_MISMATCH when hypotheses supported by two chunks or more hold at most
+    /// `1 -` this of the mass ...
     pub mismatch_probability: f64,
     /// ... after at least this many chunks with candidates.
     pub mismatch_min_chunks: u32,
@@ -161,7 +164,7 @@ impl Default for TrackerParams {
             drift_rad_per_rad: 0.05,
             drift_rad_per_m: 0.01,
             gate_chi2: 11.34,
-            birth_weight: 0.05,
+            birth_weight: 0.5,
             evidence_exponent: 0.5,
             null_candidate_ratio: 1.0,
             map_area: 2500.0,
@@ -356,6 +359,71 @@ impl Tracker {
         &self.hypotheses
     }
 
+    /// The parameters.
+    pub fn params(&self) -> &TrackerParams {
+        &self.params
+    }
+
+    /// A pose prior (an operator's initial pose): every hypothesis is reweighted by how well it
+    /// agrees with the prior (`N(h - prior; P_h + P_prior) / u`), then the prior itself joins as
+    /// a hypothesis holding `prior.probability` of the mass, credited with `min_support - 1`
+    /// chunks so that one agreeing chunk localizes it. Nothing is published on the prior alone.
+    pub fn apply_prior(&mut self, prior: &Candidate) -> Result<(), TrackerError> {
+        let bad = |reason| Err(TrackerError::InvalidCandidate { index: 0, reason });
+        if !prior.map_from_odom.is_finite() {
+            return bad("pose not finite");
+        }
+        if !(prior.probability > 0.0 && prior.probability < 1.0) {
+            return bad("prior probability outside (0, 1)");
+        }
+        if prior.covariance.cholesky().is_none() {
+            return bad("covariance not positive definite");
+        }
+        let log_u = -(self.params.map_area * 2.0 * PI).ln();
+        let mut log_weights = Vec::with_capacity(self.hypotheses.len());
+        for h in &self.hypotheses {
+            let v = h.map_from_odom.minus(&prior.map_from_odom);
+            let ratio = log_gaussian(&v, &(h.covariance + prior.covariance))
+                .map_or(f64::NEG_INFINITY, |(log_n, _)| log_n - log_u);
+            log_weights.push(h.probability.max(f64::MIN_POSITIVE).ln() + ratio);
+        }
+        let log_null = self.null_probability.max(f64::MIN_POSITIVE).ln();
+        self.normalise(&log_weights, log_null);
+        let keep = 1.0 - prior.probability;
+        for h in &mut self.hypotheses {
+            h.probability *= keep;
+        }
+        self.null_probability *= keep;
+        self.hypotheses.push(Hypothesis {
+            id: self.next_id,
+            map_from_odom: prior.map_from_odom,
+            covariance: prior.covariance,
+            probability: prior.probability,
+            support: self.params.min_support.saturating_sub(1),
+        });
+        self.next_id += 1;
+        self.sort();
+        self.merge();
+        self.prune();
+        Ok(())
+    }
+
+    /// The covariance of the whole mixture about `about` (its hypotheses weighted by their
+    /// share of the non-null mass, yaw differences wrapped): spread between hypotheses counts
+    /// as uncertainty. `None` without hypotheses.
+    pub fn mixture_covariance(&self, about: &Pose2) -> Option<Matrix3<f64>> {
+        let total: f64 = self.hypotheses.iter().map(|h| h.probability).sum();
+        if self.hypotheses.is_empty() || total <= 0.0 {
+            return None;
+        }
+        let mut c = Matrix3::zeros();
+        for h in &self.hypotheses {
+            let d = h.map_from_odom.minus(about);
+            c += (h.covariance + d * d.transpose()) * (h.probability / total);
+        }
+        Some(c)
+    }
+
     /// Forgets every hypothesis (global localization from scratch).
     pub fn reset(&mut self) {
         self.hypotheses.clear();
@@ -537,6 +605,14 @@ impl Tracker {
             .get(1)
             .map_or(0.0, |h| h.probability)
             .max(self.null_probability);
+        // Mass of the hypotheses that more than one chunk agreed on: on another building's
+        // drawing, candidates keep appearing but odometry never confirms them.
+        let confirmed: f64 = self
+            .hypotheses
+            .iter()
+            .filter(|h| h.support >= 2)
+            .map(|h| h.probability)
+            .sum();
         let state = match leader {
             Some(l)
                 if l.probability >= p.localized_probability
@@ -548,7 +624,7 @@ impl Tracker {
             Some(l) if self.was_localized && l.probability < p.lost_probability => {
                 TrackerState::Lost
             }
-            _ if self.null_probability >= p.mismatch_probability
+            _ if confirmed <= 1.0 - p.mismatch_probability
                 && self.chunks_with_candidates >= p.mismatch_min_chunks =>
             {
                 TrackerState::FloorplanMismatch
@@ -616,6 +692,58 @@ fn moment_match(a: &Hypothesis, b: &Hypothesis) -> Hypothesis {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_prior_favours_the_hypothesis_it_agrees_with() {
+        let mut t = tracker();
+        let a = Pose2::new(5.0, 5.0, 0.0);
+        let b = Pose2::new(-20.0, 8.0, 3.0);
+        t.update(&[
+            Candidate {
+                map_from_odom: a,
+                covariance: cov(0.2, 0.03),
+                probability: 0.4,
+            },
+            Candidate {
+                map_from_odom: b,
+                covariance: cov(0.2, 0.03),
+                probability: 0.4,
+            },
+        ])
+        .unwrap();
+        let before = t.hypotheses().len();
+        assert_eq!(before, 2);
+        t.apply_prior(&Candidate {
+            map_from_odom: Pose2::new(5.3, 4.8, 0.05),
+            covariance: cov(0.5, 0.2),
+            probability: 0.5,
+        })
+        .unwrap();
+        let leader = t.hypotheses()[0];
+        assert!(
+            leader.map_from_odom.minus(&a).xy().norm() < 0.5,
+            "{leader:?}"
+        );
+        let other = t
+            .hypotheses()
+            .iter()
+            .find(|h| h.map_from_odom.minus(&b).xy().norm() < 0.5)
+            .map_or(0.0, |h| h.probability);
+        assert!(leader.probability > 20.0 * other, "{:?}", t.hypotheses());
+        let sum: f64 =
+            t.hypotheses().iter().map(|h| h.probability).sum::<f64>() + t.status().null_probability;
+        assert!((sum - 1.0).abs() < 1e-9);
+        let mix = t.mixture_covariance(&leader.map_from_odom).unwrap();
+        assert!(mix[(0, 0)] >= leader.covariance[(0, 0)] * 0.5);
+        assert!(
+            t.apply_prior(&Candidate {
+                map_from_odom: Pose2::new(f64::NAN, 0.0, 0.0),
+                covariance: cov(0.5, 0.2),
+                probability: 0.5,
+            })
+            .is_err()
+        );
+    }
 
     fn cov(sd_xy: f64, sd_yaw: f64) -> Matrix3<f64> {
         Matrix3::from_diagonal(&Vector3::new(sd_xy * sd_xy, sd_xy * sd_xy, sd_yaw * sd_yaw))

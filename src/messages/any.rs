@@ -7,8 +7,8 @@ use super::builtin_interfaces::{Duration, Time};
 use super::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
 use super::floorplan_localizer::ChunkAlignment;
 use super::geometry_msgs::{
-    Point, Pose, PoseStamped, PoseWithCovariance, PoseWithCovarianceStamped, Quaternion, Transform,
-    TransformStamped, Vector3,
+    Point, Pose, PoseArray, PoseStamped, PoseWithCovariance, PoseWithCovarianceStamped, Quaternion,
+    Transform, TransformStamped, Vector3,
 };
 use super::nav_msgs::{MapMetaData, OccupancyGrid};
 use super::rosgraph_msgs::Clock;
@@ -89,6 +89,7 @@ any_message!(
     Vector3,
     Pose,
     PoseStamped,
+    PoseArray,
     PoseWithCovariance,
     PoseWithCovarianceStamped,
     Transform,

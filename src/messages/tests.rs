@@ -201,6 +201,11 @@ fn samples() -> Vec<AnyMessage> {
             pose: pose(2.0),
         }
         .into(),
+        PoseArray {
+            header: header(8, "map"),
+            poses: vec![pose(2.5), pose(-1.0)],
+        }
+        .into(),
         PoseWithCovariance {
             pose: pose(3.0),
             covariance,

@@ -16,7 +16,7 @@ use floorplan_localizer::engine::Input;
 use floorplan_localizer::messages::RosMessage;
 use floorplan_localizer::messages::diagnostic_msgs::DiagnosticArray;
 use floorplan_localizer::messages::floorplan_localizer::ChunkAlignment;
-use floorplan_localizer::messages::geometry_msgs::PoseWithCovarianceStamped;
+use floorplan_localizer::messages::geometry_msgs::{PoseArray, PoseWithCovarianceStamped};
 use floorplan_localizer::messages::sensor_msgs::Image;
 use floorplan_localizer::messages::tf2_msgs::TFMessage;
 use floorplan_localizer::sim::builder::Builder;
@@ -89,7 +89,8 @@ pub fn trajectory(views: usize) -> Trajectory {
 }
 
 /// The run's options: 12 images of the small camera, exact depth, chunks of 4, known scale,
-/// the ground-truth matcher, seed 3.
+/// the ground-truth matcher, each chunk judged on its own (these runs check the pose chain of
+/// every chunk; [`tracked_options`] runs the robot mode), seed 3.
 pub fn run_options() -> SceneOptions {
     SceneOptions {
         views: 12,
@@ -97,9 +98,21 @@ pub fn run_options() -> SceneOptions {
         noise: DepthNoise::none(),
         known_scale: true,
         max_views: 4,
-        extra_params: vec![("matcher.backend".into(), "ground_truth".into())],
+        extra_params: vec![
+            ("matcher.backend".into(), "ground_truth".into()),
+            ("tracker.enabled".into(), "false".into()),
+        ],
         seed: 3,
         ..SceneOptions::default()
+    }
+}
+
+/// The robot mode on the same room: `views` images, the tracker on (the default).
+pub fn tracked_options(views: usize) -> SceneOptions {
+    SceneOptions {
+        views,
+        extra_params: vec![("matcher.backend".into(), "ground_truth".into())],
+        ..run_options()
     }
 }
 
@@ -160,6 +173,8 @@ pub struct Published {
     pub diagnostics: Vec<(i64, DiagnosticArray)>,
     /// `/floorplan_localizer/density_map`.
     pub density_maps: Vec<(i64, Image)>,
+    /// `/floorplan_localizer/hypotheses`.
+    pub hypotheses: Vec<(i64, PoseArray)>,
     /// `(topic, type, offered_qos_profiles)` of the bag.
     pub topics: Vec<(String, String, String)>,
 }
@@ -194,6 +209,7 @@ pub fn read_published(dir: &Path) -> Published {
             "/tf" => out.tf.push((t, decode(&r.data))),
             "/diagnostics" => out.diagnostics.push((t, decode(&r.data))),
             "/floorplan_localizer/density_map" => out.density_maps.push((t, decode(&r.data))),
+            "/floorplan_localizer/hypotheses" => out.hypotheses.push((t, decode(&r.data))),
             other => panic!("unexpected topic {other}"),
         }
     }
