@@ -4,14 +4,17 @@
 
 mod replay_scene;
 
-use floorplan_localizer::engine::convert::{rigid_from_pose, rigid_from_transform};
+use floorplan_localizer::core::frames::rigid::Rigid3;
+use floorplan_localizer::engine::convert::{pose_msg, rigid_from_pose, rigid_from_transform};
 use floorplan_localizer::engine::{Engine, Input, Output};
+use floorplan_localizer::messages::geometry_msgs::PoseWithCovarianceStamped;
 use floorplan_localizer::messages::nav_msgs::{MapMetaData, OccupancyGrid};
 use floorplan_localizer::params::{GravitySource, Params};
 use floorplan_localizer::sim::scene::T0_NS;
 use floorplan_localizer::sim::{
     Recorded, RecordingOptions, Scene, SceneOptions, Stamped, recording,
 };
+use nalgebra::{Translation3, UnitQuaternion, Vector3};
 use replay_scene::*;
 
 fn params(scene: &Scene) -> Params {
@@ -187,4 +190,66 @@ fn a_long_run_keeps_bounded_state() {
         .collect();
     assert_eq!(repeats.len(), 1);
     assert!(repeats[0].contains("500 times"), "{}", repeats[0]);
+}
+
+/// The tracked run's chunk statuses and states with an initial pose fed before the images.
+fn tracked_with_prior(prior: Option<PoseWithCovarianceStamped>) -> (Vec<Output>, Engine) {
+    let scene = replay_scene::scene(&tracked_options(12));
+    let mut engine = Engine::new(params(&scene)).unwrap();
+    let out = feed(&mut engine, &scene, prior.map(Input::InitialPose));
+    (out, engine)
+}
+
+fn states(out: &[Output]) -> Vec<String> {
+    out.iter()
+        .filter_map(|o| match o {
+            Output::Alignment(a) => Some(a.state.clone()),
+            _ => None,
+        })
+        .collect()
+}
+
+fn initial_pose(frame: &str, x: f64, y: f64, yaw: f64) -> PoseWithCovarianceStamped {
+    let mut p = PoseWithCovarianceStamped {
+        header: floorplan_localizer::engine::convert::header(T0_NS, frame),
+        ..PoseWithCovarianceStamped::default()
+    };
+    p.pose.pose = pose_msg(&Rigid3::from_parts(
+        Translation3::new(x, y, 0.0),
+        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw),
+    ));
+    p.pose.covariance[0] = 0.25;
+    p.pose.covariance[7] = 0.25;
+    p.pose.covariance[35] = 0.07;
+    p
+}
+
+#[test]
+fn an_initial_pose_localizes_the_first_chunk_and_reinitialize_forgets_it() {
+    let scene = replay_scene::scene(&tracked_options(12));
+    let truth = scene.trajectory.map_from_base[0];
+    let t = truth.translation.vector;
+    let yaw = floorplan_localizer::engine::convert::yaw_of(&truth.rotation);
+    // Without a prior the first chunk is never enough.
+    let (out, _) = tracked_with_prior(None);
+    assert_eq!(states(&out)[0], "NOT_LOCALIZED");
+    assert_ne!(statuses(&out)[0], "ok");
+    // RViz's "2D Pose Estimate" at the truth: the first agreeing chunk localizes.
+    let (out, mut engine) = tracked_with_prior(Some(initial_pose("map", t.x, t.y, yaw)));
+    assert_eq!(statuses(&out)[0], "ok", "{out:#?}");
+    assert_eq!(states(&out), vec!["LOCALIZED"; 3]);
+    // A prior far from the truth (another corner, turned) does not make a wrong fix.
+    let (out, _) = tracked_with_prior(Some(initial_pose("map", t.x + 5.0, t.y + 2.5, yaw + 2.0)));
+    assert_ne!(statuses(&out)[0], "ok", "{out:#?}");
+    // In another frame it is refused with the reason.
+    let (out, _) = tracked_with_prior(Some(initial_pose("odom", t.x, t.y, yaw)));
+    assert_ne!(statuses(&out)[0], "ok");
+    assert!(out.iter().any(|o| matches!(o, Output::Log { message, .. }
+        if message.contains("initial pose ignored: frame 'odom' is not frames.map"))));
+    // Reinitialize: every hypothesis forgotten.
+    let logs = engine.reinitialize_global_localization();
+    assert!(
+        matches!(&logs[..], [Output::Log { message, .. }] if message.contains("reinitialized"))
+    );
+    assert_eq!(engine.localization_state(), None);
 }

@@ -66,6 +66,7 @@ pub struct Engine {
     chunk_details: Option<Vec<super::outputs::ChunkDetail>>,
     localization: Option<Localization>,
     initial_pose_pending: bool,
+    pending_prior: Option<(Rigid3, Matrix3<f64>, i64)>,
 }
 
 /// Refuses a backend that does not exist yet.
@@ -170,6 +171,7 @@ impl Engine {
             chunk_details: None,
             localization: None,
             initial_pose_pending: params.tracker.set_initial_pose,
+            pending_prior: None,
             params,
         })
     }
@@ -384,8 +386,19 @@ impl Engine {
         let odom_from_base = match odom_from_base {
             Ok(t) => t,
             Err(e) => {
-                let why = format!("{topic}: initial pose ignored: no {odom} -> {base}: {e}");
-                self.warn(out, &topic, "no odometry", why);
+                if self.pending_prior.is_none() {
+                    out.push(log(
+                        LogLevel::Info,
+                        format!(
+                            "{topic}: initial pose kept until odometry arrives (no {odom} -> \
+                             {base} yet: {e})"
+                        ),
+                    ));
+                    self.pending_prior = Some((*map_from_base, *cov, stamp_ns));
+                } else {
+                    let why = format!("{topic}: initial pose ignored: no {odom} -> {base}: {e}");
+                    self.warn(out, &topic, "no odometry", why);
+                }
                 return;
             }
         };
@@ -420,6 +433,7 @@ impl Engine {
     /// Forgets every hypothesis: the next chunks localize from scratch (amcl's
     /// `reinitialize_global_localization`).
     pub fn reinitialize_global_localization(&mut self) -> Vec<Output> {
+        self.pending_prior = None;
         let message = match self.localization.as_mut() {
             Some(loc) => {
                 loc.reset();
@@ -672,6 +686,12 @@ impl Engine {
             ));
             let stamp = outcome.views.stamps_ns.first().copied().unwrap_or(0);
             self.apply_initial_pose(&map_from_base, &cov, stamp, out);
+        }
+        if let Some((map_from_base, cov, stamp)) = self.pending_prior.take() {
+            // Odometry has arrived with the chunk's views: a second miss is a warning.
+            self.pending_prior = Some((map_from_base, cov, stamp));
+            self.apply_initial_pose(&map_from_base, &cov, stamp, out);
+            self.pending_prior = None;
         }
         let loc = self.localization.as_mut()?;
         match loc.on_chunk(&outcome.views.odom_from_cameras, &outcome.candidates) {
