@@ -47,6 +47,7 @@ floorplan_localizer:
       min_support: 2           # ... matched by this many chunks ...
       min_travel_m: 1.0        # ... after this much travel
       switch_chunks: 2         # chunks a new leader must lead before poses switch to it
+      submap_chunks: 3         # chunks merged in odom to verify the hypotheses (0 = off)
       max_hypotheses: 20
       set_initial_pose: false  # start from initial_pose instead of global localization
       initial_pose: [0.0, 0.0, 0.0]  # [x, y, yaw] of frames.base in frames.map

@@ -12,6 +12,7 @@
 //! capped, the waiting queue is capped.
 
 use super::Chunk;
+use super::alignment::{AlignConfig, SceneCandidate, align_scene};
 use super::chunker::{ChunkEvent, Chunker, ChunkerConfig, DropReason, View};
 use super::convert::rigid_from_pose;
 use super::diagnostics::{EngineStats, diagnostics};
@@ -25,6 +26,7 @@ use super::outputs::{LogLevel, Output};
 use super::pipeline::{ChunkContext, ChunkOutcome, PlanRef, run_chunk};
 use super::publish::chunk_outputs;
 use super::stamped_buffer::StampedBuffer;
+use super::submap::Submap;
 use super::tf_buffer::{TfBuffer, TfBufferConfig, TfInsert, TfKind};
 use super::tracker::TrackerState;
 use super::view_intake::{IntakeEvent, ViewIntake, ViewPayload};
@@ -67,6 +69,7 @@ pub struct Engine {
     localization: Option<Localization>,
     initial_pose_pending: bool,
     pending_prior: Option<(Rigid3, Matrix3<f64>, i64)>,
+    submap: Submap,
 }
 
 /// Refuses a backend that does not exist yet.
@@ -172,6 +175,7 @@ impl Engine {
             localization: None,
             initial_pose_pending: params.tracker.set_initial_pose,
             pending_prior: None,
+            submap: Submap::new(params.tracker.submap_chunks),
             params,
         })
     }
@@ -437,6 +441,7 @@ impl Engine {
         let message = match self.localization.as_mut() {
             Some(loc) => {
                 loc.reset();
+                self.submap.clear();
                 "global localization reinitialized: every hypothesis forgotten".to_string()
             }
             None => "global localization reinitialized (no tracker is running)".to_string(),
@@ -448,6 +453,7 @@ impl Engine {
     /// and a metric floorplan (odometry is in metres).
     fn restart_localization(&mut self, out: &mut Vec<Output>) {
         self.localization = None;
+        self.submap.clear();
         let Some(plan) = self.floorplan.as_ref() else {
             return;
         };
@@ -693,8 +699,17 @@ impl Engine {
             self.apply_initial_pose(&map_from_base, &cov, stamp, out);
             self.pending_prior = None;
         }
+        if let Some(chunk) = &outcome.submap_chunk {
+            self.submap.push(chunk.clone());
+        }
+        let (submap_candidates, submap_cameras) = self.submap_candidates(outcome.views.chunk_id);
         let loc = self.localization.as_mut()?;
-        match loc.on_chunk(&outcome.views.odom_from_cameras, &outcome.candidates) {
+        match loc.on_chunk(
+            &outcome.views.odom_from_cameras,
+            &outcome.candidates,
+            &submap_candidates,
+            &submap_cameras,
+        ) {
             Ok(d) => Some(d),
             Err(e) => {
                 out.push(log(
@@ -707,6 +722,33 @@ impl Engine {
                 None
             }
         }
+    }
+
+    /// The candidates of the accumulated submap and its cameras in odom (empty while it holds
+    /// fewer than two chunks, or when its alignment fails).
+    fn submap_candidates(&self, chunk_id: u32) -> (Vec<SceneCandidate>, Vec<Rigid3>) {
+        let (Some(plan), Some(Ok(scene))) = (
+            self.floorplan.as_ref(),
+            self.submap
+                .scene(&crate::core::density::DensityParams::from(
+                    &self.params.density,
+                )),
+        ) else {
+            return (Vec::new(), Vec::new());
+        };
+        let mut config = AlignConfig::from(&self.params);
+        config.min_confidence = 0.0;
+        let outcome = align_scene(
+            &scene,
+            PlanRef {
+                image: &plan.image,
+                geometry: &plan.geometry,
+            },
+            &config,
+            self.matcher.as_ref(),
+            chunk_id,
+        );
+        (outcome.candidates, self.submap.odom_from_cameras())
     }
 
     /// Updates the statistics with a chunk's outcome and logs a rejection.
@@ -861,5 +903,6 @@ impl Engine {
         if let Some(loc) = self.localization.as_mut() {
             loc.reset();
         }
+        self.submap.clear();
     }
 }

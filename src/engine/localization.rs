@@ -226,11 +226,14 @@ impl Localization {
     }
 
     /// One chunk: views at `odom_from_cameras`, its candidates (empty when it was rejected
-    /// before the matcher or RANSAC found anything).
+    /// before the matcher or RANSAC found anything), and the candidates of the accumulated
+    /// submap whose views stood at `submap_cameras` (both empty without a submap).
     pub fn on_chunk(
         &mut self,
         odom_from_cameras: &[Rigid3],
         candidates: &[SceneCandidate],
+        submap_candidates: &[SceneCandidate],
+        submap_cameras: &[Rigid3],
     ) -> Result<Decision, TrackerError> {
         let (metres, turned) = travel(self.last_camera.as_ref(), odom_from_cameras);
         if let Some(last) = odom_from_cameras.last() {
@@ -240,6 +243,10 @@ impl Localization {
         self.tracker.predict(metres, turned)?;
         let candidates = Self::candidates(candidates, odom_from_cameras);
         self.tracker.update(&candidates)?;
+        if !submap_candidates.is_empty() {
+            let verify = Self::candidates(submap_candidates, submap_cameras);
+            self.tracker.verify(&verify)?;
+        }
         let status = self.tracker.status();
         self.last_state = Some(status.state);
         let hypotheses = self
@@ -401,7 +408,7 @@ mod tests {
                 // A confident wrong chunk: the leader must not jump to it.
                 cands = vec![candidate(0, 0.95, &wrong, &odom)];
             }
-            let d = loc.on_chunk(&odom, &cands).unwrap();
+            let d = loc.on_chunk(&odom, &cands, &[], &[]).unwrap();
             published.push(d.publish);
             if let Some(p) = d.publish {
                 let t = pose2_of(&truth);
@@ -431,7 +438,7 @@ mod tests {
             .map(|i| camera(1.0 + 0.4 * f64::from(i), 0.0, 0.0))
             .collect();
         let d = loc
-            .on_chunk(&odom, &[candidate(0, 0.8, &truth, &odom)])
+            .on_chunk(&odom, &[candidate(0, 0.8, &truth, &odom)], &[], &[])
             .unwrap();
         assert_eq!(d.status.state, TrackerState::Localized, "{d:?}");
         assert!(d.publish.is_some());

@@ -38,6 +38,7 @@ pub mod rejection;
 pub mod seeds;
 pub mod sensor_decode;
 pub mod stamped_buffer;
+pub mod submap;
 pub mod tf_buffer;
 pub mod tracker;
 pub mod view_intake;

@@ -9,6 +9,7 @@ pub use super::alignment::{Alignment, FitStats, GroundScene, PlanRef, SceneCandi
 use super::gravity_step::{GravityInput, ImuSample, chunk_gravity};
 use super::rejection::ChunkRejection;
 use super::stamped_buffer::StampedBuffer;
+use super::submap::SubmapChunk;
 use super::tf_buffer::TfBuffer;
 use super::view_intake::ViewPayload;
 use crate::core::density::{DensityMap, DensityParams};
@@ -72,6 +73,8 @@ pub struct ChunkOutcome {
     pub fit: FitStats,
     /// The fitted alignment (if any) and the matcher's alternatives, best first.
     pub candidates: Vec<SceneCandidate>,
+    /// The chunk's points in odom for the submap (robot mode only).
+    pub submap_chunk: Option<SubmapChunk>,
     /// The alignment, or why there is none.
     pub result: Result<Alignment, ChunkRejection>,
 }
@@ -99,6 +102,7 @@ pub fn run_chunk(chunk: Chunk<ViewPayload>, ctx: &ChunkContext<'_>) -> ChunkOutc
     let mut fit = FitStats::default();
     let mut density = None;
     let mut candidates = Vec::new();
+    let mut submap_chunk = None;
     let result = align(
         &depth_views,
         &views,
@@ -106,12 +110,14 @@ pub fn run_chunk(chunk: Chunk<ViewPayload>, ctx: &ChunkContext<'_>) -> ChunkOutc
         &mut fit,
         &mut density,
         &mut candidates,
+        &mut submap_chunk,
     );
     ChunkOutcome {
         views,
         density,
         fit,
         candidates,
+        submap_chunk,
         result,
     }
 }
@@ -121,10 +127,18 @@ fn ground_scene(
     depth_views: &[DepthView],
     views: &ChunkViews,
     ctx: &ChunkContext<'_>,
+    submap_chunk: &mut Option<SubmapChunk>,
 ) -> Result<GroundScene, ChunkRejection> {
     let params = ctx.params;
     let reconstruction =
         reconstruct_depth(depth_views, &DepthParams::from(&params.reconstruction))?;
+    if ctx.tracking {
+        *submap_chunk = SubmapChunk::from_reconstruction(
+            &reconstruction,
+            &views.odom_from_cameras,
+            &views.stamps_ns,
+        );
+    }
     let window = (
         views.stamps_ns.first().copied().unwrap_or(0),
         views.stamps_ns.last().copied().unwrap_or(0),
@@ -160,8 +174,9 @@ fn align(
     fit: &mut FitStats,
     density_out: &mut Option<DensityMap>,
     candidates: &mut Vec<SceneCandidate>,
+    submap_chunk: &mut Option<SubmapChunk>,
 ) -> Result<Alignment, ChunkRejection> {
-    let scene = ground_scene(depth_views, views, ctx)?;
+    let scene = ground_scene(depth_views, views, ctx, submap_chunk)?;
     let result = match ctx.floorplan {
         Some(plan) => {
             let mut config = AlignConfig::from(ctx.params);

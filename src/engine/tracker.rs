@@ -454,6 +454,18 @@ impl Tracker {
 
     /// Updates the mixture with one chunk's candidates (module doc).
     pub fn update(&mut self, candidates: &[Candidate]) -> Result<(), TrackerError> {
+        self.weigh(candidates, true)
+    }
+
+    /// Reweights the hypotheses with the candidates of a larger view of the same places (the
+    /// accumulated submap): the same likelihood and Kalman update as [`Tracker::update`], but
+    /// no births, no support and no chunk counted, since the submap repeats the chunks'
+    /// evidence from a wider view.
+    pub fn verify(&mut self, candidates: &[Candidate]) -> Result<(), TrackerError> {
+        self.weigh(candidates, false)
+    }
+
+    fn weigh(&mut self, candidates: &[Candidate], chunk: bool) -> Result<(), TrackerError> {
         for (index, c) in candidates.iter().enumerate() {
             let bad = |reason| Err(TrackerError::InvalidCandidate { index, reason });
             if !c.map_from_odom.is_finite() {
@@ -503,7 +515,9 @@ impl Tracker {
             }
             if let Some((_, i)) = best {
                 kalman_update(h, &candidates[i]);
-                h.support += 1;
+                if chunk {
+                    h.support += 1;
+                }
             }
             let log_prior = h.probability.max(f64::MIN_POSITIVE).ln();
             log_weights.push(log_prior + p.evidence_exponent * likelihood.max(1e-300).ln());
@@ -512,7 +526,7 @@ impl Tracker {
         let log_null = self.null_probability.max(f64::MIN_POSITIVE).ln()
             + p.evidence_exponent * null_likelihood.max(1e-300).ln();
         for (i, c) in candidates.iter().enumerate() {
-            if gated[i] || c.probability <= 0.0 {
+            if !chunk || gated[i] || c.probability <= 0.0 {
                 continue;
             }
             self.hypotheses.push(Hypothesis {
@@ -525,7 +539,7 @@ impl Tracker {
             self.next_id += 1;
             log_weights.push((p.birth_weight * c.probability * scale).ln());
         }
-        if !candidates.is_empty() {
+        if chunk && !candidates.is_empty() {
             self.chunks_with_candidates += 1;
         }
         self.normalise(&log_weights, log_null);

@@ -115,6 +115,13 @@ pub(super) fn validate_tracker(p: &TrackingParams) -> Result<(), ParamsError> {
     if let Some(v) = p.initial_pose.iter().find(|v| !v.is_finite()) {
         return Err(invalid("tracker.initial_pose", *v, "finite"));
     }
+    if p.submap_chunks > 20 {
+        return Err(invalid(
+            "tracker.submap_chunks",
+            p.submap_chunks as f64,
+            "in 0..=20",
+        ));
+    }
     if !(1..=1000).contains(&p.switch_chunks) {
         return Err(invalid(
             "tracker.switch_chunks",

@@ -203,6 +203,8 @@ param_group! {
         min_travel_m: f64 = 1.0,
         /// A new leader must lead this many consecutive chunks before poses switch to it.
         switch_chunks: usize = 2,
+        /// Chunks merged in odom into the submap that verifies the hypotheses (0 or 1 = off).
+        submap_chunks: usize = 3,
         /// Most hypotheses kept.
         max_hypotheses: usize = 20,
         /// Start from tracker.initial_pose instead of global localization.
