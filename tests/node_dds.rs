@@ -4,7 +4,8 @@
 //! images, ground truth) and receives `floorplan_pose`, `~/alignment`, `/tf` map -> odom and
 //! `/diagnostics`, checked against the truth; a malformed message is skipped and counted; a
 //! late subscriber still gets the latched `floorplan_pose`; SIGTERM ends the node with
-//! status 0 within 2 s.
+//! status 0 within 2 s. A second run serves, validates and applies parameters, takes an
+//! `/initialpose`, answers `~/reinitialize_global_localization` and resets on a /clock jump.
 //!
 //! NETWORK SAFETY (SPEC 5): this test opens DDS participants, so it runs only inside a
 //! loopback-only network namespace: `scripts/test_dds.sh` runs it under
@@ -371,6 +372,40 @@ fn parameters_are_served_validated_and_applied_and_sim_time_jumps_reset() {
         alignments[0].status.contains("inliers"),
         "{}",
         alignments[0].status
+    );
+
+    // An RViz "2D Pose Estimate" on /initialpose (reliable, volatile) reaches the engine.
+    let prior = peer.publisher::<PoseWithCovarianceStamped>("/initialpose", reliable(10));
+    std::thread::sleep(Duration::from_millis(1000));
+    let mut pose = PoseWithCovarianceStamped::default();
+    pose.header.frame_id = "map".into();
+    pose.header.stamp =
+        floorplan_localizer::messages::builtin_interfaces::Time::from_nanos(scene.stamp_ns(3));
+    prior.publish(pose).unwrap();
+    assert!(
+        wait_until(Duration::from_secs(5), || node
+            .log_text()
+            .to_lowercase()
+            .contains("initial pose")),
+        "the initial pose was not logged; log:\n{}",
+        node.log_text()
+    );
+
+    // amcl's std_srvs/srv/Empty service answers, after the engine reinitialized.
+    use floorplan_localizer::node::services::{EmptyRequest, EmptyResponse};
+    let response: EmptyResponse = call_service(
+        &mut peer,
+        "reinitialize_global_localization",
+        "std_srvs",
+        "Empty",
+        EmptyRequest::default(),
+    );
+    assert_eq!(response, EmptyResponse::default());
+    assert!(
+        node.log_text()
+            .contains("global localization reinitialized"),
+        "{}",
+        node.log_text()
     );
 
     // A bag loop: /clock jumps back by 100 s.

@@ -529,13 +529,8 @@ impl Engine {
                 let status = rejection.to_string();
                 self.stats.last_status = status.clone();
                 self.stats.last_error = status.clone();
-                let level = if rejection.is_quality() {
-                    LogLevel::Warn
-                } else {
-                    LogLevel::Error
-                };
                 out.push(log(
-                    level,
+                    rejection.log_level(),
                     format!(
                         "chunk {} ({} views) rejected: {status}",
                         outcome.views.chunk_id,

@@ -1,5 +1,6 @@
 //! The resolved names of the subscribed topics (SPEC 3.1): the `topics.*` parameters expanded
-//! in the node's namespace and remapped, plus the fixed `/tf`, `/tf_static` and `/clock`. The
+//! in the node's namespace and remapped (`topics.initial_pose` included), plus the fixed
+//! `/tf`, `/tf_static` and `/clock`. The
 //! replayer routes bag records by these names; the live node subscribes to them.
 
 use crate::params::TopicParams;
@@ -20,6 +21,8 @@ pub enum InputTopic {
     Imu,
     /// `topics.ground_truth`.
     GroundTruth,
+    /// `topics.initial_pose` (`/initialpose`, RViz "2D Pose Estimate").
+    InitialPose,
     /// `/tf`.
     Tf,
     /// `/tf_static`.
@@ -49,6 +52,7 @@ impl InputTopics {
             (InputTopic::Floorplan, topics.floorplan.as_str()),
             (InputTopic::Imu, topics.imu.as_str()),
             (InputTopic::GroundTruth, topics.ground_truth.as_str()),
+            (InputTopic::InitialPose, topics.initial_pose.as_str()),
             (InputTopic::Tf, "/tf"),
             (InputTopic::TfStatic, "/tf_static"),
             (InputTopic::Clock, "/clock"),
@@ -93,6 +97,10 @@ mod tests {
         assert_eq!(topics.kind_of("/tf_static"), Some(InputTopic::TfStatic));
         assert_eq!(topics.kind_of("camera/depth/image_raw"), None);
         assert_eq!(topics.name(InputTopic::Floorplan), "/floorplan");
+        assert_eq!(
+            topics.kind_of("/initialpose"),
+            Some(InputTopic::InitialPose)
+        );
     }
 
     #[test]
@@ -111,5 +119,24 @@ mod tests {
         );
         assert_eq!(topics.kind_of("/cam/info"), Some(InputTopic::CameraInfo));
         assert_eq!(topics.name(InputTopic::Tf), "/tf");
+        // The default `/initialpose` is absolute: the namespace does not apply, remaps do.
+        assert_eq!(topics.name(InputTopic::InitialPose), "/initialpose");
+        let rules = vec![RemapRule {
+            node: None,
+            from: "/initialpose".into(),
+            to: "initialpose".into(),
+            kind: RemapKind::Topic,
+        }];
+        let topics = InputTopics::resolve(&TopicParams::default(), &node, &rules).unwrap();
+        assert_eq!(topics.name(InputTopic::InitialPose), "/robot1/initialpose");
+        let relative = TopicParams {
+            initial_pose: "initialpose".into(),
+            ..TopicParams::default()
+        };
+        let topics = InputTopics::resolve(&relative, &node, &[]).unwrap();
+        assert_eq!(
+            topics.kind_of("/robot1/initialpose"),
+            Some(InputTopic::InitialPose)
+        );
     }
 }

@@ -2,6 +2,7 @@
 //! reason it was rejected). Each variant says what failed with the numbers that matter.
 
 use super::gravity_step::GravityStepError;
+use super::outputs::LogLevel;
 use crate::core::density::DensityError;
 use crate::core::gravity::GravityError;
 use crate::core::ground_frame::GroundFrameError;
@@ -110,6 +111,45 @@ impl From<PoseError> for ChunkRejection {
 }
 
 impl ChunkRejection {
+    /// How the rejection is logged, as ROS users read levels (nav2_amcl's habits): `Info` for
+    /// what is expected while the node comes up (no floorplan yet); `Error` only for faults
+    /// that need someone to fix them (an invalid parameter or floorplan geometry, an option
+    /// that is not implemented, an internal inconsistency); `Warn` for the rest, a chunk whose
+    /// data did not localize.
+    pub fn log_level(&self) -> LogLevel {
+        let fault = match self {
+            Self::NoFloorplan => return LogLevel::Info,
+            Self::RansacConfig(_) => true,
+            Self::Gravity(e) => matches!(e, GravityStepError::NotImplemented(_)),
+            Self::Reconstruction(e) => matches!(e, ReconstructionError::InvalidParam { .. }),
+            Self::Density(e) => matches!(
+                e,
+                DensityError::InvalidParam { .. }
+                    | DensityError::Cloud(_)
+                    | DensityError::Percentile { .. }
+            ),
+            Self::Matcher(e) => matches!(
+                e,
+                MatcherError::InvalidParam { .. }
+                    | MatcherError::DensitySize { .. }
+                    | MatcherError::InvalidProjection { .. }
+                    | MatcherError::GeometryMismatch { .. }
+                    | MatcherError::Geometry(PoseError::InvalidGeometry { .. })
+            ),
+            Self::Pose(e) => matches!(e, PoseError::InvalidGeometry { .. }),
+            Self::GroundFrame(_)
+            | Self::NoModel { .. }
+            | Self::TooFewInliers { .. }
+            | Self::LowScore { .. }
+            | Self::LowConfidence { .. } => false,
+        };
+        if fault {
+            LogLevel::Error
+        } else {
+            LogLevel::Warn
+        }
+    }
+
     /// Whether the rejection is a judgement on the alignment (warn) rather than a failure of a
     /// stage (error).
     pub fn is_quality(&self) -> bool {
@@ -120,5 +160,56 @@ impl ChunkRejection {
                 | Self::TooFewInliers { .. }
                 | Self::LowScore { .. }
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn expected_rejections_are_info_data_warn_and_faults_error() {
+        assert_eq!(ChunkRejection::NoFloorplan.log_level(), LogLevel::Info);
+        let data = [
+            ChunkRejection::TooFewInliers {
+                got: 3,
+                required: 10,
+            },
+            ChunkRejection::LowConfidence {
+                confidence: 0.1,
+                min_confidence: 0.5,
+            },
+            ChunkRejection::NoModel { correspondences: 4 },
+            ChunkRejection::Reconstruction(ReconstructionError::NoViews),
+            ChunkRejection::Gravity(GravityStepError::NoImuSamples),
+            ChunkRejection::Matcher(MatcherError::NoAlignment { hypotheses: 12 }),
+            ChunkRejection::Matcher(MatcherError::MissingTruth {
+                backend: "ground_truth",
+            }),
+            ChunkRejection::Pose(PoseError::VerticalOpticalAxis {
+                horizontal_norm: 0.0,
+            }),
+        ];
+        for rejection in data {
+            assert_eq!(rejection.log_level(), LogLevel::Warn, "{rejection}");
+        }
+        let faults = [
+            ChunkRejection::Gravity(GravityStepError::NotImplemented(
+                crate::params::GravitySource::Geocalib,
+            )),
+            ChunkRejection::Matcher(MatcherError::InvalidParam {
+                name: "x",
+                value: -1.0,
+                expected: "> 0",
+            }),
+            ChunkRejection::Pose(PoseError::InvalidGeometry {
+                field: "resolution",
+                value: -1.0,
+                reason: "must be > 0",
+            }),
+        ];
+        for rejection in faults {
+            assert_eq!(rejection.log_level(), LogLevel::Error, "{rejection}");
+        }
     }
 }

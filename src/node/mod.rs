@@ -8,6 +8,7 @@
 //! - [`worker`]: the engine thread: publications, TF republish, diagnostics, updates;
 //! - [`clock`]: sim time from `/clock` and backward-jump detection;
 //! - [`tf_republish`]: map -> odom (or map -> base) future-dated and republished;
+//! - [`services`]: `~/reinitialize_global_localization` (std_srvs/srv/Empty);
 //! - [`parameters`]: `ros2 param` get / set / list / describe through ros2-client;
 //! - [`logger`]: stderr and `/rosout`, filtered by `--log-level`.
 
@@ -19,6 +20,7 @@ pub mod parameters;
 pub mod qos;
 pub mod queue;
 pub mod runner;
+pub mod services;
 pub mod tf_republish;
 pub mod worker;
 

@@ -3,7 +3,8 @@
 //! match reliable and best-effort publishers alike, as rclcpp's `SensorDataQoS`), the
 //! floorplan reliable + transient local depth 1 (a latched map, as map_server), `/tf` reliable
 //! (tf2's listener, depth 100), `/tf_static` reliable + transient local (tf2's static
-//! listener), `/clock` best effort (rclcpp's `ClockQoS`). Outputs follow
+//! listener), `/clock` best effort (rclcpp's `ClockQoS`), `/initialpose` reliable + volatile
+//! (RViz's publisher, amcl's subscription). Outputs follow
 //! [`OutputTopic::qos`]: `floorplan_pose` reliable + transient local depth 1.
 
 use crate::engine::{InputTopic, OutputTopic};
@@ -13,6 +14,9 @@ use ros2_client::qos::{Durability, History, Reliability, WhenFull};
 
 /// Depth of the TF subscriptions (tf2_ros `DynamicListenerQoS` / `StaticListenerQoS`).
 pub const TF_DEPTH: u32 = 100;
+
+/// Depth of the `/initialpose` subscription (rclcpp's default depth).
+pub const INITIAL_POSE_DEPTH: u32 = 10;
 
 /// The QoS this node expects of a subscribed topic, `sensor_depth` deep for sensor streams.
 pub fn input_qos(topic: InputTopic, sensor_depth: u32) -> TopicQos {
@@ -38,6 +42,11 @@ pub fn input_qos(topic: InputTopic, sensor_depth: u32) -> TopicQos {
             reliable: true,
             transient_local: true,
             depth: TF_DEPTH,
+        },
+        InputTopic::InitialPose => TopicQos {
+            reliable: true,
+            transient_local: false,
+            depth: INITIAL_POSE_DEPTH,
         },
     }
 }
@@ -86,6 +95,8 @@ mod tests {
         assert!(tf_static.reliable && tf_static.transient_local);
         assert!(!input_qos(InputTopic::Tf, 5).transient_local);
         assert!(!input_qos(InputTopic::Clock, 5).reliable);
+        let prior = input_qos(InputTopic::InitialPose, 5);
+        assert!(prior.reliable && !prior.transient_local);
         let pose = output_qos(OutputTopic::FloorplanPose);
         assert!(pose.reliable && pose.transient_local && pose.depth == 1);
     }

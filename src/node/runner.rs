@@ -1,8 +1,9 @@
 //! Starting and stopping the node: `--ros-args` parsed and resolved as rcl does
 //! ([`crate::params::ros_args`]), parameters from params files and `-p` in order, the DDS
 //! entities of [`super::dds`], one tokio task per subscription feeding the bounded
-//! [`InputQueue`], the [`Worker`] thread running the engine, ros2-client's spinner for the
-//! parameter services, and a clean exit on SIGINT / SIGTERM within 2 s.
+//! [`InputQueue`], the [`Worker`] thread running the engine, the node's own services
+//! ([`super::services`]), ros2-client's spinner for the parameter services, and a clean exit
+//! on SIGINT / SIGTERM within 2 s.
 
 use super::clock::NodeClock;
 use super::dds::{self, DISCOVERY_RANGE_ENV};
@@ -11,6 +12,7 @@ use super::logger::{NodeLogger, output_enabled};
 use super::parameters::{ParamGate, declarations};
 use super::qos::{input_qos, output_qos};
 use super::queue::InputQueue;
+use super::services::{self, ServiceNames};
 use super::worker::{Control, Publishers, Received, Worker};
 use crate::engine::{Engine, Input, InputTopic, InputTopics, NODE_NAME, OutputTopic, OutputTopics};
 use crate::messages::RosMessage;
@@ -40,6 +42,7 @@ fn lanes(depth: usize) -> Vec<(&'static str, usize)> {
         ("tf", 1000),
         ("tf_static", 100),
         ("clock", 10),
+        ("initial_pose", 10),
     ]
 }
 
@@ -55,6 +58,7 @@ fn lane(topic: InputTopic) -> usize {
         InputTopic::Tf => 6,
         InputTopic::TfStatic => 7,
         InputTopic::Clock => 8,
+        InputTopic::InitialPose => 9,
     }
 }
 
@@ -75,6 +79,8 @@ pub struct NodeSetup {
     pub inputs: InputTopics,
     /// Resolved output topics.
     pub outputs: OutputTopics,
+    /// Resolved service names.
+    pub services: ServiceNames,
 }
 
 impl NodeSetup {
@@ -99,6 +105,7 @@ impl NodeSetup {
         );
         let inputs = InputTopics::resolve(&params.topics, &identity, &ros_args.remaps)?;
         let outputs = OutputTopics::resolve(&identity, &ros_args.remaps)?;
+        let services = ServiceNames::resolve(&identity, &ros_args.remaps)?;
         Ok(Self {
             ros_args,
             identity,
@@ -107,6 +114,7 @@ impl NodeSetup {
             loopback_only,
             inputs,
             outputs,
+            services,
         })
     }
 }
@@ -147,6 +155,7 @@ pub fn run<S: AsRef<str>>(args: &[S]) -> Result<(), NodeError> {
     };
     let local = LocalSet::new();
     subscribe_all(&local, &context, &mut node, &setup, &readers)?;
+    services::serve_all(&local, &mut node, &setup.services, &control_tx, &logger)?;
     let spinner = node.spinner().map_err(|e| NodeError::dds("spinner", e))?;
     let spin_logger = Arc::clone(&logger);
     local.spawn_local(async move {
@@ -365,8 +374,9 @@ fn subscribe_all(
     readers: &Readers,
 ) -> Result<(), NodeError> {
     use crate::messages::{
-        geometry_msgs::PoseStamped, nav_msgs::OccupancyGrid, rosgraph_msgs::Clock,
-        sensor_msgs::CameraInfo, sensor_msgs::Image, sensor_msgs::Imu, tf2_msgs::TFMessage,
+        geometry_msgs::PoseStamped, geometry_msgs::PoseWithCovarianceStamped,
+        nav_msgs::OccupancyGrid, rosgraph_msgs::Clock, sensor_msgs::CameraInfo, sensor_msgs::Image,
+        sensor_msgs::Imu, tf2_msgs::TFMessage,
     };
     let depth = u32::try_from(setup.params.queue.depth).unwrap_or(u32::MAX);
     let name = |t: InputTopic| setup.inputs.name(t).to_string();
@@ -387,6 +397,11 @@ fn subscribe_all(
     sub!(OccupancyGrid, InputTopic::Floorplan, Input::FloorplanGrid);
     sub!(Imu, InputTopic::Imu, Input::Imu);
     sub!(PoseStamped, InputTopic::GroundTruth, Input::GroundTruth);
+    sub!(
+        PoseWithCovarianceStamped,
+        InputTopic::InitialPose,
+        Input::InitialPose
+    );
     sub!(TFMessage, InputTopic::Tf, Input::Tf);
     sub!(TFMessage, InputTopic::TfStatic, Input::TfStatic);
     if setup.params.use_sim_time {
@@ -451,6 +466,12 @@ mod tests {
         assert!(setup.loopback_only);
         assert_eq!(setup.outputs.floorplan_pose, "/global_pose");
         assert_eq!(setup.outputs.alignment, "/robot1/loc/alignment");
+        assert_eq!(setup.outputs.hypotheses, "/robot1/loc/hypotheses");
+        assert_eq!(
+            setup.services.reinitialize,
+            "/robot1/loc/reinitialize_global_localization"
+        );
+        assert_eq!(setup.inputs.name(InputTopic::InitialPose), "/initialpose");
         assert_eq!(
             setup.inputs.name(InputTopic::Depth),
             "/robot1/camera/depth/image_raw"
@@ -476,7 +497,8 @@ mod tests {
             NodeSetup::from_args(&["--ros-args", "-p", "dds.only_loopback:=true"], &none).unwrap();
         assert!(ok.loopback_only);
         assert_eq!(ok.domain_id, 0);
-        assert_eq!(lanes(5).len(), 9);
+        assert_eq!(lanes(5).len(), 10);
         assert_eq!(lane(InputTopic::Clock), 8);
+        assert_eq!(lanes(5)[lane(InputTopic::InitialPose)].0, "initial_pose");
     }
 }

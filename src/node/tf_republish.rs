@@ -6,6 +6,8 @@
 //!   every `1 / tf_publish_rate` s, stamped with the newest sensor stamp seen plus the
 //!   tolerance. A republish only happens when that stamp moved on (tf2 warns about repeated
 //!   stamps, `TF_REPEATED_DATA`), so stamps stay sensor time, never the wall clock.
+//! - global localization reinitialized: the transform is forgotten ([`TfRepublisher::forget`])
+//!   and nothing is broadcast until the engine sends a new one; stamps never go back.
 //! - `tf_mode: none`: nothing (robot_localization fuses `floorplan_pose`).
 //! - `tf_mode: map_base`: map -> `frames.base` from `floorplan_pose`, for robots without
 //!   odometry only (REP-105 otherwise forbids it).
@@ -112,6 +114,14 @@ impl TfRepublisher {
         })
     }
 
+    /// The localization was reinitialized: forget the transform so that it is not
+    /// republished. The last stamp sent is kept: a new transform is still sent only with a
+    /// newer stamp (tf2 refuses repeated ones).
+    pub fn forget(&mut self) {
+        self.latest = None;
+        self.latest_source_ns = 0;
+    }
+
     /// Time jumped back: forget the transform (its stamps belong to the old timeline).
     pub fn reset(&mut self) {
         self.latest = None;
@@ -158,6 +168,23 @@ mod tests {
         assert!(r.tick(11 * S).is_none());
         r.reset();
         assert!(r.tick(12 * S).is_none());
+    }
+
+    #[test]
+    fn a_forgotten_transform_is_not_republished_and_a_new_one_is_sent() {
+        let mut r = TfRepublisher::new(TfMode::MapOdom, 0.1, "base_link");
+        r.on_map_odom(&map_odom(10 * S)).unwrap();
+        assert!(r.tick(11 * S).is_some());
+        r.forget();
+        assert!(r.tick(12 * S).is_none(), "forgotten: nothing to republish");
+        assert!(r.tick(13 * S).is_none());
+        let fresh = r.on_map_odom(&map_odom(14 * S)).unwrap();
+        assert_eq!(stamp(&fresh), 14 * S + S / 10);
+        assert_eq!(stamp(&r.tick(15 * S).unwrap()), 15 * S + S / 10);
+        // A new transform older than what was sent waits for the next newer stamp.
+        r.forget();
+        assert!(r.on_map_odom(&map_odom(12 * S)).is_none());
+        assert_eq!(stamp(&r.tick(16 * S).unwrap()), 16 * S + S / 10);
     }
 
     #[test]

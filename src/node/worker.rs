@@ -2,7 +2,8 @@
 //! publishers, off the DDS I/O path. It takes inputs from the bounded [`InputQueue`] in
 //! arrival order, feeds them to the same engine `replay` uses, publishes what comes out,
 //! republishes the transform at `tf_publish_rate`, sends `/diagnostics` at
-//! `diagnostics_rate`, applies parameter updates and resets on a backward clock jump.
+//! `diagnostics_rate`, applies parameter updates, resets on a backward clock jump and
+//! reinitializes global localization when `~/reinitialize_global_localization` is called.
 
 use super::clock::{ClockEvent, JumpDetector, NodeClock};
 use super::logger::NodeLogger;
@@ -46,6 +47,9 @@ pub enum Control {
         /// Why.
         reason: String,
     },
+    /// `~/reinitialize_global_localization` was called: reinitialize, then signal the sender
+    /// so that the service answers.
+    Reinitialize(tokio::sync::oneshot::Sender<()>),
 }
 
 /// The node's publishers.
@@ -243,8 +247,21 @@ impl Worker {
                     self.malformed += 1;
                     self.last_error = format!("{topic}: malformed message skipped: {reason}");
                 }
+                Control::Reinitialize(done) => {
+                    self.reinitialize();
+                    let _ = done.send(());
+                }
             }
         }
+    }
+
+    /// Global localization from scratch: the broadcast map -> odom is forgotten (so the
+    /// timer republishes nothing stale), then the engine forgets its hypotheses and what it
+    /// outputs for that is published.
+    pub fn reinitialize(&mut self) {
+        self.tf.forget();
+        let outputs = self.engine.reinitialize_global_localization();
+        self.publish_all(outputs);
     }
 
     fn apply_params(&mut self, params: Params) {

@@ -1,5 +1,6 @@
 //! Bag records to engine inputs: the topic names of `params.topics` (resolved for the node
-//! `floorplan_localizer` in the root namespace) and the fixed `/tf`, `/tf_static`, `/clock`
+//! `floorplan_localizer` in the root namespace; `/initialpose` included) and the fixed `/tf`,
+//! `/tf_static`, `/clock`
 //! pick the input; the record's type picks the decoder (STYLE: "parse at the edge", through
 //! [`crate::messages`], the same decoder the live node uses). A record on another topic is
 //! ignored; a record whose type does not fit its topic, or whose payload does not decode, is
@@ -8,7 +9,7 @@
 use crate::bag::BagRecord;
 use crate::engine::{Input, InputTopic, InputTopics};
 use crate::messages::RosMessage;
-use crate::messages::geometry_msgs::PoseStamped;
+use crate::messages::geometry_msgs::{PoseStamped, PoseWithCovarianceStamped};
 use crate::messages::nav_msgs::OccupancyGrid;
 use crate::messages::rosgraph_msgs::Clock;
 use crate::messages::sensor_msgs::{CameraInfo, CompressedImage, Image, Imu};
@@ -96,6 +97,9 @@ impl Router {
             InputTopic::Floorplan => input::<Image>(record, Input::Floorplan),
             InputTopic::Imu => input::<Imu>(record, Input::Imu),
             InputTopic::GroundTruth => input::<PoseStamped>(record, Input::GroundTruth),
+            InputTopic::InitialPose => {
+                input::<PoseWithCovarianceStamped>(record, Input::InitialPose)
+            }
             InputTopic::Tf => input::<TFMessage>(record, Input::Tf),
             InputTopic::TfStatic => input::<TFMessage>(record, Input::TfStatic),
             InputTopic::Clock => input::<Clock>(record, Input::Clock),
@@ -140,6 +144,13 @@ mod tests {
         assert_eq!(router(false).route(&plan), Routed::Ignored);
         let other = record("/elsewhere", &Image::default());
         assert_eq!(r.route(&other), Routed::Ignored);
+        let prior = record("/initialpose", &PoseWithCovarianceStamped::default());
+        assert!(matches!(r.route(&prior), Routed::Input(i) if matches!(*i, Input::InitialPose(_))));
+        let wrong = record("/initialpose", &PoseStamped::default());
+        assert!(matches!(
+            r.route(&wrong),
+            Routed::Skipped { kind: "type", .. }
+        ));
     }
 
     #[test]

@@ -1,6 +1,6 @@
 //! Helpers of the DDS tests (tests/node_dds.rs): the node binary as a child process, a
 //! ros2-client peer with its own Context (one per node, SPEC 5), polling helpers, parameter
-//! service calls, and the guard that refuses to open DDS outside a loopback-only network
+//! and other service calls, and the guard that refuses to open DDS outside a loopback-only network
 //! namespace.
 
 #![allow(dead_code)]
@@ -182,6 +182,22 @@ where
     Req: ros2_client::Message + Clone + 'static,
     Resp: ros2_client::Message + 'static,
 {
+    call_service(peer, service, "rcl_interfaces", type_name, request)
+}
+
+/// Calls the service `/floorplan_localizer/<service>` of type `package/srv/type_name`,
+/// resending until a response comes.
+pub fn call_service<Req, Resp>(
+    peer: &mut Peer,
+    service: &str,
+    package: &str,
+    type_name: &str,
+    request: Req,
+) -> Resp
+where
+    Req: ros2_client::Message + Clone + 'static,
+    Resp: ros2_client::Message + 'static,
+{
     let qos = ros2_client::QosProfile::publisher_default()
         .history(ros2_client::qos::History::KeepLast { depth: 1 });
     let client = peer
@@ -189,7 +205,7 @@ where
         .create_client::<Req, Resp>(
             ros2_client::ServiceMapping::Enhanced,
             &ros2_client::Name::new("/floorplan_localizer", service).unwrap(),
-            &ros2_client::ServiceTypeName::new("rcl_interfaces", type_name),
+            &ros2_client::ServiceTypeName::new(package, type_name),
             qos.clone(),
             qos,
         )

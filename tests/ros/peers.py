@@ -2,9 +2,10 @@
 
 - `RosPeer`: a ROS 2 Jazzy rclpy node (Fast DDS) that publishes a simulated scene as a robot
   driver would (floorplan latched = reliable + transient local; depth, CameraInfo best effort;
-  ground truth; /clock) and subscribes to the node's outputs with the QoS of SPEC 3.2.
+  ground truth; /clock), an RViz-style /initialpose (reliable, volatile), and subscribes to the
+  node's outputs with the QoS of SPEC 3.2 (~/hypotheses included) and to /rosout.
 - `CyclonePeer`: a Cyclone DDS participant with the IDL types of dds_types.py that publishes
-  /tf and /tf_static (tf2_msgs has no wheel) and reads ~/alignment and /tf.
+  /tf and /tf_static (tf2_msgs has no wheel) and reads ~/alignment, ~/hypotheses and /tf.
 Messages are built from tests/python/sim_bag.py's numpy world, so the truth is known.
 Call these only inside the loopback-only namespace (conftest.loopback_only).
 """
@@ -25,7 +26,8 @@ from cyclonedds.sub import DataReader
 from cyclonedds.topic import Topic
 from cyclonedds.util import duration
 from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
+from geometry_msgs.msg import PoseArray, PoseStamped, PoseWithCovarianceStamped
+from rcl_interfaces.msg import Log
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image
@@ -141,9 +143,13 @@ class RosPeer:
         self.info = n.create_publisher(CameraInfo, "camera/camera_info", SENSOR)
         self.truth = n.create_publisher(PoseStamped, "ground_truth/camera_pose", RELIABLE)
         self.clock = n.create_publisher(Clock, "/clock", qos(False, False, 1))
+        self.initial_pose = n.create_publisher(PoseWithCovarianceStamped, "/initialpose",
+                                               RELIABLE)
         self.poses = Collector()
         self.density = Collector()
         self.diagnostics = Collector()
+        self.hypotheses = Collector()
+        self.rosout = Collector()
         self.subscriptions = []
 
     def subscribe_outputs(self, node_fqn: str = "/floorplan_localizer") -> None:
@@ -155,6 +161,9 @@ class RosPeer:
                                   qos(True, False, 50)),
             n.create_subscription(DiagnosticArray, "/diagnostics", self.diagnostics,
                                   qos(True, False, 50)),
+            n.create_subscription(PoseArray, f"{node_fqn}/hypotheses", self.hypotheses,
+                                  qos(True, False, 50)),
+            n.create_subscription(Log, "/rosout", self.rosout, qos(True, False, 1000)),
         ]
 
     def poses_matched(self) -> int:
@@ -204,7 +213,11 @@ class CyclonePeer:
         self.tf_reader = DataReader(p, tf_topic, qos=_qos_cyclone(True, False, 100))
         align_topic = Topic(p, f"rt{node_fqn}/alignment", dt.ChunkAlignment_)
         self.alignment_reader = DataReader(p, align_topic, qos=_qos_cyclone(True, False, 1000))
+        hypotheses_topic = Topic(p, f"rt{node_fqn}/hypotheses", dt.PoseArray_)
+        self.hypotheses_reader = DataReader(p, hypotheses_topic,
+                                            qos=_qos_cyclone(True, False, 1000))
         self.alignments: list[dt.ChunkAlignment_] = []
+        self.hypotheses: list[dt.PoseArray_] = []
         self.tf_out: list[dt.TFMessage_] = []
 
     def publish_static(self, stamp: int, transforms: list) -> None:
@@ -217,9 +230,11 @@ class CyclonePeer:
         """Deletes the participant and its readers and writers."""
         self.participant = None
         self.tf_writer = self.static_writer = self.tf_reader = self.alignment_reader = None
+        self.hypotheses_reader = None
 
     def poll(self) -> None:
         self.alignments += list(self.alignment_reader.take(N=100))
+        self.hypotheses += list(self.hypotheses_reader.take(N=100))
         self.tf_out += list(self.tf_reader.take(N=100))
 
 

@@ -1,4 +1,4 @@
-"""What `ros2 node list` / `ros2 topic list -t` / `ros2 param list` show of the node, read from
+"""What `ros2 node list` / `ros2 topic list -t` / `ros2 service list -t` show of the node, read from
 the ROS graph by rclpy (the ros_discovery_info and endpoint discovery rclpy's CLI uses), with
 `-r __ns:=` and `-r __node:=` remaps and an input remap applied (SPEC 3, 3.4)."""
 
@@ -15,8 +15,14 @@ EXPECTED_TOPICS = {
     "/robot1/loc/density_map": "sensor_msgs/msg/Image",
     "/tf": "tf2_msgs/msg/TFMessage",
     "/diagnostics": "diagnostic_msgs/msg/DiagnosticArray",
+    "/robot1/loc/hypotheses": "geometry_msgs/msg/PoseArray",
+    "/initialpose": "geometry_msgs/msg/PoseWithCovarianceStamped",  # absolute by default
     "/robot1/rgbd/depth": "sensor_msgs/msg/Image",  # remapped input
     "/robot1/floorplan": "sensor_msgs/msg/Image",
+}
+EXPECTED_SERVICES = {
+    "/robot1/loc/reinitialize_global_localization": "std_srvs/srv/Empty",
+    "/robot1/loc/get_parameters": "rcl_interfaces/srv/GetParameters",
 }
 
 
@@ -30,16 +36,24 @@ def test_remapped_node_appears_in_the_ros_graph(start_node):
         def topics() -> dict[str, list[str]]:
             return dict(peer.node.get_topic_names_and_types())
 
+        def services() -> dict[str, list[str]]:
+            return dict(peer.node.get_service_names_and_types())
+
         def seen() -> bool:
             names = peer.node.get_node_names_and_namespaces()
-            have = topics()
-            return ("loc", "/robot1") in names and all(t in have for t in EXPECTED_TOPICS)
+            have, served = topics(), services()
+            return (("loc", "/robot1") in names and all(t in have for t in EXPECTED_TOPICS)
+                    and all(s in served for s in EXPECTED_SERVICES))
 
         assert wait_until(seen, 30.0, spin=lambda: peer.spin(0.05)), (
-            peer.node.get_node_names_and_namespaces(), sorted(topics()), node.log())
+            peer.node.get_node_names_and_namespaces(), sorted(topics()), sorted(services()),
+            node.log())
         have = topics()
         for name, msgtype in EXPECTED_TOPICS.items():
             assert msgtype in have[name], (name, have[name])
+        served = services()
+        for name, srvtype in EXPECTED_SERVICES.items():
+            assert served[name] == [srvtype], (name, served[name])
         # The default depth name is remapped away: no subscription of the node there.
         subs = peer.node.get_subscriptions_info_by_topic("/camera/depth/image_raw")
         assert not [s for s in subs if s.node_name == "loc"], subs

@@ -4,14 +4,17 @@ One run of a simulated drive (tests/python/sim_bag.py's three-room world, 15 dep
 chunks of 5) is shared by the tests below:
 - an rclpy (ROS 2 Jazzy, Fast DDS) peer publishes the floorplan latched *before the node
   starts* (the node joins late and must still get it), /clock, CameraInfo, depth and
-  ground truth, and subscribes to `floorplan_pose`, `~/density_map`, `/diagnostics`;
+  ground truth, and subscribes to `floorplan_pose`, `~/density_map`, `/diagnostics`,
+  `~/hypotheses` and `/rosout`;
 - a Cyclone DDS peer publishes /tf_static and /tf (odom -> base_link per view) and reads
-  `~/alignment` (ChunkAlignment) and the node's map -> odom on /tf.
+  `~/alignment` (ChunkAlignment), `~/hypotheses` and the node's map -> odom on /tf.
 Both depth encodings (16UC1 mm, 32FC1 m with NaN holes) get a run. The node runs with `use_sim_time` (time from the peer's /clock) and the ground-truth matcher.
 Checks: poses within 0.1 m / 3 deg of the truth (the replay tests' tolerances), the density
 maps equal those of `floorplan_localizer replay` on the same scene written as a bag, a
-late-joining subscriber gets the latched pose, and rclpy's parameter client gets and sets
-parameters.
+late-joining subscriber gets the latched pose, rclpy's parameter client gets and sets
+parameters, `~/reinitialize_global_localization` (std_srvs/srv/Empty) answers an rclpy client and
+stops the map -> odom republish, and an RViz-style /initialpose reaches the engine (its log line
+on /rosout). These last tests change the node's state, so they come last.
 """
 
 from __future__ import annotations
@@ -26,8 +29,10 @@ import numpy as np
 import pytest
 import rclpy
 from geometry_msgs.msg import PoseWithCovarianceStamped
+from rcl_interfaces.msg import Log
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
+from std_srvs.srv import Empty
 
 import peers
 import sim_bag
@@ -289,3 +294,121 @@ def test_parameters_get_and_set_from_rclpy(live):
     finally:
         caller.destroy_node()
     assert live.node.alive(), live.node.log()
+
+
+def test_hypotheses_publisher_is_matched_by_rclpy_and_cyclone(live):
+    """The node offers geometry_msgs/PoseArray on ~/hypotheses and both peers' readers match
+    it (type and QoS). The messages themselves are checked by
+    test_hypotheses_reach_rclpy_and_cyclone_per_chunk once the engine publishes them."""
+    topic = f"{NODE}/hypotheses"
+    pubs = live.ros.node.get_publishers_info_by_topic(topic)
+    ours = [p for p in pubs if p.node_name == "floorplan_localizer"]
+    assert [p.topic_type for p in ours] == ["geometry_msgs/msg/PoseArray"], pubs
+    assert live.ros.node.count_publishers(topic) >= 1
+    # Cyclone's reader matched the node's writer (an incompatible type or QoS would not).
+    assert wait_until(lambda: len(live.cyclone.hypotheses_reader.get_matched_publications()) >= 1,
+                      DISCOVERY_TIMEOUT_S, spin=live.spin)
+
+
+def map_odom_stamps(run: LiveRun) -> list[int]:
+    return [peers.stamp_ns(t.header.stamp) for msg in run.cyclone.tf_out for t in msg.transforms
+            if (t.header.frame_id, t.child_frame_id) == ("map", "odom")]
+
+
+def depth_images_seen(run: LiveRun) -> int:
+    """The engine's `depth_images` count in the newest /diagnostics."""
+    for array in reversed(run.ros.diagnostics.snapshot()):
+        for status in array.status:
+            for kv in status.values:
+                if kv.key == "depth_images":
+                    return int(kv.value)
+    return -1
+
+
+def publish_depth_at(run: LiveRun, stamp: int) -> None:
+    """One more depth image (the last view's pixels) stamped `stamp`, until the engine counted
+    it (best effort may lose one)."""
+    seen = depth_images_seen(run)
+    view = run.scene.views[-1]
+    msg = peers.depth_image(stamp, view.depth_m, run.scene.config.depth_encoding)
+    for _ in range(5):
+        run.ros.publish_clock(stamp)
+        run.ros.depth.publish(msg)
+        if wait_until(lambda: depth_images_seen(run) > seen, 3.0, spin=run.spin):
+            return
+    pytest.fail(f"the depth image at {stamp} never reached the engine\n{run.node.log()}")
+
+
+def test_reinitialize_global_localization_answers_and_stops_the_map_odom_republish(live):
+    run = live
+    period = run.scene.config.period_ns
+    later = run.scene.views[-1].stamp_ns + 20 * period
+    # Baseline: a newer sensor stamp makes the node republish the latest map -> odom.
+    before = max(map_odom_stamps(run))
+    publish_depth_at(run, later)
+    assert wait_until(lambda: max(map_odom_stamps(run)) > before, 5.0, spin=run.spin), (
+        f"no map -> odom republish after a newer depth stamp\n{run.node.log()}")
+
+    client = run.ros.node.create_client(Empty, f"{NODE}/reinitialize_global_localization")
+    try:
+        assert client.wait_for_service(timeout_sec=DISCOVERY_TIMEOUT_S), "service not offered"
+        assert client.service_is_ready()
+        future = client.call_async(Empty.Request())
+        rclpy.spin_until_future_complete(run.ros.node, future, timeout_sec=10.0)
+        assert future.done(), f"no response\n{run.node.log()}"
+        assert isinstance(future.result(), Empty.Response)
+        # A second call is answered too (the server keeps serving).
+        again = client.call_async(Empty.Request())
+        rclpy.spin_until_future_complete(run.ros.node, again, timeout_sec=10.0)
+        assert again.done() and isinstance(again.result(), Empty.Response)
+    finally:
+        run.ros.node.destroy_client(client)
+    assert "global localization reinitialized" in run.node.log(), run.node.log()
+
+    # The response comes after the worker forgot map -> odom: newer sensor stamps no longer
+    # republish it (the timer runs at tf_publish_rate 10 Hz).
+    after = max(map_odom_stamps(run))
+    publish_depth_at(run, later + 20 * period)
+    wait_until(lambda: False, 1.0, spin=run.spin)
+    assert max(map_odom_stamps(run)) == after, (
+        f"map -> odom republished after reinitialization\n{run.node.log()}")
+    assert run.node.alive(), run.node.log()
+
+
+def initial_pose(stamp: int, x: float, y: float, yaw: float) -> PoseWithCovarianceStamped:
+    msg = PoseWithCovarianceStamped()
+    msg.header.stamp = peers.ros_time(stamp)
+    msg.header.frame_id = "map"
+    msg.pose.pose.position.x, msg.pose.pose.position.y = x, y
+    msg.pose.pose.orientation.z, msg.pose.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
+    cov = [0.0] * 36
+    cov[0] = cov[7] = 0.25
+    cov[35] = 0.07
+    msg.pose.covariance = cov
+    return msg
+
+
+def test_initial_pose_from_rclpy_reaches_the_engine(live):
+    """An RViz "2D Pose Estimate": reliable, volatile /initialpose; the engine's line about it
+    is on the node's log and on /rosout (INFO)."""
+    run = live
+    assert wait_until(lambda: run.ros.initial_pose.get_subscription_count() >= 1,
+                      DISCOVERY_TIMEOUT_S, spin=run.spin), "the node does not read /initialpose"
+    subs = run.ros.node.get_subscriptions_info_by_topic("/initialpose")
+    ours = [s for s in subs if s.node_name == "floorplan_localizer"]
+    assert [s.topic_type for s in ours] == ["geometry_msgs/msg/PoseWithCovarianceStamped"], subs
+
+    def logged() -> list:
+        return [m for m in run.ros.rosout.snapshot()
+                if m.name.endswith("floorplan_localizer") and "initial pose" in m.msg.lower()]
+
+    assert not logged()
+    x, y, yaw = (float(v) for v in run.scene.config.map_from_odom)
+    run.ros.initial_pose.publish(initial_pose(run.scene.views[-1].stamp_ns, x, y, yaw))
+    assert wait_until(lambda: bool(logged()), 10.0, spin=run.spin), (
+        [m.msg for m in run.ros.rosout.snapshot()][-20:], run.node.log())
+    assert "initial pose" in run.node.log().lower()
+    level = logged()[0].level
+    level = int.from_bytes(level, "little") if isinstance(level, bytes) else int(level)
+    assert level == Log.INFO, level
+    assert run.node.alive(), run.node.log()
