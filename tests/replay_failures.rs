@@ -103,8 +103,16 @@ fn missing_floorplan_rejects_every_chunk_without_pose_or_tf() {
     assert!(published.tf.is_empty());
     // The density map is still published: it was made before the floorplan was needed.
     assert_eq!(published.density_maps.len(), 3);
+    // Expected while a robot comes up: logged at INFO, not as a warning.
+    let rejections: Vec<_> = summary
+        .logs
+        .iter()
+        .filter(|l| l.message.contains("rejected: no floorplan yet"))
+        .collect();
+    assert_eq!(rejections.len(), 3, "{:?}", summary.logs);
+    assert!(rejections.iter().all(|l| l.level == LogLevel::Info));
     assert!(
-        warnings(&summary)
+        !warnings(&summary)
             .iter()
             .any(|m| m.contains("rejected: no floorplan yet"))
     );
@@ -145,6 +153,14 @@ fn too_few_inliers_is_a_status() {
             .starts_with("too few inliers")
     );
     assert!(published.poses.is_empty());
+    // The data did not localize: a warning, not an error.
+    let levels: Vec<LogLevel> = summary
+        .logs
+        .iter()
+        .filter(|l| l.message.contains("rejected: too few inliers"))
+        .map(|l| l.level)
+        .collect();
+    assert_eq!(levels, vec![LogLevel::Warn; 3], "{:?}", summary.logs);
 }
 
 #[test]

@@ -152,7 +152,7 @@ mod tests {
             to: "/elsewhere".into(),
             kind: RemapKind::Topic,
         };
-        let names = ServiceNames::resolve(&node, &[topic_only.clone()]).unwrap();
+        let names = ServiceNames::resolve(&node, std::slice::from_ref(&topic_only)).unwrap();
         assert_eq!(
             names.reinitialize,
             "/robot1/loc/reinitialize_global_localization"

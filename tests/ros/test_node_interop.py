@@ -113,8 +113,11 @@ def live(tmp_path_factory, request):
     node = start_node("--params-file", params_file, "-p", "use_sim_time:=true",
                       "-p", "matcher.backend:=ground_truth")
     run = LiveRun(scene, ros, cyc, node, params_file)
+    # Both peers matched the node: rclpy's depth and pose endpoints, Cyclone's alignment reader
+    # (a chunk published before that match would never reach it).
     discovered = wait_until(
-        lambda: ros.depth.get_subscription_count() > 0 and ros.poses_matched() > 0,
+        lambda: ros.depth.get_subscription_count() > 0 and ros.poses_matched() > 0
+        and len(cyc.alignment_reader.get_matched_publications()) > 0,
         DISCOVERY_TIMEOUT_S, spin=run.spin)
     assert discovered, f"node not discovered in {DISCOVERY_TIMEOUT_S} s\n{node.log()}"
     assert node.alive(), node.log()
