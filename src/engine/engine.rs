@@ -813,10 +813,11 @@ impl Engine {
         }
         self.stats.chunks_rejected += 1;
         self.stats.last_error = status.clone();
+        // Faults are errors; a lost robot or the wrong floorplan a warning; a chunk that only
+        // adds evidence while the tracker is not sure yet is expected, so INFO.
         let level = match (&outcome.result, d.status.state) {
-            (Err(r), _) if !r.is_quality() => LogLevel::Error,
+            (Err(r), _) if r.log_level() == LogLevel::Error => LogLevel::Error,
             (_, TrackerState::Lost | TrackerState::FloorplanMismatch) => LogLevel::Warn,
-            (Err(_), _) => LogLevel::Warn,
             _ => LogLevel::Info,
         };
         out.push(log(

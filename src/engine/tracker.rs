@@ -26,8 +26,9 @@
 //! - **decide** ([`Tracker::status`]): LOCALIZED when the leader's probability and its ratio
 //!   over the runner-up (the null included) pass their thresholds and it has been supported by
 //!   enough chunks; LOST when a localized leader falls below `lost_probability`;
-//!   FLOORPLAN_MISMATCH when, after enough chunks with candidates, the hypotheses that more
-//!   than one chunk supported hold at most `1 - mismatch_probability` of the mass;
+//!   FLOORPLAN_MISMATCH when `mismatch_min_chunks` consecutive chunks brought candidates of
+//!   which none agreed with a hypothesis the tracker held (on another building's drawing
+//!   candidates keep appearing, but odometry never confirms them);
 //!   AMBIGUOUS when the two leading hypotheses both hold `ambiguous_probability`;
 //!   NOT_LOCALIZED otherwise.
 
@@ -148,10 +149,8 @@ pub struct TrackerParams {
     pub lost_probability: f64,
     /// AMBIGUOUS when the two most probable hypotheses each have at least this.
     pub ambiguous_probability: f64,
-    /// FLOORPLAN_MISMATCH when hypotheses supported by two chunks or more hold at most
-    /// `1 -` this of the mass ...
-    pub mismatch_probability: f64,
-    /// ... after at least this many chunks with candidates.
+    /// FLOORPLAN_MISMATCH after this many consecutive chunks whose candidates agreed with no
+    /// hypothesis held.
     pub mismatch_min_chunks: u32,
 }
 
@@ -177,7 +176,6 @@ impl Default for TrackerParams {
             min_support: 2,
             lost_probability: 0.5,
             ambiguous_probability: 0.15,
-            mismatch_probability: 0.9,
             mismatch_min_chunks: 4,
         }
     }
@@ -261,8 +259,7 @@ impl TrackerParams {
             ">= 1",
         )?;
         unit("lost_probability", self.lost_probability)?;
-        unit("ambiguous_probability", self.ambiguous_probability)?;
-        unit("mismatch_probability", self.mismatch_probability)
+        unit("ambiguous_probability", self.ambiguous_probability)
     }
 }
 
@@ -328,6 +325,7 @@ pub struct Tracker {
     null_probability: f64,
     next_id: u64,
     chunks_with_candidates: u32,
+    unconfirmed_chunks: u32,
     was_localized: bool,
 }
 
@@ -350,6 +348,7 @@ impl Tracker {
             null_probability: 1.0,
             next_id: 0,
             chunks_with_candidates: 0,
+            unconfirmed_chunks: 0,
             was_localized: false,
         })
     }
@@ -429,6 +428,7 @@ impl Tracker {
         self.hypotheses.clear();
         self.null_probability = 1.0;
         self.chunks_with_candidates = 0;
+        self.unconfirmed_chunks = 0;
         self.was_localized = false;
     }
 
@@ -479,6 +479,7 @@ impl Tracker {
             }
         }
         let p = self.params;
+        let had_hypotheses = !self.hypotheses.is_empty();
         let total: f64 = candidates
             .iter()
             .map(|c| c.probability)
@@ -541,6 +542,11 @@ impl Tracker {
         }
         if chunk && !candidates.is_empty() {
             self.chunks_with_candidates += 1;
+            if gated.iter().any(|&g| g) {
+                self.unconfirmed_chunks = 0;
+            } else if had_hypotheses {
+                self.unconfirmed_chunks += 1;
+            }
         }
         self.normalise(&log_weights, log_null);
         self.merge();
@@ -619,14 +625,6 @@ impl Tracker {
             .get(1)
             .map_or(0.0, |h| h.probability)
             .max(self.null_probability);
-        // Mass of the hypotheses that more than one chunk agreed on: on another building's
-        // drawing, candidates keep appearing but odometry never confirms them.
-        let confirmed: f64 = self
-            .hypotheses
-            .iter()
-            .filter(|h| h.support >= 2)
-            .map(|h| h.probability)
-            .sum();
         let state = match leader {
             Some(l)
                 if l.probability >= p.localized_probability
@@ -638,9 +636,7 @@ impl Tracker {
             Some(l) if self.was_localized && l.probability < p.lost_probability => {
                 TrackerState::Lost
             }
-            _ if confirmed <= 1.0 - p.mismatch_probability
-                && self.chunks_with_candidates >= p.mismatch_min_chunks =>
-            {
+            _ if self.unconfirmed_chunks >= p.mismatch_min_chunks => {
                 TrackerState::FloorplanMismatch
             }
             _ if self

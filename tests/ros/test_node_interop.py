@@ -126,6 +126,17 @@ def live(tmp_path_factory, request):
                           spin=run.spin)
     assert got_plan, f"the late-joining node never got the latched floorplan\n{node.log()}"
     wait_until(lambda: False, 1.0, spin=run.spin)  # let every reader/writer pair match
+    # The robot mode (the tracker) publishes a chunk only once localized: an operator's
+    # "2D Pose Estimate" at the true base pose lets the first chunk localize, so every chunk
+    # of the drive is published (the node keeps the prior until odometry arrives).
+    assert wait_until(lambda: ros.initial_pose.get_subscription_count() >= 1,
+                      DISCOVERY_TIMEOUT_S, spin=run.spin), "the node does not read /initialpose"
+    first = scene.views[0]
+    ros.initial_pose.publish(initial_pose(first.stamp_ns, float(first.map_from_base[0, 3]),
+                                          float(first.map_from_base[1, 3]),
+                                          yaw_of(first.map_from_base)))
+    assert wait_until(lambda: "initial pose kept until odometry arrives" in node.log(),
+                      10.0, spin=run.spin), node.log()
     drive(run)
     done = wait_until(lambda: len(cyc.alignments) >= CHUNKS and len(ros.poses.items) >= CHUNKS
                       and len(ros.density.items) >= CHUNKS, 60.0, spin=run.spin)
@@ -299,10 +310,34 @@ def test_parameters_get_and_set_from_rclpy(live):
     assert live.node.alive(), live.node.log()
 
 
+def test_initial_pose_localized_the_first_chunk(live):
+    """The fixture's /initialpose reached the tracker: chunk 0 is LOCALIZED and published,
+    which one chunk alone never is."""
+    a = live.cyclone.alignments[0]
+    assert (a.status, a.state) == ("ok", "LOCALIZED"), (a.status, a.state)
+    assert a.probability >= 0.9 and a.num_hypotheses >= 1
+    assert "accepted as a prior of the tracker" in live.node.log(), live.node.log()
+
+
+def test_hypotheses_reach_rclpy_and_cyclone_per_chunk(live):
+    """One geometry_msgs/PoseArray per chunk on ~/hypotheses, in the map frame, best first:
+    the best is the true base pose at the chunk's newest view."""
+    truth = views_by_stamp(live.scene)
+    assert wait_until(lambda: len(live.ros.hypotheses.items) >= CHUNKS
+                      and len(live.cyclone.hypotheses) >= CHUNKS, 10.0, spin=live.spin)
+    rclpy_msgs = live.ros.hypotheses.snapshot()
+    for msgs in (rclpy_msgs, live.cyclone.hypotheses):
+        assert len(msgs) == CHUNKS
+        for msg in msgs:
+            assert msg.header.frame_id == "map" and len(msg.poses) >= 1
+            best = peers.matrix_from_pose(msg.poses[0].position, msg.poses[0].orientation)
+            true = truth[peers.stamp_ns(msg.header.stamp)].map_from_base
+            assert np.linalg.norm(best[:2, 3] - true[:2, 3]) < POSITION_TOLERANCE_M
+
+
 def test_hypotheses_publisher_is_matched_by_rclpy_and_cyclone(live):
     """The node offers geometry_msgs/PoseArray on ~/hypotheses and both peers' readers match
-    it (type and QoS). The messages themselves are checked by
-    test_hypotheses_reach_rclpy_and_cyclone_per_chunk once the engine publishes them."""
+    it (type and QoS)."""
     topic = f"{NODE}/hypotheses"
     pubs = live.ros.node.get_publishers_info_by_topic(topic)
     ours = [p for p in pubs if p.node_name == "floorplan_localizer"]
@@ -405,13 +440,13 @@ def test_initial_pose_from_rclpy_reaches_the_engine(live):
         return [m for m in run.ros.rosout.snapshot()
                 if m.name.endswith("floorplan_localizer") and "initial pose" in m.msg.lower()]
 
-    assert not logged()
+    before = len(logged())
     x, y, yaw = (float(v) for v in run.scene.config.map_from_odom)
     run.ros.initial_pose.publish(initial_pose(run.scene.views[-1].stamp_ns, x, y, yaw))
-    assert wait_until(lambda: bool(logged()), 10.0, spin=run.spin), (
+    assert wait_until(lambda: len(logged()) > before, 10.0, spin=run.spin), (
         [m.msg for m in run.ros.rosout.snapshot()][-20:], run.node.log())
     assert "initial pose" in run.node.log().lower()
-    level = logged()[0].level
+    level = logged()[-1].level
     level = int.from_bytes(level, "little") if isinstance(level, bytes) else int(level)
     assert level == Log.INFO, level
     assert run.node.alive(), run.node.log()
