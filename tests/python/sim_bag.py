@@ -89,6 +89,9 @@ class SimConfig:
     map_from_odom: tuple[float, float, float] = (1.5, -0.8, 0.35)  # x, y, yaw (rad)
     max_views: int = 5
     random_seed: int = 3  # the replay's `random_seed` parameter
+    # Robot mode (the tracker publishes only once localized); off: every chunk's pose chain is
+    # checked on its own.
+    tracker: bool = False
     # Ways to break the bag:
     camera_info: bool = True
     floorplan: bool = True
@@ -542,6 +545,8 @@ def params_yaml(config: SimConfig, plan: Floorplan) -> str:
         f"      max_views: {config.max_views}\n"
         "      min_translation_m: 0.0  # keep every view: the tests expect one pose per image\n"
         "      min_rotation_deg: 0.0\n"
+        "    tracker:\n"
+        f"      enabled: {str(config.tracker).lower()}\n"
         f"    random_seed: {config.random_seed}\n"
     )
 

@@ -100,7 +100,7 @@ def live(tmp_path_factory, request):
     start_node = request.getfixturevalue("start_node_module")
     tmp = tmp_path_factory.mktemp("live")
     scene = peers.Scene.make(num_views=NUM_VIEWS, max_views=MAX_VIEWS,
-                             depth_encoding=request.param)
+                             depth_encoding=request.param, tracker=True)
     params_file = tmp / "live.params.yaml"
     params_file.write_text(scene.params_yaml())
     ros = peers.RosPeer()
