@@ -1,6 +1,7 @@
 //! Command-line interface: one subcommand per job, each in its own module.
 
 mod align;
+mod calibration_data;
 mod demo;
 mod density;
 mod fit_sim2;
@@ -49,6 +50,8 @@ enum Command {
     Demo(demo::DemoArgs),
     /// Generate, replay and score a named benchmark suite into one table.
     Suite(suite::SuiteArgs),
+    /// Write per-candidate calibration data (score and truth) of simulated split scenes.
+    CalibrationData(calibration_data::CalibrationDataArgs),
 }
 
 /// Parses the arguments, runs the subcommand and turns an error into one line on stderr.
@@ -74,6 +77,7 @@ pub fn main() -> ExitCode {
         Command::Simulate(args) => simulate::run(args),
         Command::Demo(args) => demo::run(args),
         Command::Suite(args) => suite::run(args),
+        Command::CalibrationData(args) => calibration_data::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

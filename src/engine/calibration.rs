@@ -2,6 +2,13 @@
 //! candidate rank, `p = 1 / (1 + exp(-(intercept + slope * score)))`, fitted on the training
 //! split of simulated chunks (a candidate is right when its implied `map <- odom` is within
 //! [`RIGHT_WITHIN_M`] and [`RIGHT_WITHIN_DEG`] of the truth).
+//!
+//! Two groups: the fitted best (rank 0, scored by the matcher's confidence) and the matcher's
+//! alternatives (ranks >= 1, scored by their fit quality). The constants between the marker
+//! comments are written by `scripts/fit_calibration.py` from `data/calibration/train.csv.gz`
+//! (made by `floorplan_localizer calibration-data --split train`) by maximum likelihood;
+//! docs/calibration.md has the commands and the held-out evaluation (log-loss, Brier score,
+//! calibration error, reliability, published precision against the threshold).
 
 /// A candidate counts as right within this distance of the true pose, metres.
 pub const RIGHT_WITHIN_M: f64 = 1.0;
@@ -28,17 +35,18 @@ impl Logistic {
     }
 }
 
+// BEGIN FITTED CONSTANTS (scripts/fit_calibration.py writes this block)
 /// The matcher's best hypothesis, fitted by RANSAC (its score is the matcher's confidence).
 pub const BEST: Logistic = Logistic {
     intercept: -7.2,
     slope: 12.0,
 };
-
 /// The matcher's alternatives (their score is the fit quality).
 pub const ALTERNATIVE: Logistic = Logistic {
     intercept: -8.0,
     slope: 8.0,
 };
+// END FITTED CONSTANTS
 
 /// The probability that a candidate of `rank` (0 = the fitted best) with `score` is right.
 pub fn probability(rank: usize, score: f64) -> f64 {

@@ -3,8 +3,10 @@
 //! and scores ([`runner`]) into one table per suite plus a CSV row per chunk ([`table`]):
 //! SPEC 4 metrics averaged over scenes, coverage, published-pose precision, rejection rate,
 //! a precision/recall curve of the chunk score, and wall time per chunk (measured in the
-//! replay layer, [`crate::replay::ChunkTiming`]). [`run`] also serves `demo`.
+//! replay layer, [`crate::replay::ChunkTiming`]). [`run`] also serves `demo`;
+//! [`calibration_data`] makes the per-candidate data the score calibration is fitted on.
 
+pub mod calibration_data;
 pub mod catalog;
 pub mod run;
 pub mod runner;
@@ -36,6 +38,12 @@ pub enum SuiteError {
     /// The replay failed.
     #[error("replay: {0}")]
     Replay(#[from] crate::replay::ReplayError),
+    /// A scene's parameters are invalid.
+    #[error("params: {0}")]
+    Params(#[from] crate::params::ParamsError),
+    /// The engine could not be made.
+    #[error("engine: {0}")]
+    Engine(#[from] crate::engine::EngineError),
     /// A file could not be read or written.
     #[error("{}: {source}", path.display())]
     Io {

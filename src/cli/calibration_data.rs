@@ -1,0 +1,59 @@
+//! `floorplan_localizer calibration-data --split train|heldout --out FILE.csv [--scenes N]
+//! [--seed-offset K]`: simulates scenes `K .. K + N` of one side of the train / held-out
+//! split, runs them through the engine with `matcher.min_confidence: 0`, and writes one CSV
+//! row per candidate of every chunk with its truth (see
+//! `floorplan_localizer::suite::calibration_data`); `scripts/fit_calibration.py` fits the
+//! score calibration on it.
+
+use anyhow::{Context, Result};
+use floorplan_localizer::suite::calibration_data::{CalibrationOptions, calibration_rows, csv};
+use floorplan_localizer::suite::split::Split;
+use std::path::PathBuf;
+
+/// Arguments of the subcommand.
+#[derive(Debug, clap::Args)]
+pub struct CalibrationDataArgs {
+    /// Side of the split: train or heldout.
+    #[arg(long)]
+    pub split: String,
+    /// Output CSV file.
+    #[arg(long, value_name = "FILE.csv")]
+    pub out: PathBuf,
+    /// Number of scenes.
+    #[arg(long, default_value_t = 40)]
+    pub scenes: usize,
+    /// Index of the first scene (its world, style, camera and seed follow the index).
+    #[arg(long, default_value_t = 0)]
+    pub seed_offset: usize,
+    /// The MLStructFP folder for the held-out real drawings (default: data/mlstructfp).
+    #[arg(long)]
+    pub data_dir: Option<PathBuf>,
+}
+
+/// Generates the rows and writes the CSV.
+pub fn run(args: &CalibrationDataArgs) -> Result<()> {
+    let split: Split = args.split.parse().context("--split")?;
+    if args.scenes == 0 {
+        anyhow::bail!("--scenes must be at least 1");
+    }
+    if args
+        .seed_offset
+        .checked_add(args.scenes)
+        .is_none_or(|end| end > 10_000)
+    {
+        anyhow::bail!("--seed-offset + --scenes must be at most 10000 (the seeds of one suite)");
+    }
+    let options = CalibrationOptions {
+        split,
+        scenes: args.scenes,
+        seed_offset: args.seed_offset,
+        data_dir: args.data_dir.clone(),
+    };
+    let rows = calibration_rows(&options, |line| eprintln!("{line}"))?;
+    if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("{}", dir.display()))?;
+    }
+    std::fs::write(&args.out, csv(&rows)).with_context(|| format!("{}", args.out.display()))?;
+    println!("{} rows: {}", rows.len(), args.out.display());
+    Ok(())
+}
