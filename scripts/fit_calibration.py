@@ -274,11 +274,12 @@ def draw_reliability(path: pathlib.Path, curves: list[tuple[str, np.ndarray, np.
     cv2.line(img, pt(0, 0), pt(1, 1), (128, 128, 128), 1, cv2.LINE_AA)
     for i, (label, p, y, colour) in enumerate(curves):
         points = [(mp, fr, n) for _, _, n, mp, fr in reliability(p, y) if n]
+        width = 1 if i == len(curves) - 1 else 2
         for (x0, y0, _), (x1, y1, _) in zip(points, points[1:]):
-            cv2.line(img, pt(x0, y0), pt(x1, y1), colour, 2, cv2.LINE_AA)
+            cv2.line(img, pt(x0, y0), pt(x1, y1), colour, width, cv2.LINE_AA)
         for mp, fr, n in points:
             r = int(3 + 2 * math.sqrt(n))
-            cv2.circle(img, pt(mp, fr), min(r, 14), colour, 2, cv2.LINE_AA)
+            cv2.circle(img, pt(mp, fr), min(r, 14), colour, width, cv2.LINE_AA)
         cv2.putText(img, label, (margin + 10, margin + 22 + 22 * i), cv2.FONT_HERSHEY_SIMPLEX, 0.5, colour, 1, cv2.LINE_AA)
     cv2.putText(img, "held-out reliability: predicted p (x) vs observed fraction right (y)",
                 (margin - 40, margin - 25), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (0, 0, 0), 1, cv2.LINE_AA)
@@ -305,8 +306,8 @@ def report(train: dict[str, np.ndarray], heldout: dict[str, np.ndarray], fits: d
          "buildings, drawing styles, depth cameras and seeds never fitted on.", "",
          "## Reproduce", "", "```sh",
          "cargo build --release",
-         "target/release/floorplan_localizer calibration-data --split train --scenes 60 --out /tmp/train.csv",
-         "target/release/floorplan_localizer calibration-data --split heldout --scenes 60 --out /tmp/heldout.csv",
+         "target/release/floorplan_localizer calibration-data --split train --scenes 120 --out /tmp/train.csv",
+         "target/release/floorplan_localizer calibration-data --split heldout --scenes 120 --out /tmp/heldout.csv",
          "gzip -n -9 -c /tmp/train.csv > data/calibration/train.csv.gz",
          "gzip -n -9 -c /tmp/heldout.csv > data/calibration/heldout.csv.gz",
          "/work/main/.venv/bin/python scripts/fit_calibration.py   # rewrites the constants, this file and the PNG",
@@ -314,13 +315,19 @@ def report(train: dict[str, np.ndarray], heldout: dict[str, np.ndarray], fits: d
          f"Data: `{rel(train_path)}` ({len(train['rank'])} candidates), "
          f"`{rel(heldout_path)}` ({len(heldout['rank'])} candidates); scenes of 20-40 views, "
          "robot and handheld walks, 10-view chunks, known scale, `matcher.min_confidence: 0` "
-         "(every chunk fitted).", "",
+         "(every chunk fitted). A run can be cut into parts with `--seed-offset K --scenes N` "
+         "(scenes K .. K + N; the same rows as in one run) and the parts' rows concatenated.", "",
          "## Fitted constants (train)", "",
          "| group | candidates | right | intercept | slope | Newton iterations |",
          "| --- | --- | --- | --- | --- | --- |"]
     for g, label in GROUPS:
         f = fits[g]
         L.append(f"| {label} | {f['n']} | {f['right']} | {f['intercept']:.6f} | {f['slope']:.6f} | {f['iterations']} |")
+    alt = group_mask(train, "ALTERNATIVE")
+    saturated = float(np.mean(train["score"][alt] >= 1.0))
+    L += ["", f"The alternatives' score (the fit quality) is clamped at 1: {saturated:.0%} of the "
+          "training alternatives score exactly 1, so their probability is nearly one constant, "
+          "and the score separates right from wrong alternatives only weakly."]
     head = ["| candidates | n | right | fraction right | mean p | log-loss | Brier | ECE (10 bins) |",
             "| --- | --- | --- | --- | --- | --- | --- | --- |"]
     L += ["", "## Calibration", "", "Held-out:", "", *head, *metrics_rows(ev_held), "",
@@ -400,9 +407,10 @@ def main(argv: list[str] | None = None) -> int:
     args.doc.write_text(text)
     models = {g: (fits[g]["intercept"], fits[g]["slope"]) for g, _ in GROUPS}
     ev = evaluate(heldout, models)
-    draw_reliability(args.image, [("all candidates", *ev["all"], (0, 0, 0)),
-                                  ("rank 0 (fitted best)", *ev["BEST"], (200, 60, 0)),
-                                  ("rank >= 1 (alternatives)", *ev["ALTERNATIVE"], (0, 110, 220))])
+    # OpenCV colours are BGR; the pooled curve goes last, thin, on top of the groups.
+    draw_reliability(args.image, [("rank 0 (fitted best)", *ev["BEST"], (200, 60, 0)),
+                                  ("rank >= 1 (alternatives)", *ev["ALTERNATIVE"], (0, 110, 220)),
+                                  ("all candidates", *ev["all"], (0, 0, 0))])
     return 0
 
 

@@ -36,15 +36,15 @@ impl Logistic {
 }
 
 // BEGIN FITTED CONSTANTS (scripts/fit_calibration.py writes this block)
-/// The matcher's best hypothesis, fitted by RANSAC (its score is the matcher's confidence).
+/// The matcher's best hypothesis, fitted by RANSAC (its score is the matcher's confidence): fitted on 411 training candidates, 213 right.
 pub const BEST: Logistic = Logistic {
-    intercept: -7.2,
-    slope: 12.0,
+    intercept: -3.618305115854123,
+    slope: 6.356504302352225,
 };
-/// The matcher's alternatives (their score is the fit quality).
+/// The matcher's alternatives (their score is the fit quality): fitted on 1233 training candidates, 77 right.
 pub const ALTERNATIVE: Logistic = Logistic {
-    intercept: -8.0,
-    slope: 8.0,
+    intercept: -6.004344666284541,
+    slope: 3.393593206749021,
 };
 // END FITTED CONSTANTS
 

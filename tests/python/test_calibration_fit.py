@@ -27,8 +27,8 @@ _spec.loader.exec_module(fc)
 # Held-out ECE bounds: the committed model measured ECE_ALL_MEASURED (all candidates) and
 # ECE_BEST_MEASURED (rank 0 only) on the committed held-out CSV (docs/calibration.md); the
 # bounds add a margin so a refit on regenerated data of the same size may move a little.
-ECE_ALL_MEASURED = None
-ECE_BEST_MEASURED = None
+ECE_ALL_MEASURED = 0.0428
+ECE_BEST_MEASURED = 0.1511
 ECE_MARGIN = 0.03
 
 
