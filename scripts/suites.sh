@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Runs every named benchmark suite on a --release build and writes the tables to
-# docs/suites/<name>.md (plus <name>_chunks.csv, one row per chunk).
+# docs/suites/<name>.md (plus <name>_chunks.csv, one row per chunk, and <name>_scenes.csv, one row
+# per scene with the online numbers and one aggregate row per side of the train / held-out split).
 # Usage: scripts/suites.sh [SUITE...] [-- -p name:=value ...]
 # Environment: SUITES_OUT (scratch folder, default target/suites), SUITES_LIMIT (first N scenes).
 set -euo pipefail
@@ -8,7 +9,7 @@ cd "$(dirname "$0")/.."
 suites=()
 while [[ $# -gt 0 && "$1" != "--" ]]; do suites+=("$1"); shift; done
 [[ "${1:-}" == "--" ]] && shift
-[[ ${#suites[@]} -eq 0 ]] && suites=(indoor unknown-scale single-view exterior real-drawings ambiguous)
+[[ ${#suites[@]} -eq 0 ]] && suites=(indoor unknown-scale single-view exterior real-drawings ambiguous tracking kidnap wrong-floorplan)
 out="${SUITES_OUT:-target/suites}"
 limit=()
 [[ -n "${SUITES_LIMIT:-}" ]] && limit=(--limit "$SUITES_LIMIT")
@@ -19,5 +20,6 @@ for s in "${suites[@]}"; do
   ./target/release/floorplan_localizer suite --name "$s" --out "$out" "${limit[@]}" "$@"
   cp "$out/$s.md" "docs/suites/$s.md"
   cp "$out/${s}_chunks.csv" "docs/suites/${s}_chunks.csv"
+  cp "$out/${s}_scenes.csv" "docs/suites/${s}_scenes.csv"
   echo "suite $s: $(( $(date +%s) - start )) s -> docs/suites/$s.md"
 done

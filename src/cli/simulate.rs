@@ -19,7 +19,7 @@ pub struct SimulateArgs {
     /// Drawing style: plain, thin, hatched, cad-dark, architect, scanned, rotated, coarse.
     #[arg(long, default_value = "plain")]
     pub style: String,
-    /// Camera motion: robot, handheld or exterior.
+    /// Camera motion: robot, handheld, exterior or tour (a robot visiting several rooms).
     #[arg(long, default_value = "robot")]
     pub trajectory: String,
     /// Seed of every random choice (same seed, same bag).

@@ -9,7 +9,8 @@ use std::path::PathBuf;
 /// Arguments of the subcommand.
 #[derive(Debug, clap::Args)]
 pub struct SuiteArgs {
-    /// Suite: indoor, unknown-scale, single-view, exterior, real-drawings, ambiguous, or all.
+    /// Suite: indoor, unknown-scale, single-view, exterior, real-drawings, ambiguous, tracking,
+    /// kidnap, wrong-floorplan, or all.
     #[arg(long)]
     pub name: String,
     /// Output folder.

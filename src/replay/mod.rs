@@ -21,12 +21,15 @@ pub mod report_collect;
 pub mod router;
 
 use crate::bag::{BagError, BagReader};
+use crate::core::frames::rigid::Rigid3;
+use crate::engine::convert::rigid_from_pose;
 use crate::engine::{
     ChunkDetail, Engine, EngineError, Input, InputTopics, LogLevel, NODE_NAME, Output, OutputTopics,
 };
+use crate::messages::floorplan_localizer::ChunkAlignment;
 use crate::params::names::{NameError, NodeIdentity};
 use crate::params::{Params, ParamsError};
-use crate::report::ReportError;
+use crate::report::{OnlineChunk, OnlineInput, ReportError};
 use floorplan_file::{FloorplanFileError, load_floorplan, resolve_path};
 use output_bag::OutputBag;
 use progress::Progress;
@@ -180,6 +183,23 @@ pub struct ReplayDetail {
     pub chunk_timings: Vec<ChunkTiming>,
     /// One per chunk when asked for (density map, `plan_from_density`; not published).
     pub chunk_details: Vec<ChunkDetail>,
+    /// Every `~/alignment` in publication order (for the online metrics).
+    pub alignments: Vec<OnlineChunk>,
+    /// The ground-truth camera poses read, with their stamps.
+    pub ground_truth: Vec<(i64, Rigid3)>,
+}
+
+impl ReplayDetail {
+    /// The online metrics' input of this run (`kidnap_stamp_ns`: the first view after a
+    /// kidnapping; positions in map units of `metres_per_unit` metres).
+    pub fn online_input(&self, kidnap_stamp_ns: Option<i64>, metres_per_unit: f64) -> OnlineInput {
+        OnlineInput {
+            truth: self.ground_truth.clone(),
+            chunks: self.alignments.clone(),
+            kidnap_stamp_ns,
+            metres_per_unit,
+        }
+    }
 }
 
 /// The parameters of a replay: the file, then the overrides, validated.
@@ -209,6 +229,13 @@ impl Session {
         if let Some(c) = self.collector.as_mut() {
             c.observe_input(&input);
         }
+        if let Input::GroundTruth(pose) = &input {
+            if let Ok(map_from_camera) = rigid_from_pose(&pose.pose) {
+                self.detail
+                    .ground_truth
+                    .push((pose.header.stamp.as_nanos(), map_from_camera));
+            }
+        }
         self.summary.messages_fed += 1;
         let started = std::time::Instant::now();
         let outputs = self.engine.feed(input, log_time_ns);
@@ -226,6 +253,7 @@ impl Session {
                     chunk_id: a.chunk_id,
                     processing_ms: ms,
                 });
+                self.detail.alignments.push(online_chunk(a));
             }
         }
         let details = self.engine.take_chunk_details();
@@ -273,6 +301,25 @@ impl Session {
         if *count <= MAX_SKIP_LOGS_PER_TOPIC {
             self.log(log_time_ns, LogLevel::Warn, message);
         }
+    }
+}
+
+/// An alignment as the online metrics read it.
+fn online_chunk(a: &ChunkAlignment) -> OnlineChunk {
+    OnlineChunk {
+        chunk_id: a.chunk_id,
+        stamp_ns: a.header.stamp.as_nanos(),
+        status: a.status.clone(),
+        state: a.state.clone(),
+        view_poses: a
+            .view_poses
+            .iter()
+            .filter_map(|p| {
+                rigid_from_pose(&p.pose)
+                    .ok()
+                    .map(|pose| (p.header.stamp.as_nanos(), pose))
+            })
+            .collect(),
     }
 }
 

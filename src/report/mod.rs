@@ -17,6 +17,7 @@ mod error;
 mod input;
 mod markdown;
 mod model;
+pub mod online;
 pub mod overlay;
 mod pairing;
 mod plot;
@@ -29,9 +30,10 @@ pub use model::{
     ChunkRow, ChunkStatistics, Distribution, ErrorStatistics, Report, ViewCounts, ViewOutcome,
     ViewReport,
 };
+pub use online::{OnlineChunk, OnlineInput, OnlineMetrics, online_metrics};
 pub use overlay::draw_overlay;
 pub use pairing::pair_by_stamp;
 pub use write::{
-    ANGULAR_CDF_PNG, METRIC_CDF_PNG, POSITION_CDF_PNG, REPORT_JSON, REPORT_MD, TRAJECTORY_PNG,
-    write_report,
+    ANGULAR_CDF_PNG, METRIC_CDF_PNG, POSITION_CDF_PNG, REPORT_JSON, REPORT_MD, TIMELINE_PNG,
+    TRAJECTORY_PNG, write_report, write_timeline,
 };

@@ -2,7 +2,8 @@
 //! I/O of the report; everything before it is computed in memory.
 
 use super::markdown::{PlotEntry, render};
-use super::plot::{CdfSpec, cdf_plot, trajectory_plot};
+use super::online::OnlineMetrics;
+use super::plot::{CdfSpec, cdf_plot, timeline_plot, trajectory_plot};
 use super::{Report, ReportError, ReportInput, ViewOutcome, ViewReport};
 use image::codecs::png::PngEncoder;
 use image::{ExtendedColorType, ImageEncoder, RgbImage};
@@ -20,6 +21,8 @@ pub const POSITION_CDF_PNG: &str = "position_error_cdf.png";
 pub const METRIC_CDF_PNG: &str = "metric_position_error_cdf.png";
 /// File name of the trajectory plot.
 pub const TRAJECTORY_PNG: &str = "trajectory.png";
+/// File name of the timeline plot (localization over time).
+pub const TIMELINE_PNG: &str = "timeline.png";
 
 const CDF_LEGEND: &str = "Blue staircase: fraction of the evaluated views whose error is <= x \
     (the recall at x; views without a pose never count, so it ends at or below the grey \
@@ -49,6 +52,17 @@ pub fn write_report(
         written.push(write_file(dir, name, &encode_png(name, image)?)?);
     }
     Ok(written)
+}
+
+/// Writes the timeline plot of `metrics` ([`TIMELINE_PNG`]) into `dir` (created if missing):
+/// per view its first published pose error, per chunk its state as a coloured band.
+pub fn write_timeline(metrics: &OnlineMetrics, dir: &Path) -> Result<PathBuf, ReportError> {
+    std::fs::create_dir_all(dir).map_err(|source| ReportError::Write {
+        path: dir.to_path_buf(),
+        source,
+    })?;
+    let image = timeline_plot(metrics);
+    write_file(dir, TIMELINE_PNG, &encode_png(TIMELINE_PNG, &image)?)
 }
 
 /// The plots with their file names, and their entries for `report.md`.

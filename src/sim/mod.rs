@@ -7,8 +7,9 @@
 //!   doors, halls with columns, L/T/U/cross churches, hotel rows, near-symmetric halls);
 //!   [`mlstructfp`]: the real MLStructFP drawings' walls extruded to 3D.
 //! - [`style`], [`drawing`]: floorplan drawings in several styles with exact SPEC 3.3 geometry.
-//! - [`trajectory`], [`raycast`], [`sensor`]: camera motion in free space and pinhole depth by
-//!   ray casting with noise, dropouts, outliers and far background.
+//! - [`trajectory`], [`tour`], [`raycast`], [`sensor`]: camera motion in free space (robot
+//!   tours through the rooms among them) and pinhole depth by ray casting with noise,
+//!   dropouts, outliers and far background; [`odometry`]: odometry that drifts.
 //! - [`scene`]: one recording's contents and params file; [`recording`]: its messages in
 //!   log-time order (what the engine, DDS or a bag gets); [`writer`]: the bag (the only file
 //!   I/O).
@@ -20,21 +21,24 @@ pub mod builder;
 pub mod drawing;
 pub mod generate;
 pub mod mlstructfp;
+pub mod odometry;
 pub mod raycast;
 pub mod recipe;
 pub mod recording;
 pub mod scene;
 pub mod sensor;
 pub mod style;
+pub mod tour;
 pub mod trajectory;
 pub mod world;
 pub mod writer;
 
 pub use drawing::{Plan, render_plan};
 pub use generate::{WorldKind, generate_world};
+pub use odometry::OdometryNoise;
 pub use recipe::{Recipe, WorldChoice, make_scene};
 pub use recording::{Recorded, RecordingOptions, Stamped, recording};
-pub use scene::{Scene, SceneOptions, build_scene, scripted_scene};
+pub use scene::{OtherBuilding, Scene, SceneOptions, build_scene, scripted_scene};
 pub use style::{STYLE_NAMES, Style, style};
 pub use trajectory::TrajectoryKind;
 pub use writer::{WrittenScene, load_real_floor, write_scene};
@@ -68,6 +72,14 @@ pub enum SimError {
     /// No free place for the camera was found.
     #[error("no free space for the camera in the world")]
     NoFreeSpace,
+    /// The world has too little connected free space for a robot tour.
+    #[error("no robot tour in {world}: {reason}")]
+    NoTour {
+        /// The world's name.
+        world: String,
+        /// Why.
+        reason: String,
+    },
     /// Input data could not be read or parsed.
     #[error("{what}: {reason}")]
     Data {

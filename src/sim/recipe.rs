@@ -81,18 +81,90 @@ pub fn default_data_dir() -> PathBuf {
         .join("mlstructfp")
 }
 
-/// Makes the scene of `recipe`.
-pub fn make_scene(recipe: &Recipe) -> Result<Scene, SimError> {
-    let (world, plan) = match recipe.world {
+/// The building of `choice` (generated with `seed`) and its drawing in `style_name`.
+fn world_and_plan(
+    choice: WorldChoice,
+    seed: u64,
+    style_name: &str,
+    data_dir: &Path,
+) -> Result<(super::world::World, super::Plan), SimError> {
+    match choice {
         WorldChoice::Generated(kind) => {
-            let world = generate_world(kind, recipe.options.seed);
-            let plan = render_plan(&world, &style(&recipe.style)?)?;
-            (world, plan)
+            let world = generate_world(kind, seed);
+            let plan = render_plan(&world, &style(style_name)?)?;
+            Ok((world, plan))
         }
         WorldChoice::Real { floor_id } => {
-            let (floor, plan) = load_real_floor(&recipe.data_dir, floor_id, REAL_PLAN_MAX_SIDE_PX)?;
-            (floor.world, plan)
+            let (floor, plan) = load_real_floor(data_dir, floor_id, REAL_PLAN_MAX_SIDE_PX)?;
+            Ok((floor.world, plan))
         }
-    };
+    }
+}
+
+/// Makes the scene of `recipe`; with `options.wrong_floorplan`, the drawing (and its
+/// geometry in the params) is that other building's, in the same style.
+pub fn make_scene(recipe: &Recipe) -> Result<Scene, SimError> {
+    let (world, mut plan) = world_and_plan(
+        recipe.world,
+        recipe.options.seed,
+        &recipe.style,
+        &recipe.data_dir,
+    )?;
+    if let Some(other) = &recipe.options.wrong_floorplan {
+        if other.world == recipe.world && other.seed == recipe.options.seed {
+            return Err(SimError::InvalidSetting {
+                name: "wrong_floorplan",
+                reason: format!(
+                    "{} with seed {} is the true building",
+                    other.world, other.seed
+                ),
+            });
+        }
+        plan = world_and_plan(other.world, other.seed, &recipe.style, &recipe.data_dir)?.1;
+    }
     build_scene(world, plan, &recipe.options)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::generate::WorldKind;
+    use crate::sim::scene::OtherBuilding;
+
+    #[test]
+    fn a_wrong_floorplan_shows_the_other_building_over_the_true_world() {
+        let recipe = Recipe {
+            world: WorldChoice::Generated(WorldKind::Rooms),
+            style: "thin".into(),
+            options: SceneOptions {
+                views: 3,
+                seed: 4,
+                ..SceneOptions::default()
+            },
+            data_dir: default_data_dir(),
+        };
+        let truth = make_scene(&recipe).unwrap();
+        let mut wrong = recipe.clone();
+        let other = OtherBuilding {
+            world: WorldChoice::Generated(WorldKind::Hall),
+            seed: 9,
+        };
+        wrong.options.wrong_floorplan = Some(other.clone());
+        let s = make_scene(&wrong).unwrap();
+        assert_eq!(s.world, truth.world);
+        assert_eq!(s.trajectory, truth.trajectory);
+        let hall = world_and_plan(other.world, other.seed, "thin", &recipe.data_dir).unwrap();
+        assert_eq!(s.plan.image, hall.1.image);
+        assert_ne!(s.plan.image, truth.plan.image);
+        assert_eq!(
+            s.plan.geometry.resolution_m_per_px,
+            truth.plan.geometry.resolution_m_per_px
+        );
+        assert!(s.params_yaml().contains("another building: hall (seed 9)"));
+        wrong.options.wrong_floorplan = Some(OtherBuilding {
+            world: recipe.world,
+            seed: 4,
+        });
+        assert!(make_scene(&wrong).is_err());
+    }
 }

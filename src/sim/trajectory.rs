@@ -5,6 +5,7 @@
 
 use super::SimError;
 use super::sensor::gaussian;
+use super::tour::tour;
 use super::world::World;
 use crate::core::frames::rigid::Rigid3;
 use nalgebra::{Matrix3, Point2, Rotation3, Translation3, UnitQuaternion, Vector2, Vector3};
@@ -23,6 +24,10 @@ crate::named_enum::named_enum! {
         Handheld = "handheld",
         /// A loop around the outside of the building, looking at it.
         Exterior = "exterior",
+        /// A ground robot (mounted like `robot`) touring several rooms through the doors,
+        /// spinning in place at some waypoints; a view every 0.35 m or 15 degrees
+        /// ([`super::tour`]).
+        Tour = "tour",
     }
 }
 
@@ -75,6 +80,50 @@ pub fn make_trajectory(
         TrajectoryKind::Robot => walk(world, views, rng, ROBOT, camera_mount(1.0, 0.05)),
         TrajectoryKind::Handheld => walk(world, views, rng, HANDHELD, camera_mount(1.5, 0.15)),
         TrajectoryKind::Exterior => exterior(world, views, rng),
+        TrajectoryKind::Tour => Ok(Trajectory {
+            map_from_base: tour(world, views, rng, None)?,
+            base_from_camera: camera_mount(1.0, 0.05),
+        }),
+    }
+}
+
+/// Where a kidnapped robot goes on: `views` more views of `kind`, starting at least 4 m from
+/// `away_from` and, where the building allows, out of its sight (another room). Walks retry
+/// their random start; exterior loops cannot be kidnapped.
+pub fn trajectory_away_from(
+    world: &World,
+    kind: TrajectoryKind,
+    views: usize,
+    rng: &mut ChaCha8Rng,
+    away_from: Point2<f64>,
+) -> Result<Trajectory, SimError> {
+    match kind {
+        TrajectoryKind::Tour => Ok(Trajectory {
+            map_from_base: tour(world, views, rng, Some(away_from))?,
+            base_from_camera: camera_mount(1.0, 0.05),
+        }),
+        TrajectoryKind::Exterior => Err(SimError::InvalidSetting {
+            name: "kidnap_at_view",
+            reason: "an exterior loop cannot be kidnapped".into(),
+        }),
+        TrajectoryKind::Robot | TrajectoryKind::Handheld => {
+            let mut best: Option<(f64, Trajectory)> = None;
+            for _ in 0..50 {
+                let t = make_trajectory(world, kind, views, rng)?;
+                let Some(first) = t.map_from_base.first() else {
+                    return Ok(t);
+                };
+                let s = Point2::from(first.translation.vector.xy());
+                let far = (s - away_from).norm();
+                if far >= 4.0 && !world.segment_free(&away_from, &s, 0.0, true) {
+                    return Ok(t);
+                }
+                if best.as_ref().is_none_or(|(d, _)| far > *d) {
+                    best = Some((far, t));
+                }
+            }
+            best.map(|(_, t)| t).ok_or(SimError::NoFreeSpace)
+        }
     }
 }
 

@@ -2,8 +2,9 @@
 //! list of scene recipes ([`catalog`]) that one call generates, replays through the engine
 //! and scores ([`runner`]) into one table per suite plus a CSV row per chunk ([`table`]):
 //! SPEC 4 metrics averaged over scenes, coverage, published-pose precision, rejection rate,
-//! a precision/recall curve of the chunk score, and wall time per chunk (measured in the
-//! replay layer, [`crate::replay::ChunkTiming`]). [`run`] also serves `demo`.
+//! a precision/recall curve of the chunk score, wall time per chunk (measured in the
+//! replay layer, [`crate::replay::ChunkTiming`]), and localization over time per side of the
+//! train / held-out split ([`split`], [`crate::report::online`]). [`run`] also serves `demo`.
 
 pub mod catalog;
 pub mod run;
@@ -14,7 +15,7 @@ pub mod table;
 pub use catalog::{SUITE_NAMES, SUITE_VERSION, SuiteScene, suite_scenes};
 pub use run::{SceneRun, run_scene, write_chunk_images};
 pub use runner::{SuiteOptions, SuiteResult, run_suite};
-pub use table::{ChunkRecord, SuiteTable};
+pub use table::{ChunkRecord, OnlineAggregate, SceneGroup, SceneRecord, SuiteTable};
 
 use crate::sim::SimError;
 use thiserror::Error;
@@ -54,6 +55,9 @@ pub enum SuiteError {
         #[source]
         source: image::ImageError,
     },
+    /// A plot could not be written.
+    #[error("plot: {0}")]
+    Plot(#[from] crate::report::ReportError),
     /// A report file could not be parsed.
     #[error("{}: {source}", path.display())]
     Report {

@@ -1,11 +1,14 @@
 //! Runs a suite: every scene simulated, replayed and scored into one [`SuiteTable`], written
-//! as `<out>/<suite>.md` and `<out>/<suite>_chunks.csv`; each scene's report stays in
-//! `<out>/<suite>/<scene>/report` (the bags are removed unless `keep_bags`).
+//! as `<out>/<suite>.md`, `<out>/<suite>_chunks.csv` and `<out>/<suite>_scenes.csv`; each
+//! scene's report stays in `<out>/<suite>/<scene>/report` (the bags are removed unless
+//! `keep_bags`).
 
 use super::SuiteError;
 use super::catalog::{SUITE_VERSION, suite_scenes};
 use super::run::{OUTPUT_DIR, SCENE_DIR, SceneRun, run_scene};
+use super::split::Split;
 use super::table::{CORRECT_DEG, CORRECT_POS, ChunkRecord, SceneRecord, SuiteTable};
+use crate::report::{OnlineMetrics, online_metrics};
 use std::path::{Path, PathBuf};
 
 /// What to run.
@@ -34,10 +37,25 @@ pub struct SuiteResult {
     pub markdown: PathBuf,
     /// `<suite>_chunks.csv`.
     pub csv: PathBuf,
+    /// `<suite>_scenes.csv`.
+    pub scenes_csv: PathBuf,
+}
+
+/// The online metrics of a scene run (`None` when the drawing has no known resolution).
+pub fn online_of(run: &SceneRun) -> Option<OnlineMetrics> {
+    run.report.geometry.has_metric_scale().then(|| {
+        let kidnap = run.scene.kidnapped_at.map(|k| run.scene.stamp_ns(k));
+        online_metrics(&run.detail.online_input(kidnap, 1.0))
+    })
 }
 
 /// The chunk records of one scene run.
-pub fn chunk_records(suite: &str, scene: &str, run: &SceneRun) -> Vec<ChunkRecord> {
+pub fn chunk_records(
+    suite: &str,
+    scene: &str,
+    split: Option<Split>,
+    run: &SceneRun,
+) -> Vec<ChunkRecord> {
     run.report
         .chunks
         .rows
@@ -68,9 +86,23 @@ pub fn chunk_records(suite: &str, scene: &str, run: &SceneRun) -> Vec<ChunkRecor
                     .iter()
                     .find(|t| t.chunk_id == c.chunk_id)
                     .map(|t| t.processing_ms),
+                split,
+                state: run
+                    .detail
+                    .alignments
+                    .iter()
+                    .find(|a| a.chunk_id == c.chunk_id)
+                    .map(|a| a.state.clone())
+                    .unwrap_or_default(),
             }
         })
         .collect()
+}
+
+/// The scene's timeline plot, next to its report.
+fn write_timeline(run: &SceneRun, online: &OnlineMetrics) -> Result<(), SuiteError> {
+    crate::report::write_timeline(online, &run.report_dir)?;
+    Ok(())
 }
 
 fn write(path: &Path, text: &str) -> Result<(), SuiteError> {
@@ -124,21 +156,33 @@ pub fn run_suite(
                 table.notes.push(note.clone());
             }
         }
-        let records = chunk_records(&options.name, &scene.name, &run);
+        let records = chunk_records(&options.name, &scene.name, scene.split, &run);
         let summary = run.report.metrics.overall.clone();
+        let online = online_of(&run);
         progress(&format!(
-            "{}: {} views, coverage {:.0} %, combined {:.0} %, {} of {} chunks ok",
+            "{}: {} views, coverage {:.0} %, combined {:.0} %, {} of {} chunks ok{}",
             scene.name,
             run.report.counts.evaluated,
             100.0 * summary.coverage,
             100.0 * summary.combined_recall,
             records.iter().filter(|r| r.published()).count(),
-            records.len()
+            records.len(),
+            online.as_ref().map_or_else(String::new, |o| format!(
+                ", online recall {:.0} %",
+                100.0 * o.recall
+            )),
         ));
+        if let Some(o) = &online {
+            write_timeline(&run, o)?;
+        }
         table.scenes.push(SceneRecord {
             scene: scene.name.clone(),
             views: run.report.counts.evaluated,
             summary,
+            split: scene.split,
+            kidnapped: run.scene.kidnapped_at.is_some(),
+            wrong_floorplan: run.scene.options.wrong_floorplan.is_some(),
+            online,
         });
         table.chunks.extend(records);
         if !options.keep_bags {
@@ -153,11 +197,14 @@ pub fn run_suite(
     }
     let markdown = options.out.join(format!("{}.md", options.name));
     let csv = options.out.join(format!("{}_chunks.csv", options.name));
+    let scenes_csv = options.out.join(format!("{}_scenes.csv", options.name));
     write(&markdown, &table.markdown())?;
     write(&csv, &table.csv())?;
+    write(&scenes_csv, &table.scenes_csv())?;
     Ok(SuiteResult {
         table,
         markdown,
         csv,
+        scenes_csv,
     })
 }

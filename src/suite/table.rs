@@ -2,10 +2,14 @@
 //! and the suite table (Markdown): SPEC 4 metrics averaged over scenes (each scene's value is
 //! already its views' mean), coverage, published-pose precision (fraction of published
 //! chunks whose views' median errors are within (30 deg, 20 %)), rejection rate, the
-//! precision/recall of "correct" above a few score thresholds, and wall time per chunk.
+//! precision/recall of "correct" above a few score thresholds, and wall time per chunk; and
+//! localization over time ([`crate::report::online`]) per scene and per side of the train /
+//! held-out split (Markdown, and the per-scene CSV with one aggregate row per side).
 
+use super::split::Split;
 use crate::core::metrics::{MetricSummary, RecallAt};
 use crate::core::stats::percentile;
+use crate::report::OnlineMetrics;
 use std::fmt::Write as _;
 
 /// Angular bound of a correct chunk, degrees.
@@ -38,6 +42,10 @@ pub struct ChunkRecord {
     pub median_positional: Option<f64>,
     /// Wall time of the engine call that closed the chunk, ms.
     pub processing_ms: Option<f64>,
+    /// The scene's side of the split.
+    pub split: Option<Split>,
+    /// `ChunkAlignment.state`.
+    pub state: String,
 }
 
 impl ChunkRecord {
@@ -56,6 +64,74 @@ pub struct SceneRecord {
     pub views: usize,
     /// The scene's SPEC 4 values.
     pub summary: MetricSummary,
+    /// Its side of the split.
+    pub split: Option<Split>,
+    /// Localization over time (`None` without a known resolution).
+    pub online: Option<OnlineMetrics>,
+    /// The robot was kidnapped.
+    pub kidnapped: bool,
+    /// The floorplan showed another building.
+    pub wrong_floorplan: bool,
+}
+
+/// A group of scenes the online numbers are aggregated over.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SceneGroup {
+    /// One side of the split.
+    Side(Split),
+    /// Every scene.
+    All,
+}
+
+impl SceneGroup {
+    /// Its label in the tables.
+    pub fn label(&self) -> &'static str {
+        match self {
+            Self::Side(Split::Train) => "train",
+            Self::Side(Split::HeldOut) => "held-out",
+            Self::All => "all",
+        }
+    }
+
+    fn contains(&self, scene: &SceneRecord) -> bool {
+        match self {
+            Self::Side(s) => scene.split == Some(*s),
+            Self::All => true,
+        }
+    }
+}
+
+/// The online numbers of a group of scenes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OnlineAggregate {
+    /// Scenes with online metrics.
+    pub scenes: usize,
+    /// Mean online recall.
+    pub recall: Option<f64>,
+    /// Mean late recall.
+    pub late_recall: Option<f64>,
+    /// Mean online precision over the scenes that published.
+    pub precision: Option<f64>,
+    /// Scenes with a first correct fix.
+    pub fixed: usize,
+    /// Medians over the fixed scenes: views, seconds, metres to the first correct fix.
+    pub fix_median: Option<(f64, f64, f64)>,
+    /// Wrong-fix episodes, all scenes together.
+    pub wrong_episodes: usize,
+    /// Scenes with at least one wrong-fix episode.
+    pub scenes_with_wrong: usize,
+    /// Kidnapped scenes and those recovered within the bound.
+    pub kidnapped: usize,
+    /// Of them, recovered.
+    pub recovered: usize,
+    /// Median chunks to recovery over the recovered-at-all scenes.
+    pub recovery_median: Option<f64>,
+    /// Wrong-floorplan scenes.
+    pub wrong_floorplan: usize,
+    /// Of them, those where nothing was published.
+    pub nothing_published: usize,
+    /// Of them, those that reached `FLOORPLAN_MISMATCH`.
+    pub mismatch_reached: usize,
 }
 
 /// Everything a suite table is made of.
@@ -86,16 +162,31 @@ fn pct(v: Option<f64>) -> String {
     v.map_or_else(|| "-".into(), |x| format!("{:.1} %", 100.0 * x))
 }
 
+fn median_of(values: &[f64]) -> Option<f64> {
+    percentile(values, 50.0).ok()
+}
+
+fn yes_no(b: bool) -> &'static str {
+    if b { "yes" } else { "no" }
+}
+
+fn split_label(s: Option<Split>) -> &'static str {
+    match s {
+        Some(s) => SceneGroup::Side(s).label(),
+        None => "-",
+    }
+}
+
 impl SuiteTable {
     /// The per-chunk CSV (header + one row per chunk).
     pub fn csv(&self) -> String {
         let mut s = String::from(
-            "suite,scene,chunk_id,status,score,inliers,correct,median_angular_deg,median_positional,processing_ms\n",
+            "suite,scene,chunk_id,status,score,inliers,correct,median_angular_deg,median_positional,processing_ms,split,state\n",
         );
         for c in &self.chunks {
             let _ = writeln!(
                 s,
-                "{},{},{},\"{}\",{:.4},{},{},{},{},{}",
+                "{},{},{},\"{}\",{:.4},{},{},{},{},{},{},{}",
                 c.suite,
                 c.scene,
                 c.chunk_id,
@@ -106,6 +197,260 @@ impl SuiteTable {
                 opt(c.median_angular_deg, 3),
                 opt(c.median_positional, 5),
                 opt(c.processing_ms, 2),
+                split_label(c.split),
+                c.state.replace(',', ";"),
+            );
+        }
+        s
+    }
+
+    /// The groups with scenes: train and held-out when the split is known, and all.
+    pub fn groups(&self) -> Vec<SceneGroup> {
+        let mut g: Vec<SceneGroup> = [Split::Train, Split::HeldOut]
+            .into_iter()
+            .map(SceneGroup::Side)
+            .filter(|g| self.scenes.iter().any(|s| g.contains(s)))
+            .collect();
+        g.push(SceneGroup::All);
+        g
+    }
+
+    /// The online numbers of `group`.
+    pub fn online_aggregate(&self, group: SceneGroup) -> OnlineAggregate {
+        let scenes: Vec<(&SceneRecord, &OnlineMetrics)> = self
+            .scenes
+            .iter()
+            .filter(|s| group.contains(s))
+            .filter_map(|s| s.online.as_ref().map(|o| (s, o)))
+            .collect();
+        let fixes: Vec<_> = scenes.iter().filter_map(|(_, o)| o.first_fix).collect();
+        let col = |f: &dyn Fn(&crate::report::online::FirstFix) -> f64| -> Vec<f64> {
+            fixes.iter().map(f).collect()
+        };
+        let fix_median = match (
+            median_of(&col(&|f| f.views as f64)),
+            median_of(&col(&|f| f.seconds)),
+            median_of(&col(&|f| f.metres)),
+        ) {
+            (Some(v), Some(s), Some(m)) => Some((v, s, m)),
+            _ => None,
+        };
+        let kidnapped: Vec<_> = scenes
+            .iter()
+            .filter(|(s, _)| s.kidnapped)
+            .filter_map(|(_, o)| o.kidnap)
+            .collect();
+        let recoveries: Vec<f64> = kidnapped
+            .iter()
+            .filter_map(|k| k.chunks_to_recovery.map(|c| c as f64))
+            .collect();
+        let wrong: Vec<&OnlineMetrics> = scenes
+            .iter()
+            .filter(|(s, _)| s.wrong_floorplan)
+            .map(|(_, o)| *o)
+            .collect();
+        OnlineAggregate {
+            scenes: scenes.len(),
+            recall: mean(scenes.iter().map(|(_, o)| o.recall)),
+            late_recall: mean(scenes.iter().filter_map(|(_, o)| o.late_recall)),
+            precision: mean(scenes.iter().filter_map(|(_, o)| o.precision)),
+            fixed: fixes.len(),
+            fix_median,
+            wrong_episodes: scenes.iter().map(|(_, o)| o.wrong_episodes).sum(),
+            scenes_with_wrong: scenes.iter().filter(|(_, o)| o.wrong_episodes > 0).count(),
+            kidnapped: kidnapped.len(),
+            recovered: kidnapped.iter().filter(|k| k.recovered).count(),
+            recovery_median: median_of(&recoveries),
+            wrong_floorplan: wrong.len(),
+            nothing_published: wrong.iter().filter(|o| !o.published_any).count(),
+            mismatch_reached: wrong.iter().filter(|o| o.mismatch_reached).count(),
+        }
+    }
+
+    /// The per-scene CSV: one row per scene with its split and online numbers, then one
+    /// aggregate row per group (`scene` = `(train)`, `(held-out)`, `(all)`; means, medians
+    /// and counts as in the Markdown table).
+    pub fn scenes_csv(&self) -> String {
+        let mut s = String::from(
+            "suite,scene,split,views,coverage,combined,online_recall,late_recall,online_precision,\
+             first_fix_views,first_fix_s,first_fix_m,wrong_episodes,longest_wrong_episode,\
+             chunks,chunks_published,chunks_wrong,kidnap_recovery_chunks,kidnap_recovered,\
+             published_any,mismatch_reached,final_state\n",
+        );
+        for sc in &self.scenes {
+            let o = sc.online.as_ref();
+            let fix = o.and_then(|o| o.first_fix);
+            let kid = o.and_then(|o| o.kidnap);
+            let _ = writeln!(
+                s,
+                "{},{},{},{},{:.4},{:.4},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                self.suite,
+                sc.scene,
+                split_label(sc.split),
+                sc.views,
+                sc.summary.coverage,
+                sc.summary.combined_recall,
+                opt(o.map(|o| o.recall), 4),
+                opt(o.and_then(|o| o.late_recall), 4),
+                opt(o.and_then(|o| o.precision), 4),
+                fix.map_or_else(String::new, |f| f.views.to_string()),
+                opt(fix.map(|f| f.seconds), 2),
+                opt(fix.map(|f| f.metres), 2),
+                o.map_or_else(String::new, |o| o.wrong_episodes.to_string()),
+                o.map_or_else(String::new, |o| o.longest_wrong_episode.to_string()),
+                o.map_or_else(String::new, |o| o.chunks.to_string()),
+                o.map_or_else(String::new, |o| o.chunks_published.to_string()),
+                o.map_or_else(String::new, |o| o.chunks_wrong.to_string()),
+                kid.and_then(|k| k.chunks_to_recovery)
+                    .map_or_else(String::new, |c| c.to_string()),
+                kid.map_or("", |k| yes_no(k.recovered)),
+                o.map_or("", |o| yes_no(o.published_any)),
+                o.map_or("", |o| yes_no(o.mismatch_reached)),
+                o.and_then(|o| o.final_state.clone())
+                    .unwrap_or_default()
+                    .replace(',', ";"),
+            );
+        }
+        for g in self.groups() {
+            let a = self.online_aggregate(g);
+            let views: usize = self
+                .scenes
+                .iter()
+                .filter(|sc| g.contains(sc))
+                .map(|sc| sc.views)
+                .sum();
+            let m = |f: &dyn Fn(&SceneRecord) -> f64| {
+                mean(self.scenes.iter().filter(|sc| g.contains(sc)).map(f))
+            };
+            let _ = writeln!(
+                s,
+                "{},({}),{},{},{},{},{},{},{},{},{},{},{},,,,,{},{},{},{},",
+                self.suite,
+                g.label(),
+                g.label(),
+                views,
+                opt(m(&|sc| sc.summary.coverage), 4),
+                opt(m(&|sc| sc.summary.combined_recall), 4),
+                opt(a.recall, 4),
+                opt(a.late_recall, 4),
+                opt(a.precision, 4),
+                opt(a.fix_median.map(|f| f.0), 1),
+                opt(a.fix_median.map(|f| f.1), 2),
+                opt(a.fix_median.map(|f| f.2), 2),
+                a.wrong_episodes,
+                opt(a.recovery_median, 1),
+                if a.kidnapped > 0 {
+                    format!("{}/{}", a.recovered, a.kidnapped)
+                } else {
+                    String::new()
+                },
+                if a.wrong_floorplan > 0 {
+                    format!("{}/{} none", a.nothing_published, a.wrong_floorplan)
+                } else {
+                    String::new()
+                },
+                if a.wrong_floorplan > 0 {
+                    format!("{}/{}", a.mismatch_reached, a.wrong_floorplan)
+                } else {
+                    String::new()
+                },
+            );
+        }
+        s
+    }
+
+    /// The Markdown section on localization over time (empty without online metrics).
+    pub fn online_markdown(&self) -> String {
+        let mut s = String::new();
+        if self.scenes.iter().all(|sc| sc.online.is_none()) {
+            return s;
+        }
+        let groups = self.groups();
+        let _ = writeln!(
+            s,
+            "\n## Localization over time\n\nFrom the published outputs in log order: each \
+             view's FIRST published pose (`~/alignment` status ok). Online recall: share of all \
+             views whose first pose is within (10 deg, 0.5 m); late: the same over the views \
+             after the first third; precision: share of first poses within (20 deg, 1 m). A \
+             correct chunk: median error within (10 deg, 0.5 m); a wrong one: published and \
+             outside (20 deg, 1 m); a wrong-fix episode: a run of consecutive wrong chunks. \
+             Kidnap recovery: chunks from the kidnapping to the first correct one (<= 3). Means \
+             over scenes, medians over the scenes that have the value.\n"
+        );
+        let _ = write!(s, "| metric |");
+        for g in &groups {
+            let _ = write!(s, " {} |", g.label());
+        }
+        let _ = writeln!(s, "\n|---|{}", "---|".repeat(groups.len()));
+        let aggs: Vec<OnlineAggregate> = groups.iter().map(|g| self.online_aggregate(*g)).collect();
+        let mut row = |name: &str, f: &dyn Fn(&OnlineAggregate) -> String| {
+            let _ = write!(s, "| {name} |");
+            for a in &aggs {
+                let _ = write!(s, " {} |", f(a));
+            }
+            let _ = writeln!(s);
+        };
+        row("scenes", &|a| a.scenes.to_string());
+        row("online recall (10 deg, 0.5 m)", &|a| pct(a.recall));
+        row("late online recall (after the first third)", &|a| {
+            pct(a.late_recall)
+        });
+        row("online precision (20 deg, 1 m)", &|a| pct(a.precision));
+        row("scenes with a correct fix", &|a| {
+            format!("{} / {}", a.fixed, a.scenes)
+        });
+        row("to the first correct fix: views / s / m (median)", &|a| {
+            a.fix_median.map_or_else(
+                || "-".into(),
+                |(v, t, m)| format!("{v:.0} / {t:.1} / {m:.1}"),
+            )
+        });
+        row("wrong-fix episodes (scenes with any)", &|a| {
+            format!("{} ({})", a.wrong_episodes, a.scenes_with_wrong)
+        });
+        if aggs.iter().any(|a| a.kidnapped > 0) {
+            row("kidnap recovered within 3 chunks", &|a| {
+                format!("{} / {}", a.recovered, a.kidnapped)
+            });
+            row("chunks to recovery (median)", &|a| {
+                opt(a.recovery_median, 1)
+            });
+        }
+        if aggs.iter().any(|a| a.wrong_floorplan > 0) {
+            row("wrong floorplan: nothing published", &|a| {
+                format!("{} / {}", a.nothing_published, a.wrong_floorplan)
+            });
+            row("wrong floorplan: FLOORPLAN_MISMATCH reached", &|a| {
+                format!("{} / {}", a.mismatch_reached, a.wrong_floorplan)
+            });
+        }
+        let _ = writeln!(
+            s,
+            "\n| scene | split | recall | late | precision | fix views / s / m | wrong episodes | kidnap chunks | published any | final state |\n|---|---|---|---|---|---|---|---|---|---|"
+        );
+        for sc in &self.scenes {
+            let Some(o) = &sc.online else { continue };
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+                sc.scene,
+                split_label(sc.split),
+                pct(Some(o.recall)),
+                pct(o.late_recall),
+                pct(o.precision),
+                o.first_fix.map_or_else(
+                    || "-".into(),
+                    |f| format!("{} / {:.1} / {:.1}", f.views, f.seconds, f.metres)
+                ),
+                o.wrong_episodes,
+                o.kidnap.map_or_else(
+                    || "-".into(),
+                    |k| k
+                        .chunks_to_recovery
+                        .map_or_else(|| "never".into(), |c| c.to_string())
+                ),
+                yes_no(o.published_any),
+                o.final_state.as_deref().unwrap_or("-"),
             );
         }
         s
@@ -236,9 +581,12 @@ impl SuiteTable {
         for (t, p, r, n) in self.score_curve() {
             let _ = writeln!(s, "| {t:.2} | {n} | {} | {} |", pct(p), pct(r));
         }
+        let split_known = self.scenes.iter().any(|sc| sc.split.is_some());
         let _ = writeln!(
             s,
-            "\n| scene | views | coverage | combined | chunks ok / total |\n|---|---|---|---|---|"
+            "\n| scene |{} views | coverage | combined | chunks ok / total |\n|---|{}---|---|---|---|",
+            if split_known { " split |" } else { "" },
+            if split_known { "---|" } else { "" },
         );
         for sc in &self.scenes {
             let of_scene: Vec<&ChunkRecord> =
@@ -246,14 +594,20 @@ impl SuiteTable {
             let ok = of_scene.iter().filter(|c| c.published()).count();
             let _ = writeln!(
                 s,
-                "| {} | {} | {} | {} | {ok} / {} |",
+                "| {} |{} {} | {} | {} | {ok} / {} |",
                 sc.scene,
+                if split_known {
+                    format!(" {} |", split_label(sc.split))
+                } else {
+                    String::new()
+                },
                 sc.views,
                 pct(Some(sc.summary.coverage)),
                 pct(Some(sc.summary.combined_recall)),
                 of_scene.len()
             );
         }
+        s.push_str(&self.online_markdown());
         s
     }
 }

@@ -29,5 +29,5 @@ pub use error::MetricsError;
 pub use evaluate::{Metrics, SceneMetrics, evaluate, evaluate_scene};
 pub use input::{MatchedPoint, MetricsInput, PlanPose, PositionUnits, SceneInput, ViewEstimate};
 pub use params::MetricParams;
-pub use per_view::ViewErrors;
+pub use per_view::{ViewErrors, angle_between_deg};
 pub use summary::{MetricSummary, RecallAt};

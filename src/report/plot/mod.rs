@@ -5,7 +5,9 @@ mod canvas;
 mod cdf;
 mod downscale;
 mod font;
+mod timeline;
 mod trajectory;
 
 pub(crate) use cdf::{CdfSpec, cdf_plot};
+pub(crate) use timeline::timeline_plot;
 pub(crate) use trajectory::trajectory_plot;
