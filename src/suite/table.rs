@@ -611,3 +611,133 @@ impl SuiteTable {
         s
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::metrics::MetricSummary;
+    use crate::report::online::{FirstFix, KidnapRecovery};
+
+    fn online(recall: f64, fix_views: Option<usize>, kidnap: Option<usize>) -> OnlineMetrics {
+        OnlineMetrics {
+            views: 10,
+            views_published: 5,
+            recall,
+            late_recall: Some(recall),
+            precision: Some(0.5),
+            chunks: 2,
+            chunks_published: 1,
+            chunks_wrong: 1,
+            first_fix: fix_views.map(|v| FirstFix {
+                chunk_id: 1,
+                views: v,
+                seconds: v as f64 / 2.0,
+                metres: v as f64,
+            }),
+            wrong_episodes: 1,
+            longest_wrong_episode: 1,
+            kidnap: kidnap.map(|c| KidnapRecovery {
+                chunks_to_recovery: Some(c),
+                recovered: c <= 3,
+                wrong_chunks_after: 0,
+            }),
+            published_any: true,
+            mismatch_reached: false,
+            final_state: Some("LOCALIZED".into()),
+            view_rows: vec![],
+            chunk_rows: vec![],
+        }
+    }
+
+    fn summary() -> MetricSummary {
+        MetricSummary {
+            coverage: 0.5,
+            angular_recall: vec![],
+            positional_recall: vec![],
+            combined_recall: 0.25,
+            metric_recall: None,
+            combined_metric_recall: None,
+            pck: None,
+            rmse: None,
+        }
+    }
+
+    fn scene(name: &str, split: Split, o: OnlineMetrics) -> SceneRecord {
+        SceneRecord {
+            scene: name.into(),
+            views: 10,
+            summary: summary(),
+            split: Some(split),
+            kidnapped: o.kidnap.is_some(),
+            wrong_floorplan: false,
+            online: Some(o),
+        }
+    }
+
+    #[test]
+    fn online_numbers_are_reported_per_side_of_the_split() {
+        let table = SuiteTable {
+            suite: "kidnap".into(),
+            version: 3,
+            scenes: vec![
+                scene("a", Split::Train, online(0.2, Some(10), Some(2))),
+                scene("b", Split::HeldOut, online(0.4, Some(20), Some(5))),
+                scene("c", Split::HeldOut, online(0.8, None, Some(1))),
+            ],
+            ..SuiteTable::default()
+        };
+        assert_eq!(
+            table.groups(),
+            vec![
+                SceneGroup::Side(Split::Train),
+                SceneGroup::Side(Split::HeldOut),
+                SceneGroup::All
+            ]
+        );
+        let train = table.online_aggregate(SceneGroup::Side(Split::Train));
+        let held = table.online_aggregate(SceneGroup::Side(Split::HeldOut));
+        let all = table.online_aggregate(SceneGroup::All);
+        assert_eq!((train.scenes, held.scenes, all.scenes), (1, 2, 3));
+        assert!((held.recall.unwrap() - 0.6).abs() < 1e-12);
+        assert!((all.recall.unwrap() - 1.4 / 3.0).abs() < 1e-12);
+        assert_eq!((held.fixed, held.fix_median.unwrap().0), (1, 20.0));
+        assert_eq!((all.fixed, all.fix_median.unwrap().0), (2, 15.0));
+        assert_eq!((held.kidnapped, held.recovered), (2, 1));
+        assert_eq!(all.recovery_median, Some(2.0));
+        assert_eq!(all.wrong_episodes, 3);
+        let md = table.markdown();
+        assert!(md.contains("## Localization over time"), "{md}");
+        assert!(md.contains("| metric | train | held-out | all |"), "{md}");
+        assert!(md.contains("| online recall (10 deg, 0.5 m) | 20.0 % | 60.0 % | 46.7 % |"));
+        assert!(md.contains("| kidnap recovered within 3 chunks | 1 / 1 | 1 / 2 | 2 / 3 |"));
+        assert!(md.contains("| scene | split | views |"));
+        let csv = table.scenes_csv();
+        let lines: Vec<&str> = csv.lines().collect();
+        assert_eq!(lines.len(), 1 + 3 + 3);
+        let columns = lines[0].split(',').count();
+        assert!(
+            lines.iter().all(|l| l.split(',').count() == columns),
+            "{csv}"
+        );
+        assert!(lines[2].starts_with("kidnap,b,held-out,10,"));
+        assert!(lines[5].starts_with("kidnap,(held-out),held-out,20,"));
+        assert!(lines[5].contains(",1/2,"), "{}", lines[5]);
+    }
+
+    #[test]
+    fn tables_without_the_split_keep_their_layout() {
+        let table = SuiteTable {
+            suite: "indoor".into(),
+            scenes: vec![SceneRecord {
+                split: None,
+                online: None,
+                ..scene("x", Split::Train, online(0.0, None, None))
+            }],
+            ..SuiteTable::default()
+        };
+        let md = table.markdown();
+        assert!(md.contains("| scene | views | coverage |"), "{md}");
+        assert!(!md.contains("Localization over time"));
+        assert_eq!(table.groups(), vec![SceneGroup::All]);
+    }
+}
