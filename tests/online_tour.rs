@@ -16,21 +16,26 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 const VIEWS: usize = 40;
+
+/// A camera on the floor: centre and optical-axis direction.
+type FloorPose = (Vector2<f64>, Vector2<f64>);
+/// An error: degrees, metres.
+type Error = (f64, f64);
 const KIDNAP: usize = 22;
 
 /// A camera's centre and the direction of its optical axis on the floor.
-fn floor(t: Vector3<f64>, q: UnitQuaternion<f64>) -> (Vector2<f64>, Vector2<f64>) {
+fn floor(t: Vector3<f64>, q: UnitQuaternion<f64>) -> FloorPose {
     let axis = q * Vector3::z();
     (t.xy(), axis.xy().normalize())
 }
 
 /// Angle (degrees) and distance between two floor poses.
-fn error(a: (Vector2<f64>, Vector2<f64>), b: (Vector2<f64>, Vector2<f64>)) -> (f64, f64) {
+fn error(a: FloorPose, b: FloorPose) -> Error {
     let cos = a.1.dot(&b.1).clamp(-1.0, 1.0);
     (cos.acos().to_degrees(), (a.0 - b.0).norm())
 }
 
-fn within(e: (f64, f64), deg: f64, m: f64) -> bool {
+fn within(e: Error, deg: f64, m: f64) -> bool {
     e.0 <= deg && e.1 <= m
 }
 
@@ -98,7 +103,7 @@ fn online_metrics_of_a_replayed_tour_match_an_independent_count() {
 
     // The truth: the scene's camera per view, by stamp.
     let scene = &run.scene;
-    let truth: Vec<(i64, (Vector2<f64>, Vector2<f64>))> = (0..VIEWS)
+    let truth: Vec<(i64, FloorPose)> = (0..VIEWS)
         .map(|i| {
             let p = scene.trajectory.map_from_camera(i).unwrap();
             (scene.stamp_ns(i), floor(p.translation.vector, p.rotation))
@@ -109,8 +114,8 @@ fn online_metrics_of_a_replayed_tour_match_an_independent_count() {
     // Each view's first published pose, each chunk's median error, in log order.
     let msgs = alignments(&dir.path().join(OUTPUT_DIR));
     assert!(!msgs.is_empty());
-    let mut first: Vec<Option<(f64, f64)>> = vec![None; VIEWS];
-    let mut chunk_errors: Vec<(bool, Option<(f64, f64)>, i64)> = Vec::new();
+    let mut first: Vec<Option<Error>> = vec![None; VIEWS];
+    let mut chunk_errors: Vec<(bool, Option<Error>, i64)> = Vec::new();
     for a in &msgs {
         let ok = a.status == "ok";
         let mut errs = Vec::new();

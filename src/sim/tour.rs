@@ -91,12 +91,12 @@ impl FreeGrid {
         // A cell this clear has every move to a neighbour (at most 0.29 m long) clear too:
         // every point of the move is within half a diagonal of one end.
         let mut wide = vec![false; nx * ny];
-        for i in 0..nx * ny {
+        for (i, wide_i) in wide.iter_mut().enumerate() {
             let p = grid.centre(i);
             if world.is_free_inside(&p, PLAN_CLEARANCE_M) {
                 grid.free[i] = true;
                 grid.roomy[i] = world.is_clear(&p, PLAN_CLEARANCE_M + ROOMY_EXTRA_M);
-                wide[i] = world.is_clear(&p, PLAN_CLEARANCE_M + 0.15);
+                *wide_i = world.is_clear(&p, PLAN_CLEARANCE_M + 0.15);
             }
         }
         for i in 0..nx * ny {
