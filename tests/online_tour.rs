@@ -216,6 +216,6 @@ fn online_metrics_of_a_replayed_tour_match_an_independent_count() {
     assert_eq!(k.chunks_to_recovery, recovery);
     assert_eq!(k.recovered, recovery.is_some_and(|r| r <= 3));
     assert!(m.published_any);
-    // The timeline plot is written next to the report by the suites, not by run_scene.
-    assert!(run.report_dir.join("report.json").is_file());
+    // The timeline plot is written next to the report.
+    assert!(run.report_dir.join("timeline.png").is_file());
 }

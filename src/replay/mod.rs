@@ -11,7 +11,8 @@
 //! summary. `floorplan.path` is loaded here ([`floorplan_file`]) and fed first. If the bag
 //! ends in an error, everything before it is processed, the engine is finished, OUT is
 //! closed, and [`run`] returns [`ReplayError::BagRead`] with the reader's reason and the
-//! summary. Same bag, same parameters: byte-identical OUT (the engine has no clock and no
+//! summary. With a report and a known resolution, the report folder also gets the timeline
+//! of localization over time ([`crate::report::TIMELINE_PNG`]). Same bag, same parameters: byte-identical OUT (the engine has no clock and no
 //! unseeded randomness; the writer is deterministic).
 
 pub mod floorplan_file;
@@ -402,7 +403,18 @@ pub fn run_detailed(
     session.time_chunks(&outputs, started);
     session.emit(outputs, last_log_time_ns)?;
     let detail = std::mem::take(&mut session.detail);
-    finish(session, options, read_error).map(|summary| (summary, detail))
+    let metric = session
+        .engine
+        .floorplan()
+        .is_some_and(|f| f.geometry.has_metric_scale());
+    let mut summary = finish(session, options, read_error)?;
+    if let (Some(dir), true) = (&options.report, metric) {
+        let online = crate::report::online_metrics(&detail.online_input(None, 1.0));
+        summary
+            .report_files
+            .push(crate::report::write_timeline(&online, dir)?);
+    }
+    Ok((summary, detail))
 }
 
 /// Closes the output, writes the report, and turns a read error into the result.

@@ -55,9 +55,6 @@ pub enum SuiteError {
         #[source]
         source: image::ImageError,
     },
-    /// A plot could not be written.
-    #[error("plot: {0}")]
-    Plot(#[from] crate::report::ReportError),
     /// A report file could not be parsed.
     #[error("{}: {source}", path.display())]
     Report {

@@ -99,12 +99,6 @@ pub fn chunk_records(
         .collect()
 }
 
-/// The scene's timeline plot, next to its report.
-fn write_timeline(run: &SceneRun, online: &OnlineMetrics) -> Result<(), SuiteError> {
-    crate::report::write_timeline(online, &run.report_dir)?;
-    Ok(())
-}
-
 fn write(path: &Path, text: &str) -> Result<(), SuiteError> {
     std::fs::write(path, text).map_err(|source| SuiteError::Io {
         path: path.to_path_buf(),
@@ -172,9 +166,6 @@ pub fn run_suite(
                 100.0 * o.recall
             )),
         ));
-        if let Some(o) = &online {
-            write_timeline(&run, o)?;
-        }
         table.scenes.push(SceneRecord {
             scene: scene.name.clone(),
             views: run.report.counts.evaluated,
