@@ -33,6 +33,9 @@ pub const STEP_M: f64 = 0.35;
 pub const TURN_RAD: f64 = PI / 12.0;
 /// Waypoints and spins keep this much more room than a path.
 const ROOMY_EXTRA_M: f64 = 0.3;
+/// Spots this much clearer than a path are preferred waypoints: room centres rather than
+/// corridors (a 2.6 m corridor's centre is less clear).
+const SPACIOUS_EXTRA_M: f64 = 1.0;
 /// Shortest leg to a waypoint when a longer one exists, metres of path.
 const MIN_LEG_M: f64 = 3.0;
 /// Longest leg to a waypoint when a shorter one exists, metres of path (so a tour visits the
@@ -57,6 +60,7 @@ pub struct FreeGrid {
     ny: usize,
     free: Vec<bool>,
     roomy: Vec<bool>,
+    spacious: Vec<bool>,
     /// Per cell, bit `k` set when the move to neighbour `k` of [`NEIGHBOURS`] is free.
     edges: Vec<u8>,
 }
@@ -86,6 +90,7 @@ impl FreeGrid {
             ny,
             free: vec![false; nx * ny],
             roomy: vec![false; nx * ny],
+            spacious: vec![false; nx * ny],
             edges: vec![0; nx * ny],
         };
         // A cell this clear has every move to a neighbour (at most 0.29 m long) clear too:
@@ -96,6 +101,8 @@ impl FreeGrid {
             if world.is_free_inside(&p, PLAN_CLEARANCE_M) {
                 grid.free[i] = true;
                 grid.roomy[i] = world.is_clear(&p, PLAN_CLEARANCE_M + ROOMY_EXTRA_M);
+                grid.spacious[i] =
+                    grid.roomy[i] && world.is_clear(&p, PLAN_CLEARANCE_M + SPACIOUS_EXTRA_M);
                 *wide_i = world.is_clear(&p, PLAN_CLEARANCE_M + 0.15);
             }
         }
@@ -440,8 +447,8 @@ fn start_cell(
 
 /// The next waypoint: among reachable spots [`MIN_LEG_M`] to [`MAX_LEG_M`] of path away
 /// (else those beyond [`MIN_LEG_M`], else any reachable spot), one at random among those at
-/// least [`NOVEL_M`] from every place in `visited`, else among the [`NOVEL_FRACTION`]
-/// farthest from them. `None` when no other spot is reachable.
+/// least [`NOVEL_M`] from every place in `visited` (the spacious ones when there are), else
+/// among the [`NOVEL_FRACTION`] farthest from them. `None` when no other spot is reachable.
 fn next_waypoint(
     grid: &FreeGrid,
     spots: &[usize],
@@ -486,8 +493,11 @@ fn next_waypoint(
         .filter(|(n, _)| *n >= NOVEL_M)
         .map(|(_, i)| *i)
         .collect();
-    if !new.is_empty() {
-        return Some(new[rng.random_range(0..new.len())]);
+    let spacious: Vec<usize> = new.iter().copied().filter(|&i| grid.spacious[i]).collect();
+    for pool in [&spacious, &new] {
+        if !pool.is_empty() {
+            return Some(pool[rng.random_range(0..pool.len())]);
+        }
     }
     scored.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
     let keep = ((scored.len() as f64 * NOVEL_FRACTION).ceil() as usize).clamp(1, scored.len());
