@@ -168,7 +168,7 @@ pub struct Scene {
     pub plan: Plan,
     /// The true motion.
     pub trajectory: Trajectory,
-    /// The true map -> odom.
+    /// The true map -> odom at the first view (see [`Scene::map_from_odom_at`]).
     pub map_from_odom: Rigid3,
     /// The odometry reported per view (`odom_from_base`, drift included).
     pub odom_from_base: Vec<Rigid3>,
