@@ -132,6 +132,10 @@ pub struct OnlineAggregate {
     pub nothing_published: usize,
     /// Of them, those that reached `FLOORPLAN_MISMATCH`.
     pub mismatch_reached: usize,
+    /// Scenes that published any pose.
+    pub published_any: usize,
+    /// Scenes that reached `FLOORPLAN_MISMATCH`.
+    pub mismatch_any: usize,
 }
 
 /// Everything a suite table is made of.
@@ -264,12 +268,15 @@ impl SuiteTable {
             wrong_floorplan: wrong.len(),
             nothing_published: wrong.iter().filter(|o| !o.published_any).count(),
             mismatch_reached: wrong.iter().filter(|o| o.mismatch_reached).count(),
+            published_any: scenes.iter().filter(|(_, o)| o.published_any).count(),
+            mismatch_any: scenes.iter().filter(|(_, o)| o.mismatch_reached).count(),
         }
     }
 
     /// The per-scene CSV: one row per scene with its split and online numbers, then one
     /// aggregate row per group (`scene` = `(train)`, `(held-out)`, `(all)`; means, medians
-    /// and counts as in the Markdown table).
+    /// and counts as in the Markdown table; `kidnap_recovered`, `published_any` and
+    /// `mismatch_reached` as `count/scenes`).
     pub fn scenes_csv(&self) -> String {
         let mut s = String::from(
             "suite,scene,split,views,coverage,combined,online_recall,late_recall,online_precision,\
@@ -344,16 +351,8 @@ impl SuiteTable {
                 } else {
                     String::new()
                 },
-                if a.wrong_floorplan > 0 {
-                    format!("{}/{} none", a.nothing_published, a.wrong_floorplan)
-                } else {
-                    String::new()
-                },
-                if a.wrong_floorplan > 0 {
-                    format!("{}/{}", a.mismatch_reached, a.wrong_floorplan)
-                } else {
-                    String::new()
-                },
+                format!("{}/{}", a.published_any, a.scenes),
+                format!("{}/{}", a.mismatch_any, a.scenes),
             );
         }
         s
@@ -450,7 +449,10 @@ impl SuiteTable {
                         .map_or_else(|| "never".into(), |c| c.to_string())
                 ),
                 yes_no(o.published_any),
-                o.final_state.as_deref().unwrap_or("-"),
+                o.final_state
+                    .as_deref()
+                    .filter(|s| !s.is_empty())
+                    .unwrap_or("-"),
             );
         }
         s
@@ -721,7 +723,7 @@ mod tests {
         );
         assert!(lines[2].starts_with("kidnap,b,held-out,10,"));
         assert!(lines[5].starts_with("kidnap,(held-out),held-out,20,"));
-        assert!(lines[5].contains(",1/2,"), "{}", lines[5]);
+        assert!(lines[5].ends_with(",1/2,2/2,0/2,"), "{}", lines[5]);
     }
 
     #[test]
