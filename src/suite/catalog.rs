@@ -145,6 +145,11 @@ pub fn suite_scenes(name: &str, data_dir: Option<&Path>) -> Result<Vec<SuiteScen
             ),
             _ => base(seed, pick(&ambiguous), style, walk, &data_dir),
         };
+        // These suites measure one chunk at a time (the tour suites measure the robot mode).
+        recipe
+            .options
+            .extra_params
+            .push(("tracker.enabled".into(), "false".into()));
         match name {
             "unknown-scale" => recipe.options.known_scale = false,
             "single-view" => {
