@@ -31,7 +31,7 @@ pub const CANDIDATE_SIGMA_M: f64 = 0.3;
 /// Standard deviation of a candidate's robot heading in the map, radians (about 3 degrees).
 pub const CANDIDATE_SIGMA_RAD: f64 = 0.05;
 /// Share of the mass an operator's initial pose takes when it arrives.
-pub const INITIAL_POSE_WEIGHT: f64 = 0.5;
+pub const INITIAL_POSE_WEIGHT: f64 = 0.8;
 
 impl fmt::Display for TrackerState {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {

@@ -194,11 +194,11 @@ param_group! {
         /// Odometry yaw drift, standard deviation (rad) per metre travelled.
         drift_rad_per_m: f64 = 0.01,
         /// LOCALIZED needs the leading hypothesis at least this probable.
-        localized_probability: f64 = 0.9,
+        localized_probability: f64 = 0.95,
         /// LOCALIZED needs the leader this many times as probable as the runner-up (null included).
         localized_ratio: f64 = 10.0,
         /// LOCALIZED needs the leader matched by at least this many chunks.
-        min_support: usize = 2,
+        min_support: usize = 3,
         /// LOCALIZED needs the chunks since the tracker started to span at least this much travel (m).
         min_travel_m: f64 = 1.0,
         /// A new leader must lead this many consecutive chunks before poses switch to it.
