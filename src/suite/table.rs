@@ -351,8 +351,8 @@ impl SuiteTable {
                 } else {
                     String::new()
                 },
-                format!("{}/{}", a.published_any, a.scenes),
-                format!("{}/{}", a.mismatch_any, a.scenes),
+                format_args!("{}/{}", a.published_any, a.scenes),
+                format_args!("{}/{}", a.mismatch_any, a.scenes),
             );
         }
         s
