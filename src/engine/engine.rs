@@ -356,26 +356,24 @@ impl Engine {
         };
         let c = &pose.pose.covariance;
         let cov = Matrix3::new(c[0], c[1], c[5], c[6], c[7], c[11], c[30], c[31], c[35]);
-        let sigma = |s: f64| s * s;
         let cov = if cov.iter().all(|v| v.is_finite()) && cov.cholesky().is_some() {
             cov
         } else {
-            let t = &self.params.tracker;
-            Matrix3::from_diagonal(&Vector3::new(
-                sigma(t.initial_pose_sigma_m),
-                sigma(t.initial_pose_sigma_m),
-                sigma(t.initial_pose_sigma_rad),
-            ))
+            initial_pose_covariance(&self.params.tracker)
         };
-        self.apply_initial_pose(&map_from_base, &cov, pose.header.stamp.as_nanos(), out);
+        let stamp_ns = pose.header.stamp.as_nanos();
+        let may_defer = self.pending_prior.is_none();
+        self.apply_initial_pose(&map_from_base, &cov, stamp_ns, may_defer, out);
     }
 
-    /// Puts an operator's pose of the base into the tracker.
+    /// Puts an operator's pose of the base into the tracker; without odometry yet it is kept
+    /// for the next chunk when `may_defer`, and ignored with a warning otherwise.
     fn apply_initial_pose(
         &mut self,
         map_from_base: &Rigid3,
         cov: &Matrix3<f64>,
         stamp_ns: i64,
+        may_defer: bool,
         out: &mut Vec<Output>,
     ) {
         let topic = self.params.topics.initial_pose.clone();
@@ -390,7 +388,7 @@ impl Engine {
         let odom_from_base = match odom_from_base {
             Ok(t) => t,
             Err(e) => {
-                if self.pending_prior.is_none() {
+                if may_defer {
                     out.push(log(
                         LogLevel::Info,
                         format!(
@@ -684,20 +682,13 @@ impl Engine {
             let [x, y, yaw] = self.params.tracker.initial_pose;
             let map_from_base =
                 super::localization::rigid_of(&super::tracker::Pose2::new(x, y, yaw));
-            let t = &self.params.tracker;
-            let cov = Matrix3::from_diagonal(&Vector3::new(
-                t.initial_pose_sigma_m.powi(2),
-                t.initial_pose_sigma_m.powi(2),
-                t.initial_pose_sigma_rad.powi(2),
-            ));
+            let cov = initial_pose_covariance(&self.params.tracker);
             let stamp = outcome.views.stamps_ns.first().copied().unwrap_or(0);
-            self.apply_initial_pose(&map_from_base, &cov, stamp, out);
+            self.apply_initial_pose(&map_from_base, &cov, stamp, false, out);
         }
         if let Some((map_from_base, cov, stamp)) = self.pending_prior.take() {
             // Odometry has arrived with the chunk's views: a second miss is a warning.
-            self.pending_prior = Some((map_from_base, cov, stamp));
-            self.apply_initial_pose(&map_from_base, &cov, stamp, out);
-            self.pending_prior = None;
+            self.apply_initial_pose(&map_from_base, &cov, stamp, false, out);
         }
         if let Some(chunk) = &outcome.submap_chunk {
             self.submap.push(chunk.clone());
@@ -736,8 +727,7 @@ impl Engine {
         ) else {
             return (Vec::new(), Vec::new());
         };
-        let mut config = AlignConfig::from(&self.params);
-        config.min_confidence = 0.0;
+        let config = AlignConfig::from(&self.params).for_tracking();
         let outcome = align_scene(
             &scene,
             PlanRef {
@@ -758,10 +748,6 @@ impl Engine {
         decision: Option<&Decision>,
         out: &mut Vec<Output>,
     ) {
-        if let Some(d) = decision {
-            self.record_tracked(outcome, d, out);
-            return;
-        }
         let stamps = &outcome.views.stamps_ns;
         let (first, last) = (
             stamps.first().copied().unwrap_or(0),
@@ -770,6 +756,10 @@ impl Engine {
         self.stats.last_chunk_span_s = (last - first) as f64 / NANOS_PER_SEC;
         self.stats.last_chunk_latency_s = (self.last_receive_ns - last) as f64 / NANOS_PER_SEC;
         self.stats.warnings_suppressed = self.warnings.suppressed();
+        if let Some(d) = decision {
+            self.record_tracked(outcome, d, out);
+            return;
+        }
         match &outcome.result {
             Ok(_) => {
                 self.stats.chunks_ok += 1;
@@ -794,14 +784,6 @@ impl Engine {
 
     /// The statistics and the log line of a chunk the tracker judged.
     fn record_tracked(&mut self, outcome: &ChunkOutcome, d: &Decision, out: &mut Vec<Output>) {
-        let stamps = &outcome.views.stamps_ns;
-        let (first, last) = (
-            stamps.first().copied().unwrap_or(0),
-            stamps.last().copied().unwrap_or(0),
-        );
-        self.stats.last_chunk_span_s = (last - first) as f64 / NANOS_PER_SEC;
-        self.stats.last_chunk_latency_s = (self.last_receive_ns - last) as f64 / NANOS_PER_SEC;
-        self.stats.warnings_suppressed = self.warnings.suppressed();
         self.stats.localization_state = d.status.state.to_string();
         self.stats.leader_probability = d.status.leader.map_or(0.0, |l| l.probability);
         self.stats.hypotheses = d.status.hypotheses;
@@ -825,7 +807,7 @@ impl Engine {
             format!(
                 "chunk {} ({} views) not published: {status}",
                 outcome.views.chunk_id,
-                stamps.len()
+                outcome.views.stamps_ns.len()
             ),
         ));
     }
@@ -854,6 +836,12 @@ impl Engine {
             out.push(log(LogLevel::Warn, line));
         }
     }
+}
+
+/// The covariance (x, y, yaw) of an initial pose from `tracker.initial_pose_sigma_*`.
+fn initial_pose_covariance(t: &crate::params::TrackingParams) -> Matrix3<f64> {
+    let (m, r) = (t.initial_pose_sigma_m, t.initial_pose_sigma_rad);
+    Matrix3::from_diagonal(&Vector3::new(m * m, m * m, r * r))
 }
 
 /// A log output.

@@ -17,6 +17,7 @@
 
 use super::alignment::SceneCandidate;
 use super::calibration;
+use super::convert::yaw_of;
 use super::tracker::{
     Candidate, Pose2, Tracker, TrackerError, TrackerParams, TrackerState, TrackerStatus,
     implied_map_from_odom,
@@ -75,11 +76,10 @@ pub struct Localization {
 
 /// The planar pose of a z-up rigid transform: x, y and the yaw about z.
 pub fn pose2_of(t: &Rigid3) -> Pose2 {
-    let r = t.rotation.to_rotation_matrix();
     Pose2::new(
         t.translation.vector.x,
         t.translation.vector.y,
-        r[(1, 0)].atan2(r[(0, 0)]),
+        yaw_of(&t.rotation),
     )
 }
 
@@ -329,7 +329,6 @@ impl Localization {
 mod tests {
     use super::*;
     use crate::core::frames::Sim2;
-    use nalgebra::Point2;
 
     fn camera(x: f64, y: f64, yaw: f64) -> Rigid3 {
         // Optical frame looking along `yaw` in a z-up frame.
@@ -442,6 +441,5 @@ mod tests {
             .unwrap();
         assert_eq!(d.status.state, TrackerState::Localized, "{d:?}");
         assert!(d.publish.is_some());
-        let _ = Point2::new(0.0, 0.0);
     }
 }

@@ -179,10 +179,12 @@ fn align(
     let scene = ground_scene(depth_views, views, ctx, submap_chunk)?;
     let result = match ctx.floorplan {
         Some(plan) => {
-            let mut config = AlignConfig::from(ctx.params);
-            if ctx.tracking {
-                config.min_confidence = 0.0;
-            }
+            let config = AlignConfig::from(ctx.params);
+            let config = if ctx.tracking {
+                config.for_tracking()
+            } else {
+                config
+            };
             let outcome = align_scene(&scene, plan, &config, ctx.matcher, views.chunk_id);
             *fit = outcome.fit;
             *candidates = outcome.candidates;

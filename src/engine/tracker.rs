@@ -100,8 +100,7 @@ pub fn implied_map_from_odom(
     for (m, o) in map_from_cameras.iter().zip(odom_from_cameras) {
         let map_from_odom = m * o.inverse();
         let t = map_from_odom.translation.vector;
-        let r = map_from_odom.rotation.to_rotation_matrix();
-        let yaw = r[(1, 0)].atan2(r[(0, 0)]);
+        let yaw = super::convert::yaw_of(&map_from_odom.rotation);
         x += t.x;
         y += t.y;
         c += yaw.cos();

@@ -88,6 +88,22 @@ pub enum Recorded {
     GroundTruth(PoseStamped),
 }
 
+impl From<Recorded> for crate::engine::Input {
+    /// The engine input a recorded message is fed as (what a replay of the bag feeds).
+    fn from(message: Recorded) -> Self {
+        use crate::engine::Input;
+        match message {
+            Recorded::TfStatic(m) => Input::TfStatic(m),
+            Recorded::Floorplan(m) => Input::Floorplan(m),
+            Recorded::Tf(m) => Input::Tf(m),
+            Recorded::CameraInfo(m) => Input::CameraInfo(m),
+            Recorded::Imu(m) => Input::Imu(m),
+            Recorded::Depth(m) => Input::Depth(m),
+            Recorded::GroundTruth(m) => Input::GroundTruth(m),
+        }
+    }
+}
+
 impl Recorded {
     /// The topic the message is recorded on.
     pub fn topic(&self) -> &'static str {

@@ -25,7 +25,7 @@ use crate::engine::tracker::{Pose2, implied_map_from_odom};
 use crate::engine::{ChunkDetail, Engine, Input};
 use crate::params::Params;
 use crate::sim::recipe::{Recipe, WorldChoice, default_data_dir};
-use crate::sim::{Recorded, Scene, SceneOptions, TrajectoryKind, make_scene, recording};
+use crate::sim::{Scene, SceneOptions, TrajectoryKind, make_scene, recording};
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
@@ -170,18 +170,6 @@ pub fn calibration_recipe(split: Split, index: usize, data_dir: Option<PathBuf>)
     }
 }
 
-fn engine_input(message: Recorded) -> Input {
-    match message {
-        Recorded::TfStatic(m) => Input::TfStatic(m),
-        Recorded::Floorplan(m) => Input::Floorplan(m),
-        Recorded::Tf(m) => Input::Tf(m),
-        Recorded::CameraInfo(m) => Input::CameraInfo(m),
-        Recorded::Imu(m) => Input::Imu(m),
-        Recorded::Depth(m) => Input::Depth(m),
-        Recorded::GroundTruth(m) => Input::GroundTruth(m),
-    }
-}
-
 /// Runs `scene` through the engine with its params file and [`FIT_EVERY_CHUNK`], its
 /// recording fed in log-time order as a replay feeds a bag; every chunk's detail.
 pub fn run_through_engine(scene: &Scene) -> Result<Vec<ChunkDetail>, SuiteError> {
@@ -192,7 +180,7 @@ pub fn run_through_engine(scene: &Scene) -> Result<Vec<ChunkDetail>, SuiteError>
     engine.keep_chunk_details(true);
     let mut details = Vec::new();
     for stamped in recording(scene) {
-        engine.feed(engine_input(stamped.message), stamped.log_time_ns);
+        engine.feed(Input::from(stamped.message), stamped.log_time_ns);
         details.extend(engine.take_chunk_details());
     }
     engine.finish();

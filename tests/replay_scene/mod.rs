@@ -142,15 +142,7 @@ pub fn write_run(dir: &Path, options: &SceneOptions) -> WrittenScene {
 
 /// The engine input of a recorded message.
 pub fn engine_input(message: Recorded) -> Input {
-    match message {
-        Recorded::TfStatic(m) => Input::TfStatic(m),
-        Recorded::Floorplan(m) => Input::Floorplan(m),
-        Recorded::Tf(m) => Input::Tf(m),
-        Recorded::CameraInfo(m) => Input::CameraInfo(m),
-        Recorded::Imu(m) => Input::Imu(m),
-        Recorded::Depth(m) => Input::Depth(m),
-        Recorded::GroundTruth(m) => Input::GroundTruth(m),
-    }
+    Input::from(message)
 }
 
 /// Position and rotation differences of two poses (m, degrees).
