@@ -25,6 +25,7 @@ floorplan_localizer:
       depth_stride_px: 2    # depth backend: every n-th pixel in both directions
       min_depth_m: 0.1
       max_depth_m: 20.0
+      point_stride_px: 1    # pi3 / vggt: every n-th pixel's point
     gravity:
       source: odom          # odom | imu | geocalib | upright
       model_path: ""        # GeoCalib network (gravity.source: geocalib)
@@ -33,6 +34,10 @@ floorplan_localizer:
       model_path: ""
       min_confidence: 0.6   # reject a chunk whose matcher confidence is below this (see README: score curve)
       threads: 2            # worker threads of the classical search (1 or 2); poses do not depend on it
+    onnx:                   # ONNX Runtime for the learned backends (docs/models.md)
+      runtime_path: ""      # empty = ORT_DYLIB_PATH, then .onnxruntime/ (scripts/setup_onnxruntime.sh)
+      device: cpu           # cpu | cuda
+      threads: 2            # intra-op threads per model (0 = ONNX Runtime's choice)
     alignment:
       known_scale: false
       min_score: 0.0        # reject a chunk whose inlier fraction is below this

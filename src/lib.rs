@@ -7,8 +7,11 @@
 //! - [`bag`]: rosbag2 reading (MCAP, sqlite3) and MCAP writing.
 //! - [`params`]: the node's typed parameters, params files and `--ros-args`.
 //! - [`engine`]: the message-driven engine the node and the replayer share.
-//! - [`reconstruction`]: reconstruction backends (`depth`: depth images + odometry -> cloud).
-//! - [`matcher`]: density map -> floorplan correspondence backends (`ground_truth` test instrument).
+//! - [`reconstruction`]: reconstruction backends (`depth`: depth images + odometry -> cloud;
+//!   `pi3`, `vggt`: photos through a network).
+//! - [`matcher`]: density map -> floorplan correspondence backends (`classical`, `learned`,
+//!   `ground_truth` test instrument).
+//! - [`onnx`]: ONNX Runtime for the learned backends' networks (loaded only when asked for).
 //! - [`report`]: the replay report (SPEC 4 metrics as JSON, Markdown and PNG plots).
 //! - [`replay`]: `replay BAG`: a bag through the engine into an output bag (SPEC 3.4).
 //! - [`node`]: the live ROS 2 node over ros2-client / rustdds (SPEC 3, 5).
@@ -25,6 +28,7 @@ pub mod matcher;
 pub mod messages;
 pub mod named_enum;
 pub mod node;
+pub mod onnx;
 pub mod params;
 pub mod reconstruction;
 pub mod replay;

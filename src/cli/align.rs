@@ -1,5 +1,6 @@
 //! `floorplan_localizer align`: a point cloud + gravity + floorplan -> the density map, its
-//! alignment to the floorplan and an overlay.
+//! alignment to the floorplan and an overlay (classical matcher, or `--encoder` for the
+//! learned one).
 //!
 //! It runs the engine's alignment stage ([`align_scene`]) with the node's defaults for every
 //! setting it does not expose (matcher, `matcher.min_confidence`, RANSAC, `alignment.*`), so a
@@ -52,6 +53,12 @@ pub struct AlignArgs {
     /// `matcher.min_confidence`).
     #[arg(long, value_name = "C")]
     pub min_confidence: Option<f64>,
+    /// Use the learned matcher with this ONNX encoder (docs/models.md) instead of the classical one.
+    #[arg(long, value_name = "ENCODER.onnx")]
+    pub encoder: Option<PathBuf>,
+    /// ONNX Runtime library (`onnx.runtime_path`; default: ORT_DYLIB_PATH, then .onnxruntime/).
+    #[arg(long, value_name = "libonnxruntime.so")]
+    pub onnx_runtime: Option<PathBuf>,
 }
 
 fn parse_vector(text: &str) -> Result<[f64; 3], String> {
@@ -112,6 +119,13 @@ fn params_of(args: &AlignArgs) -> Result<Params> {
     if let Some(c) = args.min_confidence {
         params.matcher.min_confidence = c;
     }
+    if let Some(encoder) = &args.encoder {
+        params.matcher.backend = floorplan_localizer::params::MatcherBackend::Learned;
+        params.matcher.model_path = encoder.display().to_string();
+    }
+    if let Some(lib) = &args.onnx_runtime {
+        params.onnx.runtime_path = lib.display().to_string();
+    }
     params.validate().context("invalid arguments")?;
     Ok(params)
 }
@@ -139,7 +153,11 @@ pub fn run(args: &AlignArgs) -> Result<()> {
         resolution_m_per_px: args.resolution,
         origin: [0.0, 0.0, 0.0],
     };
-    let setup = make_matcher(&params)?;
+    let (mut models, notes) = floorplan_localizer::onnx::load_models(&params)?;
+    for note in notes {
+        eprintln!("{note}");
+    }
+    let setup = make_matcher(&params, &mut models)?;
     let outcome = align_scene(
         &scene,
         PlanRef {

@@ -4,6 +4,7 @@ mod align;
 mod calibration_data;
 mod demo;
 mod density;
+mod encode;
 mod fit_sim2;
 mod metrics;
 mod node;
@@ -32,10 +33,12 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// Align a point cloud to a floorplan with the classical matcher: density, pose, overlay.
+    /// Align a point cloud to a floorplan (classical or learned matcher): density, pose, overlay.
     Align(align::AlignArgs),
     /// Project a point cloud to the top-down density map of SceneAligner (SPEC 1.3).
     Density(density::DensityArgs),
+    /// Run the learned matcher's ONNX encoder on one image and write its patch tokens (.npy).
+    Encode(encode::EncodeArgs),
     /// Estimate a Sim(2) from 2D correspondences with RANSAC (SPEC 1.6).
     FitSim2(fit_sim2::FitSim2Args),
     /// Compute the evaluation metrics of SPEC 4 from per-view poses.
@@ -71,6 +74,7 @@ pub fn main() -> ExitCode {
         Command::Node(args) => node::run(args),
         Command::Align(args) => align::run(args),
         Command::Density(args) => density::run(args),
+        Command::Encode(args) => encode::run(args),
         Command::FitSim2(args) => fit_sim2::run(args),
         Command::Metrics(args) => metrics::run(args),
         Command::Replay(args) => replay::run(args),

@@ -26,6 +26,7 @@ pub mod metrics;
 pub mod poses;
 pub mod ransac;
 pub mod stats;
+pub mod tensor;
 
 use nalgebra::Point2;
 

@@ -17,6 +17,8 @@ pub struct EngineStats {
     pub inputs: u64,
     /// Depth images received.
     pub depth_images: u64,
+    /// Camera photos received (learned backends).
+    pub photos: u64,
     /// Views that reached the chunker.
     pub views: u64,
     /// Depth images that did not become views (no CameraInfo, no transform, bad encoding).
@@ -54,6 +56,7 @@ pub fn diagnostics(stats: &EngineStats, stamp_ns: i64, level: u8) -> DiagnosticA
     let mut values = vec![
         kv("inputs", stats.inputs.to_string()),
         kv("depth_images", stats.depth_images.to_string()),
+        kv("photos", stats.photos.to_string()),
         kv("views", stats.views.to_string()),
         kv("views_skipped", stats.views_skipped.to_string()),
         kv("chunks_ok", stats.chunks_ok.to_string()),

@@ -32,10 +32,14 @@ use super::tracker::TrackerState;
 use super::view_intake::{IntakeEvent, ViewIntake, ViewPayload};
 use super::warnings::RateLimitedWarnings;
 use crate::core::frames::rigid::Rigid3;
+use super::models::{GravityNet, Models};
+use crate::core::correspondence::MatchingParams;
 use crate::matcher::{
-    ClassicalMatcher, ClassicalParams, GroundTruthMatcher, GroundTruthParams, Matcher, TruthPoses,
-    TruthSource,
+    ClassicalMatcher, ClassicalParams, GroundTruthMatcher, GroundTruthParams, LearnedMatcher,
+    Matcher, TruthPoses, TruthSource,
 };
+use crate::reconstruction::learned::{ViewModel, ViewModelKind};
+use std::sync::Mutex;
 use crate::messages::diagnostic_msgs::DiagnosticStatus;
 use crate::messages::geometry_msgs::PoseWithCovarianceStamped;
 use crate::messages::sensor_msgs::Image;
@@ -70,23 +74,52 @@ pub struct Engine {
     initial_pose_pending: bool,
     pending_prior: Option<(Rigid3, Matrix3<f64>, i64)>,
     submap: Submap,
+    /// Camera images are the views (a learned reconstruction backend).
+    photos: bool,
+    view_model: Option<Mutex<Box<dyn ViewModel>>>,
+    gravity_net: Option<Mutex<Box<dyn GravityNet>>>,
 }
 
-/// Refuses a backend that does not exist yet.
-fn check_implemented(params: &Params) -> Result<(), EngineError> {
-    if params.reconstruction.backend != ReconstructionBackend::Depth {
-        return Err(EngineError::NotImplemented {
-            parameter: "reconstruction.backend",
-            value: params.reconstruction.backend.to_string(),
-            available: "depth",
-        });
+/// Refuses a backend whose network was not handed over, or a network of the wrong kind.
+fn check_models(params: &Params, models: &Models) -> Result<(), EngineError> {
+    let loader = "the floorplan_localizer binary loads it from reconstruction.model_path with ONNX Runtime (docs/models.md)";
+    match (params.reconstruction.backend, models.view_model.as_ref()) {
+        (ReconstructionBackend::Depth, _) => {}
+        (backend, None) => {
+            return Err(EngineError::ModelMissing {
+                parameter: "reconstruction.backend",
+                value: backend.to_string(),
+                hint: loader,
+            });
+        }
+        (backend, Some(model)) => {
+            let wanted = match backend {
+                ReconstructionBackend::Vggt => ViewModelKind::Vggt,
+                _ => ViewModelKind::Pi3,
+            };
+            if model.kind() != wanted {
+                return Err(EngineError::ModelKind {
+                    parameter: "reconstruction.backend",
+                    value: backend.to_string(),
+                    got: model.kind().name(),
+                });
+            }
+        }
     }
     if params.gravity.source == GravitySource::Geocalib {
-        return Err(EngineError::NotImplemented {
-            parameter: "gravity.source",
-            value: params.gravity.source.to_string(),
-            available: "odom, imu, upright",
-        });
+        if models.gravity_net.is_none() {
+            return Err(EngineError::ModelMissing {
+                parameter: "gravity.source",
+                value: params.gravity.source.to_string(),
+                hint: "the floorplan_localizer binary loads it from gravity.model_path with ONNX Runtime (docs/models.md)",
+            });
+        }
+        if params.reconstruction.backend == ReconstructionBackend::Depth {
+            return Err(EngineError::NeedsPhotos {
+                parameter: "gravity.source",
+                value: params.gravity.source.to_string(),
+            });
+        }
     }
     Ok(())
 }
@@ -125,16 +158,27 @@ fn ground_truth_matcher(_params: &Params) -> Result<MatcherSetup, EngineError> {
     })
 }
 
-/// The matcher of `matcher.backend`: one small constructor per backend.
-pub fn make_matcher(params: &Params) -> Result<MatcherSetup, EngineError> {
+/// The `learned` matcher around the encoder taken from `models`.
+fn learned_matcher(params: &Params, models: &mut Models) -> Result<MatcherSetup, EngineError> {
+    let encoder = models.encoder.take().ok_or(EngineError::ModelMissing {
+        parameter: "matcher.backend",
+        value: params.matcher.backend.to_string(),
+        hint: "the floorplan_localizer binary loads it from matcher.model_path with ONNX Runtime (docs/models.md)",
+    })?;
+    let matcher = LearnedMatcher::new(encoder, MatchingParams::default())?;
+    Ok(MatcherSetup {
+        matcher: Box::new(matcher),
+        truth: None,
+    })
+}
+
+/// The matcher of `matcher.backend`: one small constructor per backend (`learned` takes its
+/// encoder out of `models`).
+pub fn make_matcher(params: &Params, models: &mut Models) -> Result<MatcherSetup, EngineError> {
     match params.matcher.backend {
         MatcherBackend::Classical => classical_matcher(params),
         MatcherBackend::GroundTruth => ground_truth_matcher(params),
-        MatcherBackend::Learned => Err(EngineError::NotImplemented {
-            parameter: "matcher.backend",
-            value: params.matcher.backend.to_string(),
-            available: "classical, ground_truth (a test instrument that needs ground-truth poses)",
-        }),
+        MatcherBackend::Learned => learned_matcher(params, models),
     }
 }
 
@@ -148,16 +192,25 @@ pub(super) fn side_stream_window_ns(params: &Params) -> i64 {
 }
 
 impl Engine {
-    /// An engine for validated `params` with implemented backends.
+    /// An engine for validated `params` whose backends need no model file.
     pub fn new(params: Params) -> Result<Self, EngineError> {
+        Self::with_models(params, Models::default())
+    }
+
+    /// An engine for validated `params` with the networks its learned backends need.
+    pub fn with_models(params: Params, mut models: Models) -> Result<Self, EngineError> {
         params.validate()?;
-        check_implemented(&params)?;
+        check_models(&params, &models)?;
         let tf = TfBuffer::new(TfBufferConfig::from_params(&params.tf))?;
         let chunker = Chunker::new(ChunkerConfig::from_params(&params.chunk))?;
         let wait_ns = (params.tf.message_wait_s * NANOS_PER_SEC).round() as i64;
         let window_ns = side_stream_window_ns(&params);
-        let setup = make_matcher(&params)?;
+        let setup = make_matcher(&params, &mut models)?;
+        let photos = params.reconstruction.backend != ReconstructionBackend::Depth;
         Ok(Self {
+            photos,
+            view_model: models.view_model.map(Mutex::new),
+            gravity_net: models.gravity_net.map(Mutex::new),
             intake: ViewIntake::new(&params.frames.odom, wait_ns),
             tf,
             chunker,
@@ -230,9 +283,18 @@ impl Engine {
         self.last_receive_ns = receive_time_ns;
         let mut out = Vec::new();
         let events = match input {
-            Input::Depth(image) => {
+            Input::Depth(image) if !self.photos => {
                 self.stats.depth_images += 1;
                 self.intake.push_depth(&image, receive_time_ns, &self.tf)
+            }
+            Input::Image(image) if self.photos => {
+                self.stats.photos += 1;
+                self.intake.push_photo(&image, receive_time_ns, &self.tf)
+            }
+            Input::CompressedImage(image) if self.photos => {
+                self.stats.photos += 1;
+                self.intake
+                    .push_compressed_photo(&image, receive_time_ns, &self.tf)
             }
             Input::Tf(msg) => {
                 self.insert_tf(&msg, TfKind::Dynamic, &mut out);
@@ -319,7 +381,7 @@ impl Engine {
                 self.set_floorplan(result, true, out);
             }
             Input::InitialPose(pose) => self.initial_pose(&pose, out),
-            Input::Depth(_) | Input::Tf(_) | Input::TfStatic(_) => {}
+            Input::CompressedImage(_) | Input::Depth(_) | Input::Tf(_) | Input::TfStatic(_) => {}
         }
     }
 
@@ -457,6 +519,16 @@ impl Engine {
         };
         let g = &plan.geometry;
         if !self.params.tracker.enabled || !g.has_metric_scale() {
+            return;
+        }
+        if self.photos {
+            out.push(log(
+                LogLevel::Info,
+                format!(
+                    "reconstruction.backend {} is not metric: chunks are judged one by one (the tracker needs depth and odometry)",
+                    self.params.reconstruction.backend
+                ),
+            ));
             return;
         }
         let r = g.effective_resolution_m_per_px();
@@ -639,6 +711,8 @@ impl Engine {
                 tf: &self.tf,
                 imu: &self.imu,
                 matcher: self.matcher.as_ref(),
+                view_model: self.view_model.as_ref(),
+                gravity_net: self.gravity_net.as_ref(),
                 tracking: self.localization.is_some(),
             };
             run_chunk(chunk, &ctx)

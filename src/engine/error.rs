@@ -21,6 +21,34 @@ pub enum EngineError {
         /// The values that work today.
         available: &'static str,
     },
+    /// A backend needs a network that was not loaded.
+    #[error("{parameter}: `{value}` needs a model, and none was given to the engine ({hint})")]
+    ModelMissing {
+        /// The parameter.
+        parameter: &'static str,
+        /// Its value.
+        value: String,
+        /// Who loads it.
+        hint: &'static str,
+    },
+    /// The network given follows another contract.
+    #[error("{parameter}: `{value}` was given a {got} model")]
+    ModelKind {
+        /// The parameter.
+        parameter: &'static str,
+        /// Its value.
+        value: String,
+        /// The model's kind.
+        got: &'static str,
+    },
+    /// A source needs photos, which only the learned reconstruction backends take.
+    #[error("{parameter}: `{value}` needs camera photos: set reconstruction.backend to pi3 or vggt")]
+    NeedsPhotos {
+        /// The parameter.
+        parameter: &'static str,
+        /// Its value.
+        value: String,
+    },
     /// The chunker configuration is invalid.
     #[error("chunker: {0}")]
     Chunker(#[from] ChunkerError),

@@ -32,7 +32,7 @@ pub struct ImuSample {
 }
 
 /// What the gravity step needs of a chunk.
-#[derive(Debug, Clone, Copy)]
+#[derive(Clone, Copy)]
 pub struct GravityInput<'a> {
     /// The source.
     pub source: GravitySource,
@@ -44,6 +44,12 @@ pub struct GravityInput<'a> {
     pub window_ns: (i64, i64),
     /// The odometry frame id.
     pub odom_frame: &'a str,
+    /// The chunk's photos, in view order (empty for depth views).
+    pub photos: &'a [image::RgbImage],
+    /// GeoCalib's network, when `gravity.source: geocalib`.
+    pub gravity_net: Option<&'a std::sync::Mutex<Box<dyn super::models::GravityNet>>>,
+    /// Seed of the network's random inputs.
+    pub seed: u64,
 }
 
 /// Why a chunk has no gravity direction.
@@ -167,6 +173,9 @@ mod tests {
             reference_from_cameras: reference,
             window_ns: (1_000_000_000, 2_000_000_000),
             odom_frame: "odom",
+            photos: &[],
+            gravity_net: None,
+            seed: 0,
         }
     }
 

@@ -5,7 +5,7 @@
 use crate::messages::geometry_msgs::{PoseStamped, PoseWithCovarianceStamped};
 use crate::messages::nav_msgs::OccupancyGrid;
 use crate::messages::rosgraph_msgs::Clock;
-use crate::messages::sensor_msgs::{CameraInfo, Image, Imu};
+use crate::messages::sensor_msgs::{CameraInfo, CompressedImage, Image, Imu};
 use crate::messages::tf2_msgs::TFMessage;
 use image::RgbImage;
 
@@ -28,8 +28,11 @@ pub struct FloorplanFile {
 /// One input message.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Input {
-    /// Colour image (`topics.image`): kept (latest only), unused by the depth backend.
+    /// Colour image (`topics.image`): a view of the learned backends (pi3, vggt); kept (latest
+    /// only) and unused by the depth backend.
     Image(Image),
+    /// Compressed colour image (`topics.image` ending in `/compressed`), as `Image`.
+    CompressedImage(CompressedImage),
     /// Depth image (`topics.depth`): 32FC1 metres or 16UC1 millimetres; one view each.
     Depth(Image),
     /// Camera intrinsics (`topics.camera_info`); the latest is used.
@@ -62,6 +65,7 @@ impl Input {
     pub fn kind(&self) -> &'static str {
         match self {
             Self::Image(_) => "image",
+            Self::CompressedImage(_) => "compressed_image",
             Self::Depth(_) => "depth",
             Self::CameraInfo(_) => "camera_info",
             Self::Tf(_) => "tf",

@@ -3,7 +3,8 @@
 //!
 //! - [`Engine`] ([`mod@engine`]): typed [`Input`]s in, [`Output`]s out, one call per message;
 //! - [`inputs`], [`outputs`], [`input_topics`]: the messages and the topics they travel on;
-//! - [`view_intake`]: depth image + CameraInfo + TF -> view, waiting briefly for transforms;
+//! - [`view_intake`]: depth image + CameraInfo + TF (or a photo) -> view, waiting briefly for
+//!   transforms;
 //! - [`chunker`]: groups views into the chunks the method reconstructs (SPEC 1.1);
 //! - [`pipeline`]: one chunk through reconstruction, gravity, density map, matcher, RANSAC
 //!   and the pose chain; [`publish`] turns its outcome into the messages of SPEC 3.2;
@@ -11,6 +12,7 @@
 //! - [`floorplan_store`], [`gravity_step`], [`covariance`], [`diagnostics`], [`warnings`],
 //!   [`stamped_buffer`], [`seeds`], [`convert`]: the pieces those use;
 //! - [`sensor_decode`]: depth `Image` and `CameraInfo` -> the reconstruction's typed inputs;
+//! - [`models`]: the networks of the learned backends, loaded by the caller;
 //! - [`live_hooks`]: what the live node changes at run time (parameters, a clock reset).
 //!
 //! Like [`crate::core`], nothing here touches DDS, async runtimes, files or the wall clock:
@@ -31,6 +33,7 @@ pub mod input_topics;
 pub mod inputs;
 pub mod live_hooks;
 pub mod localization;
+pub mod models;
 pub mod outputs;
 pub mod pipeline;
 pub mod publish;
@@ -47,6 +50,7 @@ pub mod warnings;
 pub use chunker::{Chunk, ChunkEvent, Chunker, ChunkerConfig, View};
 pub use engine::Engine;
 pub use error::EngineError;
+pub use models::{GravityNet, Models};
 pub use input_topics::{InputTopic, InputTopics};
 pub use inputs::{FloorplanFile, Input};
 pub use outputs::{ChunkDetail, LogLevel, NODE_NAME, Output, OutputTopic, OutputTopics};

@@ -11,13 +11,17 @@ use super::rejection::ChunkRejection;
 use super::stamped_buffer::StampedBuffer;
 use super::submap::SubmapChunk;
 use super::tf_buffer::TfBuffer;
-use super::view_intake::ViewPayload;
+use super::models::GravityNet;
+use super::view_intake::{ViewData, ViewPayload};
 use crate::core::density::{DensityMap, DensityParams};
 use crate::core::frames::rigid::Rigid3;
 use crate::core::ground_frame::GroundFrame;
 use crate::matcher::Matcher;
 use crate::params::Params;
-use crate::reconstruction::{DepthParams, DepthView, reconstruct_depth};
+use crate::reconstruction::learned::{ViewModel, reconstruct_photos};
+use crate::reconstruction::{DepthParams, DepthView, Reconstruction, reconstruct_depth};
+use image::RgbImage;
+use std::sync::Mutex;
 
 /// Everything a chunk needs besides its views.
 pub struct ChunkContext<'a> {
@@ -31,6 +35,10 @@ pub struct ChunkContext<'a> {
     pub imu: &'a StampedBuffer<ImuSample>,
     /// The matcher.
     pub matcher: &'a dyn Matcher,
+    /// The reconstruction network of `reconstruction.backend: pi3 | vggt`.
+    pub view_model: Option<&'a Mutex<Box<dyn ViewModel>>>,
+    /// GeoCalib's network (`gravity.source: geocalib`).
+    pub gravity_net: Option<&'a Mutex<Box<dyn GravityNet>>>,
     /// Judge candidates over time instead of one chunk alone: the matcher's confidence does not
     /// reject the chunk here (the tracker weighs it), RANSAC's checks still apply.
     pub tracking: bool,
@@ -47,6 +55,9 @@ pub struct ChunkViews {
     pub odom_from_cameras: Vec<Rigid3>,
     /// Camera frame of each view.
     pub camera_frames: Vec<String>,
+    /// Whether every view's pose came from odometry (false for photos without TF: their
+    /// `odom_from_cameras` are identities and map -> odom means nothing).
+    pub odometry: bool,
 }
 
 impl ChunkViews {
@@ -82,29 +93,39 @@ pub struct ChunkOutcome {
 /// Runs a closed chunk through the method.
 pub fn run_chunk(chunk: Chunk<ViewPayload>, ctx: &ChunkContext<'_>) -> ChunkOutcome {
     let mut depth_views = Vec::with_capacity(chunk.views.len());
+    let mut photos = Vec::new();
     let mut views = ChunkViews {
         chunk_id: chunk.id,
         stamps_ns: Vec::with_capacity(chunk.views.len()),
         odom_from_cameras: Vec::with_capacity(chunk.views.len()),
         camera_frames: Vec::with_capacity(chunk.views.len()),
+        odometry: true,
     };
     for view in chunk.views {
         views.stamps_ns.push(view.stamp_ns);
         views.odom_from_cameras.push(view.odom_from_camera);
         views.camera_frames.push(view.payload.camera_frame);
-        depth_views.push(DepthView {
-            stamp_ns: view.stamp_ns,
-            depth: view.payload.depth,
-            intrinsics: view.payload.intrinsics,
-            odom_from_camera: view.odom_from_camera,
-        });
+        views.odometry &= view.payload.odometry;
+        match view.payload.data {
+            ViewData::Depth { depth, intrinsics } => depth_views.push(DepthView {
+                stamp_ns: view.stamp_ns,
+                depth,
+                intrinsics,
+                odom_from_camera: view.odom_from_camera,
+            }),
+            ViewData::Photo(photo) => photos.push(photo),
+        }
     }
+    let inputs = ChunkInputs {
+        depth: depth_views,
+        photos,
+    };
     let mut fit = FitStats::default();
     let mut density = None;
     let mut candidates = Vec::new();
     let mut submap_chunk = None;
     let result = align(
-        &depth_views,
+        &inputs,
         &views,
         ctx,
         &mut fit,
@@ -122,16 +143,38 @@ pub fn run_chunk(chunk: Chunk<ViewPayload>, ctx: &ChunkContext<'_>) -> ChunkOutc
     }
 }
 
+/// A chunk's images: depth views, or photos.
+struct ChunkInputs {
+    depth: Vec<DepthView>,
+    photos: Vec<RgbImage>,
+}
+
+/// The chunk's 3D scene from the backend its images call for.
+fn reconstruct(inputs: &ChunkInputs, ctx: &ChunkContext<'_>) -> Result<Reconstruction, ChunkRejection> {
+    let params = ctx.params;
+    if inputs.photos.is_empty() {
+        return Ok(reconstruct_depth(&inputs.depth, &DepthParams::from(&params.reconstruction))?);
+    }
+    let model = ctx.view_model.ok_or(ChunkRejection::Reconstruction(
+        crate::reconstruction::ReconstructionError::Photo {
+            reason: "photos arrived but no reconstruction model is loaded (reconstruction.backend: pi3 | vggt)".into(),
+        },
+    ))?;
+    let mut model = model.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+    let photos: Vec<&RgbImage> = inputs.photos.iter().collect();
+    let stride = u32::try_from(params.reconstruction.point_stride_px).unwrap_or(u32::MAX);
+    Ok(reconstruct_photos(model.as_mut(), &photos, stride)?)
+}
+
 /// Reconstruction, gravity, ground frame and density map.
 fn ground_scene(
-    depth_views: &[DepthView],
+    inputs: &ChunkInputs,
     views: &ChunkViews,
     ctx: &ChunkContext<'_>,
     submap_chunk: &mut Option<SubmapChunk>,
 ) -> Result<GroundScene, ChunkRejection> {
     let params = ctx.params;
-    let reconstruction =
-        reconstruct_depth(depth_views, &DepthParams::from(&params.reconstruction))?;
+    let reconstruction = reconstruct(inputs, ctx)?;
     if ctx.tracking {
         *submap_chunk = SubmapChunk::from_reconstruction(
             &reconstruction,
@@ -150,6 +193,13 @@ fn ground_scene(
             reference_from_cameras: &reconstruction.reference_from_cameras,
             window_ns: window,
             odom_frame: &params.frames.odom,
+            photos: &inputs.photos,
+            gravity_net: ctx.gravity_net,
+            seed: super::seeds::chunk_seed(
+                params.random_seed,
+                views.chunk_id,
+                super::seeds::SeedStream::Gravity,
+            ),
         },
         ctx.imu,
         ctx.tf,
@@ -168,7 +218,7 @@ fn ground_scene(
 
 /// The chain from views to the alignment; leaves the density map and fit numbers behind.
 fn align(
-    depth_views: &[DepthView],
+    inputs: &ChunkInputs,
     views: &ChunkViews,
     ctx: &ChunkContext<'_>,
     fit: &mut FitStats,
@@ -176,7 +226,7 @@ fn align(
     candidates: &mut Vec<SceneCandidate>,
     submap_chunk: &mut Option<SubmapChunk>,
 ) -> Result<Alignment, ChunkRejection> {
-    let scene = ground_scene(depth_views, views, ctx, submap_chunk)?;
+    let scene = ground_scene(inputs, views, ctx, submap_chunk)?;
     let result = match ctx.floorplan {
         Some(plan) => {
             let config = AlignConfig::from(ctx.params);

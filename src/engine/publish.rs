@@ -66,7 +66,7 @@ pub fn chunk_outputs(
         if let Some(pose) = floorplan_pose(outcome, alignment, params, tf, metric_map) {
             outputs.push(Output::FloorplanPose(pose));
         }
-        if metric_map {
+        if metric_map && outcome.views.odometry {
             if let Some(tf_msg) = map_to_odom(outcome, alignment, params) {
                 outputs.push(Output::Tf(tf_msg));
             }

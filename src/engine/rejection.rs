@@ -21,6 +21,9 @@ pub enum ChunkRejection {
     /// The 3D reconstruction failed.
     #[error("reconstruction failed: {0}")]
     Reconstruction(#[source] ReconstructionError),
+    /// A learned model failed or gave outputs outside its contract.
+    #[error("model failed: {0}")]
+    Model(#[source] crate::core::tensor::ModelError),
     /// No gravity direction.
     #[error("gravity failed: {0}")]
     Gravity(#[source] GravityStepError),
@@ -80,6 +83,12 @@ impl From<ReconstructionError> for ChunkRejection {
     }
 }
 
+impl From<crate::core::tensor::ModelError> for ChunkRejection {
+    fn from(e: crate::core::tensor::ModelError) -> Self {
+        Self::Model(e)
+    }
+}
+
 impl From<GravityError> for ChunkRejection {
     fn from(e: GravityError) -> Self {
         Self::Gravity(GravityStepError::Estimate(e))
@@ -119,7 +128,7 @@ impl ChunkRejection {
     pub fn log_level(&self) -> LogLevel {
         let fault = match self {
             Self::NoFloorplan => return LogLevel::Info,
-            Self::RansacConfig(_) => true,
+            Self::RansacConfig(_) | Self::Model(_) => true,
             Self::Gravity(e) => matches!(e, GravityStepError::NotImplemented(_)),
             Self::Reconstruction(e) => matches!(e, ReconstructionError::InvalidParam { .. }),
             Self::Density(e) => matches!(
@@ -134,6 +143,7 @@ impl ChunkRejection {
                     | MatcherError::DensitySize { .. }
                     | MatcherError::InvalidProjection { .. }
                     | MatcherError::GeometryMismatch { .. }
+                    | MatcherError::Model(_)
                     | MatcherError::Geometry(PoseError::InvalidGeometry { .. })
             ),
             Self::Pose(e) => matches!(e, PoseError::InvalidGeometry { .. }),

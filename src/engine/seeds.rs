@@ -10,6 +10,8 @@ pub enum SeedStream {
     Matcher = 1,
     /// The Sim(2) RANSAC sampler.
     Ransac = 2,
+    /// Random inputs of the gravity network (GeoCalib's NMF bases).
+    Gravity = 3,
 }
 
 /// splitmix64's output function.

@@ -8,10 +8,14 @@
 //! measurement stored as NaN so the back-projection has one test. Rows may be padded
 //! (`step` > `width * bytes_per_pixel`) and the byte order is given by `is_bigendian`.
 //! Only the camera matrix `K` of a `CameraInfo` is read (see
-//! [`crate::reconstruction::intrinsics`]).
+//! [`crate::reconstruction::intrinsics`]). Camera images become RGB photos for the learned
+//! backends: raw `rgb8`, `bgr8`, `rgba8`, `bgra8`, `mono8`, or compressed PNG / JPEG with the
+//! EXIF orientation applied and alpha composited on white (SPEC 1.1).
 
+use crate::core::floorplan::{RawImage, composite_on_white, floorplan_from_raw};
 use crate::core::frames::Rigid3;
-use crate::messages::sensor_msgs::{CameraInfo, Image};
+use crate::messages::sensor_msgs::{CameraInfo, CompressedImage, Image};
+use image::{ImageDecoder, ImageReader, Limits, RgbImage};
 use crate::reconstruction::{
     DepthImage, DepthView, PinholeIntrinsics, ReconstructionError, SUPPORTED_DEPTH_ENCODINGS,
 };
@@ -162,6 +166,44 @@ pub fn view_from_messages(
     };
     view.check(0)?;
     Ok(view)
+}
+
+/// An RGB photo from a raw camera image (`rgb8`, `bgr8`, `rgba8`, `bgra8`, `mono8`).
+pub fn photo_from_image(image: &Image) -> Result<RgbImage, ReconstructionError> {
+    let step = usize::try_from(image.step).unwrap_or(usize::MAX);
+    floorplan_from_raw(&RawImage {
+        width: image.width,
+        height: image.height,
+        encoding: &image.encoding,
+        step,
+        data: &image.data,
+    })
+    .map_err(|e| ReconstructionError::Photo {
+        reason: e.to_string(),
+    })
+}
+
+/// An RGB photo from a compressed camera image (PNG or JPEG), EXIF orientation applied.
+pub fn photo_from_compressed(image: &CompressedImage) -> Result<RgbImage, ReconstructionError> {
+    let fail = |reason: String| ReconstructionError::Photo { reason };
+    let reader = ImageReader::new(std::io::Cursor::new(&image.data))
+        .with_guessed_format()
+        .map_err(|e| fail(format!("format {:?}: {e}", image.format)))?;
+    let mut decoder = reader
+        .into_decoder()
+        .map_err(|e| fail(format!("format {:?}: {e}", image.format)))?;
+    decoder
+        .set_limits(Limits::default())
+        .map_err(|e| fail(e.to_string()))?;
+    let orientation = decoder.orientation().map_err(|e| fail(e.to_string()))?;
+    let mut decoded = image::DynamicImage::from_decoder(decoder)
+        .map_err(|e| fail(format!("format {:?}: {e}", image.format)))?;
+    decoded.apply_orientation(orientation);
+    let rgb = composite_on_white(&decoded);
+    if rgb.width() == 0 || rgb.height() == 0 {
+        return Err(fail("the image is empty".into()));
+    }
+    Ok(rgb)
 }
 
 #[cfg(test)]
@@ -448,3 +490,4 @@ mod view_tests {
         );
     }
 }
+

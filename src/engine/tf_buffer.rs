@@ -258,6 +258,11 @@ impl TfBuffer {
             .retain(|_, edge| matches!(edge.samples, Samples::Static(_)));
     }
 
+    /// True when no transform has been stored.
+    pub fn is_empty(&self) -> bool {
+        self.edges.is_empty()
+    }
+
     /// The known frames, sorted.
     pub fn frames(&self) -> Vec<String> {
         let mut frames: Vec<String> = self

@@ -9,11 +9,19 @@
 //! queues behind it so views stay in stamp order. The queue is bounded
 //! ([`MAX_WAITING_IMAGES`]). An image that cannot become a view is reported with its reason
 //! and skipped; nothing here panics on bad input.
+//!
+//! Photos for the learned backends (`reconstruction.backend: pi3 | vggt`) need no CameraInfo
+//! and no odometry: a photo takes `odom_from_camera` from TF when TF has it (a robot), and
+//! otherwise, once its wait is over or when TF holds no frame at all (a photo collection),
+//! becomes a view with the identity pose and `odometry: false`.
 
-use super::sensor_decode::{depth_from_image, intrinsics_from_camera_info};
+use super::sensor_decode::{
+    depth_from_image, intrinsics_from_camera_info, photo_from_compressed, photo_from_image,
+};
 use super::tf_buffer::{TfBuffer, TfError};
 use crate::core::frames::rigid::Rigid3;
-use crate::messages::sensor_msgs::{CameraInfo, Image};
+use crate::messages::sensor_msgs::{CameraInfo, CompressedImage, Image};
+use image::RgbImage;
 use crate::reconstruction::{DepthImage, PinholeIntrinsics, ReconstructionError};
 use std::collections::VecDeque;
 use thiserror::Error;
@@ -24,12 +32,26 @@ pub const MAX_WAITING_IMAGES: usize = 32;
 /// What a view carries into the reconstruction.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ViewPayload {
-    /// The depths, metres.
-    pub depth: DepthImage,
-    /// The intrinsics of the CameraInfo paired with the image.
-    pub intrinsics: PinholeIntrinsics,
+    /// The image data.
+    pub data: ViewData,
     /// The camera optical frame (the image's `header.frame_id`, without a leading `/`).
     pub camera_frame: String,
+    /// Whether `odom_from_camera` came from TF (false: a photo without odometry, identity).
+    pub odometry: bool,
+}
+
+/// A view's image: depth with its calibration, or a photo.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ViewData {
+    /// A depth image and the intrinsics of the CameraInfo paired with it.
+    Depth {
+        /// The depths, metres.
+        depth: DepthImage,
+        /// The intrinsics.
+        intrinsics: PinholeIntrinsics,
+    },
+    /// An RGB photo (learned backends).
+    Photo(RgbImage),
 }
 
 /// A view ready for the chunker.
@@ -159,8 +181,42 @@ impl ViewIntake {
         tf: &TfBuffer,
     ) -> Vec<IntakeEvent> {
         let stamp_ns = image.header.stamp.as_nanos();
+        let decoded = self.decode(image);
+        self.push(stamp_ns, decoded, received_ns, tf)
+    }
+
+    /// Decodes a raw camera image as a photo and queues it.
+    pub fn push_photo(&mut self, image: &Image, received_ns: i64, tf: &TfBuffer) -> Vec<IntakeEvent> {
+        let stamp_ns = image.header.stamp.as_nanos();
+        let decoded = photo_from_image(image)
+            .map_err(ViewError::Decode)
+            .and_then(|photo| photo_payload(photo, &image.header.frame_id));
+        self.push(stamp_ns, decoded, received_ns, tf)
+    }
+
+    /// Decodes a compressed camera image as a photo and queues it.
+    pub fn push_compressed_photo(
+        &mut self,
+        image: &CompressedImage,
+        received_ns: i64,
+        tf: &TfBuffer,
+    ) -> Vec<IntakeEvent> {
+        let stamp_ns = image.header.stamp.as_nanos();
+        let decoded = photo_from_compressed(image)
+            .map_err(ViewError::Decode)
+            .and_then(|photo| photo_payload(photo, &image.header.frame_id));
+        self.push(stamp_ns, decoded, received_ns, tf)
+    }
+
+    fn push(
+        &mut self,
+        stamp_ns: i64,
+        decoded: Result<ViewPayload, ViewError>,
+        received_ns: i64,
+        tf: &TfBuffer,
+    ) -> Vec<IntakeEvent> {
         let mut events = Vec::new();
-        match self.decode(image) {
+        match decoded {
             Ok(payload) => {
                 if self.waiting.len() >= MAX_WAITING_IMAGES {
                     if let Some(oldest) = self.waiting.pop_front() {
@@ -188,6 +244,7 @@ impl ViewIntake {
         let mut events = Vec::new();
         while let Some(front) = self.waiting.front() {
             let camera = front.payload.camera_frame.clone();
+            let photo = matches!(front.payload.data, ViewData::Photo(_));
             match tf.lookup(&self.odom_frame, &camera, front.stamp_ns) {
                 Ok(odom_from_camera) => {
                     if let Some(w) = self.waiting.pop_front() {
@@ -200,8 +257,20 @@ impl ViewIntake {
                 }
                 Err(source) => {
                     let expired = now_ns.saturating_sub(front.received_ns) > self.wait_ns;
-                    if may_resolve_later(&source) && !expired && !give_up {
+                    let no_tf_at_all = tf.is_empty();
+                    if may_resolve_later(&source) && !expired && !give_up && !(photo && no_tf_at_all) {
                         break;
+                    }
+                    if photo {
+                        if let Some(mut w) = self.waiting.pop_front() {
+                            w.payload.odometry = false;
+                            events.push(IntakeEvent::Ready(ReadyView {
+                                stamp_ns: w.stamp_ns,
+                                odom_from_camera: Rigid3::identity(),
+                                payload: w.payload,
+                            }));
+                        }
+                        continue;
                     }
                     if let Some(w) = self.waiting.pop_front() {
                         events.push(IntakeEvent::Skipped {
@@ -238,11 +307,21 @@ impl ViewIntake {
             return Err(ViewError::NoFrameId);
         }
         Ok(ViewPayload {
-            depth,
-            intrinsics,
+            data: ViewData::Depth { depth, intrinsics },
             camera_frame,
+            odometry: true,
         })
     }
+}
+
+/// A photo's payload; a photo without a frame id gets the frame `camera` (only TF needs it).
+fn photo_payload(photo: RgbImage, frame_id: &str) -> Result<ViewPayload, ViewError> {
+    let frame = frame_id.trim_start_matches('/');
+    Ok(ViewPayload {
+        data: ViewData::Photo(photo),
+        camera_frame: if frame.is_empty() { "camera".to_string() } else { frame.to_string() },
+        odometry: true,
+    })
 }
 
 #[cfg(test)]

@@ -97,4 +97,10 @@ pub enum MatcherError {
     /// The map geometry is invalid.
     #[error(transparent)]
     Geometry(#[from] PoseError),
+    /// The learned matcher's network failed or gave outputs outside its contract.
+    #[error("learned matcher: {0}")]
+    Model(#[from] crate::core::tensor::ModelError),
+    /// The learned matcher's correspondence stage failed.
+    #[error("learned matcher: {0}")]
+    Learned(String),
 }

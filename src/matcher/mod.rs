@@ -10,11 +10,13 @@
 //!   camera poses;
 //! - [`ClassicalMatcher`] (`classical`, the default): weight-free wall registration
 //!   ([`classical`]);
-//! - `learned` (SPEC 1.5): to come, behind the same trait.
+//! - [`LearnedMatcher`] (`learned`, SPEC 1.5): an encoder's patch features and the core's
+//!   correspondence logic ([`learned`]).
 
 pub mod classical;
 mod error;
 pub mod ground_truth;
+pub mod learned;
 pub mod truth;
 pub mod types;
 
@@ -23,6 +25,7 @@ mod end_to_end;
 
 pub use classical::{CLASSICAL_BACKEND, ClassicalAlignment, ClassicalMatcher, ClassicalParams};
 pub use error::MatcherError;
+pub use learned::{InputNormalization, LEARNED_BACKEND, LearnedMatcher, PatchEncoder};
 pub use ground_truth::{GROUND_TRUTH_BACKEND, GroundTruthMatcher, GroundTruthParams, TruthSource};
 pub use truth::{TruthPoses, truth_map_from_ground};
 pub use types::{Hypothesis, MatchInput, MatchResult, Matcher};

@@ -28,6 +28,9 @@ pub enum NodeError {
     /// The engine refuses the parameters.
     #[error(transparent)]
     Engine(#[from] EngineError),
+    /// A model or ONNX Runtime could not be loaded.
+    #[error(transparent)]
+    Models(#[from] crate::onnx::OnnxError),
     /// `floorplan.path` could not be read.
     #[error(transparent)]
     FloorplanFile(#[from] FloorplanFileError),

@@ -14,7 +14,7 @@ use super::qos::{input_qos, output_qos};
 use super::queue::InputQueue;
 use super::services::{self, ServiceNames};
 use super::worker::{Control, Publishers, Received, Worker};
-use crate::engine::{Engine, Input, InputTopic, InputTopics, NODE_NAME, OutputTopic, OutputTopics};
+use crate::engine::{Input, InputTopic, InputTopics, NODE_NAME, OutputTopic, OutputTopics};
 use crate::messages::RosMessage;
 use crate::params::Params;
 use crate::params::names::NodeIdentity;
@@ -122,7 +122,9 @@ impl NodeSetup {
 /// Runs the node for a command line (without the program name) until SIGINT / SIGTERM.
 pub fn run<S: AsRef<str>>(args: &[S]) -> Result<(), NodeError> {
     let setup = NodeSetup::from_args(args, |k| std::env::var(k).ok())?;
-    let mut engine = Engine::new(setup.params.clone())?;
+    let mut params = setup.params.clone();
+    crate::onnx::resolve_model_paths(&mut params, None);
+    let (mut engine, model_notes) = crate::onnx::engine_with_models(params)?;
     let floorplan = if setup.params.floorplan.path.is_empty() {
         None
     } else {
@@ -163,6 +165,9 @@ pub fn run<S: AsRef<str>>(args: &[S]) -> Result<(), NodeError> {
             spin_logger.warn(&format!("parameter services stopped: {e:?}"));
         }
     });
+    for note in &model_notes {
+        logger.info(note);
+    }
     if let Some(file) = floorplan {
         let receive_ns = clock.now_ns();
         for line in engine.feed(Input::FloorplanFile(file), receive_ns) {
@@ -375,7 +380,8 @@ fn subscribe_all(
 ) -> Result<(), NodeError> {
     use crate::messages::{
         geometry_msgs::PoseStamped, geometry_msgs::PoseWithCovarianceStamped,
-        nav_msgs::OccupancyGrid, rosgraph_msgs::Clock, sensor_msgs::CameraInfo, sensor_msgs::Image,
+        nav_msgs::OccupancyGrid, rosgraph_msgs::Clock, sensor_msgs::CameraInfo,
+        sensor_msgs::CompressedImage, sensor_msgs::Image,
         sensor_msgs::Imu, tf2_msgs::TFMessage,
     };
     let depth = u32::try_from(setup.params.queue.depth).unwrap_or(u32::MAX);
@@ -388,7 +394,9 @@ fn subscribe_all(
             readers.spawn(local, sub, topic_name, lane($topic), $wrap);
         }};
     }
-    if !name(InputTopic::Image).ends_with("/compressed") {
+    if name(InputTopic::Image).ends_with("/compressed") {
+        sub!(CompressedImage, InputTopic::Image, Input::CompressedImage);
+    } else {
         sub!(Image, InputTopic::Image, Input::Image);
     }
     sub!(Image, InputTopic::Depth, Input::Depth);

@@ -171,6 +171,9 @@ impl Worker {
             Input::Depth(image) | Input::Image(image) => {
                 self.newest_sensor_ns = self.newest_sensor_ns.max(image.header.stamp.as_nanos());
             }
+            Input::CompressedImage(image) => {
+                self.newest_sensor_ns = self.newest_sensor_ns.max(image.header.stamp.as_nanos());
+            }
             _ => {}
         }
         let started = Instant::now();

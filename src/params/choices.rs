@@ -61,6 +61,16 @@ choice_enum! {
 }
 
 choice_enum! {
+    /// Where ONNX models run (`onnx.device`).
+    OnnxDevice, "string (cpu | cuda)" {
+        /// The CPU execution provider.
+        Cpu = "cpu",
+        /// NVIDIA GPUs through the CUDA execution provider.
+        Cuda = "cuda",
+    }
+}
+
+choice_enum! {
     /// How density-map pixels are matched to floorplan pixels (`matcher.backend`, SPEC 1.5).
     MatcherBackend, "string (classical | learned | ground_truth)" {
         /// A weight-free classical matcher.

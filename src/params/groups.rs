@@ -6,7 +6,7 @@
 //! that params files, `-p` overrides and the parameter listing use. The defaults equal
 //! `config/floorplan_localizer.yaml` (a test checks it) and SPEC 1 / 3.3.
 
-use super::choices::{GravitySource, MatcherBackend, ReconstructionBackend};
+use super::choices::{GravitySource, MatcherBackend, OnnxDevice, ReconstructionBackend};
 use super::value::{ParamField, ParamValue};
 use serde::{Deserialize, Serialize};
 
@@ -143,6 +143,8 @@ param_group! {
         min_depth_m: f64 = 0.1,
         /// Depth backend: ignore depths above this (metres).
         max_depth_m: f64 = 20.0,
+        /// pi3 / vggt backends: keep the point of every n-th pixel in both directions (1 = all).
+        point_stride_px: usize = 1,
     }
 }
 
@@ -166,6 +168,18 @@ param_group! {
         /// Reject a chunk whose matcher confidence (in [0, 1]) is below this.
         min_confidence: f64 = 0.6,
         /// Worker threads of the classical search (1 or 2); the poses do not depend on it.
+        threads: usize = 2,
+    }
+}
+
+param_group! {
+    /// ONNX Runtime for the learned backends (`onnx.*`, docs/models.md).
+    pub struct OnnxParams {
+        /// libonnxruntime.so to load; empty = ORT_DYLIB_PATH, then .onnxruntime/ (scripts/setup_onnxruntime.sh).
+        runtime_path: String = String::new(),
+        /// Execution provider: cpu or cuda (needs the GPU build of ONNX Runtime and a build with --features cuda).
+        device: OnnxDevice = OnnxDevice::Cpu,
+        /// Intra-op threads of each model (0 = ONNX Runtime's choice).
         threads: usize = 2,
     }
 }

@@ -20,11 +20,11 @@ mod suggest;
 mod validate;
 pub mod value;
 
-pub use choices::{GravitySource, MatcherBackend, ReconstructionBackend, TfMode};
+pub use choices::{GravitySource, MatcherBackend, OnnxDevice, ReconstructionBackend, TfMode};
 pub use error::ParamsError;
 pub use groups::{
     AlignmentParams, ChunkParams, DdsParams, DensityParams, FloorplanParams, FrameParams,
-    GravityParams, MatcherParams, QueueParams, RansacParams, ReconstructionParams, TfParams,
+    GravityParams, MatcherParams, OnnxParams, QueueParams, RansacParams, ReconstructionParams, TfParams,
     TopicParams, TrackingParams,
 };
 pub use validate::MAX_VIEWS_PER_CHUNK;
@@ -126,6 +126,8 @@ params_root! {
         gravity: GravityParams,
         /// The correspondence matcher.
         matcher: MatcherParams,
+        /// ONNX Runtime for the learned backends.
+        onnx: OnnxParams,
         /// The Sim(2) alignment and chunk rejection.
         alignment: AlignmentParams,
         /// Localization over time.

@@ -145,6 +145,16 @@ impl Params {
             !m.backend.needs_model() || !m.model_path.is_empty(),
             "matcher.model_path",
             format!("matcher.backend `{}` needs a model file", m.backend),
+        )?;
+        self.rule(
+            (1..=64).contains(&r.point_stride_px),
+            "reconstruction.point_stride_px",
+            "must be in 1..=64",
+        )?;
+        self.rule(
+            self.onnx.threads <= 256,
+            "onnx.threads",
+            "must be in 0..=256 (0 = ONNX Runtime's choice)",
         )
     }
 

@@ -8,6 +8,12 @@ pub const SUPPORTED_DEPTH_ENCODINGS: &str = "16UC1 (millimetres), 32FC1 (metres)
 /// Why a view could not be decoded or a scene not reconstructed.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum ReconstructionError {
+    /// A camera image could not be decoded into an RGB photo.
+    #[error("camera image: {reason}")]
+    Photo {
+        /// What is wrong.
+        reason: String,
+    },
     /// A focal length of the camera matrix is zero, negative or not finite.
     #[error("camera intrinsics: {name} = {value} must be finite and > 0")]
     InvalidFocalLength {

@@ -13,11 +13,14 @@
 //! - [`view`]: [`DepthView`], one image with its calibration and pose.
 //! - [`params`]: the stride and depth range ([`DepthParams`]).
 //! - [`backproject`]: [`reconstruct_depth`] and [`Reconstruction`].
+//! - [`learned`]: the `pi3` and `vggt` backends' input preparation and output decoding around
+//!   a [`learned::ViewModel`] (the network itself runs in the ONNX adapter).
 
 pub mod backproject;
 pub mod depth_image;
 mod error;
 pub mod intrinsics;
+pub mod learned;
 pub mod params;
 pub mod view;
 

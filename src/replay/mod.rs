@@ -137,6 +137,9 @@ pub enum ReplayError {
     /// The engine refused the parameters.
     #[error(transparent)]
     Engine(#[from] EngineError),
+    /// A model or ONNX Runtime could not be loaded.
+    #[error(transparent)]
+    Models(#[from] crate::onnx::OnnxError),
     /// A topic name does not resolve (the message includes the cause; not a `source`, so
     /// `{:#}` does not print it twice).
     #[error("topic name: {0}")]
@@ -348,7 +351,9 @@ pub fn run_detailed(
     let router = Router::new(input_topics, floorplan.is_none());
     let reader = BagReader::open(&options.bag).map_err(ReplayError::BagOpen)?;
     let total: u64 = reader.topics().iter().filter_map(|t| t.message_count).sum();
-    let mut engine = Engine::new(params)?;
+    let mut params = params;
+    crate::onnx::resolve_model_paths(&mut params, Some(&options.params_file));
+    let (mut engine, model_notes) = crate::onnx::engine_with_models(params)?;
     engine.keep_chunk_details(keep_details);
     let bag = OutputBag::create(&options.output, OutputTopics::resolve(&node, &[])?)
         .map_err(ReplayError::Output)?;
@@ -364,6 +369,9 @@ pub fn run_detailed(
         skip_counts: BTreeMap::new(),
         detail: ReplayDetail::default(),
     };
+    for note in model_notes {
+        session.log(0, LogLevel::Info, note);
+    }
     let mut progress = Progress::new(total, options.progress);
     let mut first_log_time = true;
     let mut last_log_time_ns = 0;

@@ -86,7 +86,9 @@ impl Router {
             return Routed::Ignored;
         };
         match kind {
-            InputTopic::Image if record.type_name == CompressedImage::ROS_NAME => Routed::Ignored,
+            InputTopic::Image if record.type_name == CompressedImage::ROS_NAME => {
+                input::<CompressedImage>(record, Input::CompressedImage)
+            }
             InputTopic::Image => input::<Image>(record, Input::Image),
             InputTopic::Depth => input::<Image>(record, Input::Depth),
             InputTopic::CameraInfo => input::<CameraInfo>(record, Input::CameraInfo),
