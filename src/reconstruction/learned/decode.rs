@@ -4,8 +4,8 @@
 //! - pi3: `local_points` [1, N, H, W, 3] in each camera's frame, `conf` [1, N, H, W, 1]
 //!   logits (sigmoid gives the confidence), and camera-to-world poses, either `camera_poses`
 //!   [1, N, 4, 4] or the camera head's `rotation_raw` [1, N, 9] + `translation` [1, N, 3]
-//!   made a rotation as pi3 does: normalise each row, transpose, nearest rotation by SVD with
-//!   the determinant fixed ([`rotation_from_raw`]).
+//!   made a rotation as pi3 does: rows normalised, transposed, SVD, `V diag(1, 1, d) U^T`
+//!   ([`rotation_from_raw`]).
 //! - VGGT: `pose_enc` [1, S, 9] = camera-from-world translation, quaternion XYZW (normalised
 //!   here), fov_h, fov_w; `depth` [1, S, H, W, 1] back-projected through
 //!   `fx = (W/2) / tan(fov_w/2)`, `fy = (H/2) / tan(fov_h/2)`, principal point `(W/2, H/2)`;
@@ -22,8 +22,9 @@ use crate::core::tensor::{ModelError, NamedTensors, TensorF32, check_shape};
 use crate::reconstruction::Reconstruction;
 use nalgebra::{Matrix3, Matrix4, Point3, Quaternion, Rotation3, Translation3, UnitQuaternion, Vector3};
 
-/// The rotation of pi3's camera head from its 9 raw numbers (row-major `M`): rows of `M`
-/// normalised, transposed, then the nearest rotation `U diag(1, 1, det(U V^T)) V^T`.
+/// The rotation of pi3's camera head from its 9 raw numbers (row-major `M`), as pi3 makes it:
+/// the rows of `M` normalised, `A = M^T = U S V^T`, `R = V diag(1, 1, det(V U^T)) U^T`; that
+/// is the nearest rotation to the row-normalised `M` itself (the transpose cancels).
 pub fn rotation_from_raw(raw: &[f32]) -> Option<Rotation3<f64>> {
     if raw.len() != 9 || raw.iter().any(|x| !x.is_finite()) {
         return None;
@@ -38,9 +39,10 @@ pub fn rotation_from_raw(raw: &[f32]) -> Option<Rotation3<f64>> {
     }
     let svd = m.transpose().svd(true, true);
     let (u, v_t) = (svd.u?, svd.v_t?);
-    let det = (u * v_t).determinant();
+    let v = v_t.transpose();
+    let det = (v * u.transpose()).determinant();
     let fix = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, det.signum()));
-    Some(Rotation3::from_matrix_unchecked(u * fix * v_t))
+    Some(Rotation3::from_matrix_unchecked(v * fix * u.transpose()))
 }
 
 fn rigid_from_matrix(m: &Matrix4<f64>) -> Option<Rigid3> {
@@ -278,12 +280,12 @@ mod tests {
     }
 
     #[test]
-    fn the_raw_rotation_is_recovered_from_scaled_transposed_rows() {
+    fn the_raw_rotation_is_recovered_from_scaled_rows() {
         let r = Rotation3::from_euler_angles(0.3, -0.5, 1.2);
-        let rt = r.matrix().transpose();
+        let m = *r.matrix();
         let scales = [0.7, 1.3, 2.0];
         let raw: Vec<f32> = (0..3)
-            .flat_map(|i| (0..3).map(move |j| (rt[(i, j)] * scales[i]) as f32))
+            .flat_map(|i| (0..3).map(move |j| (m[(i, j)] * scales[i]) as f32))
             .collect();
         let got = rotation_from_raw(&raw).unwrap();
         assert_relative_eq!(got.matrix(), r.matrix(), epsilon = 1e-6);
@@ -344,8 +346,8 @@ mod tests {
         let mut raw = Vec::new();
         let mut t = Vec::new();
         for w in &world {
-            let rt = w.rotation.to_rotation_matrix().matrix().transpose();
-            raw.extend((0..3).flat_map(|i| (0..3).map(move |j| (rt[(i, j)] * (1.0 + i as f64)) as f32)));
+            let m = *w.rotation.to_rotation_matrix().matrix();
+            raw.extend((0..3).flat_map(|i| (0..3).map(move |j| (m[(i, j)] * (1.0 + i as f64)) as f32)));
             t.extend(w.translation.vector.iter().map(|&x| x as f32));
         }
         let mut outputs2 = outputs.clone();
