@@ -108,15 +108,34 @@ def _all_nodes(graph) -> Iterable[Any]:
                 yield from _all_nodes(g)
 
 
-def finalize_onnx(path: Path, force_external: bool = False) -> list[Path]:
+def finalize_onnx(
+    path: Path,
+    force_external: bool = False,
+    io_dims: Mapping[str, Sequence[int | str]] | None = None,
+) -> list[Path]:
     """Re-save an exported model as one file, or as `path` + `path.data` when the tensors do not
     fit in one protobuf message (> 2 GB) or when asked. Removes other side files the exporter
-    left. Runs the ONNX checker. Returns the external data files (possibly empty)."""
+    left. `io_dims` overwrites the declared shapes of graph inputs/outputs (int = fixed size,
+    str = named dynamic axis), e.g. to name a size the exporter left anonymous. Runs the ONNX
+    checker. Returns the external data files (possibly empty)."""
     import onnx
 
     path = Path(path)
     before = external_data_files(path)
     model = onnx.load(str(path), load_external_data=True)
+    for vi in list(model.graph.input) + list(model.graph.output):
+        if io_dims and vi.name in io_dims:
+            dims = vi.type.tensor_type.shape.dim
+            want = list(io_dims[vi.name])
+            if len(dims) != len(want):
+                raise ExportError(f"{vi.name}: rank {len(dims)} != {len(want)}")
+            for d, w in zip(dims, want):
+                if isinstance(w, str):
+                    d.ClearField("dim_value")
+                    d.dim_param = w
+                else:
+                    d.ClearField("dim_param")
+                    d.dim_value = int(w)
     total = sum(t.ByteSize() for t in model.graph.initializer)
     data_name = path.name + ".data"
     external = force_external or total > EXTERNAL_DATA_THRESHOLD
@@ -235,7 +254,7 @@ def torch_onnx_export(
 
     with torch.no_grad(), warnings.catch_warnings():
         warnings.filterwarnings("ignore", category=DeprecationWarning)
-        warnings.filterwarnings("ignore", message=".*TracerWarning.*")
+        warnings.filterwarnings("ignore", category=torch.jit.TracerWarning)
         out = torch.onnx.export(module, args, str(path), **kwargs)
     if out is not None and hasattr(out, "save") and not path.exists():
         out.save(str(path), external_data=True)

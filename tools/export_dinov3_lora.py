@@ -563,7 +563,11 @@ def main(argv=None) -> int:
         opset=args.opset,
         exporter=args.exporter,
     )
-    finalize_onnx(args.out)
+    batch = 1 if args.fixed_batch else "batch"
+    finalize_onnx(
+        args.out,
+        io_dims={"image": [batch, 3, args.size, args.size], "patch_tokens": [batch, n, EMBED_DIM]},
+    )
 
     sources = [f"{args.weights.name} (sha256 {sha256_file(args.weights)})"]
     if args.source:

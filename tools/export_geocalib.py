@@ -181,7 +181,17 @@ def main(argv=None) -> int:
         opset=args.opset,
         exporter=args.exporter,
     )
-    finalize_onnx(args.out)
+    finalize_onnx(
+        args.out,
+        io_dims={
+            "image": [1, 3, "height", "width"],
+            "nmf_bases": list(bases_shape),
+            "up_field": [1, 2, "height", "width"],
+            "up_confidence": [1, "height", "width"],
+            "latitude_field": [1, 1, "height", "width"],
+            "latitude_confidence": [1, "height", "width"],
+        },
+    )
 
     import onnx
 

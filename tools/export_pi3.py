@@ -247,7 +247,16 @@ def main(argv=None) -> int:
         opset=args.opset,
         exporter=args.exporter,
     )
-    finalize_onnx(args.out)
+    finalize_onnx(
+        args.out,
+        io_dims={
+            "images": [1, "views", 3, h, w],
+            "local_points": [1, "views", h, w, 3],
+            "conf": [1, "views", h, w, 1],
+            "rotation_raw": [1, "views", 9],
+            "translation": [1, "views", 3],
+        },
+    )
     sources = [weights_note]
     if args.source:
         sources.insert(0, args.source)
