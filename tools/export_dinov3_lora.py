@@ -155,7 +155,7 @@ def hf_to_meta(sd: dict) -> dict:
                 raise ExportError("gated-MLP (SwiGLU) DINOv3 variants are not ViT-B/16")
             out[f"blocks.{i}.{rest}"] = v
             continue
-        nk = re.sub(r"^.*embeddings\.", "", k)
+        nk = re.sub(r"^(?:.*?\.)?embeddings\.", "", k)
         nk = {
             "register_tokens": "storage_tokens",
             "patch_embeddings.weight": "patch_embed.proj.weight",
