@@ -38,6 +38,28 @@ pub enum GravityError {
         /// Largest accepted norm.
         max_mps2: f64,
     },
+    /// An input has the wrong number of elements.
+    #[error("{what} has {actual} elements, expected {expected}")]
+    ShapeMismatch {
+        /// Which input.
+        what: &'static str,
+        /// The number its shape requires.
+        expected: usize,
+        /// The number given.
+        actual: usize,
+    },
+    /// No pixel has a finite observation with a positive confidence.
+    #[error("no pixel has a positive confidence ({valid} finite observations, all weightless)")]
+    NoConfidentPixels {
+        /// Number of finite observations (up and latitude) found.
+        valid: usize,
+    },
+    /// An iterative estimate became NaN or infinite.
+    #[error("the {what} became non-finite")]
+    NonFiniteEstimate {
+        /// What became non-finite ("cost", "step", "estimate").
+        what: &'static str,
+    },
     /// A parameter is out of its valid range.
     #[error("invalid parameter {name} = {value}: {reason}")]
     InvalidParameter {

@@ -5,7 +5,7 @@
 //! distances `arccos(clip(g_i . g_j, -1, 1))` to all others. A medoid (not a mean) keeps one
 //! badly calibrated photo from tilting the whole scene.
 
-use super::{GravityError, unit_from_input};
+use super::{GeoCalibEstimate, GravityError, unit_from_input};
 use nalgebra::{Rotation3, UnitVector3, Vector3};
 
 /// One photo's GeoCalib output, placed in the reference frame.
@@ -16,6 +16,20 @@ pub struct CameraUp {
     pub up_in_camera: Vector3<f64>,
     /// Rotation from this camera's frame to the reference frame (camera 0).
     pub reference_from_camera: Rotation3<f64>,
+}
+
+impl CameraUp {
+    /// One photo's [`GeoCalibEstimate`] (its up vector, camera frame) with the rotation from
+    /// that camera to the reference frame.
+    pub fn from_geocalib(
+        estimate: &GeoCalibEstimate,
+        reference_from_camera: Rotation3<f64>,
+    ) -> Self {
+        Self {
+            up_in_camera: estimate.up_in_camera.into_inner(),
+            reference_from_camera,
+        }
+    }
 }
 
 /// The unit vector among `dirs` (each normalised) with the smallest sum of angles
@@ -61,6 +75,27 @@ pub fn down_from_geocalib(views: &[CameraUp]) -> Result<UnitVector3<f64>, Gravit
         return Err(GravityError::Empty { what: "cameras" });
     }
     spherical_medoid(&downs)
+}
+
+/// [`down_from_geocalib`] of per-photo GeoCalib estimates; `reference_from_camera[i]` is the
+/// rotation from photo i's camera to the reference frame (camera 0).
+pub fn down_from_geocalib_estimates(
+    estimates: &[GeoCalibEstimate],
+    reference_from_camera: &[Rotation3<f64>],
+) -> Result<UnitVector3<f64>, GravityError> {
+    if estimates.len() != reference_from_camera.len() {
+        return Err(GravityError::ShapeMismatch {
+            what: "reference_from_camera",
+            expected: estimates.len(),
+            actual: reference_from_camera.len(),
+        });
+    }
+    let views: Vec<CameraUp> = estimates
+        .iter()
+        .zip(reference_from_camera)
+        .map(|(e, r)| CameraUp::from_geocalib(e, *r))
+        .collect();
+    down_from_geocalib(&views)
 }
 
 #[cfg(test)]
@@ -150,6 +185,47 @@ mod tests {
         ];
         let g = down_from_geocalib(&views).unwrap();
         assert_relative_eq!(g.into_inner(), Vector3::y(), epsilon = 1e-12);
+    }
+
+    #[test]
+    fn geocalib_estimates_rotate_into_the_reference_frame() {
+        use crate::core::gravity::{GeoCalibStop, up_from_roll_pitch};
+        // Camera 0 is pitched down by 0.3 rad; camera 1 is camera 0 turned by 0.7 rad about
+        // the vertical and rolled by 0.2 rad. Both see the same world up.
+        let level_from_cam0 = Rotation3::from_axis_angle(&Vector3::x_axis(), -0.3);
+        let yaw = Rotation3::from_axis_angle(&Vector3::y_axis(), 0.7);
+        let level_from_cam1 =
+            yaw * level_from_cam0 * Rotation3::from_axis_angle(&Vector3::z_axis(), 0.2);
+        let world_up = Vector3::new(0.0, -1.0, 0.0);
+        let estimate = |level_from_cam: &Rotation3<f64>| {
+            let up = level_from_cam.inverse() * world_up;
+            let (roll, pitch) = crate::core::gravity::roll_pitch_from_up(&up);
+            GeoCalibEstimate {
+                roll,
+                pitch,
+                up_in_camera: up_from_roll_pitch(roll, pitch),
+                focal_network_px: 300.0,
+                focal_px: 300.0,
+                initial_cost: 0.0,
+                final_cost: 0.0,
+                steps: 1,
+                stop: GeoCalibStop::Converged,
+            }
+        };
+        let estimates = [estimate(&level_from_cam0), estimate(&level_from_cam1)];
+        let cam0_from_cam1 = level_from_cam0.inverse() * level_from_cam1;
+        let g = down_from_geocalib_estimates(&estimates, &[Rotation3::identity(), cam0_from_cam1])
+            .unwrap();
+        let expected = level_from_cam0.inverse() * -world_up;
+        assert_relative_eq!(g.into_inner(), expected, epsilon = 1e-12);
+        assert!(matches!(
+            down_from_geocalib_estimates(&estimates, &[Rotation3::identity()]),
+            Err(GravityError::ShapeMismatch {
+                expected: 2,
+                actual: 1,
+                ..
+            })
+        ));
     }
 
     #[test]

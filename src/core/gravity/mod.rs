@@ -6,18 +6,26 @@
 //! procedure exactly ([`spherical_medoid`], [`down_from_geocalib`]) and the weight-free sources
 //! SPEC 1.2 asks for: the odometry frame's -z ([`down_from_odometry`]), an IMU's accelerometer
 //! ([`down_from_imu`]) and the upright-photo consensus ([`down_from_upright_cameras`], after
-//! COLMAP's image-orientation aligner).
+//! COLMAP's image-orientation aligner). [`solve_geocalib`] is GeoCalib's own calibration
+//! (roll, pitch, focal) from the perspective fields its network predicts.
 //!
 //! Every function returns a unit vector pointing DOWN (along gravity) in the reference frame;
 //! the ground frame (SPEC 1.3) takes it as its +Y axis.
 
 mod error;
+mod geocalib;
 mod medoid;
 mod sensors;
 mod upright;
 
 pub use error::GravityError;
-pub use medoid::{CameraUp, down_from_geocalib, spherical_medoid};
+pub use geocalib::{
+    FieldCamera, GEOCALIB_MULTIPLE, GEOCALIB_SHORT_SIDE, GeoCalibEstimate, GeoCalibFields,
+    GeoCalibInputSize, GeoCalibParams, GeoCalibStop, PixelField, PixelFieldJacobian,
+    RenderedFields, geocalib_input_size, pixel_field, pixel_field_jacobian,
+    render_perspective_fields, roll_pitch_from_up, solve_geocalib, up_from_roll_pitch,
+};
+pub use medoid::{CameraUp, down_from_geocalib, down_from_geocalib_estimates, spherical_medoid};
 pub use sensors::{ImuParams, STANDARD_GRAVITY_MPS2, down_from_imu, down_from_odometry};
 pub use upright::{UprightParams, down_from_upright_cameras};
 
