@@ -1251,6 +1251,18 @@ mod tests {
     }
 
     #[test]
+    fn focal_stays_within_geocalib_fields_of_view() {
+        // A 1-degree vertical field of view: GeoCalib clamps the focal at the 5-degree one.
+        let size = GeoCalibInputSize::unscaled(W, H);
+        let focal = H as f64 / 2.0 / 0.5f64.to_radians().tan();
+        let s = synthesize(size, 0.1, -0.1, focal, None);
+        let e = solve_geocalib(&s.fields(), &GeoCalibParams::default()).unwrap();
+        let focal_max = H as f64 / 2.0 / 2.5f64.to_radians().tan();
+        assert!(e.focal_network_px <= focal_max * (1.0 + 1e-12));
+        assert!(e.focal_network_px > 0.5 * focal_max);
+    }
+
+    #[test]
     fn non_finite_pixels_are_ignored() {
         let size = GeoCalibInputSize::unscaled(W, H);
         let noise = Noise {
