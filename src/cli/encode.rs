@@ -7,8 +7,8 @@
 use anyhow::{Context, Result, bail};
 use floorplan_localizer::core::floorplan::{LetterboxParams, decode_floorplan, letterbox};
 use floorplan_localizer::core::tensor::TensorF32;
-use floorplan_localizer::matcher::learned::image_to_tensor;
 use floorplan_localizer::matcher::PatchEncoder;
+use floorplan_localizer::matcher::learned::image_to_tensor;
 use floorplan_localizer::onnx::{OnnxEncoder, SessionOptions};
 use floorplan_localizer::params::OnnxDevice;
 use std::io::Write;
@@ -55,7 +55,11 @@ pub fn write_npy(path: &Path, tensor: &TensorF32) -> Result<()> {
     header.push('\n');
     let mut bytes = Vec::with_capacity(10 + header.len() + 4 * tensor.data.len());
     bytes.extend_from_slice(b"\x93NUMPY\x01\x00");
-    bytes.extend_from_slice(&u16::try_from(header.len()).context("npy header too long")?.to_le_bytes());
+    bytes.extend_from_slice(
+        &u16::try_from(header.len())
+            .context("npy header too long")?
+            .to_le_bytes(),
+    );
     bytes.extend_from_slice(header.as_bytes());
     for v in &tensor.data {
         bytes.extend_from_slice(&v.to_le_bytes());
@@ -70,7 +74,8 @@ pub fn run(args: &EncodeArgs) -> Result<()> {
     if args.repeat == 0 {
         bail!("--repeat must be >= 1");
     }
-    let bytes = std::fs::read(&args.image).with_context(|| format!("cannot read {}", args.image.display()))?;
+    let bytes = std::fs::read(&args.image)
+        .with_context(|| format!("cannot read {}", args.image.display()))?;
     let image = decode_floorplan(&bytes).with_context(|| args.image.display().to_string())?;
     let image = if image.dimensions() == (512, 512) {
         image
@@ -78,8 +83,16 @@ pub fn run(args: &EncodeArgs) -> Result<()> {
         letterbox(&image, &LetterboxParams::default())?.image
     };
     let options = SessionOptions {
-        runtime_path: args.onnx_runtime.as_ref().map(|p| p.display().to_string()).unwrap_or_default(),
-        device: if args.device == "cuda" { OnnxDevice::Cuda } else { OnnxDevice::Cpu },
+        runtime_path: args
+            .onnx_runtime
+            .as_ref()
+            .map(|p| p.display().to_string())
+            .unwrap_or_default(),
+        device: if args.device == "cuda" {
+            OnnxDevice::Cuda
+        } else {
+            OnnxDevice::Cpu
+        },
         threads: args.threads,
     };
     let mut notes = Vec::new();

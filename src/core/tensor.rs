@@ -51,7 +51,11 @@ impl NamedTensors {
     }
 
     /// The output called `name`, or an error naming the model and the missing output.
-    pub fn require(&self, model: &'static str, name: &'static str) -> Result<&TensorF32, ModelError> {
+    pub fn require(
+        &self,
+        model: &'static str,
+        name: &'static str,
+    ) -> Result<&TensorF32, ModelError> {
         self.get(name).ok_or_else(|| ModelError::MissingOutput {
             model,
             name,
@@ -60,7 +64,11 @@ impl NamedTensors {
     }
 
     /// Takes the output called `name` out of the set.
-    pub fn take(&mut self, model: &'static str, name: &'static str) -> Result<TensorF32, ModelError> {
+    pub fn take(
+        &mut self,
+        model: &'static str,
+        name: &'static str,
+    ) -> Result<TensorF32, ModelError> {
         match self.0.iter().position(|(n, _)| n == name) {
             Some(i) => Ok(self.0.swap_remove(i).1),
             None => Err(ModelError::MissingOutput {
@@ -94,7 +102,9 @@ pub enum ModelError {
         available: Vec<String>,
     },
     /// An output's shape differs from the contract.
-    #[error("the {model} model's `{name}` has shape {got:?}, expected {expected} (see docs/models.md)")]
+    #[error(
+        "the {model} model's `{name}` has shape {got:?}, expected {expected} (see docs/models.md)"
+    )]
     Shape {
         /// Which model.
         model: &'static str,

@@ -95,6 +95,9 @@ pub struct View<P> {
     pub odom_from_camera: Rigid3,
     /// What the reconstruction needs of the view.
     pub payload: P,
+    /// False when `odom_from_camera` is not a measurement (photos without odometry): the view
+    /// is never skipped for lack of motion.
+    pub motion_known: bool,
 }
 
 /// Why a chunk closed.
@@ -244,7 +247,8 @@ impl<P> Chunker<P> {
                 .odom_from_camera
                 .rotation
                 .angle_to(&view.odom_from_camera.rotation);
-            if translation_m < self.config.min_translation_m
+            if view.motion_known
+                && translation_m < self.config.min_translation_m
                 && rotation_rad < self.config.min_rotation_rad
             {
                 self.stats.skipped += 1;

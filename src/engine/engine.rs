@@ -22,6 +22,7 @@ use super::gravity_step::ImuSample;
 use super::inputs::Input;
 use super::live_hooks::{RuntimeParamError, changed_params, is_runtime_param};
 use super::localization::{Decision, Localization};
+use super::models::{GravityNet, Models};
 use super::outputs::{LogLevel, Output};
 use super::pipeline::{ChunkContext, ChunkOutcome, PlanRef, run_chunk};
 use super::publish::chunk_outputs;
@@ -31,21 +32,20 @@ use super::tf_buffer::{TfBuffer, TfBufferConfig, TfInsert, TfKind};
 use super::tracker::TrackerState;
 use super::view_intake::{IntakeEvent, ViewIntake, ViewPayload};
 use super::warnings::RateLimitedWarnings;
-use crate::core::frames::rigid::Rigid3;
-use super::models::{GravityNet, Models};
 use crate::core::correspondence::MatchingParams;
+use crate::core::frames::rigid::Rigid3;
 use crate::matcher::{
     ClassicalMatcher, ClassicalParams, GroundTruthMatcher, GroundTruthParams, LearnedMatcher,
     Matcher, TruthPoses, TruthSource,
 };
-use crate::reconstruction::learned::{ViewModel, ViewModelKind};
-use std::sync::Mutex;
 use crate::messages::diagnostic_msgs::DiagnosticStatus;
 use crate::messages::geometry_msgs::PoseWithCovarianceStamped;
 use crate::messages::sensor_msgs::Image;
 use crate::messages::tf2_msgs::TFMessage;
 use crate::params::{GravitySource, MatcherBackend, Params, ReconstructionBackend};
+use crate::reconstruction::learned::{ViewModel, ViewModelKind};
 use nalgebra::{Matrix3, Vector3};
+use std::sync::Mutex;
 
 pub(super) const NANOS_PER_SEC: f64 = 1e9;
 /// Most IMU samples kept (about 100 s at 200 Hz).
@@ -651,6 +651,7 @@ impl Engine {
                     let chunk_events = self.chunker.push(View {
                         stamp_ns,
                         odom_from_camera: view.odom_from_camera,
+                        motion_known: view.payload.odometry,
                         payload: view.payload,
                     });
                     self.handle_chunk_events(chunk_events, stamp_ns, out);

@@ -42,7 +42,9 @@ pub enum EngineError {
         got: &'static str,
     },
     /// A source needs photos, which only the learned reconstruction backends take.
-    #[error("{parameter}: `{value}` needs camera photos: set reconstruction.backend to pi3 or vggt")]
+    #[error(
+        "{parameter}: `{value}` needs camera photos: set reconstruction.backend to pi3 or vggt"
+    )]
     NeedsPhotos {
         /// The parameter.
         parameter: &'static str,

@@ -5,17 +5,22 @@
 //!   [`IMU_WINDOW_MARGIN_NS`] on each side, so a one-view chunk has samples), each rotated
 //!   into odom by TF at its own stamp (`frames.odom` <- the IMU's frame), then averaged; a
 //!   sample whose transform is missing is left out;
-//! - `upright`: the consensus of the cameras' down axes.
-//!
-//! `geocalib` needs a model and is refused by [`super::Engine::new`] until it exists.
+//! - `upright`: the consensus of the cameras' down axes;
+//! - `geocalib`: per photo, GeoCalib's network (behind [`GravityNet`]) on the photo resized
+//!   so its short side is 320 px and centre-cropped to multiples of 32, then the
+//!   Levenberg-Marquardt solve of [`solve_geocalib`] for the camera's up vector; the authors'
+//!   spherical medoid of the negated up vectors rotated into camera 0
+//!   ([`down_from_geocalib_estimates`]).
 
 use super::stamped_buffer::StampedBuffer;
 use super::tf_buffer::{TfBuffer, TfError};
 use crate::core::frames::rigid::Rigid3;
 use crate::core::gravity::{
-    GravityError, ImuParams, UprightParams, down_from_imu, down_from_odometry,
-    down_from_upright_cameras,
+    GeoCalibFields, GeoCalibParams, GravityError, ImuParams, UprightParams,
+    down_from_geocalib_estimates, down_from_imu, down_from_odometry, down_from_upright_cameras,
+    geocalib_input_size, solve_geocalib,
 };
+use crate::core::tensor::{ModelError, TensorF32, check_shape};
 use crate::params::GravitySource;
 use nalgebra::{Rotation3, UnitVector3, Vector3};
 
@@ -76,6 +81,18 @@ pub enum GravityStepError {
     /// The gravity estimator failed.
     #[error(transparent)]
     Estimate(#[from] GravityError),
+    /// `gravity.source: geocalib` without photos or without its network.
+    #[error("gravity.source geocalib needs photos and GeoCalib's network")]
+    NoGeoCalibInput,
+    /// GeoCalib's network failed or gave outputs outside its contract.
+    #[error("photo {index}: {source}")]
+    Model {
+        /// The photo.
+        index: usize,
+        /// What went wrong.
+        #[source]
+        source: ModelError,
+    },
 }
 
 /// The down direction in the reference frame.
@@ -103,8 +120,116 @@ pub fn chunk_gravity(
                 &UprightParams::default(),
             )?)
         }
-        GravitySource::Geocalib => Err(GravityStepError::NotImplemented(input.source)),
+        GravitySource::Geocalib => geocalib_gravity(input),
     }
+}
+
+/// One photo as GeoCalib's input: resized (short side 320), centre-cropped, [1, 3, h, w].
+fn geocalib_tensor(
+    photo: &image::RgbImage,
+) -> Result<(TensorF32, crate::core::gravity::GeoCalibInputSize), GravityError> {
+    let size = geocalib_input_size(photo.width() as usize, photo.height() as usize)?;
+    let resized = image::imageops::resize(
+        photo,
+        u32::try_from(size.resized_width).unwrap_or(u32::MAX),
+        u32::try_from(size.resized_height).unwrap_or(u32::MAX),
+        image::imageops::FilterType::Triangle,
+    );
+    let (w, h) = (size.width, size.height);
+    let plane = w * h;
+    let mut data = vec![0.0f32; 3 * plane];
+    for y in 0..h {
+        for x in 0..w {
+            let px = u32::try_from(x + size.crop_left).unwrap_or(u32::MAX);
+            let py = u32::try_from(y + size.crop_top).unwrap_or(u32::MAX);
+            if let Some(p) = resized.get_pixel_checked(px, py) {
+                for c in 0..3 {
+                    if let Some(slot) = data.get_mut(c * plane + y * w + x) {
+                        *slot = f32::from(p.0[c]) / 255.0;
+                    }
+                }
+            }
+        }
+    }
+    Ok((
+        TensorF32 {
+            shape: vec![1, 3, h, w],
+            data,
+        },
+        size,
+    ))
+}
+
+/// A `[1, h, w]` or `[1, 1, h, w]` field output.
+fn scalar_field<'a>(
+    outputs: &'a crate::core::tensor::NamedTensors,
+    name: &'static str,
+    h: usize,
+    w: usize,
+) -> Result<&'a [f32], ModelError> {
+    let t = outputs.require("geocalib", name)?;
+    if t.shape.len() == 3 {
+        check_shape(
+            "geocalib",
+            name,
+            t,
+            &[Some(1), Some(h), Some(w)],
+            &format!("[1, {h}, {w}]"),
+        )?;
+    } else {
+        check_shape(
+            "geocalib",
+            name,
+            t,
+            &[Some(1), Some(1), Some(h), Some(w)],
+            &format!("[1, 1, {h}, {w}]"),
+        )?;
+    }
+    Ok(&t.data)
+}
+
+/// GeoCalib per photo, then the medoid in camera 0.
+fn geocalib_gravity(input: &GravityInput<'_>) -> Result<UnitVector3<f64>, GravityStepError> {
+    let net = input.gravity_net.ok_or(GravityStepError::NoGeoCalibInput)?;
+    if input.photos.is_empty() {
+        return Err(GravityStepError::NoGeoCalibInput);
+    }
+    let mut net = net
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
+    let params = GeoCalibParams::default();
+    let mut estimates = Vec::with_capacity(input.photos.len());
+    for (index, photo) in input.photos.iter().enumerate() {
+        let (tensor, size) = geocalib_tensor(photo)?;
+        let model = |source| GravityStepError::Model { index, source };
+        let outputs = net.run(&tensor, input.seed).map_err(model)?;
+        let (h, w) = (size.height, size.width);
+        let up = outputs.require("geocalib", "up_field").map_err(model)?;
+        check_shape(
+            "geocalib",
+            "up_field",
+            up,
+            &[Some(1), Some(2), Some(h), Some(w)],
+            &format!("[1, 2, {h}, {w}]"),
+        )
+        .map_err(model)?;
+        let latitude_field = scalar_field(&outputs, "latitude_field", h, w).map_err(model)?;
+        let fields = GeoCalibFields {
+            size,
+            up_field: &up.data,
+            up_confidence: scalar_field(&outputs, "up_confidence", h, w).map_err(model)?,
+            latitude_field,
+            latitude_confidence: scalar_field(&outputs, "latitude_confidence", h, w)
+                .map_err(model)?,
+        };
+        estimates.push(solve_geocalib(&fields, &params)?);
+    }
+    let rotations: Vec<Rotation3<f64>> = input
+        .reference_from_cameras
+        .iter()
+        .map(|p| p.rotation.to_rotation_matrix())
+        .collect();
+    Ok(down_from_geocalib_estimates(&estimates, &rotations)?)
 }
 
 /// IMU gravity: samples in the window, rotated into odom, then into the reference frame.

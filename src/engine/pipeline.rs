@@ -7,11 +7,11 @@ use super::Chunk;
 use super::alignment::{AlignConfig, align_scene};
 pub use super::alignment::{Alignment, FitStats, GroundScene, PlanRef, SceneCandidate};
 use super::gravity_step::{GravityInput, ImuSample, chunk_gravity};
+use super::models::GravityNet;
 use super::rejection::ChunkRejection;
 use super::stamped_buffer::StampedBuffer;
 use super::submap::SubmapChunk;
 use super::tf_buffer::TfBuffer;
-use super::models::GravityNet;
 use super::view_intake::{ViewData, ViewPayload};
 use crate::core::density::{DensityMap, DensityParams};
 use crate::core::frames::rigid::Rigid3;
@@ -150,17 +150,25 @@ struct ChunkInputs {
 }
 
 /// The chunk's 3D scene from the backend its images call for.
-fn reconstruct(inputs: &ChunkInputs, ctx: &ChunkContext<'_>) -> Result<Reconstruction, ChunkRejection> {
+fn reconstruct(
+    inputs: &ChunkInputs,
+    ctx: &ChunkContext<'_>,
+) -> Result<Reconstruction, ChunkRejection> {
     let params = ctx.params;
     if inputs.photos.is_empty() {
-        return Ok(reconstruct_depth(&inputs.depth, &DepthParams::from(&params.reconstruction))?);
+        return Ok(reconstruct_depth(
+            &inputs.depth,
+            &DepthParams::from(&params.reconstruction),
+        )?);
     }
     let model = ctx.view_model.ok_or(ChunkRejection::Reconstruction(
         crate::reconstruction::ReconstructionError::Photo {
             reason: "photos arrived but no reconstruction model is loaded (reconstruction.backend: pi3 | vggt)".into(),
         },
     ))?;
-    let mut model = model.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+    let mut model = model
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
     let photos: Vec<&RgbImage> = inputs.photos.iter().collect();
     let stride = u32::try_from(params.reconstruction.point_stride_px).unwrap_or(u32::MAX);
     Ok(reconstruct_photos(model.as_mut(), &photos, stride)?)

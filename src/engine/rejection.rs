@@ -129,7 +129,12 @@ impl ChunkRejection {
         let fault = match self {
             Self::NoFloorplan => return LogLevel::Info,
             Self::RansacConfig(_) | Self::Model(_) => true,
-            Self::Gravity(e) => matches!(e, GravityStepError::NotImplemented(_)),
+            Self::Gravity(e) => matches!(
+                e,
+                GravityStepError::NotImplemented(_)
+                    | GravityStepError::Model { .. }
+                    | GravityStepError::NoGeoCalibInput
+            ),
             Self::Reconstruction(e) => matches!(e, ReconstructionError::InvalidParam { .. }),
             Self::Density(e) => matches!(
                 e,

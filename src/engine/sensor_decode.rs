@@ -15,10 +15,10 @@
 use crate::core::floorplan::{RawImage, composite_on_white, floorplan_from_raw};
 use crate::core::frames::Rigid3;
 use crate::messages::sensor_msgs::{CameraInfo, CompressedImage, Image};
-use image::{ImageDecoder, ImageReader, Limits, RgbImage};
 use crate::reconstruction::{
     DepthImage, DepthView, PinholeIntrinsics, ReconstructionError, SUPPORTED_DEPTH_ENCODINGS,
 };
+use image::{ImageDecoder, ImageReader, Limits, RgbImage};
 
 /// Millimetres per metre, for `16UC1`.
 const MM_PER_M: f32 = 1000.0;
@@ -490,4 +490,3 @@ mod view_tests {
         );
     }
 }
-

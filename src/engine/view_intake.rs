@@ -21,8 +21,8 @@ use super::sensor_decode::{
 use super::tf_buffer::{TfBuffer, TfError};
 use crate::core::frames::rigid::Rigid3;
 use crate::messages::sensor_msgs::{CameraInfo, CompressedImage, Image};
-use image::RgbImage;
 use crate::reconstruction::{DepthImage, PinholeIntrinsics, ReconstructionError};
+use image::RgbImage;
 use std::collections::VecDeque;
 use thiserror::Error;
 
@@ -186,7 +186,12 @@ impl ViewIntake {
     }
 
     /// Decodes a raw camera image as a photo and queues it.
-    pub fn push_photo(&mut self, image: &Image, received_ns: i64, tf: &TfBuffer) -> Vec<IntakeEvent> {
+    pub fn push_photo(
+        &mut self,
+        image: &Image,
+        received_ns: i64,
+        tf: &TfBuffer,
+    ) -> Vec<IntakeEvent> {
         let stamp_ns = image.header.stamp.as_nanos();
         let decoded = photo_from_image(image)
             .map_err(ViewError::Decode)
@@ -258,7 +263,11 @@ impl ViewIntake {
                 Err(source) => {
                     let expired = now_ns.saturating_sub(front.received_ns) > self.wait_ns;
                     let no_tf_at_all = tf.is_empty();
-                    if may_resolve_later(&source) && !expired && !give_up && !(photo && no_tf_at_all) {
+                    if may_resolve_later(&source)
+                        && !expired
+                        && !give_up
+                        && !(photo && no_tf_at_all)
+                    {
                         break;
                     }
                     if photo {
@@ -319,7 +328,11 @@ fn photo_payload(photo: RgbImage, frame_id: &str) -> Result<ViewPayload, ViewErr
     let frame = frame_id.trim_start_matches('/');
     Ok(ViewPayload {
         data: ViewData::Photo(photo),
-        camera_frame: if frame.is_empty() { "camera".to_string() } else { frame.to_string() },
+        camera_frame: if frame.is_empty() {
+            "camera".to_string()
+        } else {
+            frame.to_string()
+        },
         odometry: true,
     })
 }

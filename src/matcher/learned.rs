@@ -64,10 +64,19 @@ pub fn image_to_tensor(image: &RgbImage, normalization: InputNormalization) -> T
 }
 
 /// Runs the encoder on a square image and reads the tokens as a grid.
-pub fn encode_image(encoder: &mut dyn PatchEncoder, image: &RgbImage) -> Result<FeatureMap, ModelError> {
+pub fn encode_image(
+    encoder: &mut dyn PatchEncoder,
+    image: &RgbImage,
+) -> Result<FeatureMap, ModelError> {
     let input = image_to_tensor(image, encoder.normalization());
     let tokens = encoder.encode(&input)?;
-    check_shape("encoder", "patch_tokens", &tokens, &[Some(1), None, None], "[1, P, C]")?;
+    check_shape(
+        "encoder",
+        "patch_tokens",
+        &tokens,
+        &[Some(1), None, None],
+        "[1, P, C]",
+    )?;
     let (num_tokens, channels) = (tokens.shape[1], tokens.shape[2]);
     let non_finite = tokens.data.iter().filter(|x| !x.is_finite()).count();
     if non_finite > 0 {
@@ -77,11 +86,13 @@ pub fn encode_image(encoder: &mut dyn PatchEncoder, image: &RgbImage) -> Result<
             count: non_finite,
         });
     }
-    FeatureMap::from_patch_tokens(tokens.data, num_tokens, channels).map_err(|e| ModelError::Shape {
-        model: "encoder",
-        name: "patch_tokens",
-        got: vec![1, num_tokens, channels],
-        expected: format!("[1, P, C] with P a square number of patches ({e})"),
+    FeatureMap::from_patch_tokens(tokens.data, num_tokens, channels).map_err(|e| {
+        ModelError::Shape {
+            model: "encoder",
+            name: "patch_tokens",
+            got: vec![1, num_tokens, channels],
+            expected: format!("[1, P, C] with P a square number of patches ({e})"),
+        }
     })
 }
 
@@ -123,8 +134,13 @@ pub struct LearnedMatcher {
 
 impl LearnedMatcher {
     /// A matcher around `encoder` with the SPEC 1.5 constants.
-    pub fn new(encoder: Box<dyn PatchEncoder>, params: MatchingParams) -> Result<Self, MatcherError> {
-        params.validate().map_err(|e| MatcherError::Learned(e.to_string()))?;
+    pub fn new(
+        encoder: Box<dyn PatchEncoder>,
+        params: MatchingParams,
+    ) -> Result<Self, MatcherError> {
+        params
+            .validate()
+            .map_err(|e| MatcherError::Learned(e.to_string()))?;
         Ok(Self {
             encoder: Mutex::new(encoder),
             plan: Mutex::new(None),
@@ -133,7 +149,9 @@ impl LearnedMatcher {
     }
 
     fn encoder(&self) -> std::sync::MutexGuard<'_, Box<dyn PatchEncoder>> {
-        self.encoder.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
+        self.encoder
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
     }
 
     /// The floorplan's letterbox and features, computed on first use.
@@ -143,7 +161,10 @@ impl LearnedMatcher {
         with: impl FnOnce(&FeatureMap, &Letterbox) -> T,
     ) -> Result<T, MatcherError> {
         let key = image_key(floorplan);
-        let mut plan = self.plan.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        let mut plan = self
+            .plan
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
         if plan.as_ref().is_none_or(|p| p.key != key) {
             let boxed = letterbox(floorplan, &LetterboxParams::default())
                 .map_err(|e| MatcherError::Learned(format!("floorplan letterbox: {e}")))?;
@@ -177,8 +198,14 @@ impl Matcher for LearnedMatcher {
         let rgb = image::DynamicImage::ImageLuma8(gray.clone()).to_rgb8();
         let density_features = encode_image(self.encoder().as_mut(), &rgb)?;
         let output = self.plan_features(input.floorplan, |plan_features, letterbox| {
-            match_density_to_floorplan(&gray, &density_features, plan_features, &self.params, input.seed)
-                .map(|out| (out, *letterbox))
+            match_density_to_floorplan(
+                &gray,
+                &density_features,
+                plan_features,
+                &self.params,
+                input.seed,
+            )
+            .map(|out| (out, *letterbox))
         })?;
         let (mut output, letterbox) = output.map_err(|e| MatcherError::Learned(e.to_string()))?;
         for c in &mut output.correspondences {
@@ -188,7 +215,12 @@ impl Matcher for LearnedMatcher {
         let score = if kept == 0 {
             0.0
         } else {
-            output.correspondences.iter().map(|c| c.confidence).sum::<f64>() / kept as f64
+            output
+                .correspondences
+                .iter()
+                .map(|c| c.confidence)
+                .sum::<f64>()
+                / kept as f64
         };
         Ok(MatchResult {
             correspondences: output.correspondences,
@@ -255,12 +287,18 @@ mod tests {
     fn floorplan_features_are_computed_once_and_bad_tokens_are_refused() {
         let calls = std::sync::Arc::new(std::sync::atomic::AtomicUsize::new(0));
         let m = LearnedMatcher::new(
-            Box::new(MeanEncoder { calls: calls.clone() }),
+            Box::new(MeanEncoder {
+                calls: calls.clone(),
+            }),
             MatchingParams::default(),
         )
         .unwrap();
         let plan = RgbImage::from_fn(1024, 512, |x, y| {
-            if (x / 40 + y / 40) % 3 == 0 { Rgb([0; 3]) } else { Rgb([255; 3]) }
+            if (x / 40 + y / 40) % 3 == 0 {
+                Rgb([0; 3])
+            } else {
+                Rgb([255; 3])
+            }
         });
         let a = m.plan_features(&plan, |f, l| (f.rows, l.scale)).unwrap();
         assert_eq!(a, (32, 0.5));

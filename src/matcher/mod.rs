@@ -25,7 +25,7 @@ mod end_to_end;
 
 pub use classical::{CLASSICAL_BACKEND, ClassicalAlignment, ClassicalMatcher, ClassicalParams};
 pub use error::MatcherError;
-pub use learned::{InputNormalization, LEARNED_BACKEND, LearnedMatcher, PatchEncoder};
 pub use ground_truth::{GROUND_TRUTH_BACKEND, GroundTruthMatcher, GroundTruthParams, TruthSource};
+pub use learned::{InputNormalization, LEARNED_BACKEND, LearnedMatcher, PatchEncoder};
 pub use truth::{TruthPoses, truth_map_from_ground};
 pub use types::{Hypothesis, MatchInput, MatchResult, Matcher};

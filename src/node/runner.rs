@@ -381,8 +381,7 @@ fn subscribe_all(
     use crate::messages::{
         geometry_msgs::PoseStamped, geometry_msgs::PoseWithCovarianceStamped,
         nav_msgs::OccupancyGrid, rosgraph_msgs::Clock, sensor_msgs::CameraInfo,
-        sensor_msgs::CompressedImage, sensor_msgs::Image,
-        sensor_msgs::Imu, tf2_msgs::TFMessage,
+        sensor_msgs::CompressedImage, sensor_msgs::Image, sensor_msgs::Imu, tf2_msgs::TFMessage,
     };
     let depth = u32::try_from(setup.params.queue.depth).unwrap_or(u32::MAX);
     let name = |t: InputTopic| setup.inputs.name(t).to_string();

@@ -16,7 +16,12 @@ use std::path::Path;
 /// The default model side of pi3 and VGGT (SPEC 1.1).
 pub const DEFAULT_VIEW_SIDE: u32 = 518;
 
-fn contract(parameter: &'static str, s: &ModelSession, kind: &'static str, reason: String) -> OnnxError {
+fn contract(
+    parameter: &'static str,
+    s: &ModelSession,
+    kind: &'static str,
+    reason: String,
+) -> OnnxError {
     OnnxError::Contract {
         parameter,
         path: s.path.clone(),
@@ -41,7 +46,12 @@ fn require_port(
     };
     let names: Vec<&str> = list.iter().map(|p| p.name.as_str()).collect();
     let Some(port) = port else {
-        return Err(contract(parameter, s, kind, format!("no {what} `{name}` (it has {names:?})")));
+        return Err(contract(
+            parameter,
+            s,
+            kind,
+            format!("no {what} `{name}` (it has {names:?})"),
+        ));
     };
     match &port.dims {
         Some(dims) if port.is_f32 && dims.len() == rank => Ok(()),
@@ -49,7 +59,10 @@ fn require_port(
             parameter,
             s,
             kind,
-            format!("{what} `{name}` must be an f32 tensor of rank {rank}, it is {dims:?} (f32: {})", port.is_f32),
+            format!(
+                "{what} `{name}` must be an f32 tensor of rank {rank}, it is {dims:?} (f32: {})",
+                port.is_f32
+            ),
         )),
     }
 }
@@ -93,15 +106,24 @@ pub struct OnnxViewModel {
 
 impl OnnxViewModel {
     /// Opens `reconstruction.model_path` for `kind`.
-    pub fn open(params: &Params, kind: ViewModelKind, notes: &mut Vec<String>) -> Result<Self, OnnxError> {
+    pub fn open(
+        params: &Params,
+        kind: ViewModelKind,
+        notes: &mut Vec<String>,
+    ) -> Result<Self, OnnxError> {
         let parameter = "reconstruction.model_path";
         let manifest_kind = match kind {
             ViewModelKind::Pi3 => ModelKind::Pi3,
             ViewModelKind::Vggt => ModelKind::Vggt,
         };
         let options = SessionOptions::from_params(&params.onnx);
-        let (session, manifest) =
-            open_checked(parameter, &params.reconstruction.model_path, manifest_kind, &options, notes)?;
+        let (session, manifest) = open_checked(
+            parameter,
+            &params.reconstruction.model_path,
+            manifest_kind,
+            &options,
+            notes,
+        )?;
         let name = kind.name();
         require_port(parameter, &session, name, "images", 5, true)?;
         let required: &[&str] = match kind {
@@ -111,7 +133,12 @@ impl OnnxViewModel {
         for output in required {
             if session.output(output).is_none() {
                 let names: Vec<&str> = session.outputs.iter().map(|p| p.name.as_str()).collect();
-                return Err(contract(parameter, &session, name, format!("no output `{output}` (it has {names:?})")));
+                return Err(contract(
+                    parameter,
+                    &session,
+                    name,
+                    format!("no output `{output}` (it has {names:?})"),
+                ));
             }
         }
         if kind == ViewModelKind::Pi3
@@ -129,11 +156,19 @@ impl OnnxViewModel {
             .input("images")
             .and_then(|p| p.dims.clone())
             .unwrap_or_default();
-        let (h, w) = (declared.get(3).copied().unwrap_or(-1), declared.get(4).copied().unwrap_or(-1));
+        let (h, w) = (
+            declared.get(3).copied().unwrap_or(-1),
+            declared.get(4).copied().unwrap_or(-1),
+        );
         let side = match manifest.as_ref().and_then(|m| m.input_size) {
             Some([mh, mw]) if mh == mw => mh,
             Some([mh, mw]) => {
-                return Err(contract(parameter, &session, name, format!("input_size {mh} x {mw}: only square inputs are supported")));
+                return Err(contract(
+                    parameter,
+                    &session,
+                    name,
+                    format!("input_size {mh} x {mw}: only square inputs are supported"),
+                ));
             }
             None if h > 0 && h == w => u32::try_from(h).unwrap_or(DEFAULT_VIEW_SIDE),
             None => DEFAULT_VIEW_SIDE,
@@ -143,10 +178,16 @@ impl OnnxViewModel {
                 parameter,
                 &session,
                 name,
-                format!("input `images` is declared {declared:?}, expected [1, N, 3, {side}, {side}] with {side} a multiple of 14"),
+                format!(
+                    "input `images` is declared {declared:?}, expected [1, N, 3, {side}, {side}] with {side} a multiple of 14"
+                ),
             ));
         }
-        Ok(Self { session, kind, side })
+        Ok(Self {
+            session,
+            kind,
+            side,
+        })
     }
 }
 
@@ -172,16 +213,24 @@ pub struct OnnxEncoder {
 
 impl OnnxEncoder {
     /// Opens the encoder file `path` (named by `matcher.model_path`).
-    pub fn open(path: &str, options: &SessionOptions, notes: &mut Vec<String>) -> Result<Self, OnnxError> {
+    pub fn open(
+        path: &str,
+        options: &SessionOptions,
+        notes: &mut Vec<String>,
+    ) -> Result<Self, OnnxError> {
         let parameter = "matcher.model_path";
-        let (session, manifest) = open_checked(parameter, path, ModelKind::Encoder, options, notes)?;
+        let (session, manifest) =
+            open_checked(parameter, path, ModelKind::Encoder, options, notes)?;
         require_port(parameter, &session, "encoder", "image", 4, true)?;
         require_port(parameter, &session, "encoder", "patch_tokens", 3, false)?;
         let normalization = match manifest.as_ref().map(|m| m.normalization.as_str()) {
             Some("inside" | "none") => InputNormalization::UnitRange,
             _ => InputNormalization::ImageNet,
         };
-        Ok(Self { session, normalization })
+        Ok(Self {
+            session,
+            normalization,
+        })
     }
 }
 
@@ -210,19 +259,38 @@ impl OnnxGravityNet {
     pub fn open(params: &Params, notes: &mut Vec<String>) -> Result<Self, OnnxError> {
         let parameter = "gravity.model_path";
         let options = SessionOptions::from_params(&params.onnx);
-        let (session, _) = open_checked(parameter, &params.gravity.model_path, ModelKind::Geocalib, &options, notes)?;
+        let (session, _) = open_checked(
+            parameter,
+            &params.gravity.model_path,
+            ModelKind::Geocalib,
+            &options,
+            notes,
+        )?;
         require_port(parameter, &session, "geocalib", "image", 4, true)?;
-        for output in ["up_field", "up_confidence", "latitude_field", "latitude_confidence"] {
+        for output in [
+            "up_field",
+            "up_confidence",
+            "latitude_field",
+            "latitude_confidence",
+        ] {
             if session.output(output).is_none() {
                 let names: Vec<&str> = session.outputs.iter().map(|p| p.name.as_str()).collect();
-                return Err(contract(parameter, &session, "geocalib", format!("no output `{output}` (it has {names:?})")));
+                return Err(contract(
+                    parameter,
+                    &session,
+                    "geocalib",
+                    format!("no output `{output}` (it has {names:?})"),
+                ));
             }
         }
         let nmf_shape = match session.input(NMF_INPUT) {
             None => None,
             Some(port) => {
                 let dims = port.dims.clone().unwrap_or_default();
-                let fixed: Option<Vec<usize>> = dims.iter().map(|&d| usize::try_from(d).ok().filter(|&d| d > 0)).collect();
+                let fixed: Option<Vec<usize>> = dims
+                    .iter()
+                    .map(|&d| usize::try_from(d).ok().filter(|&d| d > 0))
+                    .collect();
                 match fixed {
                     Some(f) if port.is_f32 && !f.is_empty() => Some(f),
                     _ => {
@@ -230,7 +298,9 @@ impl OnnxGravityNet {
                             parameter,
                             &session,
                             "geocalib",
-                            format!("input `{NMF_INPUT}` must be an f32 tensor of fixed shape, it is {dims:?}"),
+                            format!(
+                                "input `{NMF_INPUT}` must be an f32 tensor of fixed shape, it is {dims:?}"
+                            ),
                         ));
                     }
                 }
@@ -243,7 +313,12 @@ impl OnnxGravityNet {
             .filter(|n| *n != "image" && *n != NMF_INPUT)
             .collect();
         if !extra.is_empty() {
-            return Err(contract(parameter, &session, "geocalib", format!("unknown inputs {extra:?}")));
+            return Err(contract(
+                parameter,
+                &session,
+                "geocalib",
+                format!("unknown inputs {extra:?}"),
+            ));
         }
         Ok(Self { session, nmf_shape })
     }
@@ -256,8 +331,10 @@ impl GravityNet for OnnxGravityNet {
             Some(shape) => {
                 let mut rng = ChaCha8Rng::seed_from_u64(seed);
                 let n: usize = shape.iter().product();
-                let bases = TensorF32::new(shape.clone(), (0..n).map(|_| rng.random::<f32>()).collect())?;
-                self.session.run(vec![("image", image), (NMF_INPUT, &bases)])
+                let bases =
+                    TensorF32::new(shape.clone(), (0..n).map(|_| rng.random::<f32>()).collect())?;
+                self.session
+                    .run(vec![("image", image), (NMF_INPUT, &bases)])
             }
         }
     }
@@ -277,7 +354,11 @@ pub fn load_models(params: &Params) -> Result<(Models, Vec<String>), OnnxError> 
     }
     if params.matcher.backend == MatcherBackend::Learned {
         let options = SessionOptions::from_params(&params.onnx);
-        models.encoder = Some(Box::new(OnnxEncoder::open(&params.matcher.model_path, &options, &mut notes)?));
+        models.encoder = Some(Box::new(OnnxEncoder::open(
+            &params.matcher.model_path,
+            &options,
+            &mut notes,
+        )?));
     }
     if params.gravity.source == GravitySource::Geocalib {
         models.gravity_net = Some(Box::new(OnnxGravityNet::open(params, &mut notes)?));
@@ -290,7 +371,9 @@ pub fn load_models(params: &Params) -> Result<(Models, Vec<String>), OnnxError> 
 pub fn resolve_model_paths(params: &mut Params, params_file: Option<&Path>) {
     let resolve = |p: &mut String| {
         if !p.is_empty() {
-            *p = crate::replay::floorplan_file::resolve_path(p, params_file).display().to_string();
+            *p = crate::replay::floorplan_file::resolve_path(p, params_file)
+                .display()
+                .to_string();
         }
     };
     resolve(&mut params.reconstruction.model_path);

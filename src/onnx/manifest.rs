@@ -103,7 +103,11 @@ pub fn sha256_file(path: &Path) -> std::io::Result<String> {
         }
         hasher.update(buf.get(..n).unwrap_or_default());
     }
-    Ok(hasher.finalize().iter().map(|b| format!("{b:02x}")).collect())
+    Ok(hasher
+        .finalize()
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect())
 }
 
 impl Manifest {
@@ -180,11 +184,17 @@ mod tests {
         let tmp = tempfile::tempdir().unwrap();
         let model = tmp.path().join("m.onnx");
         std::fs::write(&model, b"model bytes").unwrap();
-        assert!(Manifest::load_and_check(&model, ModelKind::Pi3).unwrap().is_none());
+        assert!(
+            Manifest::load_and_check(&model, ModelKind::Pi3)
+                .unwrap()
+                .is_none()
+        );
         let sha = sha256_file(&model).unwrap();
         assert_eq!(sha.len(), 64);
         let model = write(tmp.path(), "pi3", &sha);
-        let m = Manifest::load_and_check(&model, ModelKind::Pi3).unwrap().unwrap();
+        let m = Manifest::load_and_check(&model, ModelKind::Pi3)
+            .unwrap()
+            .unwrap();
         assert_eq!((m.opset, m.normalization.as_str()), (17, "imagenet"));
         let err = Manifest::load_and_check(&model, ModelKind::Encoder).unwrap_err();
         assert!(err.to_string().contains("wants a encoder model"), "{err}");

@@ -187,14 +187,29 @@ mod tests {
         }
         let lib_b = b.join(RUNTIME_DIR).join(LIBRARY);
         let dirs = [tmp.path().join("none"), a.clone(), b.clone()];
-        assert_eq!(search("", None, &dirs).unwrap(), a.join(RUNTIME_DIR).join(LIBRARY));
-        assert_eq!(search("", Some(lib_b.clone().into()), &dirs).unwrap(), lib_b);
-        assert_eq!(search(lib_b.to_str().unwrap(), Some("/x".into()), &dirs[..1]).unwrap(), lib_b);
+        assert_eq!(
+            search("", None, &dirs).unwrap(),
+            a.join(RUNTIME_DIR).join(LIBRARY)
+        );
+        assert_eq!(
+            search("", Some(lib_b.clone().into()), &dirs).unwrap(),
+            lib_b
+        );
+        assert_eq!(
+            search(lib_b.to_str().unwrap(), Some("/x".into()), &dirs[..1]).unwrap(),
+            lib_b
+        );
         let err = search("/nonexistent/lib.so", Some("/also/not".into()), &dirs[..1]).unwrap_err();
         let text = err.to_string();
         assert!(text.contains(SETUP_SCRIPT), "{text}");
-        assert!(text.contains("onnx.runtime_path=/nonexistent/lib.so"), "{text}");
+        assert!(
+            text.contains("onnx.runtime_path=/nonexistent/lib.so"),
+            "{text}"
+        );
         assert!(text.contains("ORT_DYLIB_PATH=/also/not"), "{text}");
-        assert!(text.contains("none/.onnxruntime/libonnxruntime.so"), "{text}");
+        assert!(
+            text.contains("none/.onnxruntime/libonnxruntime.so"),
+            "{text}"
+        );
     }
 }

@@ -165,7 +165,10 @@ impl ModelSession {
         for (name, tensor) in inputs {
             let value = Tensor::from_array((tensor.shape.clone(), tensor.data.clone()))
                 .map_err(|e| runtime(format!("input {name}: {e}")))?;
-            values.push((Cow::Owned(name.to_string()), ort::session::SessionInputValue::from(value)));
+            values.push((
+                Cow::Owned(name.to_string()),
+                ort::session::SessionInputValue::from(value),
+            ));
         }
         let outputs = self
             .session
@@ -176,7 +179,10 @@ impl ModelSession {
             let Ok((shape, data)) = value.try_extract_tensor::<f32>() else {
                 continue;
             };
-            let shape: Vec<usize> = shape.iter().map(|&d| usize::try_from(d).unwrap_or(0)).collect();
+            let shape: Vec<usize> = shape
+                .iter()
+                .map(|&d| usize::try_from(d).unwrap_or(0))
+                .collect();
             named.push((name.to_string(), TensorF32::new(shape, data.to_vec())?));
         }
         Ok(NamedTensors(named))

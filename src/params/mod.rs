@@ -24,8 +24,8 @@ pub use choices::{GravitySource, MatcherBackend, OnnxDevice, ReconstructionBacke
 pub use error::ParamsError;
 pub use groups::{
     AlignmentParams, ChunkParams, DdsParams, DensityParams, FloorplanParams, FrameParams,
-    GravityParams, MatcherParams, OnnxParams, QueueParams, RansacParams, ReconstructionParams, TfParams,
-    TopicParams, TrackingParams,
+    GravityParams, MatcherParams, OnnxParams, QueueParams, RansacParams, ReconstructionParams,
+    TfParams, TopicParams, TrackingParams,
 };
 pub use validate::MAX_VIEWS_PER_CHUNK;
 pub use value::ParamValue;

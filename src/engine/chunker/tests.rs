@@ -23,6 +23,7 @@ fn view(t: f64, x: f64, yaw_deg: f64) -> View<u32> {
             UnitQuaternion::from_euler_angles(0.0, 0.0, yaw_deg.to_radians()),
         ),
         payload: (t * 10.0) as u32,
+        motion_known: true,
     }
 }
 
@@ -219,4 +220,33 @@ fn config_from_params_and_validation() {
         })
         .is_err()
     );
+}
+
+#[test]
+fn views_without_odometry_are_never_skipped_for_lack_of_motion() {
+    let mut c = Chunker::new(ChunkerConfig {
+        max_views: 3,
+        ..ChunkerConfig::default()
+    })
+    .unwrap();
+    let still = |t: f64| View {
+        motion_known: false,
+        ..view(t, 0.0, 0.0)
+    };
+    let mut closed_chunks = 0;
+    for i in 0..6 {
+        let events = c.push(still(f64::from(i)));
+        assert!(
+            !events
+                .iter()
+                .any(|e| matches!(e, ChunkEvent::Skipped { .. })),
+            "{events:?}"
+        );
+        closed_chunks += closed(&events).len();
+    }
+    assert_eq!(closed_chunks, 2);
+    assert!(matches!(
+        c.push(view(6.0, 0.0, 0.0)).as_slice(),
+        [ChunkEvent::Skipped { .. }]
+    ));
 }

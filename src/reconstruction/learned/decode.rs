@@ -20,7 +20,9 @@ use crate::core::cloud::PointCloud;
 use crate::core::frames::Rigid3;
 use crate::core::tensor::{ModelError, NamedTensors, TensorF32, check_shape};
 use crate::reconstruction::Reconstruction;
-use nalgebra::{Matrix3, Matrix4, Point3, Quaternion, Rotation3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{
+    Matrix3, Matrix4, Point3, Quaternion, Rotation3, Translation3, UnitQuaternion, Vector3,
+};
 
 /// The rotation of pi3's camera head from its 9 raw numbers (row-major `M`), as pi3 makes it:
 /// the rows of `M` normalised, `A = M^T = U S V^T`, `R = V diag(1, 1, det(V U^T)) U^T`; that
@@ -72,7 +74,13 @@ fn non_finite_pose(model: &'static str, name: &'static str) -> ModelError {
 /// pi3's camera-to-world poses from either output form.
 fn pi3_world_from_cameras(outputs: &NamedTensors, n: usize) -> Result<Vec<Rigid3>, ModelError> {
     if let Some(poses) = outputs.get("camera_poses") {
-        check_shape("pi3", "camera_poses", poses, &[Some(1), Some(n), Some(4), Some(4)], "[1, N, 4, 4]")?;
+        check_shape(
+            "pi3",
+            "camera_poses",
+            poses,
+            &[Some(1), Some(n), Some(4), Some(4)],
+            "[1, N, 4, 4]",
+        )?;
         return poses
             .data
             .chunks_exact(16)
@@ -83,9 +91,21 @@ fn pi3_world_from_cameras(outputs: &NamedTensors, n: usize) -> Result<Vec<Rigid3
             .collect();
     }
     let raw = outputs.require("pi3", "rotation_raw")?;
-    check_shape("pi3", "rotation_raw", raw, &[Some(1), Some(n), Some(9)], "[1, N, 9]")?;
+    check_shape(
+        "pi3",
+        "rotation_raw",
+        raw,
+        &[Some(1), Some(n), Some(9)],
+        "[1, N, 9]",
+    )?;
     let t = outputs.require("pi3", "translation")?;
-    check_shape("pi3", "translation", t, &[Some(1), Some(n), Some(3)], "[1, N, 3]")?;
+    check_shape(
+        "pi3",
+        "translation",
+        t,
+        &[Some(1), Some(n), Some(3)],
+        "[1, N, 3]",
+    )?;
     raw.data
         .chunks_exact(9)
         .zip(t.data.chunks_exact(3))
@@ -130,7 +150,13 @@ fn scalar_grid(
     side: usize,
 ) -> Result<(), ModelError> {
     if t.shape.len() == 4 {
-        check_shape(model, name, t, &[Some(1), Some(n), Some(side), Some(side)], &format!("[1, {n}, {side}, {side}]"))
+        check_shape(
+            model,
+            name,
+            t,
+            &[Some(1), Some(n), Some(side), Some(side)],
+            &format!("[1, {n}, {side}, {side}]"),
+        )
     } else {
         grid_of(model, name, t, n, 1, side)
     }
@@ -153,7 +179,11 @@ fn content_pixels(p: &Placement, stride: u32) -> impl Iterator<Item = (u32, u32)
     let stride = stride.max(1) as usize;
     (p.pad_top..p.pad_top + p.resized.1)
         .step_by(stride)
-        .flat_map(move |v| (p.pad_left..p.pad_left + p.resized.0).step_by(stride).map(move |u| (u, v)))
+        .flat_map(move |v| {
+            (p.pad_left..p.pad_left + p.resized.0)
+                .step_by(stride)
+                .map(move |u| (u, v))
+        })
 }
 
 fn sigmoid(x: f32) -> f32 {
@@ -167,8 +197,14 @@ fn assemble(
     stride_px: u32,
     mut point_of: impl FnMut(usize, u32, u32) -> (Vector3<f64>, f32),
 ) -> Reconstruction {
-    let reference_from_world = world_from_cameras.first().map(Rigid3::inverse).unwrap_or_else(Rigid3::identity);
-    let reference_from_cameras: Vec<Rigid3> = world_from_cameras.iter().map(|w| reference_from_world * w).collect();
+    let reference_from_world = world_from_cameras
+        .first()
+        .map(Rigid3::inverse)
+        .unwrap_or_else(Rigid3::identity);
+    let reference_from_cameras: Vec<Rigid3> = world_from_cameras
+        .iter()
+        .map(|w| reference_from_world * w)
+        .collect();
     let mut points = Vec::new();
     let mut confidence = Vec::new();
     let mut points_per_view = Vec::with_capacity(placements.len());
@@ -205,15 +241,20 @@ pub fn decode_pi3(
     scalar_grid("pi3", "conf", conf, n, side)?;
     let world_from_cameras = pi3_world_from_cameras(outputs, n)?;
     let plane = side * side;
-    Ok(assemble(&world_from_cameras, placements, stride_px, |view, u, v| {
-        let at = view * plane + (v as usize) * side + u as usize;
-        let p = local.data.get(3 * at..3 * at + 3).unwrap_or(&[f32::NAN; 3]);
-        let c = conf.data.get(at).copied().unwrap_or(f32::NAN);
-        (
-            Vector3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2])),
-            sigmoid(c),
-        )
-    }))
+    Ok(assemble(
+        &world_from_cameras,
+        placements,
+        stride_px,
+        |view, u, v| {
+            let at = view * plane + (v as usize) * side + u as usize;
+            let p = local.data.get(3 * at..3 * at + 3).unwrap_or(&[f32::NAN; 3]);
+            let c = conf.data.get(at).copied().unwrap_or(f32::NAN);
+            (
+                Vector3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2])),
+                sigmoid(c),
+            )
+        },
+    ))
 }
 
 /// VGGT's camera-from-world pose and focal lengths `(fx, fy)` from one `pose_enc` row.
@@ -227,7 +268,8 @@ pub fn vggt_camera(row: &[f32], side: usize) -> Option<(Rigid3, f64, f64)> {
         return None;
     }
     let (fov_h, fov_w) = (r[7], r[8]);
-    if !(fov_h > 0.0 && fov_w > 0.0 && fov_h < std::f64::consts::PI && fov_w < std::f64::consts::PI) {
+    if !(fov_h > 0.0 && fov_w > 0.0 && fov_h < std::f64::consts::PI && fov_w < std::f64::consts::PI)
+    {
         return None;
     }
     let half = side as f64 / 2.0;
@@ -248,7 +290,13 @@ pub fn decode_vggt(
 ) -> Result<Reconstruction, ModelError> {
     let (n, side) = check_placements(placements)?;
     let pose_enc = outputs.require("vggt", "pose_enc")?;
-    check_shape("vggt", "pose_enc", pose_enc, &[Some(1), Some(n), Some(9)], "[1, S, 9]")?;
+    check_shape(
+        "vggt",
+        "pose_enc",
+        pose_enc,
+        &[Some(1), Some(n), Some(9)],
+        "[1, S, 9]",
+    )?;
     let depth = outputs.require("vggt", "depth")?;
     scalar_grid("vggt", "depth", depth, n, side)?;
     let conf = outputs.require("vggt", "depth_conf")?;
@@ -261,13 +309,25 @@ pub fn decode_vggt(
     let world_from_cameras: Vec<Rigid3> = cameras.iter().map(|(c, _, _)| c.inverse()).collect();
     let centre = side as f64 / 2.0;
     let plane = side * side;
-    Ok(assemble(&world_from_cameras, placements, stride_px, |view, u, v| {
-        let at = view * plane + (v as usize) * side + u as usize;
-        let d = f64::from(depth.data.get(at).copied().unwrap_or(f32::NAN));
-        let (_, fx, fy) = cameras.get(view).copied().unwrap_or((Rigid3::identity(), 1.0, 1.0));
-        let p = Vector3::new((f64::from(u) - centre) / fx * d, (f64::from(v) - centre) / fy * d, d);
-        (p, conf.data.get(at).copied().unwrap_or(f32::NAN))
-    }))
+    Ok(assemble(
+        &world_from_cameras,
+        placements,
+        stride_px,
+        |view, u, v| {
+            let at = view * plane + (v as usize) * side + u as usize;
+            let d = f64::from(depth.data.get(at).copied().unwrap_or(f32::NAN));
+            let (_, fx, fy) = cameras
+                .get(view)
+                .copied()
+                .unwrap_or((Rigid3::identity(), 1.0, 1.0));
+            let p = Vector3::new(
+                (f64::from(u) - centre) / fx * d,
+                (f64::from(v) - centre) / fy * d,
+                d,
+            );
+            (p, conf.data.get(at).copied().unwrap_or(f32::NAN))
+        },
+    ))
 }
 
 #[cfg(test)]
@@ -306,8 +366,16 @@ mod tests {
             pad_top: 2,
             side,
         };
-        let world_from_c0 = Rigid3::from_parts(Translation3::new(1.0, 2.0, 3.0), UnitQuaternion::from_rotation_matrix(&yaw_about_camera_y(0.4)));
-        let world_from_c1 = Rigid3::from_parts(Translation3::new(2.0, 2.0, 1.0), UnitQuaternion::from_rotation_matrix(&yaw_about_camera_y(0.4 + std::f64::consts::FRAC_PI_2)));
+        let world_from_c0 = Rigid3::from_parts(
+            Translation3::new(1.0, 2.0, 3.0),
+            UnitQuaternion::from_rotation_matrix(&yaw_about_camera_y(0.4)),
+        );
+        let world_from_c1 = Rigid3::from_parts(
+            Translation3::new(2.0, 2.0, 1.0),
+            UnitQuaternion::from_rotation_matrix(&yaw_about_camera_y(
+                0.4 + std::f64::consts::FRAC_PI_2,
+            )),
+        );
         (vec![p, p], vec![world_from_c0, world_from_c1])
     }
 
@@ -327,13 +395,30 @@ mod tests {
             poses.extend(w.to_homogeneous().transpose().iter().map(|&x| x as f32));
         }
         let outputs = NamedTensors(vec![
-            ("local_points".into(), TensorF32::new(vec![1, n, side, side, 3], local).unwrap()),
-            ("conf".into(), TensorF32::new(vec![1, n, side, side, 1], conf).unwrap()),
-            ("camera_poses".into(), TensorF32::new(vec![1, n, 4, 4], poses).unwrap()),
+            (
+                "local_points".into(),
+                TensorF32::new(vec![1, n, side, side, 3], local).unwrap(),
+            ),
+            (
+                "conf".into(),
+                TensorF32::new(vec![1, n, side, side, 1], conf).unwrap(),
+            ),
+            (
+                "camera_poses".into(),
+                TensorF32::new(vec![1, n, 4, 4], poses).unwrap(),
+            ),
         ]);
         let rec = decode_pi3(&outputs, &placements, 1).unwrap();
-        assert_eq!(rec.points_per_view, vec![4, 4], "2 x 2 content pixels per view");
-        assert_relative_eq!(rec.reference_from_cameras[0].to_homogeneous(), Matrix4::identity(), epsilon = 1e-6);
+        assert_eq!(
+            rec.points_per_view,
+            vec![4, 4],
+            "2 x 2 content pixels per view"
+        );
+        assert_relative_eq!(
+            rec.reference_from_cameras[0].to_homogeneous(),
+            Matrix4::identity(),
+            epsilon = 1e-6
+        );
         let cam0_from_c1 = world[0].inverse() * world[1];
         let expected = cam0_from_c1 * Point3::new(0.0, 0.0, 2.0);
         assert_relative_eq!(rec.cloud.points[4], expected, epsilon = 1e-5);
@@ -347,13 +432,21 @@ mod tests {
         let mut t = Vec::new();
         for w in &world {
             let m = *w.rotation.to_rotation_matrix().matrix();
-            raw.extend((0..3).flat_map(|i| (0..3).map(move |j| (m[(i, j)] * (1.0 + i as f64)) as f32)));
+            raw.extend(
+                (0..3).flat_map(|i| (0..3).map(move |j| (m[(i, j)] * (1.0 + i as f64)) as f32)),
+            );
             t.extend(w.translation.vector.iter().map(|&x| x as f32));
         }
         let mut outputs2 = outputs.clone();
         outputs2.take("pi3", "camera_poses").unwrap();
-        outputs2.0.push(("rotation_raw".into(), TensorF32::new(vec![1, n, 9], raw).unwrap()));
-        outputs2.0.push(("translation".into(), TensorF32::new(vec![1, n, 3], t).unwrap()));
+        outputs2.0.push((
+            "rotation_raw".into(),
+            TensorF32::new(vec![1, n, 9], raw).unwrap(),
+        ));
+        outputs2.0.push((
+            "translation".into(),
+            TensorF32::new(vec![1, n, 3], t).unwrap(),
+        ));
         let rec2 = decode_pi3(&outputs2, &placements, 1).unwrap();
         assert_relative_eq!(rec2.cloud.points[4], expected, epsilon = 1e-5);
 
@@ -362,7 +455,13 @@ mod tests {
         assert!(err.to_string().contains("[1, 1, 14, 14, 3]"), "{err}");
         let mut missing = outputs2.clone();
         missing.take("pi3", "translation").unwrap();
-        assert!(matches!(decode_pi3(&missing, &placements, 1), Err(ModelError::MissingOutput { name: "translation", .. })));
+        assert!(matches!(
+            decode_pi3(&missing, &placements, 1),
+            Err(ModelError::MissingOutput {
+                name: "translation",
+                ..
+            })
+        ));
     }
 
     #[test]
@@ -385,9 +484,18 @@ mod tests {
         let at = side * side + 3 * side + 2; // view 1, u = 2, v = 3
         depth[at] = 5.0;
         let outputs = NamedTensors(vec![
-            ("pose_enc".into(), TensorF32::new(vec![1, n, 9], pose_enc).unwrap()),
-            ("depth".into(), TensorF32::new(vec![1, n, side, side, 1], depth).unwrap()),
-            ("depth_conf".into(), TensorF32::new(vec![1, n, side, side], vec![1.5; n * side * side]).unwrap()),
+            (
+                "pose_enc".into(),
+                TensorF32::new(vec![1, n, 9], pose_enc).unwrap(),
+            ),
+            (
+                "depth".into(),
+                TensorF32::new(vec![1, n, side, side, 1], depth).unwrap(),
+            ),
+            (
+                "depth_conf".into(),
+                TensorF32::new(vec![1, n, side, side], vec![1.5; n * side * side]).unwrap(),
+            ),
         ]);
         let rec = decode_vggt(&outputs, &placements, 1).unwrap();
         let cam0_from_c1 = world[0].inverse() * world[1];

@@ -35,7 +35,9 @@ impl Placement {
             return Err(format!("the image is {width} x {height} px"));
         }
         if side == 0 || side % PATCH_PX != 0 {
-            return Err(format!("the model side {side} px is not a multiple of {PATCH_PX}"));
+            return Err(format!(
+                "the model side {side} px is not a multiple of {PATCH_PX}"
+            ));
         }
         let (long, short) = (width.max(height), width.min(height));
         let scaled = f64::from(short) * f64::from(side) / f64::from(long) / f64::from(PATCH_PX);
@@ -98,10 +100,7 @@ pub fn photos_to_tensor(
         }
         placements.push(placement);
     }
-    let tensor = TensorF32::new(
-        vec![1, photos.len(), 3, side as usize, side as usize],
-        data,
-    )?;
+    let tensor = TensorF32::new(vec![1, photos.len(), 3, side as usize, side as usize], data)?;
     Ok((tensor, placements))
 }
 
@@ -132,7 +131,9 @@ mod tests {
         assert_eq!(t.shape, vec![1, 2, 3, 518, 518]);
         assert_eq!(placements[1].pad_top, 63);
         let plane = 518 * 518;
-        let at = |view: usize, c: usize, u: usize, v: usize| t.data[view * 3 * plane + c * plane + v * 518 + u];
+        let at = |view: usize, c: usize, u: usize, v: usize| {
+            t.data[view * 3 * plane + c * plane + v * 518 + u]
+        };
         assert_eq!(at(0, 0, 0, 0), 1.0, "padding is white");
         assert_eq!(at(1, 1, 10, 63), 0.2);
         assert_eq!(at(1, 2, 10, 63 + 391), 1.0);
