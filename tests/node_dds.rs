@@ -70,6 +70,9 @@ impl Inputs {
                 std::thread::sleep(Duration::from_millis(80));
             }
             Recorded::GroundTruth(m) => self.truth.publish(m).unwrap(),
+            Recorded::Rgb(_) | Recorded::RgbCompressed(_) => {
+                panic!("the box-room run has no RGB views")
+            }
         }
     }
 }

@@ -8,11 +8,13 @@
 //!   [`mlstructfp`]: the real MLStructFP drawings' walls extruded to 3D.
 //! - [`style`], [`drawing`]: floorplan drawings in several styles with exact SPEC 3.3 geometry.
 //! - [`trajectory`], [`tour`], [`raycast`], [`sensor`]: camera motion in free space (robot
-//!   tours through the rooms among them) and pinhole depth by ray casting with noise,
-//!   dropouts, outliers and far background; [`odometry`]: odometry that drifts.
+//!   tours through the rooms among them, photo spins) and pinhole depth by ray casting with
+//!   noise, dropouts, outliers and far background; [`rgb`]: the RGB view beside each depth
+//!   image (the depth code and shading the fixture models read); [`odometry`]: odometry that
+//!   drifts.
 //! - [`scene`]: one recording's contents and params file; [`recording`]: its messages in
-//!   log-time order (what the engine, DDS or a bag gets); [`writer`]: the bag (the only file
-//!   I/O).
+//!   log-time order (what the engine, DDS or a bag gets); [`truth`]: the ground truth as
+//!   JSON; [`writer`]: the bag and the truth file (the only file I/O).
 //!
 //! Conventions: optical frame x right, y down, z forward; odom -> base_link on `/tf`,
 //! base_link -> optical on `/tf_static`.
@@ -25,11 +27,13 @@ pub mod odometry;
 pub mod raycast;
 pub mod recipe;
 pub mod recording;
+pub mod rgb;
 pub mod scene;
 pub mod sensor;
 pub mod style;
 pub mod tour;
 pub mod trajectory;
+pub mod truth;
 pub mod world;
 pub mod writer;
 
@@ -38,10 +42,11 @@ pub use generate::{WorldKind, generate_world};
 pub use odometry::OdometryNoise;
 pub use recipe::{Recipe, WorldChoice, make_scene};
 pub use recording::{Recorded, RecordingOptions, Stamped, recording};
+pub use rgb::RgbOutput;
 pub use scene::{OtherBuilding, Scene, SceneOptions, build_scene, scripted_scene};
 pub use style::{STYLE_NAMES, Style, style};
 pub use trajectory::TrajectoryKind;
-pub use writer::{WrittenScene, load_real_floor, write_scene};
+pub use writer::{WrittenScene, load_real_floor, write_scene, write_truth};
 
 use thiserror::Error;
 

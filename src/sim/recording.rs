@@ -5,18 +5,20 @@
 //! The SPEC 3.1 input contract: `/tf_static` base_link -> camera optical frame and the drawing
 //! latched on `/floorplan` one second before the first image; then per image `/tf` odom ->
 //! base_link, CameraInfo, `/imu/data` (frame base_link, no orientation, the accelerometer's
-//! specific force of a robot at rest), the 32FC1 depth image and `/ground_truth/camera_pose`,
-//! all stamped and logged at the image time. [`RecordingOptions`] leaves parts out or gets
+//! specific force of a robot at rest), optionally the RGB view ([`super::rgb`]: rgb8 on
+//! `/camera/image_raw` or PNG on `/camera/image_raw/compressed`), the 32FC1 depth image and
+//! `/ground_truth/camera_pose`, all stamped and logged at the image time. [`RecordingOptions`] leaves parts out or gets
 //! them wrong on purpose, to test how a replay reports an incomplete recording.
 
 use super::drawing::Plan;
+use super::rgb::{RgbOutput, decode_png, png_image, rgb_image};
 use super::scene::{CAMERA_FRAME, Scene};
-use super::sensor::{PinholeCamera, render_depth};
+use super::sensor::{PinholeCamera, render_view};
 use crate::core::frames::rigid::Rigid3;
 use crate::engine::convert::{header, pose_msg, transform_msg};
 use crate::messages::geometry_msgs::Vector3 as MsgVector3;
 use crate::messages::geometry_msgs::{PoseStamped, TransformStamped};
-use crate::messages::sensor_msgs::{CameraInfo, Image, Imu};
+use crate::messages::sensor_msgs::{CameraInfo, CompressedImage, Image, Imu};
 use crate::messages::tf2_msgs::TFMessage;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -38,6 +40,10 @@ pub const CAMERA_INFO_TOPIC: &str = "/camera/camera_info";
 pub const IMU_TOPIC: &str = "/imu/data";
 /// Topic of the depth images.
 pub const DEPTH_TOPIC: &str = "/camera/depth/image_raw";
+/// Topic of the RGB views (rgb8).
+pub const RGB_TOPIC: &str = "/camera/image_raw";
+/// Topic of the RGB views as PNG.
+pub const RGB_COMPRESSED_TOPIC: &str = "/camera/image_raw/compressed";
 /// Topic of the true camera poses.
 pub const GROUND_TRUTH_TOPIC: &str = "/ground_truth/camera_pose";
 
@@ -55,6 +61,8 @@ pub struct RecordingOptions {
     pub depth_encoding: String,
     /// Target uncompressed MCAP chunk size of the bag, bytes.
     pub chunk_size_bytes: u64,
+    /// The RGB view of each depth image (none by default).
+    pub rgb: RgbOutput,
 }
 
 impl Default for RecordingOptions {
@@ -65,6 +73,7 @@ impl Default for RecordingOptions {
             imu: true,
             depth_encoding: DEPTH_ENCODING.into(),
             chunk_size_bytes: crate::bag::WriterOptions::default().chunk_size_bytes,
+            rgb: RgbOutput::None,
         }
     }
 }
@@ -82,6 +91,10 @@ pub enum Recorded {
     CameraInfo(CameraInfo),
     /// The IMU at rest on the base, on `/imu/data`.
     Imu(Imu),
+    /// The RGB view (rgb8), on `/camera/image_raw`.
+    Rgb(Image),
+    /// The RGB view as PNG, on `/camera/image_raw/compressed`.
+    RgbCompressed(CompressedImage),
     /// The depth image, on `/camera/depth/image_raw`.
     Depth(Image),
     /// The true camera optical frame in `map`, on `/ground_truth/camera_pose`.
@@ -89,7 +102,9 @@ pub enum Recorded {
 }
 
 impl From<Recorded> for crate::engine::Input {
-    /// The engine input a recorded message is fed as (what a replay of the bag feeds).
+    /// The engine input a recorded message is fed as (what a replay of the bag feeds). A PNG
+    /// view is fed decoded; one that does not decode becomes an empty image, which the
+    /// engine refuses like any malformed image.
     fn from(message: Recorded) -> Self {
         use crate::engine::Input;
         match message {
@@ -98,6 +113,11 @@ impl From<Recorded> for crate::engine::Input {
             Recorded::Tf(m) => Input::Tf(m),
             Recorded::CameraInfo(m) => Input::CameraInfo(m),
             Recorded::Imu(m) => Input::Imu(m),
+            Recorded::Rgb(m) => Input::Image(m),
+            Recorded::RgbCompressed(m) => Input::Image(decode_png(&m).unwrap_or_else(|_| Image {
+                header: m.header,
+                ..Image::default()
+            })),
             Recorded::Depth(m) => Input::Depth(m),
             Recorded::GroundTruth(m) => Input::GroundTruth(m),
         }
@@ -113,6 +133,8 @@ impl Recorded {
             Self::Tf(_) => TF_TOPIC,
             Self::CameraInfo(_) => CAMERA_INFO_TOPIC,
             Self::Imu(_) => IMU_TOPIC,
+            Self::Rgb(_) => RGB_TOPIC,
+            Self::RgbCompressed(_) => RGB_COMPRESSED_TOPIC,
             Self::Depth(_) => DEPTH_TOPIC,
             Self::GroundTruth(_) => GROUND_TRUTH_TOPIC,
         }
@@ -160,7 +182,7 @@ pub fn recording(scene: &Scene) -> impl Iterator<Item = Stamped> + '_ {
         .chain((0..scene.odom_from_base.len()).flat_map(move |i| view_messages(scene, i, &mut rng)))
 }
 
-/// The messages of image `i`: odometry, CameraInfo, IMU, depth, ground truth.
+/// The messages of image `i`: odometry, CameraInfo, IMU, RGB view, depth, ground truth.
 fn view_messages(scene: &Scene, i: usize, rng: &mut ChaCha8Rng) -> Vec<Stamped> {
     let options = &scene.options.recording;
     let t = scene.stamp_ns(i);
@@ -180,17 +202,39 @@ fn view_messages(scene: &Scene, i: usize, rng: &mut ChaCha8Rng) -> Vec<Stamped> 
     if let (true, Some(map_from_base)) = (options.imu, scene.trajectory.map_from_base.get(i)) {
         out.push(Recorded::Imu(imu_msg(t, map_from_base)));
     }
-    let depth = render_depth(
+    let view = render_view(
         &scene.world,
         cam,
         &map_from_camera,
         &scene.options.noise,
         rng,
     );
+    match options.rgb {
+        RgbOutput::None => {}
+        RgbOutput::Raw => out.push(Recorded::Rgb(rgb_image(
+            header(t, CAMERA_FRAME),
+            cam.width_px,
+            &view.depth,
+            &view.hits,
+        ))),
+        RgbOutput::Compressed => {
+            let raw = rgb_image(
+                header(t, CAMERA_FRAME),
+                cam.width_px,
+                &view.depth,
+                &view.hits,
+            );
+            // Encoding a tight rgb8 image in memory cannot fail; were it to, the view would
+            // go without its RGB image rather than end the recording.
+            if let Ok(png) = png_image(&raw) {
+                out.push(Recorded::RgbCompressed(png));
+            }
+        }
+    }
     out.push(Recorded::Depth(depth_image(
         cam,
         t,
-        &depth,
+        &view.depth,
         &options.depth_encoding,
     )));
     out.push(Recorded::GroundTruth(PoseStamped {
@@ -270,10 +314,12 @@ pub fn floorplan_msg(plan: &Plan, stamp_ns: i64) -> Image {
 mod tests {
     use super::*;
     use crate::sim::builder::Builder;
+    use crate::sim::raycast::Surface;
     use crate::sim::scene::{SceneOptions, T0_NS, scripted_scene};
     use crate::sim::sensor::DepthNoise;
     use crate::sim::style::Style;
     use crate::sim::trajectory::{Trajectory, camera_mount};
+    use crate::sim::world::BlockKind;
     use crate::sim::{Scene, render_plan};
     use nalgebra::{Translation3, UnitQuaternion, Vector3};
 
@@ -284,6 +330,10 @@ mod tests {
     };
 
     fn scene(recording: RecordingOptions) -> Scene {
+        scene_with(recording, CAMERA, DepthNoise::none())
+    }
+
+    fn scene_with(recording: RecordingOptions, camera: PinholeCamera, noise: DepthNoise) -> Scene {
         let mut b = Builder::new("box", 2.5);
         b.rectangle(0.0, 0.0, 4.0, 3.0);
         let world = b.finish();
@@ -300,8 +350,8 @@ mod tests {
         );
         let options = SceneOptions {
             views: 99,
-            camera: CAMERA,
-            noise: DepthNoise::none(),
+            camera,
+            noise,
             recording,
             ..SceneOptions::default()
         };
@@ -381,5 +431,163 @@ mod tests {
             Recorded::Depth(image) => image.encoding == "rgba8",
             _ => true,
         }));
+    }
+
+    fn rgb_of(options: RgbOutput, camera: PinholeCamera, noise: DepthNoise) -> Vec<Stamped> {
+        recording(&scene_with(
+            RecordingOptions {
+                rgb: options,
+                ..RecordingOptions::default()
+            },
+            camera,
+            noise,
+        ))
+        .collect()
+    }
+
+    fn depth_of(image: &Image) -> Vec<f32> {
+        image
+            .data
+            .chunks_exact(4)
+            .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+            .collect()
+    }
+
+    const WIDE: PinholeCamera = PinholeCamera {
+        width_px: 40,
+        height_px: 30,
+        focal_px: 20.0,
+    };
+
+    #[test]
+    fn rgb_views_carry_the_depth_image_to_the_millimetre() {
+        // The default noise: dropouts, outliers and noisy depths all come through.
+        let messages = rgb_of(RgbOutput::Raw, WIDE, DepthNoise::default());
+        let per_image = [
+            TF_TOPIC,
+            CAMERA_INFO_TOPIC,
+            IMU_TOPIC,
+            RGB_TOPIC,
+            DEPTH_TOPIC,
+            GROUND_TRUTH_TOPIC,
+        ];
+        let topics: Vec<&str> = messages.iter().map(|m| m.message.topic()).collect();
+        assert_eq!(&topics[2..8], &per_image);
+        let rgbs: Vec<&Image> = messages
+            .iter()
+            .filter_map(|m| match &m.message {
+                Recorded::Rgb(image) => Some(image),
+                _ => None,
+            })
+            .collect();
+        let depths: Vec<&Image> = messages
+            .iter()
+            .filter_map(|m| match &m.message {
+                Recorded::Depth(image) => Some(image),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(rgbs.len(), 3);
+        assert_eq!(depths.len(), 3);
+        let mut dropped = 0;
+        for (rgb, depth) in rgbs.iter().zip(&depths) {
+            assert_eq!(rgb.header, depth.header);
+            assert_eq!((rgb.width, rgb.height), (depth.width, depth.height));
+            assert_eq!((rgb.encoding.as_str(), rgb.step), ("rgb8", 3 * rgb.width));
+            let d = depth_of(depth);
+            assert_eq!(rgb.data.len(), 3 * d.len());
+            for (px, depth_m) in rgb.data.chunks_exact(3).zip(&d) {
+                let code = u32::from(px[0]) * 256 + u32::from(px[1]);
+                let want = (f64::from(*depth_m) * 1000.0).round_ties_even() as u32;
+                assert_eq!(code, want, "{depth_m} m");
+                dropped += usize::from(*depth_m == 0.0);
+            }
+        }
+        assert!(
+            dropped > 0,
+            "no dropout seen: the noise did not reach the views"
+        );
+        // Same depth noise stream as without RGB views.
+        let plain = rgb_of(RgbOutput::None, WIDE, DepthNoise::default());
+        let plain_depths: Vec<&Image> = plain
+            .iter()
+            .filter_map(|m| match &m.message {
+                Recorded::Depth(image) => Some(image),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(plain_depths, depths);
+    }
+
+    #[test]
+    fn shading_tells_walls_from_floor() {
+        let s = scene(RecordingOptions::default());
+        let view = crate::sim::sensor::render_view(
+            &s.world,
+            &WIDE,
+            &s.trajectory.map_from_camera(0).unwrap(),
+            &DepthNoise::none(),
+            &mut ChaCha8Rng::seed_from_u64(0),
+        );
+        let image = rgb_image(
+            header(T0_NS, CAMERA_FRAME),
+            WIDE.width_px,
+            &view.depth,
+            &view.hits,
+        );
+        let blue_of = |surface: Surface| -> Vec<u8> {
+            view.hits
+                .iter()
+                .zip(image.data.chunks_exact(3))
+                .filter(|(h, _)| h.is_some_and(|h| h.surface == surface))
+                .map(|(_, px)| px[2])
+                .collect()
+        };
+        let floor = blue_of(Surface::Floor);
+        let walls = blue_of(Surface::Block(BlockKind::Wall));
+        assert!(!floor.is_empty() && !walls.is_empty());
+        // One shade for the floor, others for the wall faces (each lit by its orientation).
+        assert!(floor.iter().all(|b| *b == floor[0]));
+        assert!(
+            walls.iter().all(|b| *b != floor[0]),
+            "{walls:?} vs {}",
+            floor[0]
+        );
+    }
+
+    #[test]
+    fn png_views_decode_to_the_raw_views() {
+        let raw = rgb_of(RgbOutput::Raw, WIDE, DepthNoise::default());
+        let png = rgb_of(RgbOutput::Compressed, WIDE, DepthNoise::default());
+        let raws: Vec<&Image> = raw
+            .iter()
+            .filter_map(|m| match &m.message {
+                Recorded::Rgb(image) => Some(image),
+                _ => None,
+            })
+            .collect();
+        let pngs: Vec<&CompressedImage> = png
+            .iter()
+            .filter_map(|m| match &m.message {
+                Recorded::RgbCompressed(image) => Some(image),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(pngs.len(), 3);
+        for (r, p) in raws.iter().zip(&pngs) {
+            assert_eq!(p.format, "png");
+            assert_eq!(p.header, r.header);
+            assert_eq!(&&decode_png(p).unwrap(), r);
+        }
+        assert!(
+            png.iter()
+                .any(|m| m.message.topic() == RGB_COMPRESSED_TOPIC)
+        );
+        // The engine is fed the decoded view.
+        let fed = png
+            .into_iter()
+            .find(|m| matches!(m.message, Recorded::RgbCompressed(_)))
+            .map(|m| crate::engine::Input::from(m.message));
+        assert!(matches!(fed, Some(crate::engine::Input::Image(ref i)) if i == raws[0]));
     }
 }

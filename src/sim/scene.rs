@@ -15,8 +15,11 @@ use super::drawing::Plan;
 use super::odometry::{OdometryNoise, steps_of};
 use super::recipe::WorldChoice;
 use super::recording::RecordingOptions;
+use super::rgb::RgbOutput;
 use super::sensor::{DepthNoise, PinholeCamera};
-use super::trajectory::{Trajectory, TrajectoryKind, make_trajectory, trajectory_away_from};
+use super::trajectory::{
+    DEFAULT_SPIN_VIEWS, Trajectory, TrajectoryKind, make_trajectory, spins, trajectory_away_from,
+};
 use super::world::World;
 use crate::core::frames::rigid::Rigid3;
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
@@ -44,6 +47,8 @@ pub struct SceneOptions {
     pub trajectory: TrajectoryKind,
     /// Number of depth images.
     pub views: usize,
+    /// Views per spot of a [`TrajectoryKind::Spins`] trajectory (`views` a multiple of it).
+    pub spin_views: usize,
     /// Time between images, ns.
     pub period_ns: i64,
     /// The depth camera.
@@ -78,6 +83,7 @@ impl Default for SceneOptions {
         Self {
             trajectory: TrajectoryKind::Robot,
             views: 20,
+            spin_views: DEFAULT_SPIN_VIEWS,
             period_ns: 500_000_000,
             camera: PinholeCamera::DEFAULT,
             noise: DepthNoise::default(),
@@ -118,6 +124,17 @@ impl SceneOptions {
         if self.max_views == 0 {
             return bad("max_views", "must be at least 1".into());
         }
+        if self.trajectory == TrajectoryKind::Spins
+            && (self.spin_views == 0 || self.views % self.spin_views != 0)
+        {
+            return bad(
+                "spin_views",
+                format!(
+                    "{} views are not whole spins of {} views",
+                    self.views, self.spin_views
+                ),
+            );
+        }
         self.odometry.validate()?;
         if !self.drift_rad_per_m.is_finite() {
             return bad(
@@ -143,6 +160,9 @@ impl SceneOptions {
                     "kidnap_at_view",
                     "an exterior loop cannot be kidnapped".into(),
                 );
+            }
+            if self.trajectory == TrajectoryKind::Spins {
+                return bad("kidnap_at_view", "photo spins cannot be kidnapped".into());
             }
         }
         let n = &self.noise;
@@ -192,14 +212,23 @@ impl Scene {
         Some(base * odom.inverse())
     }
 
-    /// The params file text (ROS layout) of the scene.
+    /// The params file text (ROS layout) of the scene. Photo spins whose yaw step is under
+    /// 20 degrees lower `chunk.min_rotation_deg` to half the step, so no view of a spin is
+    /// skipped; PNG views set `topics.image` to their topic.
     pub fn params_yaml(&self) -> String {
         let g = &self.plan.geometry;
+        let mut chunk = format!("      max_views: {}\n", self.options.max_views);
+        if self.options.trajectory == TrajectoryKind::Spins && self.options.spin_views > 0 {
+            let step_deg = 360.0 / self.options.spin_views as f64;
+            if step_deg < 20.0 {
+                chunk.push_str(&format!("      min_rotation_deg: {}\n", step_deg / 2.0));
+            }
+        }
         let mut s = format!(
             "# floorplan_localizer simulate: world {}, trajectory {}, seed {}\n\
              floorplan_localizer:\n  ros__parameters:\n    floorplan:\n      resolution: {}\n      \
-             origin: [{}, {}, {}]\n    alignment:\n      known_scale: {}\n    chunk:\n      \
-             max_views: {}\n    random_seed: {}\n",
+             origin: [{}, {}, {}]\n    alignment:\n      known_scale: {}\n    chunk:\n{}    \
+             random_seed: {}\n",
             self.world.name,
             self.options.trajectory,
             self.options.seed,
@@ -208,9 +237,24 @@ impl Scene {
             g.origin[1],
             g.origin[2],
             self.options.known_scale,
-            self.options.max_views,
+            chunk,
             self.options.seed,
         );
+        match self.options.recording.rgb {
+            RgbOutput::None => {}
+            RgbOutput::Raw => s.insert_str(
+                0,
+                "# RGB views (rgb8: depth code and shading, docs/models.md) on /camera/image_raw\n",
+            ),
+            RgbOutput::Compressed => {
+                s.insert_str(
+                    0,
+                    "# RGB views (PNG: depth code and shading, docs/models.md) on \
+                     /camera/image_raw/compressed\n",
+                );
+                s.push_str("    topics:\n      image: camera/image_raw/compressed\n");
+            }
+        }
         if let Some(k) = self.kidnapped_at {
             s.insert_str(0, &format!("# kidnapped at view {k}\n"));
         }
@@ -248,7 +292,11 @@ pub fn build_scene(
     }
     let kidnap = options.kidnap_at_view;
     let first_views = kidnap.unwrap_or(options.views);
-    let mut trajectory = make_trajectory(&world, options.trajectory, first_views, &mut rng)?;
+    let mut trajectory = if options.trajectory == TrajectoryKind::Spins {
+        spins(&world, first_views, options.spin_views, &mut rng)?
+    } else {
+        make_trajectory(&world, options.trajectory, first_views, &mut rng)?
+    };
     let map_from_odom = Rigid3::from_parts(
         Translation3::new(
             rng.random_range(-3.0..3.0),

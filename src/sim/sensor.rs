@@ -3,8 +3,9 @@
 //! backend back-projects it), ray cast into the world, then the imperfections of a real
 //! sensor: multiplicative depth noise, dropouts (0 = no return), a few outliers, and for
 //! rays that escape (open sky) an optional far background (trees, other buildings).
+//! [`render_view`] also keeps the surface each ray hit, for the RGB views ([`super::rgb`]).
 
-use super::raycast::{blocks_near, cast};
+use super::raycast::{Hit, blocks_near, cast_hit};
 use super::world::World;
 use crate::core::frames::rigid::Rigid3;
 use nalgebra::{Point3, Vector3};
@@ -89,6 +90,15 @@ pub fn gaussian(rng: &mut ChaCha8Rng) -> f64 {
     (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
 }
 
+/// One rendered view, row-major.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RenderedView {
+    /// The depth image (metres, 0 = no return), with the sensor's imperfections.
+    pub depth: Vec<f32>,
+    /// The surface each pixel's ray hit before any imperfection (`None`: it escaped).
+    pub hits: Vec<Option<Hit>>,
+}
+
 /// The depth image (row-major, metres, 0 = no return) of the camera at `map_from_camera`.
 pub fn render_depth(
     world: &World,
@@ -97,10 +107,24 @@ pub fn render_depth(
     noise: &DepthNoise,
     rng: &mut ChaCha8Rng,
 ) -> Vec<f32> {
+    render_view(world, camera, map_from_camera, noise, rng).depth
+}
+
+/// [`render_depth`] with the surface of every pixel; the depths and the draws from `rng`
+/// are the same.
+pub fn render_view(
+    world: &World,
+    camera: &PinholeCamera,
+    map_from_camera: &Rigid3,
+    noise: &DepthNoise,
+    rng: &mut ChaCha8Rng,
+) -> RenderedView {
     let (cx, cy) = camera.centre();
     let origin = Point3::from(map_from_camera.translation.vector);
     let blocks = blocks_near(world, &origin, noise.max_range_m);
-    let mut depth = Vec::with_capacity((camera.width_px * camera.height_px) as usize);
+    let pixels = (camera.width_px * camera.height_px) as usize;
+    let mut depth = Vec::with_capacity(pixels);
+    let mut hits = Vec::with_capacity(pixels);
     for v in 0..camera.height_px {
         for u in 0..camera.width_px {
             let ray_camera = Vector3::new(
@@ -109,11 +133,12 @@ pub fn render_depth(
                 1.0,
             );
             let ray_map = map_from_camera.rotation * ray_camera;
-            let hit = cast(&blocks, world.ceiling_m, &origin, &ray_map);
-            depth.push(imperfect(hit, noise, rng) as f32);
+            let hit = cast_hit(&blocks, world.ceiling_m, &origin, &ray_map);
+            depth.push(imperfect(hit.map(|h| h.t), noise, rng) as f32);
+            hits.push(hit);
         }
     }
-    depth
+    RenderedView { depth, hits }
 }
 
 fn imperfect(hit: Option<f64>, noise: &DepthNoise, rng: &mut ChaCha8Rng) -> f64 {

@@ -1,6 +1,7 @@
 //! Camera trajectories in free space: a ground robot (camera at a fixed height, small roll
-//! and pitch), a handheld walk (head height, looking around, more tilt), and an exterior
-//! loop around the building looking at its facade. Steps never cross a wall: every step's
+//! and pitch), a handheld walk (head height, looking around, more tilt), an exterior
+//! loop around the building looking at its facade, and photo spins (views turning in place at
+//! a few open spots, the same turns at every spot). Steps never cross a wall: every step's
 //! segment is checked against the blocks with a clearance.
 
 use super::SimError;
@@ -28,8 +29,19 @@ crate::named_enum::named_enum! {
         /// spinning in place at some waypoints; a view every 0.35 m or 15 degrees
         /// ([`super::tour`]).
         Tour = "tour",
+        /// Photo spins: at each of a few spots at least [`SPIN_CLEARANCE_M`] from every
+        /// block, a group of views turning in place about gravity by a constant yaw step of
+        /// 360 degrees / views per spot (the robot mount, no roll; the views of a group have
+        /// the same relative poses at every spot). [`spins`].
+        Spins = "spins",
     }
 }
+
+/// Views per spot of a `spins` trajectory, unless told otherwise.
+pub const DEFAULT_SPIN_VIEWS: usize = 10;
+/// Distance from every block of a spin's spot, metres (where the building has such spots;
+/// else [`CLEARANCE_M`] + 0.2).
+pub const SPIN_CLEARANCE_M: f64 = 1.0;
 
 /// A trajectory: `map_from_base` per view and the fixed camera mount.
 #[derive(Debug, Clone, PartialEq)]
@@ -84,7 +96,89 @@ pub fn make_trajectory(
             map_from_base: tour(world, views, rng, None)?,
             base_from_camera: camera_mount(1.0, 0.05),
         }),
+        TrajectoryKind::Spins => spins(world, views, DEFAULT_SPIN_VIEWS, rng),
     }
+}
+
+/// A `spins` trajectory: `views / per_spot` spots (`views` must be a multiple of
+/// `per_spot`), each the farthest from the spots before it among 32 random open places;
+/// at each spot `per_spot` views with yaw `yaw_0 + k * 360 / per_spot` degrees,
+/// `k = 0 .. per_spot - 1` (`yaw_0` random per spot), no roll or pitch of the base, the
+/// camera on the robot mount (1 m up, pitched 0.05 rad down).
+pub fn spins(
+    world: &World,
+    views: usize,
+    per_spot: usize,
+    rng: &mut ChaCha8Rng,
+) -> Result<Trajectory, SimError> {
+    if per_spot == 0 || views % per_spot != 0 {
+        return Err(SimError::InvalidSetting {
+            name: "spin_views",
+            reason: format!("{views} views are not whole spins of {per_spot} views"),
+        });
+    }
+    let mut spots: Vec<(Point2<f64>, f64)> = Vec::new();
+    for _ in 0..views / per_spot {
+        let taken: Vec<Point2<f64>> = spots.iter().map(|(p, _)| *p).collect();
+        let spot = open_spot(world, rng, &taken)?;
+        let yaw0: f64 = rng.random_range(-std::f64::consts::PI..std::f64::consts::PI);
+        spots.push((spot, yaw0));
+    }
+    Ok(spins_at(&spots, per_spot))
+}
+
+/// Photo spins at given `(spot, first yaw)` pairs: `per_spot` views per spot, yaw step
+/// `360 / per_spot` degrees, no roll or pitch of the base, the robot mount (as [`spins`]).
+pub fn spins_at(spots: &[(Point2<f64>, f64)], per_spot: usize) -> Trajectory {
+    let step = std::f64::consts::TAU / per_spot.max(1) as f64;
+    let map_from_base = spots
+        .iter()
+        .flat_map(|&(spot, yaw0)| {
+            (0..per_spot).map(move |k| base_pose(spot, yaw0 + step * k as f64, 0.0, 0.0))
+        })
+        .collect();
+    Trajectory {
+        map_from_base,
+        base_from_camera: camera_mount(1.0, 0.05),
+    }
+}
+
+/// Among 32 random places inside the building [`SPIN_CLEARANCE_M`] from every block (else
+/// [`CLEARANCE_M`] + 0.2), the farthest from `taken`.
+fn open_spot(
+    world: &World,
+    rng: &mut ChaCha8Rng,
+    taken: &[Point2<f64>],
+) -> Result<Point2<f64>, SimError> {
+    let b = world.bounds().ok_or(SimError::NoFreeSpace)?;
+    for clearance in [SPIN_CLEARANCE_M, CLEARANCE_M + 0.2] {
+        let mut best: Option<(f64, Point2<f64>)> = None;
+        let mut found = 0;
+        for _ in 0..20_000 {
+            let p = Point2::new(
+                rng.random_range(b.min.x..b.max.x.max(b.min.x + 1e-6)),
+                rng.random_range(b.min.y..b.max.y.max(b.min.y + 1e-6)),
+            );
+            if !world.is_free_inside(&p, clearance) {
+                continue;
+            }
+            let d = taken
+                .iter()
+                .map(|q| (p - q).norm())
+                .fold(f64::INFINITY, f64::min);
+            if best.is_none_or(|(bd, _)| d > bd) {
+                best = Some((d, p));
+            }
+            found += 1;
+            if found == 32 {
+                break;
+            }
+        }
+        if let Some((_, p)) = best {
+            return Ok(p);
+        }
+    }
+    Err(SimError::NoFreeSpace)
 }
 
 /// Where a kidnapped robot goes on: `views` more views of `kind`, starting at least 4 m from
@@ -105,6 +199,10 @@ pub fn trajectory_away_from(
         TrajectoryKind::Exterior => Err(SimError::InvalidSetting {
             name: "kidnap_at_view",
             reason: "an exterior loop cannot be kidnapped".into(),
+        }),
+        TrajectoryKind::Spins => Err(SimError::InvalidSetting {
+            name: "kidnap_at_view",
+            reason: "photo spins cannot be kidnapped".into(),
         }),
         TrajectoryKind::Robot | TrajectoryKind::Handheld => {
             let mut best: Option<(f64, Trajectory)> = None;
@@ -280,5 +378,49 @@ mod tests {
             let p = Point2::from(pose.translation.vector.xy());
             assert!(!world.interior.iter().any(|poly| poly.contains(&p)));
         }
+    }
+
+    #[test]
+    fn spins_turn_alike_at_every_spot_in_open_space() {
+        for &kind in WorldKind::ALL {
+            let world = generate_world(kind, 4);
+            let mut rng = ChaCha8Rng::seed_from_u64(7);
+            let n = 10;
+            let t = make_trajectory(&world, TrajectoryKind::Spins, 3 * n, &mut rng).unwrap();
+            assert_eq!(t.map_from_base.len(), 3 * n);
+            let cams: Vec<Rigid3> = (0..3 * n).map(|i| t.map_from_camera(i).unwrap()).collect();
+            let group0: Vec<Rigid3> = (0..n).map(|i| cams[0].inverse() * cams[i]).collect();
+            for spot in 0..3 {
+                let base = &t.map_from_base[spot * n];
+                let p = Point2::from(base.translation.vector.xy());
+                assert!(world.is_free_inside(&p, CLEARANCE_M + 0.2), "{kind}: {p}");
+                let c0 = cams[spot * n];
+                for (k, want) in group0.iter().enumerate() {
+                    let b = &t.map_from_base[spot * n + k];
+                    assert!((b.translation.vector - base.translation.vector).norm() < 1e-12);
+                    let rel = c0.inverse() * cams[spot * n + k];
+                    assert!(
+                        (rel.translation.vector - want.translation.vector).norm() < 1e-9,
+                        "{kind}: spot {spot} view {k}"
+                    );
+                    assert!(rel.rotation.angle_to(&want.rotation) < 1e-9);
+                    // Each step turns by 36 degrees about gravity: no roll or pitch.
+                    let (roll, pitch, _) = b.rotation.euler_angles();
+                    assert!(roll.abs() < 1e-12 && pitch.abs() < 1e-12);
+                }
+                let step = t.map_from_base[spot * n].rotation.inverse()
+                    * t.map_from_base[spot * n + 1].rotation;
+                assert!((step.angle() - 36f64.to_radians()).abs() < 1e-9);
+            }
+            // The spots are apart.
+            let spot = |i: usize| t.map_from_base[i * n].translation.vector.xy();
+            assert!((spot(0) - spot(1)).norm() > 0.5, "{kind}");
+        }
+        let world = generate_world(WorldKind::Rooms, 4);
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        assert!(matches!(
+            spins(&world, 25, 10, &mut rng),
+            Err(SimError::InvalidSetting { .. })
+        ));
     }
 }

@@ -6,13 +6,14 @@ use super::SimError;
 use super::drawing::{Plan, downscale_area, mlstructfp_geometry};
 use super::mlstructfp::{RealFloor, real_floor};
 use super::recording::{
-    CAMERA_INFO_TOPIC, DEPTH_TOPIC, FLOORPLAN_TOPIC, GROUND_TRUTH_TOPIC, IMU_TOPIC, Recorded,
-    TF_STATIC_TOPIC, TF_TOPIC, recording,
+    CAMERA_INFO_TOPIC, DEPTH_TOPIC, FLOORPLAN_TOPIC, GROUND_TRUTH_TOPIC, IMU_TOPIC,
+    RGB_COMPRESSED_TOPIC, RGB_TOPIC, Recorded, TF_STATIC_TOPIC, TF_TOPIC, recording,
 };
+use super::rgb::RgbOutput;
 use super::scene::Scene;
 use crate::bag::{BagWriter, TopicQos, WriterOptions};
 use crate::messages::geometry_msgs::PoseStamped;
-use crate::messages::sensor_msgs::{CameraInfo, Image, Imu};
+use crate::messages::sensor_msgs::{CameraInfo, CompressedImage, Image, Imu};
 use crate::messages::tf2_msgs::TFMessage;
 use std::path::{Path, PathBuf};
 
@@ -22,6 +23,8 @@ pub const BAG_DIR: &str = "bag";
 pub const PARAMS_FILE: &str = "params.yaml";
 /// The drawing's name.
 pub const FLOORPLAN_PNG: &str = "floorplan.png";
+/// The ground truth's name ([`write_truth`]).
+pub const TRUTH_FILE: &str = "truth.json";
 
 /// What [`write_scene`] wrote.
 #[derive(Debug, Clone, PartialEq)]
@@ -71,6 +74,21 @@ pub fn write_scene(scene: &Scene, dir: &Path) -> Result<WrittenScene, SimError> 
     let truth = w
         .add_topic::<PoseStamped>(GROUND_TRUTH_TOPIC, TopicQos::default())
         .map_err(bag_err)?;
+    // The RGB topics exist only in recordings that carry them.
+    let rgb = match scene.options.recording.rgb {
+        RgbOutput::Raw => Some(
+            w.add_topic::<Image>(RGB_TOPIC, TopicQos::sensor_data(5))
+                .map_err(bag_err)?,
+        ),
+        RgbOutput::None | RgbOutput::Compressed => None,
+    };
+    let rgb_png = match scene.options.recording.rgb {
+        RgbOutput::Compressed => Some(
+            w.add_topic::<CompressedImage>(RGB_COMPRESSED_TOPIC, TopicQos::sensor_data(5))
+                .map_err(bag_err)?,
+        ),
+        RgbOutput::None | RgbOutput::Raw => None,
+    };
     let mut messages = 0u64;
     for stamped in recording(scene) {
         let t = stamped.log_time_ns;
@@ -80,6 +98,14 @@ pub fn write_scene(scene: &Scene, dir: &Path) -> Result<WrittenScene, SimError> 
             Recorded::Tf(m) => w.write(tf, t, m),
             Recorded::CameraInfo(m) => w.write(info, t, m),
             Recorded::Imu(m) => w.write(imu, t, m),
+            Recorded::Rgb(m) => match rgb {
+                Some(topic) => w.write(topic, t, m),
+                None => continue,
+            },
+            Recorded::RgbCompressed(m) => match rgb_png {
+                Some(topic) => w.write(topic, t, m),
+                None => continue,
+            },
             Recorded::Depth(m) => w.write(depth, t, m),
             Recorded::GroundTruth(m) => w.write(truth, t, m),
         }
@@ -102,6 +128,17 @@ pub fn write_scene(scene: &Scene, dir: &Path) -> Result<WrittenScene, SimError> 
         floorplan,
         messages,
     })
+}
+
+/// Writes the scene's ground truth ([`super::truth`]) as `dir/truth.json`; returns its path.
+pub fn write_truth(scene: &Scene, dir: &Path) -> Result<PathBuf, SimError> {
+    std::fs::create_dir_all(dir).map_err(|e| SimError::Write(format!("{}: {e}", dir.display())))?;
+    let path = dir.join(TRUTH_FILE);
+    let text = serde_json::to_string_pretty(&super::truth::truth(scene))
+        .map_err(|e| SimError::Write(format!("{}: {e}", path.display())))?;
+    std::fs::write(&path, text + "\n")
+        .map_err(|e| SimError::Write(format!("{}: {e}", path.display())))?;
+    Ok(path)
 }
 
 /// A real MLStructFP floor from `data_dir` (`fp.json` + its PNG), the drawing area-averaged

@@ -22,10 +22,11 @@ use floorplan_localizer::messages::tf2_msgs::TFMessage;
 use floorplan_localizer::sim::builder::Builder;
 use floorplan_localizer::sim::sensor::{DepthNoise, PinholeCamera};
 use floorplan_localizer::sim::style::Style;
-use floorplan_localizer::sim::trajectory::{Trajectory, camera_mount};
+use floorplan_localizer::sim::trajectory::{Trajectory, camera_mount, spins_at};
 use floorplan_localizer::sim::world::World;
 use floorplan_localizer::sim::{
-    Plan, Recorded, Scene, SceneOptions, WrittenScene, render_plan, scripted_scene, write_scene,
+    Plan, Recorded, RecordingOptions, RgbOutput, Scene, SceneOptions, TrajectoryKind, WrittenScene,
+    render_plan, scripted_scene, write_scene,
 };
 use nalgebra::{Point2, Translation3, UnitQuaternion, Vector3};
 use std::path::Path;
@@ -114,6 +115,64 @@ pub fn tracked_options(views: usize) -> SceneOptions {
         extra_params: vec![("matcher.backend".into(), "ground_truth".into())],
         ..run_options()
     }
+}
+
+/// The camera of the learned-backend fixtures: 518 x 392 (long side 518, short side a
+/// multiple of 14: SPEC 1.1 pads 63 white rows above and below, resizes nothing), about 77
+/// degrees wide.
+pub const FIXTURE_CAMERA: PinholeCamera = PinholeCamera {
+    width_px: 518,
+    height_px: 392,
+    focal_px: 323.75,
+};
+
+/// `options` with RGB views `rgb` beside the depth images.
+pub fn with_rgb(options: SceneOptions, rgb: RgbOutput) -> SceneOptions {
+    SceneOptions {
+        recording: RecordingOptions {
+            rgb,
+            ..options.recording
+        },
+        ..options
+    }
+}
+
+/// Photo spins in the room: `per_spot` views turning in place (yaw step 360 / `per_spot`
+/// degrees) at each of `spots` spots, at least 1.4 m from the walls and the pillar (cycling
+/// through three spots with different first yaws).
+pub fn spin_trajectory(spots: usize, per_spot: usize) -> Trajectory {
+    let places = [
+        (Point2::new(2.0, 2.0), 0.2),
+        (Point2::new(6.0, 2.5), 2.0),
+        (Point2::new(4.2, 1.4), -1.3),
+    ];
+    let chosen: Vec<(Point2<f64>, f64)> = (0..spots).map(|i| places[i % places.len()]).collect();
+    spins_at(&chosen, per_spot)
+}
+
+/// The room seen in photo spins ([`spin_trajectory`]) by `camera`, exact depth, RGB views
+/// `rgb`, chunks of `per_spot` views.
+pub fn spin_scene(spots: usize, per_spot: usize, camera: PinholeCamera, rgb: RgbOutput) -> Scene {
+    let world = box_room();
+    let plan = drawing(&world);
+    let options = with_rgb(
+        SceneOptions {
+            trajectory: TrajectoryKind::Spins,
+            spin_views: per_spot,
+            max_views: per_spot,
+            camera,
+            ..run_options()
+        },
+        rgb,
+    );
+    scripted_scene(
+        world,
+        plan,
+        spin_trajectory(spots, per_spot),
+        map_from_odom(),
+        &options,
+    )
+    .unwrap()
 }
 
 /// The run with `options` (`options.views` images).
