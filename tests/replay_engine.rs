@@ -12,7 +12,7 @@ use floorplan_localizer::messages::nav_msgs::{MapMetaData, OccupancyGrid};
 use floorplan_localizer::params::{GravitySource, Params};
 use floorplan_localizer::sim::scene::T0_NS;
 use floorplan_localizer::sim::{
-    Recorded, RecordingOptions, Scene, SceneOptions, Stamped, recording,
+    Recorded, RecordingOptions, RgbOutput, Scene, SceneOptions, Stamped, recording,
 };
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
 use replay_scene::*;
@@ -252,4 +252,31 @@ fn an_initial_pose_localizes_the_first_chunk_and_reinitialize_forgets_it() {
         matches!(&logs[..], [Output::Log { message, .. }] if message.contains("reinitialized"))
     );
     assert_eq!(engine.localization_state(), None);
+}
+
+#[test]
+fn rgb_views_leave_the_depth_pipeline_unchanged() {
+    let poses = |out: &[Output]| -> Vec<Rigid3> {
+        out.iter()
+            .filter_map(|o| match o {
+                Output::FloorplanPose(p) => Some(rigid_from_pose(&p.pose.pose).unwrap()),
+                _ => None,
+            })
+            .collect()
+    };
+    let plain = spin_scene(2, 6, SMALL_CAMERA, RgbOutput::None);
+    let want = feed(&mut Engine::new(params(&plain)).unwrap(), &plain, None);
+    assert_eq!(statuses(&want), vec!["ok"; 2], "{want:#?}");
+    for rgb in [RgbOutput::Raw, RgbOutput::Compressed] {
+        let scene = spin_scene(2, 6, SMALL_CAMERA, rgb);
+        assert!(
+            recording(&scene)
+                .any(|m| matches!(m.message, Recorded::Rgb(_) | Recorded::RgbCompressed(_)))
+        );
+        let mut engine = Engine::new(params(&scene)).unwrap();
+        let got = feed(&mut engine, &scene, None);
+        assert_eq!(engine.stats().views, 12);
+        assert_eq!(statuses(&got), statuses(&want));
+        assert_eq!(poses(&got), poses(&want));
+    }
 }

@@ -14,6 +14,7 @@ import pathlib
 import subprocess
 import sys
 
+import cv2
 import numpy as np
 import onnx
 import onnxruntime as ort
@@ -140,6 +141,36 @@ def test_the_rgb_depth_code_is_the_depth_image_in_millimetres(views):
         code = rgb[..., 0].astype(np.int64) * 256 + rgb[..., 1]
         assert np.array_equal(code, np.round(depth.astype(np.float64) * 1000).astype(np.int64))
         assert (depth == 0).any() and (depth > 0).mean() > 0.8
+
+
+def test_png_views_decode_to_the_depth_code_and_set_the_image_topic(tmp_path, run_fpl):
+    out = tmp_path / "png"
+    run_fpl("simulate", "--world", "hall", "--trajectory", "spins", "--spin-views", 3,
+            "--views", 3, "--camera", "64x48", "--rgb", "compressed", "--seed", 1,
+            "--param", "reconstruction.backend=pi3", "--out", out)
+    params = (out / "params.yaml").read_text()
+    assert "      image: camera/image_raw/compressed\n" in params
+    assert "    reconstruction.backend: pi3\n" in params
+    png, depth = {}, {}
+    with AnyReader([out / "bag"], default_typestore=get_typestore(Stores.EMPTY)) as reader:
+        types = {c.topic: c.msgtype for c in reader.connections}
+        assert types["/camera/image_raw/compressed"] == "sensor_msgs/msg/CompressedImage"
+        assert "/camera/image_raw" not in types
+        for conn, _, raw in reader.messages():
+            if conn.topic in ("/camera/image_raw/compressed", "/camera/depth/image_raw"):
+                msg = reader.deserialize(raw, conn.msgtype)
+                stamp = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+                if conn.topic == "/camera/depth/image_raw":
+                    depth[stamp] = np.frombuffer(bytes(msg.data), "<f4").reshape(48, 64)
+                else:
+                    assert msg.format == "png"
+                    bgr = cv2.imdecode(np.frombuffer(bytes(msg.data), np.uint8), cv2.IMREAD_COLOR)
+                    png[stamp] = bgr[..., ::-1]
+    assert sorted(png) == sorted(depth) and len(png) == 3
+    for stamp, rgb in png.items():
+        code = rgb[..., 0].astype(np.int64) * 256 + rgb[..., 1]
+        want = np.round(depth[stamp].astype(np.float64) * 1000).astype(np.int64)
+        assert np.array_equal(code, want)
 
 
 def test_truth_spins_have_the_same_relative_poses_at_every_spot(truth):
