@@ -73,18 +73,28 @@ def valid_depth(z: np.ndarray) -> np.ndarray:
 
 
 def rotation_raw_of(r: np.ndarray) -> np.ndarray:
-    """The 9 head values of rotation R: row i of M is ROW_SCALES[i] * row i of R^T."""
-    return (np.asarray(ROW_SCALES)[:, None] * r.T).reshape(9)
+    """The 9 head values of rotation R: row i of M is ROW_SCALES[i] * row i of R."""
+    return (np.asarray(ROW_SCALES)[:, None] * r).reshape(9)
 
 
 def rotation_from_raw(raw: np.ndarray) -> np.ndarray:
-    """pi3's decoding (docs/models.md): normalise rows of M, transpose, nearest rotation."""
+    """pi3's decoding (docs/models.md): rows of M normalised, A = M^T = U S V^T,
+    R = V diag(1, 1, det(V U^T)) U^T."""
     m = np.asarray(raw, dtype=np.float64).reshape(3, 3)
     m = m / np.linalg.norm(m, axis=1, keepdims=True)
-    m = m.T
-    u, _, vt = np.linalg.svd(m)
-    d = np.sign(np.linalg.det(u @ vt))
-    return u @ np.diag([1.0, 1.0, d]) @ vt
+    u, _, vt = np.linalg.svd(m.T)
+    v = vt.T
+    d = np.sign(np.linalg.det(v @ u.T))
+    return v @ np.diag([1.0, 1.0, d]) @ u.T
+
+
+def conf_logit_map() -> np.ndarray:
+    """Logits of valid pixels: CONF_LOGIT plus a fixed wobble in [0, 1) that does not depend
+    on the geometry, so the density map's confidence percentile keeps a spread of pixels
+    (a constant confidence would leave nothing strictly above its own percentile)."""
+    u = np.arange(SIDE)[None, :]
+    v = np.arange(SIDE)[:, None]
+    return (CONF_LOGIT + ((u * 7919 + v * 104729) % 1000) / 1000.0).astype(np.float32)
 
 
 def quaternion_xyzw(r: np.ndarray) -> np.ndarray:
@@ -249,7 +259,7 @@ def build_pi3(poses: np.ndarray, fx, fy, cx, cy, camera_poses: bool) -> onnx.Mod
     x = g.op("Unsqueeze", g.op("Mul", z, ax), last)
     y = g.op("Unsqueeze", g.op("Mul", z, ay), last)
     g.op("Concat", x, y, g.op("Unsqueeze", z, last), axis=-1, out="local_points")
-    logits = g.op("Where", valid, g.const(CONF_LOGIT), g.const(-CONF_LOGIT))
+    logits = g.op("Where", valid, g.const(conf_logit_map()), g.const(-CONF_LOGIT))
     g.op("Unsqueeze", logits, last, out="conf")
     n = len(poses)
     f = TensorProto.FLOAT
@@ -286,8 +296,8 @@ def build_vggt(poses: np.ndarray, fx, fy) -> onnx.ModelProto:
     g = Graph("vggt_fixture")
     z, valid = decoded_depth(g, "images")
     g.op("Unsqueeze", z, g.const([-1], np.int64), out="depth")
-    g.op("Where", valid, g.const(1 + math.exp(CONF_LOGIT)), g.const(1 + math.exp(-CONF_LOGIT)),
-         out="depth_conf")
+    g.op("Where", valid, g.const((1 + np.exp(conf_logit_map().astype(np.float64))).astype(np.float32)),
+         g.const(1 + math.exp(-CONF_LOGIT)), out="depth_conf")
     baked_per_view(g, "images", pose_encodings(poses, fx, fy)[None], "pose_enc")
     f = TensorProto.FLOAT
     n = len(poses)
