@@ -10,6 +10,9 @@ step() { printf '\n==> %s\n' "$*" >&2; }
 step "python references (.venv)"
 scripts/setup_python.sh
 
+step "ONNX Runtime for the learned backends' tests (.onnxruntime/, from the PyPI wheel)"
+scripts/setup_onnxruntime.sh
+
 step "cargo fmt --check"
 cargo fmt --all -- --check
 
