@@ -164,8 +164,8 @@ fn too_few_inliers_is_a_status() {
 }
 
 #[test]
-fn unimplemented_backends_are_refused_clearly() {
-    // The default backend, classical, is implemented; learned is not yet.
+fn backends_without_their_model_are_refused_clearly() {
+    // The default backends need no model; a learned one needs its network handed over.
     assert!(Engine::new(Params::default()).is_ok());
     let mut learned = Params::default();
     learned.matcher.backend = floorplan_localizer::params::MatcherBackend::Learned;
@@ -173,18 +173,46 @@ fn unimplemented_backends_are_refused_clearly() {
     let err = Engine::new(learned).err().unwrap();
     assert!(matches!(
         err,
-        EngineError::NotImplemented {
+        EngineError::ModelMissing {
             parameter: "matcher.backend",
             ..
         }
     ));
-    assert!(err.to_string().contains("classical"), "{err}");
+    assert!(err.to_string().contains("matcher.model_path"), "{err}");
     let mut p = Params::default();
-    p.matcher.backend = floorplan_localizer::params::MatcherBackend::GroundTruth;
+    p.reconstruction.backend = floorplan_localizer::params::ReconstructionBackend::Pi3;
+    p.reconstruction.model_path = "p.onnx".into();
+    p.alignment.known_scale = false;
     p.gravity.source = floorplan_localizer::params::GravitySource::Geocalib;
     p.gravity.model_path = "g.onnx".into();
     let err = Engine::new(p).err().unwrap();
-    assert!(err.to_string().contains("gravity.source"), "{err}");
+    assert!(
+        err.to_string().contains("reconstruction.model_path"),
+        "{err}"
+    );
+    // GeoCalib reads photos: with depth images it is refused even with a network.
+    let mut p = Params::default();
+    p.gravity.source = floorplan_localizer::params::GravitySource::Geocalib;
+    p.gravity.model_path = "g.onnx".into();
+    struct NoNet;
+    impl floorplan_localizer::engine::GravityNet for NoNet {
+        fn run(
+            &mut self,
+            _: &floorplan_localizer::core::tensor::TensorF32,
+            _: u64,
+        ) -> Result<
+            floorplan_localizer::core::tensor::NamedTensors,
+            floorplan_localizer::core::tensor::ModelError,
+        > {
+            unreachable!()
+        }
+    }
+    let models = floorplan_localizer::engine::Models {
+        gravity_net: Some(Box::new(NoNet)),
+        ..Default::default()
+    };
+    let err = Engine::with_models(p, models).err().unwrap();
+    assert!(matches!(err, EngineError::NeedsPhotos { .. }), "{err}");
 }
 
 /// Writes the run with small MCAP chunks and cuts its storage file at 60 %; returns the
