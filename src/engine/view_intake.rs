@@ -262,12 +262,9 @@ impl ViewIntake {
                 }
                 Err(source) => {
                     let expired = now_ns.saturating_sub(front.received_ns) > self.wait_ns;
-                    let no_tf_at_all = tf.is_empty();
-                    if may_resolve_later(&source)
-                        && !expired
-                        && !give_up
-                        && !(photo && no_tf_at_all)
-                    {
+                    // A photo collection without any TF does not wait for transforms.
+                    let photo_without_tf = photo && tf.is_empty();
+                    if may_resolve_later(&source) && !expired && !give_up && !photo_without_tf {
                         break;
                     }
                     if photo {
