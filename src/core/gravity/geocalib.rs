@@ -869,7 +869,6 @@ mod tests {
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
     use std::f64::consts::{FRAC_PI_2, PI};
-    use std::time::Instant;
 
     /// A standard normal sample (Box-Muller).
     fn gaussian(rng: &mut ChaCha8Rng) -> f64 {
@@ -1170,18 +1169,12 @@ mod tests {
                 pixel_stride: stride,
                 ..GeoCalibParams::default()
             };
-            let start = Instant::now();
             let e = solve_geocalib(&s.fields(), &params).unwrap();
-            let elapsed = start.elapsed();
             let (er, ep, ef) = errors(&e, roll, pitch, focal);
             eprintln!(
-                "noisy 320x224, stride {stride}: {:.2} ms, {} steps ({:?}), err roll {er:.2e} \
+                "noisy 320x224, stride {stride}: {} steps ({:?}), err roll {er:.2e} \
                  pitch {ep:.2e} rad, focal {ef:.2e} rel, cost {:.3e} -> {:.3e}",
-                elapsed.as_secs_f64() * 1e3,
-                e.steps,
-                e.stop,
-                e.initial_cost,
-                e.final_cost
+                e.steps, e.stop, e.initial_cost, e.final_cost
             );
             assert!(
                 er < tol_angle && ep < tol_angle,
