@@ -6,7 +6,7 @@
 /**:
   ros__parameters:
     use_sim_time: true
-floorplan_localizer:
+/**/floorplan_localizer:  # this node in any namespace (namespace:=robot1 too)
   ros__parameters:
     floorplan:
       path: ""                         # the bag's latched /floorplan topic

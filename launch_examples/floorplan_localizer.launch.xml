@@ -1,16 +1,19 @@
 <!-- Launch floorplan_localizer on a robot with an RGB-D camera (ROS 2 XML launch file); the
-     same as floorplan_localizer.launch.py. The node is a standalone Rust binary (no ament
-     package, no `ros2 run`), started as an executable with the usual ROS arguments. From the
-     repository root:
-       ros2 launch ./launch_examples/floorplan_localizer.launch.xml \
-           executable:=$PWD/target/release/floorplan_localizer namespace:=robot1
-     tests/launch_examples.rs parses the command below with the node's own ROS-arguments parser. -->
+     same as floorplan_localizer.launch.py. After colcon build and sourcing install/setup.bash:
+       ros2 launch floorplan_localizer floorplan_localizer.launch.xml namespace:=robot1
+     Without colcon: floorplan_localizer_path.launch.xml. tests/launch_examples.rs turns the
+     node below into the command line launch_ros gives it and parses that with the node's own
+     ROS-arguments parser. -->
 <launch>
-  <arg name="params_file" default="launch_examples/robot_rgbd.yaml" description="ROS 2 params file"/>
+  <arg name="params_file" default="$(find-pkg-share floorplan_localizer)/config/robot_rgbd.yaml" description="ROS 2 params file"/>
   <arg name="namespace" default="" description="robot namespace, no leading /"/>
-  <arg name="executable" default="target/release/floorplan_localizer" description="path of the floorplan_localizer binary"/>
   <arg name="use_sim_time" default="false" description="take time from /clock"/>
   <arg name="log_level" default="info" description="log level"/>
-  <executable output="screen"
-      cmd="$(var executable) --ros-args --params-file $(var params_file) -p use_sim_time:=$(var use_sim_time) -r __ns:=/$(var namespace) -r camera/depth/image_raw:=/camera/aligned_depth_to_color/image_raw -r camera/camera_info:=/camera/aligned_depth_to_color/camera_info -r camera/image_raw:=/camera/color/image_raw --log-level $(var log_level)"/>
+  <node pkg="floorplan_localizer" exec="floorplan_localizer" name="floorplan_localizer" namespace="$(var namespace)" output="screen" ros_args="--log-level $(var log_level)">
+    <param from="$(var params_file)"/>
+    <param name="use_sim_time" value="$(var use_sim_time)"/>
+    <remap from="camera/depth/image_raw" to="/camera/aligned_depth_to_color/image_raw"/>
+    <remap from="camera/camera_info" to="/camera/aligned_depth_to_color/camera_info"/>
+    <remap from="camera/image_raw" to="/camera/color/image_raw"/>
+  </node>
 </launch>

@@ -6,7 +6,7 @@
 /**:
   ros__parameters:
     use_sim_time: false
-floorplan_localizer:
+/**/floorplan_localizer:  # this node in any namespace (namespace:=robot1 too)
   ros__parameters:
     frames:
       map: map

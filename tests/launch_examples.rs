@@ -1,10 +1,17 @@
 //! The ROS users' examples in `launch_examples/` work with this node: every params
 //! file there loads and validates with `Params` (as tests/config_files.rs does for config/),
-//! and the node command of every XML launch file, with its arguments' defaults substituted,
-//! is accepted by the node's own `--ros-args` parser and yields valid parameters (the params
-//! file it names exists, remaps and the namespace are valid ROS names). XML comments must not
-//! contain `--` (the XML rule `ros2 launch` enforces). The Python launch file is evaluated
-//! with stand-in launch classes by tests/ros/test_launch_examples.py.
+//! and the node of every XML launch file, with its arguments' defaults substituted, gives a
+//! command line that the node's own `--ros-args` parser accepts and that yields valid
+//! parameters (the params file it names exists, remaps and the namespace are valid ROS names).
+//! Two kinds: `<node pkg="floorplan_localizer">` (the installed package; turned into the
+//! arguments launch_ros passes: `-r __node:=`, `-r __ns:=`, `--params-file` per `<param from>`,
+//! a params file of the node's fully qualified name for `<param name value>`, `-r` per remap,
+//! then `ros_args`) and `<executable cmd="$(var executable) ...">` (`*_path.launch.*`: a
+//! binary by its path). `$(find-pkg-share floorplan_localizer)` resolves to the source of what
+//! CMakeLists.txt installs there (config/ and the params files of launch_examples/ into
+//! share/floorplan_localizer/config). XML comments must not contain `--` (the XML rule
+//! `ros2 launch` enforces). The Python launch files are evaluated with stand-in launch classes
+//! by tests/ros/test_launch_examples.py.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test helpers fail the test
 
 use floorplan_localizer::params::ros_args::parse_command_line;
@@ -99,7 +106,7 @@ fn robot_and_bag_params_say_what_their_comments_say() {
 fn xml_launch_files_have_no_double_dash_in_comments() {
     let files = files_ending(".launch.xml");
     assert!(files.len() >= 2, "{files:?}");
-    for path in files.iter().chain([root().join("msg/package.xml")].iter()) {
+    for path in files.iter().chain([root().join("package.xml")].iter()) {
         let xml = std::fs::read_to_string(path).unwrap();
         for comment in xml_comments(&xml) {
             assert!(
@@ -111,50 +118,194 @@ fn xml_launch_files_have_no_double_dash_in_comments() {
     }
 }
 
+/// The source file of `share/floorplan_localizer/<rel>` (CMakeLists.txt's install rules).
+fn share_source(rel: &str) -> PathBuf {
+    if let Some(name) = rel.strip_prefix("config/") {
+        let config = root().join("config").join(name);
+        if config.is_file() {
+            return config;
+        }
+        return root().join("launch_examples").join(name);
+    }
+    if let Some(name) = rel.strip_prefix("launch/") {
+        return root().join("launch_examples").join(name);
+    }
+    panic!("nothing is installed to share/floorplan_localizer/{rel}")
+}
+
+/// `$(find-pkg-share floorplan_localizer)/REL` replaced by the file's source path.
+fn resolve_share(text: &str) -> String {
+    const SHARE: &str = "$(find-pkg-share floorplan_localizer)/";
+    match text.strip_prefix(SHARE) {
+        Some(rel) => share_source(rel).to_str().unwrap().to_string(),
+        None => text.to_string(),
+    }
+}
+
+/// The command-line arguments launch_ros gives a `<node>` (after the executable), with its
+/// `<param>` and `<remap>` children; `<param name value>` go to a params file written in `dir`
+/// under the node's fully qualified name, as launch_ros writes them.
+fn node_arguments(
+    xml: &str,
+    defaults: &BTreeMap<String, String>,
+    overrides: &BTreeMap<&str, &str>,
+    dir: &Path,
+) -> Vec<String> {
+    let mut values = defaults.clone();
+    for (k, v) in overrides {
+        values.insert((*k).to_string(), (*v).to_string());
+    }
+    let body_start = xml.find("<node ").unwrap();
+    let body = &xml[body_start..xml.find("</node>").unwrap()];
+    let node = tags(body, "node")[0];
+    assert_eq!(
+        attribute(node, "pkg").as_deref(),
+        Some("floorplan_localizer")
+    );
+    assert_eq!(
+        attribute(node, "exec").as_deref(),
+        Some("floorplan_localizer")
+    );
+    let name = substitute(&attribute(node, "name").unwrap(), &values);
+    let ns = substitute(&attribute(node, "namespace").unwrap_or_default(), &values);
+    let ns = format!("/{}", ns.trim_matches('/'));
+    let fqn = if ns == "/" {
+        format!("/{name}")
+    } else {
+        format!("{ns}/{name}")
+    };
+    let mut args = vec!["--ros-args".to_string()];
+    if let Some(ros_args) = attribute(node, "ros_args") {
+        args.extend(
+            substitute(&ros_args, &values)
+                .split_whitespace()
+                .map(String::from),
+        );
+    }
+    args.extend(["-r".into(), format!("__node:={name}")]);
+    args.extend(["-r".into(), format!("__ns:={ns}")]);
+    let mut inline = String::new();
+    for param in tags(body, "param") {
+        if let Some(from) = attribute(param, "from") {
+            args.extend([
+                "--params-file".into(),
+                resolve_share(&substitute(&from, &values)),
+            ]);
+        } else {
+            let key = attribute(param, "name").unwrap();
+            let value = substitute(&attribute(param, "value").unwrap(), &values);
+            inline.push_str(&format!("    {key}: {value}\n"));
+        }
+    }
+    if !inline.is_empty() {
+        let file = dir.join(format!("launch_params_{}.yaml", args.len()));
+        std::fs::write(&file, format!("{fqn}:\n  ros__parameters:\n{inline}")).unwrap();
+        args.extend(["--params-file".into(), file.to_str().unwrap().to_string()]);
+    }
+    for remap in tags(body, "remap") {
+        let from = substitute(&attribute(remap, "from").unwrap(), &values);
+        let to = substitute(&attribute(remap, "to").unwrap(), &values);
+        args.extend(["-r".into(), format!("{from}:={to}")]);
+    }
+    args
+}
+
+/// The node's arguments (after the executable) of an XML launch file, with `overrides` of
+/// its launch arguments: a `<node pkg=...>` or the `<executable>` started by path.
+fn launch_node_arguments(xml: &str, overrides: &BTreeMap<&str, &str>, dir: &Path) -> Vec<String> {
+    let defaults: BTreeMap<String, String> = tags(xml, "arg")
+        .into_iter()
+        .filter_map(|t| Some((attribute(t, "name")?, attribute(t, "default")?)))
+        .collect();
+    let nodes = tags(xml, "node");
+    let node_cmds: Vec<String> = tags(xml, "executable")
+        .into_iter()
+        .filter_map(|t| attribute(t, "cmd"))
+        .filter(|c| c.starts_with("$(var executable)"))
+        .collect();
+    assert_eq!(nodes.len() + node_cmds.len(), 1, "one node: {xml}");
+    if !nodes.is_empty() {
+        return node_arguments(xml, &defaults, overrides, dir);
+    }
+    let mut values = defaults.clone();
+    for (k, v) in overrides {
+        values.insert((*k).to_string(), (*v).to_string());
+    }
+    let cmd = substitute(&node_cmds[0], &values);
+    let words: Vec<String> = cmd.split_whitespace().map(String::from).collect();
+    assert!(words[0].ends_with("floorplan_localizer"), "{cmd}");
+    words[1..].to_vec()
+}
+
 #[test]
 fn xml_launch_node_commands_parse_as_ros_args() {
-    for path in files_ending(".launch.xml") {
+    let dir = tempfile::tempdir().unwrap();
+    let files = files_ending(".launch.xml");
+    assert!(
+        files
+            .iter()
+            .any(|f| f.ends_with("floorplan_localizer.launch.xml"))
+            && files
+                .iter()
+                .any(|f| f.ends_with("floorplan_localizer_path.launch.xml")),
+        "{files:?}"
+    );
+    for path in files {
         let xml = std::fs::read_to_string(&path).unwrap();
         assert!(xml.contains("<launch>") && xml.contains("</launch>"));
-        let defaults: BTreeMap<String, String> = tags(&xml, "arg")
-            .into_iter()
-            .filter_map(|t| Some((attribute(t, "name")?, attribute(t, "default")?)))
-            .collect();
-        let node_cmds: Vec<String> = tags(&xml, "executable")
-            .into_iter()
-            .filter_map(|t| attribute(t, "cmd"))
-            .filter(|c| c.starts_with("$(var executable)"))
-            .collect();
-        assert_eq!(node_cmds.len(), 1, "{}: one node command", path.display());
-        let cmd = substitute(&node_cmds[0], &defaults);
-        let words: Vec<&str> = cmd.split_whitespace().collect();
-        assert!(words[0].ends_with("floorplan_localizer"), "{cmd}");
-        let line = parse_command_line(&words[1..])
-            .unwrap_or_else(|e| panic!("{}: {e}: {cmd}", path.display()));
-        assert!(line.other_args.is_empty(), "{cmd}");
-        let node = line
-            .ros_args
-            .node_identity(DEFAULT_NODE_NAME.trim_start_matches('/'), "/")
-            .unwrap();
-        let params = Params::from_ros_args(&line.ros_args, &node)
-            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-        params.validate().unwrap();
-        for topic in ["camera/depth/image_raw", "camera/camera_info", "floorplan"] {
-            line.ros_args.resolve_topic(topic, &node).unwrap();
-        }
-        if path.ends_with("floorplan_localizer_bag.launch.xml") {
-            assert!(params.use_sim_time);
-            assert!(
-                xml.contains("ros2 bag play --clock"),
-                "the bag publishes /clock"
-            );
-        } else {
-            let depth = line
+        let is_path = path.to_str().unwrap().ends_with("_path.launch.xml");
+        assert_eq!(
+            !is_path,
+            xml.contains("<node pkg=\"floorplan_localizer\""),
+            "{}: the package's launch files start the installed node",
+            path.display()
+        );
+        for namespace in ["", "robot1"] {
+            let overrides = if namespace.is_empty() || !xml.contains("name=\"namespace\"") {
+                BTreeMap::new()
+            } else {
+                BTreeMap::from([("namespace", namespace)])
+            };
+            let words = launch_node_arguments(&xml, &overrides, dir.path());
+            let cmd = words.join(" ");
+            let line = parse_command_line(&words)
+                .unwrap_or_else(|e| panic!("{}: {e}: {cmd}", path.display()));
+            assert!(line.other_args.is_empty(), "{cmd}");
+            let node = line
                 .ros_args
-                .resolve_topic("camera/depth/image_raw", &node)
+                .node_identity(DEFAULT_NODE_NAME.trim_start_matches('/'), "/")
                 .unwrap();
-            assert_eq!(depth, "/camera/aligned_depth_to_color/image_raw");
-            assert!(!params.use_sim_time);
+            if !overrides.is_empty() {
+                assert_eq!(
+                    node.fully_qualified_name(),
+                    "/robot1/floorplan_localizer",
+                    "{cmd}"
+                );
+            }
+            let params = Params::from_ros_args(&line.ros_args, &node)
+                .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            params.validate().unwrap();
+            for topic in ["camera/depth/image_raw", "camera/camera_info", "floorplan"] {
+                line.ros_args.resolve_topic(topic, &node).unwrap();
+            }
+            if path.ends_with("floorplan_localizer_bag.launch.xml") {
+                assert!(params.use_sim_time);
+                assert_eq!(params.chunk.min_translation_m, 0.0, "the bag's params file");
+                assert!(
+                    xml.contains("ros2 bag play --clock"),
+                    "the bag publishes /clock"
+                );
+            } else {
+                let depth = line
+                    .ros_args
+                    .resolve_topic("camera/depth/image_raw", &node)
+                    .unwrap();
+                assert_eq!(depth, "/camera/aligned_depth_to_color/image_raw");
+                assert!(!params.use_sim_time);
+                // robot_rgbd.yaml applies in any namespace.
+                assert!(params.alignment.known_scale, "{cmd}");
+                assert_eq!(params.reconstruction.depth_stride_px, 4, "{cmd}");
+            }
         }
     }
 }
@@ -166,17 +317,47 @@ fn launch_files_name_params_files_that_exist() {
         .chain(files_ending(".launch.py"))
     {
         let text = std::fs::read_to_string(&path).unwrap();
-        let named: Vec<&str> = text
-            .split('"')
-            .filter(|s| s.starts_with("launch_examples/") && s.ends_with(".yaml"))
-            .collect();
+        let is_path = path.to_str().unwrap().contains("_path.launch.");
+        let named: Vec<PathBuf> = if is_path {
+            text.split('"')
+                .filter(|s| s.starts_with("launch_examples/") && s.ends_with(".yaml"))
+                .map(|f| root().join(f))
+                .collect()
+        } else {
+            // XML: $(find-pkg-share floorplan_localizer)/config/NAME.yaml; Python:
+            // PathJoinSubstitution([FindPackageShare("floorplan_localizer"), "config", "NAME.yaml"]).
+            text.split(['"', '/'])
+                .filter(|s| s.ends_with(".yaml") && !s.contains(' '))
+                .map(|f| share_source(&format!("config/{f}")))
+                .collect()
+        };
         assert!(
             !named.is_empty(),
             "{}: names no params file",
             path.display()
         );
         for file in named {
-            assert!(Path::new(&root().join(file)).is_file(), "{file}");
+            assert!(file.is_file(), "{}: {}", path.display(), file.display());
         }
+    }
+}
+
+#[test]
+fn the_package_installs_the_launch_files_and_params_files() {
+    let cmake = std::fs::read_to_string(root().join("CMakeLists.txt")).unwrap();
+    assert!(cmake.contains("DESTINATION share/${PROJECT_NAME}/launch"));
+    assert!(cmake.contains("PATTERN \"*_path.launch.*\" EXCLUDE"));
+    assert!(cmake.contains("install(DIRECTORY config/ DESTINATION share/${PROJECT_NAME}/config"));
+    // The params files of launch_examples/ and config/ share one folder: no name twice.
+    let config: Vec<String> = std::fs::read_dir(root().join("config"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    for yaml in files_ending(".yaml") {
+        let name = yaml.file_name().unwrap().to_str().unwrap().to_string();
+        assert!(
+            !config.contains(&name),
+            "{name} in config/ and launch_examples/"
+        );
     }
 }

@@ -1,9 +1,13 @@
-//! `msg/` is a ROS 2 interface package (SPEC 3.2): colcon is not installable here,
-//! so this test checks what colcon + rosidl would reject or get wrong: `package.xml` is
-//! format 3 with the rosidl build/exec dependencies and `rosidl_interface_packages` group,
-//! `CMakeLists.txt` lists every `.msg` file (and only those) in `rosidl_generate_interfaces`,
-//! every package a message depends on is declared in both files, and names follow the rosidl
-//! rules (REP-144 package names, CamelCase types, lower_snake_case fields, see
+//! The repository root is one ROS 2 package, `floorplan_localizer` (ament_cmake): it generates
+//! the interfaces in `msg/` with rosidl and builds and installs the node with cargo. This test
+//! checks what colcon + rosidl would reject or get wrong without running them (CI builds the
+//! package with colcon: scripts/test_dds.sh, tests/ros/test_installed_package.py):
+//! `package.xml` is format 3 with the rosidl build/exec dependencies and the
+//! `rosidl_interface_packages` group, `CMakeLists.txt` lists every `.msg` file (and only those)
+//! in `rosidl_generate_interfaces`, every package a message depends on is declared in both
+//! files, the node binary is installed to `lib/floorplan_localizer`, no other folder of the
+//! repository holds a package manifest colcon would pick up, and names follow the rosidl rules
+//! (REP-144 package names, CamelCase types, lower_snake_case fields, see
 //! `rosidl_adapter/parser.py`). `tests/ros/test_interface_package.py` additionally runs the
 //! real `rosidl_adapter` from the ROS venv on the same files.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test helpers fail the test
@@ -18,6 +22,16 @@ fn msg_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("msg")
 }
 
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).to_path_buf()
+}
+
+/// A file of the package root (package.xml, CMakeLists.txt).
+fn read_root(name: &str) -> String {
+    std::fs::read_to_string(root().join(name)).unwrap()
+}
+
+/// A file of msg/.
 fn read(name: &str) -> String {
     std::fs::read_to_string(msg_dir().join(name)).unwrap()
 }
@@ -104,7 +118,7 @@ fn is_type_name(s: &str) -> bool {
 
 #[test]
 fn package_xml_is_a_format_3_interface_package() {
-    let xml = read("package.xml");
+    let xml = read_root("package.xml");
     assert!(xml.contains("<package format=\"3\">"), "format 3");
     assert_eq!(xml_values(&xml, "name"), vec![PACKAGE]);
     assert!(is_package_name(PACKAGE));
@@ -138,14 +152,19 @@ fn package_xml_is_a_format_3_interface_package() {
 
 #[test]
 fn cmake_generates_every_msg_file_and_only_those() {
-    let cmake = read("CMakeLists.txt");
-    assert_eq!(cmake_args(&cmake, "project"), vec![PACKAGE]);
+    let cmake = read_root("CMakeLists.txt");
+    assert_eq!(cmake_args(&cmake, "project")[0], PACKAGE);
     let args = cmake_args(&cmake, "rosidl_generate_interfaces");
     assert_eq!(args[0], "${PROJECT_NAME}");
     let split = args.iter().position(|a| a == "DEPENDENCIES").unwrap();
     let listed: BTreeSet<String> = args[1..split]
         .iter()
-        .map(|f| f.strip_suffix(".msg").unwrap().to_string())
+        .map(|f| {
+            let stem = f
+                .strip_prefix("msg/")
+                .unwrap_or_else(|| panic!("{f} not in msg/"));
+            stem.strip_suffix(".msg").unwrap().to_string()
+        })
         .collect();
     assert_eq!(listed, msg_files());
     assert!(msg_files().contains("ChunkAlignment"));
@@ -160,10 +179,10 @@ fn every_referenced_package_is_declared_in_both_files() {
         used,
         BTreeSet::from(["geometry_msgs".to_string(), "std_msgs".to_string()])
     );
-    let xml = read("package.xml");
+    let xml = read_root("package.xml");
     let declared: BTreeSet<String> = xml_values(&xml, "depend").into_iter().collect();
     assert_eq!(declared, used, "<depend> in package.xml");
-    let cmake = read("CMakeLists.txt");
+    let cmake = read_root("CMakeLists.txt");
     let args = cmake_args(&cmake, "rosidl_generate_interfaces");
     let split = args.iter().position(|a| a == "DEPENDENCIES").unwrap();
     let deps: BTreeSet<String> = args[split + 1..].iter().cloned().collect();
@@ -181,6 +200,53 @@ fn every_referenced_package_is_declared_in_both_files() {
     ) {
         assert!(found.contains(pkg), "find_package({pkg} REQUIRED) missing");
     }
+}
+
+#[test]
+fn cmake_builds_and_installs_the_node_with_cargo() {
+    let cmake = read_root("CMakeLists.txt");
+    assert!(cmake.contains("add_custom_target(floorplan_localizer_node ALL"));
+    assert!(cmake.contains("--bin floorplan_localizer"));
+    assert!(cmake.contains("--manifest-path"));
+    let install = cmake_args(&cmake, "install");
+    assert_eq!(install[0], "PROGRAMS");
+    assert_eq!(&install[2..], ["DESTINATION", "lib/${PROJECT_NAME}"]);
+    let cargo = std::fs::read_to_string(root().join("Cargo.toml")).unwrap();
+    assert!(cargo.contains("[[bin]]\nname = \"floorplan_localizer\""));
+}
+
+/// Folders below `dir` (not the build outputs) holding `package.xml`, `setup.py` or
+/// `COLCON_IGNORE`.
+fn manifests_below(dir: &Path, out: &mut Vec<PathBuf>) {
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        let name = path.file_name().unwrap().to_str().unwrap().to_string();
+        if !path.is_dir() || name.starts_with('.') {
+            continue;
+        }
+        if ["target", "build", "install", "log", "data", "__pycache__"].contains(&name.as_str()) {
+            continue;
+        }
+        for manifest in ["package.xml", "setup.py", "COLCON_IGNORE"] {
+            if path.join(manifest).exists() {
+                out.push(path.join(manifest));
+            }
+        }
+        manifests_below(&path, out);
+    }
+}
+
+#[test]
+fn the_root_is_the_only_package() {
+    // colcon identifies the root (package.xml: ros.ament_cmake) and does not descend into a
+    // package; the root Cargo.toml and layering/Cargo.toml are therefore not packages of
+    // their own. No other manifest may appear below (a second floorplan_localizer would make
+    // colcon fail on the duplicate name).
+    assert!(root().join("package.xml").is_file());
+    assert!(root().join("CMakeLists.txt").is_file());
+    let mut found = Vec::new();
+    manifests_below(&root(), &mut found);
+    assert!(found.is_empty(), "{found:?}");
 }
 
 #[test]

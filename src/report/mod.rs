@@ -31,7 +31,7 @@ pub use model::{
     ViewReport,
 };
 pub use online::{OnlineChunk, OnlineInput, OnlineMetrics, online_metrics};
-pub use overlay::draw_overlay;
+pub use overlay::{draw_overlay, draw_overlay_with_cameras};
 pub use pairing::pair_by_stamp;
 pub use write::{
     ANGULAR_CDF_PNG, METRIC_CDF_PNG, POSITION_CDF_PNG, REPORT_JSON, REPORT_MD, TIMELINE_PNG,

@@ -1,6 +1,6 @@
 """msg/ChunkAlignment.msg read by the real ROS 2 rosidl tool chain (rosidl_adapter from the
 Jazzy wheels): it parses, converts to the IDL that rosidl_generate_interfaces would build from
-msg/CMakeLists.txt, and matches the Cyclone type the interop tests decode ~/alignment with.
+the package CMakeLists.txt, and matches the Cyclone type the interop tests decode ~/alignment with.
 (No DDS here: runs anywhere .venv-ros exists.)"""
 
 from __future__ import annotations
