@@ -76,6 +76,8 @@ floorplan_localizer:
       message_wait_s: 0.5   # an image waits this long (receive time) for its transform
     queue:
       depth: 10             # live node: messages kept per input stream; the oldest is dropped
+    publish:
+      overlay: false        # live node: ~/overlay (rgb8), density and cameras drawn on the floorplan
     dds:
       only_loopback: false  # 127.0.0.1 only (also with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST)
     random_seed: 0

@@ -10,12 +10,14 @@
 //! - [`tf_republish`]: map -> odom (or map -> base) future-dated and republished;
 //! - [`services`]: `~/reinitialize_global_localization` (std_srvs/srv/Empty);
 //! - [`parameters`]: `ros2 param` get / set / list / describe through ros2-client;
-//! - [`logger`]: stderr and `/rosout`, filtered by `--log-level`.
+//! - [`logger`]: stderr and `/rosout`, filtered by `--log-level`;
+//! - [`overlay`]: `~/overlay` (`publish.overlay`), the aligned chunk drawn on the floorplan.
 
 pub mod clock;
 pub mod dds;
 pub mod error;
 pub mod logger;
+pub mod overlay;
 pub mod parameters;
 pub mod qos;
 pub mod queue;

@@ -9,6 +9,7 @@ use super::clock::NodeClock;
 use super::dds::{self, DISCOVERY_RANGE_ENV};
 use super::error::NodeError;
 use super::logger::{NodeLogger, output_enabled};
+use super::overlay::OVERLAY_TOPIC;
 use super::parameters::{ParamGate, declarations};
 use super::qos::{input_qos, output_qos};
 use super::queue::InputQueue;
@@ -17,7 +18,7 @@ use super::worker::{Control, Publishers, Received, Worker};
 use crate::engine::{Engine, Input, InputTopic, InputTopics, NODE_NAME, OutputTopic, OutputTopics};
 use crate::messages::RosMessage;
 use crate::params::Params;
-use crate::params::names::NodeIdentity;
+use crate::params::names::{NodeIdentity, RemapKind, resolve_name};
 use crate::params::ros_args::{LogOutput, RosArgs, parse_command_line, parse_domain_id};
 use crate::replay::floorplan_file::{load_floorplan, resolve_path};
 use ros2_client::{Context, Node, NodeOptions, Subscription};
@@ -79,6 +80,8 @@ pub struct NodeSetup {
     pub inputs: InputTopics,
     /// Resolved output topics.
     pub outputs: OutputTopics,
+    /// The resolved `~/overlay`, when `publish.overlay` is on.
+    pub overlay: Option<String>,
     /// Resolved service names.
     pub services: ServiceNames,
 }
@@ -105,6 +108,16 @@ impl NodeSetup {
         );
         let inputs = InputTopics::resolve(&params.topics, &identity, &ros_args.remaps)?;
         let outputs = OutputTopics::resolve(&identity, &ros_args.remaps)?;
+        let overlay = if params.publish.overlay {
+            Some(resolve_name(
+                OVERLAY_TOPIC,
+                &identity,
+                &ros_args.remaps,
+                RemapKind::Topic,
+            )?)
+        } else {
+            None
+        };
         let services = ServiceNames::resolve(&identity, &ros_args.remaps)?;
         Ok(Self {
             ros_args,
@@ -114,6 +127,7 @@ impl NodeSetup {
             loopback_only,
             inputs,
             outputs,
+            overlay,
             services,
         })
     }
@@ -145,7 +159,12 @@ pub fn run<S: AsRef<str>>(args: &[S]) -> Result<(), NodeError> {
         logger = logger.with_rosout(node.logging_handle());
     }
     let logger = Arc::new(logger);
-    let publishers = make_publishers(&context, &mut node, &setup.outputs)?;
+    let publishers = make_publishers(
+        &context,
+        &mut node,
+        &setup.outputs,
+        setup.overlay.as_deref(),
+    )?;
     let queue = Arc::new(InputQueue::new(&lanes(setup.params.queue.depth)));
     let readers = Readers {
         queue: Arc::clone(&queue),
@@ -275,6 +294,7 @@ fn make_publishers(
     context: &Context,
     node: &mut Node,
     outputs: &OutputTopics,
+    overlay: Option<&str>,
 ) -> Result<Publishers, NodeError> {
     let qos = |t: OutputTopic| output_qos(t);
     Ok(Publishers {
@@ -309,6 +329,10 @@ fn make_publishers(
             &outputs.hypotheses,
             &qos(OutputTopic::Hypotheses),
         )?,
+        // Volatile and reliable, as ~/density_map.
+        overlay: overlay
+            .map(|name| dds::publisher(context, node, name, &qos(OutputTopic::DensityMap)))
+            .transpose()?,
     })
 }
 

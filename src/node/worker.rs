@@ -66,6 +66,8 @@ pub struct Publishers {
     pub diagnostics: Publisher<DiagnosticArray>,
     /// `~/hypotheses`.
     pub hypotheses: Publisher<PoseArray>,
+    /// `~/overlay`, when `publish.overlay` is on.
+    pub overlay: Option<Publisher<Image>>,
 }
 
 /// Period of a rate in Hz; `None` for 0.
@@ -113,6 +115,8 @@ impl Worker {
     ) -> Self {
         let p = engine.params().clone();
         let now = Instant::now();
+        let mut engine = engine;
+        engine.keep_chunk_details(publishers.overlay.is_some());
         Self {
             tf: TfRepublisher::new(p.tf_mode, p.transform_tolerance, &p.frames.base),
             engine,
@@ -180,6 +184,27 @@ impl Worker {
                 .set_processing_time_ms(started.elapsed().as_secs_f64() * 1e3);
         }
         self.publish_all(outputs);
+        self.publish_overlays();
+    }
+
+    /// `~/overlay` for each chunk the engine aligned since the last call.
+    fn publish_overlays(&mut self) {
+        let Some(publisher) = &self.publishers.overlay else {
+            return;
+        };
+        let details = self.engine.take_chunk_details();
+        let Some(plan) = self.engine.floorplan() else {
+            return;
+        };
+        let mut errors = Vec::new();
+        for detail in &details {
+            if let Some(msg) = super::overlay::overlay_image(detail, plan) {
+                errors.extend(publisher.publish(msg).err());
+            }
+        }
+        for e in errors {
+            self.report("~/overlay", Some(e));
+        }
     }
 
     /// Publishes engine outputs (the TF ones through the republisher).

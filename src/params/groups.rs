@@ -285,6 +285,14 @@ param_group! {
 }
 
 param_group! {
+    /// Optional outputs of the live node (`publish.*`), off by default.
+    pub struct PublishParams {
+        /// Publish ~/overlay (sensor_msgs/Image rgb8): each aligned chunk's density map and cameras drawn on the floorplan.
+        overlay: bool = false,
+    }
+}
+
+param_group! {
     /// The live node's DDS participant (`dds.*`, SPEC 5).
     pub struct DdsParams {
         /// Announce and multicast on 127.0.0.1 only (also set by ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST).

@@ -24,8 +24,8 @@ pub use choices::{GravitySource, MatcherBackend, ReconstructionBackend, TfMode};
 pub use error::ParamsError;
 pub use groups::{
     AlignmentParams, ChunkParams, DdsParams, DensityParams, FloorplanParams, FrameParams,
-    GravityParams, MatcherParams, QueueParams, RansacParams, ReconstructionParams, TfParams,
-    TopicParams, TrackingParams,
+    GravityParams, MatcherParams, PublishParams, QueueParams, RansacParams, ReconstructionParams,
+    TfParams, TopicParams, TrackingParams,
 };
 pub use validate::MAX_VIEWS_PER_CHUNK;
 pub use value::ParamValue;
@@ -140,6 +140,8 @@ params_root! {
         tf: TfParams,
         /// The live node's input queues.
         queue: QueueParams,
+        /// The live node's optional outputs.
+        publish: PublishParams,
         /// The live node's DDS participant.
         dds: DdsParams,
     }

@@ -13,7 +13,8 @@
 //! through them in order, a dot per camera, the newest larger. The output is the plan's size,
 //! scaled down so the long side is at most [`MAX_OVERLAY_SIDE_PX`].
 
-use crate::core::frames::Sim2;
+use crate::core::frames::{Rigid3, Sim2};
+use crate::core::poses::MapGeometry;
 use image::{GrayImage, Rgb, RgbImage};
 use nalgebra::Point2;
 
@@ -39,6 +40,18 @@ const PLAN_CONTRAST: f64 = 0.45;
 /// output whose long side is `long_side_px`: about 0.2 % of it, at least 1 pixel.
 pub fn dilation_radius_px(long_side_px: u32) -> u32 {
     (f64::from(long_side_px) * 0.002).round().max(1.0) as u32
+}
+
+/// The positions of `map_from_cameras` (cameras in the map frame) in pixels of the plan
+/// whose geometry is `geometry`: the trajectory [`draw_overlay_with_cameras`] draws.
+pub fn cameras_plan_px(geometry: &MapGeometry, map_from_cameras: &[Rigid3]) -> Vec<Point2<f64>> {
+    map_from_cameras
+        .iter()
+        .map(|m| {
+            let t = m.translation.vector;
+            geometry.map_to_plan_px(&Point2::new(t.x, t.y))
+        })
+        .collect()
 }
 
 /// Draws `density` over `plan` where `plan_from_density` (density px -> plan px) puts it.

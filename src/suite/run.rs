@@ -4,7 +4,8 @@
 
 use super::SuiteError;
 use crate::replay::{ReplayDetail, ReplayOptions, run_detailed};
-use crate::report::{REPORT_JSON, Report, draw_overlay};
+use crate::report::overlay::cameras_plan_px;
+use crate::report::{REPORT_JSON, Report, draw_overlay_with_cameras};
 use crate::sim::{Recipe, Scene, WrittenScene, make_scene, write_scene};
 use image::GrayImage;
 use std::path::{Path, PathBuf};
@@ -111,7 +112,15 @@ pub fn write_chunk_images(run: &SceneRun, dir: &Path) -> Result<Vec<PathBuf>, Su
         gray.save(&p).map_err(|e| image_err(&p, e))?;
         files.push(p);
         if let Some(plan_from_density) = &d.plan_from_density {
-            let overlay = draw_overlay(&run.scene.plan.image, &gray, plan_from_density);
+            let cameras = d.candidates.first().map_or_else(Vec::new, |c| {
+                cameras_plan_px(&run.scene.plan.geometry, &c.map_from_cameras)
+            });
+            let overlay = draw_overlay_with_cameras(
+                &run.scene.plan.image,
+                &gray,
+                plan_from_density,
+                &cameras,
+            );
             let p = out.join(format!("chunk_{:03}_overlay.png", d.chunk_id));
             overlay.save(&p).map_err(|e| image_err(&p, e))?;
             files.push(p);

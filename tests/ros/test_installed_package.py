@@ -10,7 +10,9 @@ setup.sh sourced), used the way a ROS user does:
   (test_node_interop's scene, 16UC1 depth): an rclpy subscriber with the GENERATED
   `floorplan_localizer.msg.ChunkAlignment` reads every chunk on `~/alignment`, and the stock
   geometry_msgs type reads `floorplan_pose`; both agree with the truth, and with what the Cyclone
-  peer decodes with tests/ros/dds_types.py."""
+  peer decodes with tests/ros/dds_types.py; with `publish.overlay:=true` the stock
+  sensor_msgs type reads one rgb8 `~/overlay` per chunk, the floorplan's size, with the
+  density drawn in its colour and the cameras on their true pixels."""
 
 from __future__ import annotations
 
@@ -27,6 +29,8 @@ from ament_index_python.packages import (
     get_package_share_directory,
 )
 from ament_index_python.resources import get_resource
+
+from sensor_msgs.msg import Image
 
 import peers
 from conftest import NodeProcess, wait_until
@@ -144,20 +148,25 @@ def installed_run(loopback_only, tmp_path_factory):
     cyc = peers.CyclonePeer(int(os.environ["ROS_DOMAIN_ID"]))
     ros.subscribe_outputs(NODE)
     alignments = peers.Collector()
+    overlays = peers.Collector()
     ros.subscriptions.append(ros.node.create_subscription(
         ChunkAlignment, f"{NODE}/alignment", alignments, peers.qos(True, False, 1000)))
+    ros.subscriptions.append(ros.node.create_subscription(
+        Image, f"{NODE}/overlay", overlays, peers.qos(True, False, 50)))
     ros.publish_clock(scene.first_stamp)
     ros.floorplan.publish(scene.floorplan_msg())
     cyc.publish_static(scene.first_stamp, scene.static_transforms())
     env = {**os.environ, **DDS_ENV, "RUST_BACKTRACE": "1"}
     node = NodeProcess([str(executable()), "--ros-args", "--params-file", str(params_file),
-                        "-p", "use_sim_time:=true", "-p", "matcher.backend:=ground_truth"],
+                        "-p", "use_sim_time:=true", "-p", "matcher.backend:=ground_truth",
+                        "-p", "publish.overlay:=true"],
                        tmp / "node.log", env)
     run = LiveRun(scene, ros, cyc, node, params_file)
     try:
         discovered = wait_until(
             lambda: ros.depth.get_subscription_count() > 0 and ros.poses_matched() > 0
             and ros.node.count_publishers(f"{NODE}/alignment") > 0
+            and ros.node.count_publishers(f"{NODE}/overlay") > 0
             and len(cyc.alignment_reader.get_matched_publications()) > 0,
             DISCOVERY_TIMEOUT_S, spin=run.spin)
         assert discovered, f"installed node not discovered\n{node.log()}"
@@ -175,9 +184,12 @@ def installed_run(loopback_only, tmp_path_factory):
         drive(run)
         done = wait_until(lambda: len(alignments.items) >= CHUNKS
                           and len(cyc.alignments) >= CHUNKS
-                          and len(ros.poses.items) >= CHUNKS, 60.0, spin=run.spin)
+                          and len(ros.poses.items) >= CHUNKS
+                          and len(overlays.items) >= CHUNKS, 60.0, spin=run.spin)
         assert done, (f"rclpy alignments {len(alignments.items)}, cyclone "
-                      f"{len(cyc.alignments)}, poses {len(ros.poses.items)}\n{node.log()}")
+                      f"{len(cyc.alignments)}, poses {len(ros.poses.items)}, overlays "
+                      f"{len(overlays.items)}\n{node.log()}")
+        run.overlays = overlays.snapshot()  # type: ignore[attr-defined]
         yield run, alignments.snapshot()
         code = node.stop()
         assert code == 0, f"SIGINT should end the node cleanly, exit {code}\n{node.log()}"
@@ -238,3 +250,36 @@ def test_floorplan_pose_reaches_rclpy_with_the_stock_type(installed_run):
         true = truth[stamp].map_from_base
         assert np.linalg.norm(estimate[:2, 3] - true[:2, 3]) < 0.1
     assert rclpy.ok()
+
+
+def test_overlay_reaches_rclpy_with_the_stock_image_type(installed_run):
+    run, alignments = installed_run
+    overlays = run.overlays
+    assert len(overlays) == CHUNKS
+    plan = run.scene.plan
+    height, width = plan.image.shape[:2]
+    truth = views_by_stamp(run.scene)
+    for overlay, alignment in zip(overlays, alignments, strict=True):
+        assert overlay.encoding == "rgb8"
+        assert (overlay.height, overlay.width, overlay.step) == (height, width, 3 * width)
+        assert peers.stamp_ns(overlay.header.stamp) == peers.stamp_ns(alignment.header.stamp)
+        pixels = np.frombuffer(bytes(overlay.data), np.uint8).reshape(height, width, 3)
+        # The density colour (crimson, src/report/overlay.rs) covers the chunk's walls.
+        crimson = np.all(pixels == [230, 0, 50], axis=-1)
+        assert crimson.sum() > 100, crimson.sum()
+        # Each camera is a blue dot (src/report/overlay.rs) within 3 px of its true plan pixel.
+        blue = np.all(pixels == [0, 90, 255], axis=-1)
+        for pose in alignment.view_poses:
+            view = truth[peers.stamp_ns(pose.header.stamp)]
+            u, v = plan_pixel(plan, view.map_from_optical[:2, 3])
+            rows, cols = slice(int(v) - 3, int(v) + 4), slice(int(u) - 3, int(u) + 4)
+            assert blue[rows, cols].any(), (u, v)
+
+
+def plan_pixel(plan, xy) -> tuple[float, float]:
+    """Map (x, y) to plan pixel (u, v): the inverse of SPEC 3.3's pixel -> map."""
+    ox, oy, oyaw = plan.origin
+    dx, dy = xy[0] - ox, xy[1] - oy
+    c, s = np.cos(oyaw), np.sin(oyaw)
+    lx, ly = c * dx + s * dy, -s * dx + c * dy
+    return lx / plan.resolution_m, plan.image.shape[0] - ly / plan.resolution_m
