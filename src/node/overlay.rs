@@ -8,7 +8,6 @@ use crate::engine::outputs::ChunkDetail;
 use crate::messages::sensor_msgs::Image;
 use crate::report::overlay::{cameras_plan_px, draw_overlay_with_cameras};
 use image::GrayImage;
-use nalgebra::Point2;
 
 /// The unresolved name of the overlay topic.
 pub const OVERLAY_TOPIC: &str = "~/overlay";
@@ -47,7 +46,7 @@ mod tests {
     use crate::core::ground_frame::GroundFrame;
     use crate::core::poses::MapGeometry;
     use image::{Rgb, RgbImage};
-    use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector2, Vector3};
+    use nalgebra::{Isometry3, Point2, Point3, Translation3, UnitQuaternion, Vector2, Vector3};
 
     /// A real density map (only its pixels and size matter to the overlay).
     fn small_density() -> DensityMap {
