@@ -491,6 +491,7 @@ mod tests {
         assert_eq!(setup.outputs.floorplan_pose, "/global_pose");
         assert_eq!(setup.outputs.alignment, "/robot1/loc/alignment");
         assert_eq!(setup.outputs.hypotheses, "/robot1/loc/hypotheses");
+        assert_eq!(setup.overlay, None, "publish.overlay is off by default");
         assert_eq!(
             setup.services.reinitialize,
             "/robot1/loc/reinitialize_global_localization"
@@ -524,5 +525,29 @@ mod tests {
         assert_eq!(lanes(5).len(), 10);
         assert_eq!(lane(InputTopic::Clock), 8);
         assert_eq!(lanes(5)[lane(InputTopic::InitialPose)].0, "initial_pose");
+    }
+
+    #[test]
+    fn publish_overlay_resolves_the_overlay_topic_with_remaps() {
+        let none = env_of(&[]);
+        let on = |extra: &[&str]| {
+            let mut args = vec![
+                "--ros-args",
+                "-r",
+                "__ns:=/robot1",
+                "-p",
+                "publish.overlay:=true",
+            ];
+            args.extend_from_slice(extra);
+            NodeSetup::from_args(&args, &none).unwrap().overlay
+        };
+        assert_eq!(
+            on(&[]).as_deref(),
+            Some("/robot1/floorplan_localizer/overlay")
+        );
+        assert_eq!(
+            on(&["-r", "~/overlay:=/viz/overlay"]).as_deref(),
+            Some("/viz/overlay")
+        );
     }
 }

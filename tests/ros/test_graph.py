@@ -16,6 +16,7 @@ EXPECTED_TOPICS = {
     "/tf": "tf2_msgs/msg/TFMessage",
     "/diagnostics": "diagnostic_msgs/msg/DiagnosticArray",
     "/robot1/loc/hypotheses": "geometry_msgs/msg/PoseArray",
+    "/robot1/loc/overlay": "sensor_msgs/msg/Image",  # publish.overlay
     "/initialpose": "geometry_msgs/msg/PoseWithCovarianceStamped",  # absolute by default
     "/robot1/rgbd/depth": "sensor_msgs/msg/Image",  # remapped input
     "/robot1/floorplan": "sensor_msgs/msg/Image",
@@ -31,7 +32,8 @@ def test_remapped_node_appears_in_the_ros_graph(start_node):
     try:
         node = start_node("-r", "__ns:=/robot1", "-r", "__node:=loc",
                           "-r", "camera/depth/image_raw:=rgbd/depth",
-                          "-p", "matcher.backend:=ground_truth", "-p", "use_sim_time:=true")
+                          "-p", "matcher.backend:=ground_truth", "-p", "use_sim_time:=true",
+                          "-p", "publish.overlay:=true")
 
         def topics() -> dict[str, list[str]]:
             return dict(peer.node.get_topic_names_and_types())

@@ -264,8 +264,10 @@ def test_overlay_reaches_rclpy_with_the_stock_image_type(installed_run):
         assert (overlay.height, overlay.width, overlay.step) == (height, width, 3 * width)
         assert peers.stamp_ns(overlay.header.stamp) == peers.stamp_ns(alignment.header.stamp)
         pixels = np.frombuffer(bytes(overlay.data), np.uint8).reshape(height, width, 3)
-        # The density colour (crimson, src/report/overlay.rs) covers the chunk's walls.
-        crimson = np.all(pixels == [230, 0, 50], axis=-1)
+        # The density colour (crimson, src/report/overlay.rs, alpha >= 0.55 over the lightened
+        # plan) covers the chunk's walls: red well above green and blue.
+        rgb = pixels.astype(int)
+        crimson = (rgb[..., 0] - rgb[..., 1] > 100) & (rgb[..., 0] - rgb[..., 2] > 80)
         assert crimson.sum() > 100, crimson.sum()
         # Each camera is a blue dot (src/report/overlay.rs) within 3 px of its true plan pixel.
         blue = np.all(pixels == [0, 90, 255], axis=-1)
