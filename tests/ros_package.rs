@@ -241,12 +241,20 @@ fn the_root_is_the_only_package() {
     // colcon identifies the root (package.xml: ros.ament_cmake) and does not descend into a
     // package; the root Cargo.toml and layering/Cargo.toml are therefore not packages of
     // their own. No other manifest may appear below (a second floorplan_localizer would make
-    // colcon fail on the duplicate name).
+    // colcon fail on the duplicate name). colcon-cargo's workspace identification fails on a
+    // `"."` workspace member, so the root package is a member only implicitly.
     assert!(root().join("package.xml").is_file());
     assert!(root().join("CMakeLists.txt").is_file());
     let mut found = Vec::new();
     manifests_below(&root(), &mut found);
-    assert!(found.is_empty(), "{found:?}");
+    // layering/ is a member of the cargo workspace, which colcon-cargo (when installed) would
+    // list as a package of its own: COLCON_IGNORE keeps it out.
+    assert_eq!(found, vec![root().join("layering/COLCON_IGNORE")]);
+    let cargo = std::fs::read_to_string(root().join("Cargo.toml")).unwrap();
+    assert!(
+        cargo.contains("members = [\"layering\"]"),
+        "no \".\" member"
+    );
 }
 
 #[test]

@@ -285,3 +285,17 @@ def plan_pixel(plan, xy) -> tuple[float, float]:
     c, s = np.cos(oyaw), np.sin(oyaw)
     lx, ly = c * dx + s * dy, -s * dx + c * dy
     return lx / plan.resolution_m, plan.image.shape[0] - ly / plan.resolution_m
+
+
+def test_a_normal_run_logs_no_error(installed_run):
+    """Errors are for faults (src/engine/rejection.rs): a drive that localizes logs none on
+    /rosout, and its chunks are reported at INFO."""
+    from rcl_interfaces.msg import Log
+
+    run, _ = installed_run
+    lines = [m for m in run.ros.rosout.snapshot() if m.name == "floorplan_localizer"]
+    assert lines, "the node logs to /rosout"
+    errors = [m.msg for m in lines if m.level >= Log.ERROR]
+    assert errors == []
+    warnings = [m.msg for m in lines if m.level == Log.WARN]
+    assert not [w for w in warnings if "chunk" in w], warnings
