@@ -9,6 +9,7 @@ use super::clock::NodeClock;
 use super::dds::{self, DISCOVERY_RANGE_ENV};
 use super::error::NodeError;
 use super::logger::{NodeLogger, output_enabled};
+use super::overlay::OVERLAY_TOPIC;
 use super::parameters::{ParamGate, declarations};
 use super::qos::{input_qos, output_qos};
 use super::queue::InputQueue;
@@ -17,7 +18,7 @@ use super::worker::{Control, Publishers, Received, Worker};
 use crate::engine::{Input, InputTopic, InputTopics, NODE_NAME, OutputTopic, OutputTopics};
 use crate::messages::RosMessage;
 use crate::params::Params;
-use crate::params::names::NodeIdentity;
+use crate::params::names::{NodeIdentity, RemapKind, resolve_name};
 use crate::params::ros_args::{LogOutput, RosArgs, parse_command_line, parse_domain_id};
 use crate::replay::floorplan_file::{load_floorplan, resolve_path};
 use ros2_client::{Context, Node, NodeOptions, Subscription};
@@ -79,6 +80,8 @@ pub struct NodeSetup {
     pub inputs: InputTopics,
     /// Resolved output topics.
     pub outputs: OutputTopics,
+    /// The resolved `~/overlay`, when `publish.overlay` is on.
+    pub overlay: Option<String>,
     /// Resolved service names.
     pub services: ServiceNames,
 }
@@ -105,6 +108,16 @@ impl NodeSetup {
         );
         let inputs = InputTopics::resolve(&params.topics, &identity, &ros_args.remaps)?;
         let outputs = OutputTopics::resolve(&identity, &ros_args.remaps)?;
+        let overlay = if params.publish.overlay {
+            Some(resolve_name(
+                OVERLAY_TOPIC,
+                &identity,
+                &ros_args.remaps,
+                RemapKind::Topic,
+            )?)
+        } else {
+            None
+        };
         let services = ServiceNames::resolve(&identity, &ros_args.remaps)?;
         Ok(Self {
             ros_args,
@@ -114,6 +127,7 @@ impl NodeSetup {
             loopback_only,
             inputs,
             outputs,
+            overlay,
             services,
         })
     }
@@ -147,7 +161,12 @@ pub fn run<S: AsRef<str>>(args: &[S]) -> Result<(), NodeError> {
         logger = logger.with_rosout(node.logging_handle());
     }
     let logger = Arc::new(logger);
-    let publishers = make_publishers(&context, &mut node, &setup.outputs)?;
+    let publishers = make_publishers(
+        &context,
+        &mut node,
+        &setup.outputs,
+        setup.overlay.as_deref(),
+    )?;
     let queue = Arc::new(InputQueue::new(&lanes(setup.params.queue.depth)));
     let readers = Readers {
         queue: Arc::clone(&queue),
@@ -280,6 +299,7 @@ fn make_publishers(
     context: &Context,
     node: &mut Node,
     outputs: &OutputTopics,
+    overlay: Option<&str>,
 ) -> Result<Publishers, NodeError> {
     let qos = |t: OutputTopic| output_qos(t);
     Ok(Publishers {
@@ -314,6 +334,10 @@ fn make_publishers(
             &outputs.hypotheses,
             &qos(OutputTopic::Hypotheses),
         )?,
+        // Volatile and reliable, as ~/density_map.
+        overlay: overlay
+            .map(|name| dds::publisher(context, node, name, &qos(OutputTopic::DensityMap)))
+            .transpose()?,
     })
 }
 
@@ -474,6 +498,7 @@ mod tests {
         assert_eq!(setup.outputs.floorplan_pose, "/global_pose");
         assert_eq!(setup.outputs.alignment, "/robot1/loc/alignment");
         assert_eq!(setup.outputs.hypotheses, "/robot1/loc/hypotheses");
+        assert_eq!(setup.overlay, None, "publish.overlay is off by default");
         assert_eq!(
             setup.services.reinitialize,
             "/robot1/loc/reinitialize_global_localization"
@@ -507,5 +532,29 @@ mod tests {
         assert_eq!(lanes(5).len(), 10);
         assert_eq!(lane(InputTopic::Clock), 8);
         assert_eq!(lanes(5)[lane(InputTopic::InitialPose)].0, "initial_pose");
+    }
+
+    #[test]
+    fn publish_overlay_resolves_the_overlay_topic_with_remaps() {
+        let none = env_of(&[]);
+        let on = |extra: &[&str]| {
+            let mut args = vec![
+                "--ros-args",
+                "-r",
+                "__ns:=/robot1",
+                "-p",
+                "publish.overlay:=true",
+            ];
+            args.extend_from_slice(extra);
+            NodeSetup::from_args(&args, &none).unwrap().overlay
+        };
+        assert_eq!(
+            on(&[]).as_deref(),
+            Some("/robot1/floorplan_localizer/overlay")
+        );
+        assert_eq!(
+            on(&["-r", "~/overlay:=/viz/overlay"]).as_deref(),
+            Some("/viz/overlay")
+        );
     }
 }
