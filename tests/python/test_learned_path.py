@@ -135,6 +135,44 @@ def test_photo_geometry_through_fixture_models_is_exact(scene, fpl_bin, backend)
     assert flat(alignments(out2)) == flat(msgs)
 
 
+def rotation_error_deg(scene, msgs) -> float:
+    truth = {v["stamp_ns"]: np.array(v["map_from_camera"]).reshape(4, 4)
+             for v in scene["truth"]["views"]}
+    worst = 0.0
+    for m in msgs:
+        for ps in m.view_poses:
+            stamp = ps.header.stamp.sec * 1_000_000_000 + ps.header.stamp.nanosec
+            r = pose_matrix(ps.pose)[:3, :3].T @ truth[stamp][:3, :3]
+            worst = max(worst, np.degrees(np.arccos(np.clip((np.trace(r) - 1) / 2, -1, 1))))
+    return worst
+
+
+def test_geocalib_gravity_from_its_network(scene, fpl_bin):
+    """gravity.source geocalib: the fixture network's perspective fields (the truth camera's
+    roll, pitch and field of view), the Rust Levenberg-Marquardt solve per photo and the
+    medoid give the true gravity; a network that claims a wrong pitch tilts the cameras."""
+    model = scene["models"] / "pi3_fixture.onnx"
+    base = [o for o in COMMON if not o.startswith("gravity.source")] + [
+        "reconstruction.backend:=pi3", f"reconstruction.model_path:={model}",
+        "matcher.backend:=ground_truth", "gravity.source:=geocalib"]
+    out, proc = replay(fpl_bin, scene, "out_geocalib",
+                       base + [f"gravity.model_path:={scene['models'] / 'geocalib_fixture.onnx'}"])
+    msgs = alignments(out)
+    assert [m.status for m in msgs] == ["ok"] * 3
+    assert all(m.gravity_source == "geocalib" for m in msgs)
+    assert check_poses(scene, msgs, tol_m=0.05, tol_deg=1.0) == 30
+    assert rotation_error_deg(scene, msgs) < 1.0
+
+    wrong = scene["root"] / "geocalib_wrong"
+    subprocess.run([sys.executable, REPO / "tools" / "make_fixture_models.py", "--out", wrong,
+                    "--truth", scene["sim"] / "truth.json", "--no-reference", "--models",
+                    "geocalib", "--pitch-deg", "12"], check=True, timeout=300)
+    out, _ = replay(fpl_bin, scene, "out_geocalib_wrong",
+                    base + [f"gravity.model_path:={wrong / 'geocalib_fixture.onnx'}"])
+    tilted = alignments(out)
+    assert rotation_error_deg(scene, [m for m in tilted if m.status == "ok"]) > 5.0
+
+
 def test_photos_with_the_weight_free_matcher_publish_only_right_poses(scene, fpl_bin):
     """The default matcher on photos (unknown scale): what it publishes is right."""
     model = scene["models"] / "pi3_fixture.onnx"
