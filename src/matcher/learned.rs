@@ -320,4 +320,106 @@ mod tests {
         let err = encode_image(&mut Broken, &plan).unwrap_err();
         assert!(err.to_string().contains("square number"), "{err}");
     }
+
+    /// An encoder that knows the truth: a patch's features are a smooth code of where its
+    /// centre lies on the letterboxed floorplan (density patches through the true alignment),
+    /// so a correct matcher must return correspondences on the truth.
+    struct TruthEncoder {
+        plan_from_density: crate::core::frames::Sim2,
+        letterbox: crate::core::floorplan::Letterbox,
+        calls: usize,
+    }
+
+    impl TruthEncoder {
+        fn code(p: nalgebra::Point2<f64>) -> Vec<f32> {
+            let mut v = Vec::with_capacity(64);
+            for i in 0..8 {
+                for j in 0..8 {
+                    let c = nalgebra::Point2::new(
+                        32.0 + 64.0 * f64::from(j),
+                        32.0 + 64.0 * f64::from(i),
+                    );
+                    v.push((-(p - c).norm_squared() / (2.0 * 45.0 * 45.0)).exp() as f32);
+                }
+            }
+            v
+        }
+    }
+
+    impl PatchEncoder for TruthEncoder {
+        fn normalization(&self) -> InputNormalization {
+            InputNormalization::ImageNet
+        }
+        fn encode(&mut self, image: &TensorF32) -> Result<TensorF32, ModelError> {
+            assert_eq!(image.shape, vec![1, 3, 512, 512]);
+            // The matcher encodes the density map first, then the floorplan once (call 1);
+            // every later call is a density map.
+            let density = self.calls != 1;
+            self.calls += 1;
+            let mut data = Vec::with_capacity(1024 * 64);
+            for r in 0..32 {
+                for c in 0..32 {
+                    let centre =
+                        nalgebra::Point2::new(16.0 * f64::from(c) + 8.0, 16.0 * f64::from(r) + 8.0);
+                    let on_plan = if density {
+                        self.letterbox
+                            .to_letterboxed(&self.plan_from_density.apply(&centre))
+                    } else {
+                        centre
+                    };
+                    data.extend(Self::code(on_plan));
+                }
+            }
+            TensorF32::new(vec![1, 1024, 64], data)
+        }
+    }
+
+    #[test]
+    fn correspondences_follow_the_features_back_to_original_floorplan_pixels() {
+        use crate::core::poses::MapGeometry;
+        use crate::matcher::classical::synthetic;
+        let walls = synthetic::office();
+        let res = 0.06;
+        let plan = synthetic::draw(&walls, res, synthetic::Style::ThinBlack, 1);
+        let window = synthetic::Window {
+            x0: 4.0,
+            y0: 1.0,
+            x1: 16.0,
+            y1: 13.0,
+        };
+        let chunk = synthetic::chunk(&walls, &window, res, 0.6, 3);
+        let boxed = letterbox(&plan, &LetterboxParams::default()).unwrap();
+        let encoder = TruthEncoder {
+            plan_from_density: chunk.truth,
+            letterbox: boxed.letterbox,
+            calls: 0,
+        };
+        let m = LearnedMatcher::new(Box::new(encoder), MatchingParams::default()).unwrap();
+        let geometry: MapGeometry = synthetic::geometry(&plan, res);
+        let input = MatchInput::without_views(&chunk.density, &plan, &geometry, 7);
+        let found = m.find(&input).unwrap();
+        assert_eq!(found.backend, LEARNED_BACKEND);
+        assert!(
+            found.correspondences.len() >= 100,
+            "{}",
+            found.correspondences.len()
+        );
+        assert!(found.score > 0.0 && found.score <= 1.0);
+        let mut errors: Vec<f64> = found
+            .correspondences
+            .iter()
+            .map(|c| (c.target - chunk.truth.apply(&c.source)).norm())
+            .collect();
+        errors.sort_by(f64::total_cmp);
+        // One letterboxed patch is 16 px = 16 / scale original px.
+        let patch = 16.0 / boxed.letterbox.scale;
+        let median = errors[errors.len() / 2];
+        assert!(
+            median < patch,
+            "median error {median:.1} px, a patch is {patch:.1} px"
+        );
+        // The same seed gives the same correspondences; the floorplan is not encoded again.
+        let again = m.find(&input).unwrap();
+        assert_eq!(again.correspondences, found.correspondences);
+    }
 }
