@@ -21,6 +21,7 @@ use super::sensor_decode::{
 use super::tf_buffer::{TfBuffer, TfError};
 use crate::core::frames::rigid::Rigid3;
 use crate::messages::sensor_msgs::{CameraInfo, CompressedImage, Image};
+use crate::messages::std_msgs::Header;
 use crate::reconstruction::{DepthImage, PinholeIntrinsics, ReconstructionError};
 use image::RgbImage;
 use std::collections::VecDeque;
@@ -192,11 +193,7 @@ impl ViewIntake {
         received_ns: i64,
         tf: &TfBuffer,
     ) -> Vec<IntakeEvent> {
-        let stamp_ns = image.header.stamp.as_nanos();
-        let decoded = photo_from_image(image)
-            .map_err(ViewError::Decode)
-            .and_then(|photo| photo_payload(photo, &image.header.frame_id));
-        self.push(stamp_ns, decoded, received_ns, tf)
+        self.push_decoded_photo(&image.header, photo_from_image(image), received_ns, tf)
     }
 
     /// Decodes a compressed camera image as a photo and queues it.
@@ -206,11 +203,20 @@ impl ViewIntake {
         received_ns: i64,
         tf: &TfBuffer,
     ) -> Vec<IntakeEvent> {
-        let stamp_ns = image.header.stamp.as_nanos();
-        let decoded = photo_from_compressed(image)
+        self.push_decoded_photo(&image.header, photo_from_compressed(image), received_ns, tf)
+    }
+
+    fn push_decoded_photo(
+        &mut self,
+        header: &Header,
+        photo: Result<RgbImage, ReconstructionError>,
+        received_ns: i64,
+        tf: &TfBuffer,
+    ) -> Vec<IntakeEvent> {
+        let decoded = photo
             .map_err(ViewError::Decode)
-            .and_then(|photo| photo_payload(photo, &image.header.frame_id));
-        self.push(stamp_ns, decoded, received_ns, tf)
+            .and_then(|photo| photo_payload(photo, &header.frame_id));
+        self.push(header.stamp.as_nanos(), decoded, received_ns, tf)
     }
 
     fn push(
@@ -482,5 +488,76 @@ mod tests {
         }
         assert_eq!(dropped, 3);
         assert_eq!(intake.waiting_len(), MAX_WAITING_IMAGES);
+    }
+
+    fn photo(stamp_ns: i64, encoding: &str) -> Image {
+        let mut image = Image {
+            width: 2,
+            height: 1,
+            encoding: encoding.into(),
+            step: 6,
+            data: vec![10, 20, 30, 40, 50, 60],
+            ..Image::default()
+        };
+        image.header.stamp = Time::from_nanos(stamp_ns);
+        image.header.frame_id = "cam".into();
+        image
+    }
+
+    #[test]
+    fn photos_need_no_camera_info_and_use_tf_only_when_there_is_some() {
+        let mut tf = TfBuffer::new(TfBufferConfig::default()).unwrap();
+        let mut intake = ViewIntake::new("odom", 10 * WAIT_NS);
+        // No TF at all (a photo collection): a view at once, identity pose, no odometry.
+        let events = intake.push_photo(&photo(5, "bgr8"), 5, &tf);
+        let [IntakeEvent::Ready(v)] = events.as_slice() else {
+            panic!("{events:?}");
+        };
+        assert!(!v.payload.odometry);
+        assert_eq!(v.odom_from_camera, Rigid3::identity());
+        let ViewData::Photo(rgb) = &v.payload.data else {
+            panic!("{:?}", v.payload.data);
+        };
+        assert_eq!(rgb.get_pixel(0, 0).0, [30, 20, 10], "bgr8 becomes RGB");
+        // With TF (a robot), the photo takes its pose from it.
+        odom_to_cam(&mut tf, 10, 3.0);
+        let events = intake.push_photo(&photo(10, "rgb8"), 10, &tf);
+        let [IntakeEvent::Ready(v)] = events.as_slice() else {
+            panic!("{events:?}");
+        };
+        assert!(v.payload.odometry);
+        assert_eq!(v.odom_from_camera.translation.x, 3.0);
+        // A PNG photo decodes to the same pixels; an unknown encoding is skipped with a reason.
+        let mut png = Vec::new();
+        image::RgbImage::from_raw(2, 1, vec![10, 20, 30, 40, 50, 60])
+            .unwrap()
+            .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+            .unwrap();
+        let mut compressed = CompressedImage {
+            format: "png".into(),
+            data: png,
+            ..CompressedImage::default()
+        };
+        compressed.header.stamp = Time::from_nanos(10);
+        compressed.header.frame_id = "cam".into();
+        let events = intake.push_compressed_photo(&compressed, 10, &tf);
+        let [IntakeEvent::Ready(v)] = events.as_slice() else {
+            panic!("{events:?}");
+        };
+        let ViewData::Photo(rgb) = &v.payload.data else {
+            panic!("{:?}", v.payload.data);
+        };
+        assert_eq!(rgb.get_pixel(1, 0).0, [40, 50, 60]);
+        let events = intake.push_photo(&photo(10, "yuv422"), 10, &tf);
+        assert!(
+            matches!(
+                events.as_slice(),
+                [IntakeEvent::Skipped {
+                    error: ViewError::Decode(_),
+                    ..
+                }]
+            ),
+            "{events:?}"
+        );
     }
 }
