@@ -5,6 +5,7 @@
 //! outputs ([`NamedTensors`]), decoding checks each output's shape against its contract and
 //! reports a [`ModelError`] naming what was expected.
 
+use image::RgbImage;
 use thiserror::Error;
 
 /// A row-major f32 tensor.
@@ -37,6 +38,24 @@ impl TensorF32 {
     /// True when the tensor holds no value.
     pub fn is_empty(&self) -> bool {
         self.data.is_empty()
+    }
+}
+
+/// `image` as a `[1, 3, H, W]` tensor of RGB in [0, 1] (channel planes, rows, columns).
+pub fn rgb_to_chw(image: &RgbImage) -> TensorF32 {
+    let (w, h) = (image.width() as usize, image.height() as usize);
+    let plane = w * h;
+    let mut data = vec![0.0f32; 3 * plane];
+    for (i, pixel) in image.pixels().enumerate() {
+        for (c, value) in pixel.0.iter().enumerate() {
+            if let Some(slot) = data.get_mut(c * plane + i) {
+                *slot = f32::from(*value) / 255.0;
+            }
+        }
+    }
+    TensorF32 {
+        shape: vec![1, 3, h, w],
+        data,
     }
 }
 
@@ -124,6 +143,16 @@ pub enum ModelError {
         name: &'static str,
         /// How many.
         count: usize,
+    },
+    /// A pose output is not a rigid transform.
+    #[error("the {model} model's `{name}` is not a rigid pose: {reason}")]
+    Pose {
+        /// Which model.
+        model: &'static str,
+        /// The output.
+        name: &'static str,
+        /// What is wrong.
+        reason: String,
     },
     /// An input image cannot be fed to the model.
     #[error("input image {index}: {reason}")]

@@ -20,7 +20,7 @@ use crate::core::gravity::{
     down_from_geocalib_estimates, down_from_imu, down_from_odometry, down_from_upright_cameras,
     geocalib_input_size, solve_geocalib,
 };
-use crate::core::tensor::{ModelError, TensorF32, check_shape};
+use crate::core::tensor::{ModelError, TensorF32, check_shape, rgb_to_chw};
 use crate::params::GravitySource;
 use nalgebra::{Rotation3, UnitVector3, Vector3};
 
@@ -129,35 +129,22 @@ fn geocalib_tensor(
     photo: &image::RgbImage,
 ) -> Result<(TensorF32, crate::core::gravity::GeoCalibInputSize), GravityError> {
     let size = geocalib_input_size(photo.width() as usize, photo.height() as usize)?;
+    let to_u32 = |v: usize| u32::try_from(v).unwrap_or(u32::MAX);
     let resized = image::imageops::resize(
         photo,
-        u32::try_from(size.resized_width).unwrap_or(u32::MAX),
-        u32::try_from(size.resized_height).unwrap_or(u32::MAX),
+        to_u32(size.resized_width),
+        to_u32(size.resized_height),
         image::imageops::FilterType::Triangle,
     );
-    let (w, h) = (size.width, size.height);
-    let plane = w * h;
-    let mut data = vec![0.0f32; 3 * plane];
-    for y in 0..h {
-        for x in 0..w {
-            let px = u32::try_from(x + size.crop_left).unwrap_or(u32::MAX);
-            let py = u32::try_from(y + size.crop_top).unwrap_or(u32::MAX);
-            if let Some(p) = resized.get_pixel_checked(px, py) {
-                for c in 0..3 {
-                    if let Some(slot) = data.get_mut(c * plane + y * w + x) {
-                        *slot = f32::from(p.0[c]) / 255.0;
-                    }
-                }
-            }
-        }
-    }
-    Ok((
-        TensorF32 {
-            shape: vec![1, 3, h, w],
-            data,
-        },
-        size,
-    ))
+    let cropped = image::imageops::crop_imm(
+        &resized,
+        to_u32(size.crop_left),
+        to_u32(size.crop_top),
+        to_u32(size.width),
+        to_u32(size.height),
+    )
+    .to_image();
+    Ok((rgb_to_chw(&cropped), size))
 }
 
 /// A `[1, h, w]` or `[1, 1, h, w]` field output.

@@ -8,10 +8,10 @@
 //! rendering (gray in all three channels), as the authors do. The score is the mean
 //! confidence (max softmax probability) of the kept matches.
 
-use super::{MatchInput, MatchResult, Matcher, MatcherError};
+use super::{MatchInput, MatchResult, Matcher, MatcherError, image_hash};
 use crate::core::correspondence::{FeatureMap, MatchingParams, match_density_to_floorplan};
 use crate::core::floorplan::{Letterbox, LetterboxParams, letterbox};
-use crate::core::tensor::{ModelError, TensorF32, check_shape};
+use crate::core::tensor::{ModelError, TensorF32, check_shape, rgb_to_chw};
 use image::{GrayImage, RgbImage};
 use std::sync::Mutex;
 
@@ -42,25 +42,17 @@ pub trait PatchEncoder: Send {
 
 /// `image` as a [1, 3, H, W] tensor.
 pub fn image_to_tensor(image: &RgbImage, normalization: InputNormalization) -> TensorF32 {
-    let (w, h) = (image.width() as usize, image.height() as usize);
-    let plane = w * h;
-    let mut data = vec![0.0f32; 3 * plane];
-    for (i, pixel) in image.pixels().enumerate() {
-        for c in 0..3 {
-            let x = f32::from(pixel.0[c]) / 255.0;
-            let x = match normalization {
-                InputNormalization::ImageNet => (x - IMAGENET_MEAN[c]) / IMAGENET_STD[c],
-                InputNormalization::UnitRange => x,
-            };
-            if let Some(slot) = data.get_mut(c * plane + i) {
-                *slot = x;
+    let mut tensor = rgb_to_chw(image);
+    if normalization == InputNormalization::ImageNet {
+        let plane = tensor.len() / 3;
+        for (c, channel) in tensor.data.chunks_mut(plane.max(1)).enumerate() {
+            let (mean, std) = (IMAGENET_MEAN[c % 3], IMAGENET_STD[c % 3]);
+            for x in channel {
+                *x = (*x - mean) / std;
             }
         }
     }
-    TensorF32 {
-        shape: vec![1, 3, h, w],
-        data,
-    }
+    tensor
 }
 
 /// Runs the encoder on a square image and reads the tokens as a grid.
@@ -98,31 +90,9 @@ pub fn encode_image(
 
 /// The floorplan's features, kept while the floorplan stays the same.
 struct PlanFeatures {
-    key: u64,
+    key: (u32, u32, u64),
     features: FeatureMap,
     letterbox: Letterbox,
-}
-
-/// FNV-1a over the image's size and bytes: the floorplan cache's key.
-fn image_key(image: &RgbImage) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    let mut eat = |b: u64| {
-        h ^= b;
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    };
-    eat(u64::from(image.width()));
-    eat(u64::from(image.height()));
-    let bytes = image.as_raw();
-    let mut words = bytes.chunks_exact(8);
-    for w in &mut words {
-        let mut a = [0u8; 8];
-        a.copy_from_slice(w);
-        eat(u64::from_le_bytes(a));
-    }
-    for &b in words.remainder() {
-        eat(u64::from(b));
-    }
-    h
 }
 
 /// The learned matcher.
@@ -160,7 +130,7 @@ impl LearnedMatcher {
         floorplan: &RgbImage,
         with: impl FnOnce(&FeatureMap, &Letterbox) -> T,
     ) -> Result<T, MatcherError> {
-        let key = image_key(floorplan);
+        let key = (floorplan.width(), floorplan.height(), image_hash(floorplan));
         let mut plan = self
             .plan
             .lock()

@@ -29,3 +29,20 @@ pub use ground_truth::{GROUND_TRUTH_BACKEND, GroundTruthMatcher, GroundTruthPara
 pub use learned::{InputNormalization, LEARNED_BACKEND, LearnedMatcher, PatchEncoder};
 pub use truth::{TruthPoses, truth_map_from_ground};
 pub use types::{Hypothesis, MatchInput, MatchResult, Matcher};
+
+/// FNV-1a over every third row of pixels: with the size, the key under which a matcher keeps
+/// what it computed of a floorplan.
+pub(crate) fn image_hash(img: &image::RgbImage) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let w = img.width() as usize * 3;
+    for (i, row) in img.as_raw().chunks(w.max(1)).enumerate() {
+        if i % 3 != 0 {
+            continue;
+        }
+        for &b in row {
+            h ^= u64::from(b);
+            h = h.wrapping_mul(0x0100_0000_01b3);
+        }
+    }
+    h
+}

@@ -67,6 +67,27 @@ fn require_port(
     }
 }
 
+/// Checks that every one of `names` is a declared output.
+fn require_outputs(
+    parameter: &'static str,
+    s: &ModelSession,
+    kind: &'static str,
+    names: &[&str],
+) -> Result<(), OnnxError> {
+    match names.iter().find(|n| s.output(n).is_none()) {
+        None => Ok(()),
+        Some(missing) => {
+            let have: Vec<&str> = s.outputs.iter().map(|p| p.name.as_str()).collect();
+            Err(contract(
+                parameter,
+                s,
+                kind,
+                format!("no output `{missing}` (it has {have:?})"),
+            ))
+        }
+    }
+}
+
 fn open_checked(
     parameter: &'static str,
     path: &str,
@@ -130,17 +151,7 @@ impl OnnxViewModel {
             ViewModelKind::Pi3 => &["local_points", "conf"],
             ViewModelKind::Vggt => &["pose_enc", "depth", "depth_conf"],
         };
-        for output in required {
-            if session.output(output).is_none() {
-                let names: Vec<&str> = session.outputs.iter().map(|p| p.name.as_str()).collect();
-                return Err(contract(
-                    parameter,
-                    &session,
-                    name,
-                    format!("no output `{output}` (it has {names:?})"),
-                ));
-            }
-        }
+        require_outputs(parameter, &session, name, required)?;
         if kind == ViewModelKind::Pi3
             && session.output("camera_poses").is_none()
             && (session.output("rotation_raw").is_none() || session.output("translation").is_none())
@@ -267,22 +278,17 @@ impl OnnxGravityNet {
             notes,
         )?;
         require_port(parameter, &session, "geocalib", "image", 4, true)?;
-        for output in [
-            "up_field",
-            "up_confidence",
-            "latitude_field",
-            "latitude_confidence",
-        ] {
-            if session.output(output).is_none() {
-                let names: Vec<&str> = session.outputs.iter().map(|p| p.name.as_str()).collect();
-                return Err(contract(
-                    parameter,
-                    &session,
-                    "geocalib",
-                    format!("no output `{output}` (it has {names:?})"),
-                ));
-            }
-        }
+        require_outputs(
+            parameter,
+            &session,
+            "geocalib",
+            &[
+                "up_field",
+                "up_confidence",
+                "latitude_field",
+                "latitude_confidence",
+            ],
+        )?;
         let nmf_shape = match session.input(NMF_INPUT) {
             None => None,
             Some(port) => {

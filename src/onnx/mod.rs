@@ -19,7 +19,5 @@ pub use backends::{
     resolve_model_paths,
 };
 pub use manifest::{MANIFEST_FORMAT, Manifest, ModelKind, manifest_path};
-pub use runtime::{
-    OnnxError, RUNTIME_DIR, SETUP_SCRIPT, find_runtime_library, init_runtime, loaded_library,
-};
+pub use runtime::{OnnxError, RUNTIME_DIR, SETUP_SCRIPT, find_runtime_library, init_runtime};
 pub use session::{ModelSession, SessionOptions};

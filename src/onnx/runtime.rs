@@ -133,44 +133,26 @@ fn search(
     })
 }
 
-/// The process's runtime environment: the library that was loaded and the environment.
-struct Runtime {
-    library: PathBuf,
-    environment: ort::environment::Environment,
-}
-
-static RUNTIME: OnceLock<Result<Runtime, String>> = OnceLock::new();
+static RUNTIME: OnceLock<Result<ort::environment::Environment, String>> = OnceLock::new();
 
 /// Loads the runtime (once per process) and returns its environment; later calls return the
 /// first one whatever `parameter` says.
 pub fn init_runtime(parameter: &str) -> Result<&'static ort::environment::Environment, OnnxError> {
+    if let Some(Ok(environment)) = RUNTIME.get() {
+        return Ok(environment);
+    }
     let library = find_runtime_library(parameter)?;
     let runtime = RUNTIME.get_or_init(|| {
-        let builder = ort::init_from(&library).map_err(|e| e.to_string())?;
-        let environment = builder
+        ort::init_from(&library)
+            .map_err(|e| e.to_string())?
             .with_name("floorplan_localizer")
             .build()
-            .map_err(|e| e.to_string())?;
-        Ok(Runtime {
-            library: library.clone(),
-            environment,
-        })
+            .map_err(|e| e.to_string())
     });
-    match runtime {
-        Ok(r) => Ok(&r.environment),
-        Err(message) => Err(OnnxError::RuntimeLoad {
-            path: library,
-            message: message.clone(),
-        }),
-    }
-}
-
-/// The library the process loaded, if any.
-pub fn loaded_library() -> Option<&'static Path> {
-    match RUNTIME.get() {
-        Some(Ok(r)) => Some(r.library.as_path()),
-        _ => None,
-    }
+    runtime.as_ref().map_err(|message| OnnxError::RuntimeLoad {
+        path: library,
+        message: message.clone(),
+    })
 }
 
 #[cfg(test)]

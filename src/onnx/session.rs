@@ -5,7 +5,7 @@ use crate::core::tensor::{ModelError, NamedTensors, TensorF32};
 use crate::params::OnnxDevice;
 use ort::session::Session;
 use ort::session::builder::GraphOptimizationLevel;
-use ort::value::{Tensor, ValueType};
+use ort::value::{TensorRef, ValueType};
 use std::borrow::Cow;
 use std::path::{Path, PathBuf};
 
@@ -163,7 +163,8 @@ impl ModelSession {
         let runtime = |message: String| ModelError::Runtime { model, message };
         let mut values = Vec::with_capacity(inputs.len());
         for (name, tensor) in inputs {
-            let value = Tensor::from_array((tensor.shape.clone(), tensor.data.clone()))
+            // A view of the caller's buffer: inputs are not copied.
+            let value = TensorRef::from_array_view((tensor.shape.clone(), tensor.data.as_slice()))
                 .map_err(|e| runtime(format!("input {name}: {e}")))?;
             values.push((
                 Cow::Owned(name.to_string()),

@@ -49,7 +49,7 @@ mod tests;
 
 pub use params::ClassicalParams;
 
-use super::{Hypothesis, MatchInput, MatchResult, Matcher, MatcherError};
+use super::{Hypothesis, MatchInput, MatchResult, Matcher, MatcherError, image_hash};
 use crate::core::correspondence::Correspondence;
 use crate::core::density::DensityMap;
 use crate::core::frames::Sim2;
@@ -521,22 +521,6 @@ fn check_density(density: &DensityMap) -> Result<(), MatcherError> {
         return Err(MatcherError::InvalidProjection { scale: s });
     }
     Ok(())
-}
-
-/// FNV-1a over the size and every third row of pixels.
-fn image_hash(img: &image::RgbImage) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    let w = img.width() as usize * 3;
-    for (i, row) in img.as_raw().chunks(w.max(1)).enumerate() {
-        if i % 3 != 0 {
-            continue;
-        }
-        for &b in row {
-            h ^= u64::from(b);
-            h = h.wrapping_mul(0x0100_0000_01b3);
-        }
-    }
-    h
 }
 
 impl Matcher for ClassicalMatcher {

@@ -17,7 +17,7 @@
 
 use super::preprocess::Placement;
 use crate::core::cloud::PointCloud;
-use crate::core::frames::Rigid3;
+use crate::core::frames::{Rigid3, rigid_from_matrix};
 use crate::core::tensor::{ModelError, NamedTensors, TensorF32, check_shape};
 use crate::reconstruction::Reconstruction;
 use nalgebra::{
@@ -47,22 +47,6 @@ pub fn rotation_from_raw(raw: &[f32]) -> Option<Rotation3<f64>> {
     Some(Rotation3::from_matrix_unchecked(v * fix * u.transpose()))
 }
 
-fn rigid_from_matrix(m: &Matrix4<f64>) -> Option<Rigid3> {
-    if m.iter().any(|x| !x.is_finite()) {
-        return None;
-    }
-    let r: Matrix3<f64> = m.fixed_view::<3, 3>(0, 0).into_owned();
-    let svd = r.svd(true, true);
-    let (u, v_t) = (svd.u?, svd.v_t?);
-    let det = (u * v_t).determinant();
-    let fix = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, det.signum()));
-    let rotation = Rotation3::from_matrix_unchecked(u * fix * v_t);
-    Some(Rigid3::from_parts(
-        Translation3::new(m[(0, 3)], m[(1, 3)], m[(2, 3)]),
-        UnitQuaternion::from_rotation_matrix(&rotation),
-    ))
-}
-
 fn non_finite_pose(model: &'static str, name: &'static str) -> ModelError {
     ModelError::NonFinite {
         model,
@@ -86,7 +70,11 @@ fn pi3_world_from_cameras(outputs: &NamedTensors, n: usize) -> Result<Vec<Rigid3
             .chunks_exact(16)
             .map(|c| {
                 let m = Matrix4::from_row_iterator(c.iter().map(|&x| f64::from(x)));
-                rigid_from_matrix(&m).ok_or_else(|| non_finite_pose("pi3", "camera_poses"))
+                rigid_from_matrix(&m).map_err(|e| ModelError::Pose {
+                    model: "pi3",
+                    name: "camera_poses",
+                    reason: e.to_string(),
+                })
             })
             .collect();
     }

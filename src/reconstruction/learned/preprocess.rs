@@ -6,9 +6,9 @@
 //! `[1, N, 3, side, side]` RGB in [0, 1]. [`Placement`] keeps where each photo's content
 //! lies, so the outputs of the padding are dropped and pixels map back to the photo.
 
-use crate::core::tensor::{ModelError, TensorF32};
-use image::RgbImage;
+use crate::core::tensor::{ModelError, TensorF32, rgb_to_chw};
 use image::imageops::{self, FilterType};
+use image::{Rgb, RgbImage};
 
 /// The patch size of pi3's and VGGT's ViT: input sides are multiples of it.
 pub const PATCH_PX: u32 = 14;
@@ -70,34 +70,25 @@ pub fn photos_to_tensor(
     photos: &[&RgbImage],
     side: u32,
 ) -> Result<(TensorF32, Vec<Placement>), ModelError> {
-    let plane = (side as usize) * (side as usize);
-    let mut data = vec![1.0f32; photos.len() * 3 * plane];
+    let mut data = Vec::with_capacity(photos.len() * 3 * (side as usize) * (side as usize));
     let mut placements = Vec::with_capacity(photos.len());
     for (index, photo) in photos.iter().enumerate() {
         let placement = Placement::new(photo.width(), photo.height(), side)
             .map_err(|reason| ModelError::BadImage { index, reason })?;
-        let resized;
-        let content: &RgbImage = if photo.dimensions() == placement.resized {
-            photo
+        let mut canvas = RgbImage::from_pixel(side, side, Rgb([255; 3]));
+        let (x, y) = (i64::from(placement.pad_left), i64::from(placement.pad_top));
+        if photo.dimensions() == placement.resized {
+            imageops::replace(&mut canvas, *photo, x, y);
         } else {
-            resized = imageops::resize(
+            let resized = imageops::resize(
                 *photo,
                 placement.resized.0,
                 placement.resized.1,
                 FilterType::CatmullRom,
             );
-            &resized
-        };
-        let base = index * 3 * plane;
-        for (x, y, pixel) in content.enumerate_pixels() {
-            let at = ((y + placement.pad_top) as usize) * (side as usize)
-                + (x + placement.pad_left) as usize;
-            for (c, value) in pixel.0.iter().enumerate() {
-                if let Some(slot) = data.get_mut(base + c * plane + at) {
-                    *slot = f32::from(*value) / 255.0;
-                }
-            }
+            imageops::replace(&mut canvas, &resized, x, y);
         }
+        data.extend(rgb_to_chw(&canvas).data);
         placements.push(placement);
     }
     let tensor = TensorF32::new(vec![1, photos.len(), 3, side as usize, side as usize], data)?;
@@ -107,7 +98,6 @@ pub fn photos_to_tensor(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use image::Rgb;
 
     #[test]
     fn placement_follows_spec() {
