@@ -6,8 +6,8 @@
 //! `--topics`, prints the topic list (one JSON line per topic) instead.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // a benchmark or example stops at its first failure
 
-use floorplan_localizer::bag::BagReader;
-use floorplan_localizer::messages::AnyMessage;
+use fpl_io::bag::BagReader;
+use fpl_msgs::AnyMessage;
 use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;

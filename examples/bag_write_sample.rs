@@ -8,16 +8,16 @@
 //! - `/floorplan_localizer/density_map` Image mono8 4x3 x1 (pixel value = 10 * row + column).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // a benchmark or example stops at its first failure
 
-use floorplan_localizer::bag::{BagWriter, TopicQos, WriterOptions};
-use floorplan_localizer::messages::builtin_interfaces::Time;
-use floorplan_localizer::messages::floorplan_localizer::ChunkAlignment;
-use floorplan_localizer::messages::geometry_msgs::{
+use fpl_io::bag::{BagWriter, TopicQos, WriterOptions};
+use fpl_msgs::builtin_interfaces::Time;
+use fpl_msgs::floorplan_localizer::ChunkAlignment;
+use fpl_msgs::geometry_msgs::{
     Point, Pose, PoseStamped, PoseWithCovariance, PoseWithCovarianceStamped, Quaternion, Transform,
     TransformStamped, Vector3,
 };
-use floorplan_localizer::messages::sensor_msgs::Image;
-use floorplan_localizer::messages::std_msgs::Header;
-use floorplan_localizer::messages::tf2_msgs::TFMessage;
+use fpl_msgs::sensor_msgs::Image;
+use fpl_msgs::std_msgs::Header;
+use fpl_msgs::tf2_msgs::TFMessage;
 use std::path::PathBuf;
 
 const START_NS: i64 = 1_700_000_000_000_000_000;

@@ -2,16 +2,14 @@
 //! truncated and corrupt files give the good records, then an error naming file and position.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test helpers fail the test
 
-use floorplan_localizer::bag::writer::ChunkCompression;
-use floorplan_localizer::bag::{
-    BagError, BagReader, BagRecord, BagWriter, TopicQos, WriterOptions,
-};
-use floorplan_localizer::messages::builtin_interfaces::Time;
-use floorplan_localizer::messages::floorplan_localizer::ChunkAlignment;
-use floorplan_localizer::messages::geometry_msgs::{PoseStamped, PoseWithCovarianceStamped};
-use floorplan_localizer::messages::sensor_msgs::Image;
-use floorplan_localizer::messages::std_msgs::Header;
-use floorplan_localizer::messages::{AnyMessage, RosMessage};
+use fpl_io::bag::writer::ChunkCompression;
+use fpl_io::bag::{BagError, BagReader, BagRecord, BagWriter, TopicQos, WriterOptions};
+use fpl_msgs::builtin_interfaces::Time;
+use fpl_msgs::floorplan_localizer::ChunkAlignment;
+use fpl_msgs::geometry_msgs::{PoseStamped, PoseWithCovarianceStamped};
+use fpl_msgs::sensor_msgs::Image;
+use fpl_msgs::std_msgs::Header;
+use fpl_msgs::{AnyMessage, RosMessage};
 use std::path::Path;
 
 const T0: i64 = 1_700_000_000_000_000_000;

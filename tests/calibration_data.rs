@@ -3,8 +3,8 @@
 //! the same rows for a scene whether it is generated alone (`--seed-offset`) or with others.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test helpers fail the test
 
-use floorplan_localizer::engine::calibration::{RIGHT_WITHIN_DEG, RIGHT_WITHIN_M};
-use floorplan_localizer::suite::calibration_data::CSV_HEADER;
+use fpl_suite::calibration_data::CSV_HEADER;
+use fpl_tracking::calibration::{RIGHT_WITHIN_DEG, RIGHT_WITHIN_M};
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::process::Command;

@@ -3,8 +3,8 @@
 //! defaults file must equal `Params::default()` and list every parameter.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test helpers fail the test
 
-use floorplan_localizer::params::file::ParamsFile;
-use floorplan_localizer::params::{DEFAULT_NODE_NAME, Params};
+use fpl_engine::params::file::ParamsFile;
+use fpl_engine::params::{DEFAULT_NODE_NAME, Params};
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
@@ -30,7 +30,8 @@ fn every_config_file_loads_and_validates() {
         "expected the default and example files, got {files:?}"
     );
     for path in files {
-        let params = Params::from_file(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let params = fpl_app::setup::load_params_file(&path, &[])
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         params
             .validate()
             .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
@@ -44,7 +45,7 @@ fn every_config_file_loads_and_validates() {
 #[test]
 fn defaults_file_equals_the_built_in_defaults() {
     let path = config_dir().join("floorplan_localizer.yaml");
-    let loaded = Params::from_file(&path).unwrap();
+    let loaded = fpl_app::setup::load_params_file(&path, &[]).unwrap();
     assert_eq!(loaded, Params::default());
 }
 
@@ -65,10 +66,12 @@ fn defaults_file_lists_every_parameter() {
 
 #[test]
 fn examples_differ_from_the_defaults_where_they_say_so() {
-    let robot = Params::from_file(&config_dir().join("robot_depth.yaml")).unwrap();
+    let robot =
+        fpl_app::setup::load_params_file(&config_dir().join("robot_depth.yaml"), &[]).unwrap();
     assert!(robot.use_sim_time && robot.alignment.known_scale);
     assert_eq!(robot.chunk.max_views, 12);
-    let photos = Params::from_file(&config_dir().join("photos_pi3.yaml")).unwrap();
+    let photos =
+        fpl_app::setup::load_params_file(&config_dir().join("photos_pi3.yaml"), &[]).unwrap();
     assert_eq!(photos.reconstruction.backend.as_str(), "pi3");
     assert_eq!(photos.chunk.max_time_span_s, 0.0);
 }

@@ -24,7 +24,7 @@ const FORBIDDEN: &[(&str, &str)] = &[
     (".await", "async code"),
     ("std::fs", "file I/O"),
     ("std::net", "network I/O"),
-    ("crate::io", "an adapter module"),
+    ("fpl_io", "an adapter module"),
     ("crate::cli", "an adapter module"),
     ("std::time::SystemTime", "wall-clock time"),
     ("Instant::now", "wall-clock time"),

@@ -3,11 +3,11 @@
 //! change a single output byte.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test helpers fail the test
 
-use floorplan_localizer::replay::{self, ReplayOptions};
-use floorplan_localizer::sim::recipe::{Recipe, WorldChoice, default_data_dir};
-use floorplan_localizer::sim::sensor::{DepthNoise, PinholeCamera};
-use floorplan_localizer::sim::{SceneOptions, TrajectoryKind, WorldKind, make_scene, write_scene};
-use floorplan_localizer::suite::run_scene;
+use fpl_app::replay::{self, ReplayOptions};
+use fpl_sim::recipe::{Recipe, WorldChoice, default_data_dir};
+use fpl_sim::sensor::{DepthNoise, PinholeCamera};
+use fpl_sim::{SceneOptions, TrajectoryKind, WorldKind, make_scene, write_scene};
+use fpl_suite::run_scene;
 use std::path::{Path, PathBuf};
 
 /// The demo's scene: an office floor drawn in the architect style, a robot walk of 30 views

@@ -8,7 +8,7 @@
 //! than the white paper, while random points of the drawing mostly are not.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test helpers fail the test
 
-use floorplan_localizer::core::floorplan::{LetterboxParams, decode_floorplan, letterbox};
+use fpl_core::floorplan::{LetterboxParams, decode_floorplan, letterbox};
 use image::RgbImage;
 use nalgebra::Point2;
 use rand::{Rng, SeedableRng};

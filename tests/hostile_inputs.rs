@@ -7,17 +7,17 @@
 //! The last test runs the real binary on a PLY claiming 10^12 vertices.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test helpers fail the test
 
-use floorplan_localizer::bag::{BagError, BagReader};
-use floorplan_localizer::core::floorplan::{FloorplanError, decode_floorplan};
-use floorplan_localizer::io::ply::{PlyError, parse_ply};
-use floorplan_localizer::messages::AnyMessage;
-use floorplan_localizer::messages::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
-use floorplan_localizer::messages::floorplan_localizer::ChunkAlignment;
-use floorplan_localizer::messages::geometry_msgs::{PoseStamped, TransformStamped};
-use floorplan_localizer::messages::nav_msgs::OccupancyGrid;
-use floorplan_localizer::messages::sensor_msgs::{CameraInfo, Image, PointCloud2, PointField};
-use floorplan_localizer::messages::std_msgs::Header;
-use floorplan_localizer::messages::tf2_msgs::TFMessage;
+use fpl_core::floorplan::{FloorplanError, decode_floorplan};
+use fpl_io::bag::{BagError, BagReader};
+use fpl_io::ply::{PlyError, parse_ply};
+use fpl_msgs::AnyMessage;
+use fpl_msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
+use fpl_msgs::floorplan_localizer::ChunkAlignment;
+use fpl_msgs::geometry_msgs::{PoseStamped, TransformStamped};
+use fpl_msgs::nav_msgs::OccupancyGrid;
+use fpl_msgs::sensor_msgs::{CameraInfo, Image, PointCloud2, PointField};
+use fpl_msgs::std_msgs::Header;
+use fpl_msgs::tf2_msgs::TFMessage;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::path::Path;

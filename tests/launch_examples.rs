@@ -14,8 +14,8 @@
 //! by tests/ros/test_launch_examples.py.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test helpers fail the test
 
-use floorplan_localizer::params::ros_args::parse_command_line;
-use floorplan_localizer::params::{DEFAULT_NODE_NAME, Params};
+use fpl_engine::params::{DEFAULT_NODE_NAME, Params};
+use fpl_node::ros_args::parse_command_line;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -81,7 +81,8 @@ fn every_launch_params_file_loads_and_validates() {
     let files = files_ending(".yaml");
     assert!(files.len() >= 2, "robot and bag params files: {files:?}");
     for path in files {
-        let params = Params::from_file(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let params = fpl_app::setup::load_params_file(&path, &[])
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         params
             .validate()
             .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
@@ -91,12 +92,12 @@ fn every_launch_params_file_loads_and_validates() {
 #[test]
 fn robot_and_bag_params_say_what_their_comments_say() {
     let dir = root().join("launch_examples");
-    let robot = Params::from_file(&dir.join("robot_rgbd.yaml")).unwrap();
+    let robot = fpl_app::setup::load_params_file(&dir.join("robot_rgbd.yaml"), &[]).unwrap();
     assert!(!robot.use_sim_time);
     assert!(robot.alignment.known_scale);
     assert_eq!(robot.reconstruction.backend.as_str(), "depth");
     assert_eq!(robot.reconstruction.depth_stride_px, 4);
-    let bag = Params::from_file(&dir.join("bag_replay_sim_time.yaml")).unwrap();
+    let bag = fpl_app::setup::load_params_file(&dir.join("bag_replay_sim_time.yaml"), &[]).unwrap();
     assert!(bag.use_sim_time, "bag replay runs on /clock");
     assert_eq!(bag.chunk.min_translation_m, 0.0);
     assert_ne!(robot, Params::default());
@@ -282,7 +283,7 @@ fn xml_launch_node_commands_parse_as_ros_args() {
                     "{cmd}"
                 );
             }
-            let params = Params::from_ros_args(&line.ros_args, &node)
+            let params = fpl_node::runner::params_from_ros_args(&line.ros_args, &node)
                 .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
             params.validate().unwrap();
             for topic in ["camera/depth/image_raw", "camera/camera_info", "floorplan"] {

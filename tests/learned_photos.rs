@@ -7,20 +7,18 @@
 //! map -> odom (photos have no odometry).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test helpers fail the test
 
-use floorplan_localizer::core::frames::rigid::Rigid3;
-use floorplan_localizer::core::tensor::{ModelError, NamedTensors, TensorF32};
-use floorplan_localizer::engine::convert::rigid_from_pose;
-use floorplan_localizer::engine::sensor_decode::{depth_from_image, intrinsics_from_camera_info};
-use floorplan_localizer::engine::{Engine, EngineError, Input, Models, Output};
-use floorplan_localizer::messages::sensor_msgs::Image;
-use floorplan_localizer::params::Params;
-use floorplan_localizer::reconstruction::learned::{Placement, ViewModel, ViewModelKind};
-use floorplan_localizer::reconstruction::{DepthImage, PinholeIntrinsics};
-use floorplan_localizer::sim::recipe::{Recipe, WorldChoice, default_data_dir};
-use floorplan_localizer::sim::sensor::{DepthNoise, PinholeCamera};
-use floorplan_localizer::sim::{
-    Recorded, SceneOptions, TrajectoryKind, WorldKind, make_scene, recording,
-};
+use fpl_core::frames::rigid::Rigid3;
+use fpl_core::tensor::{ModelError, NamedTensors, TensorF32};
+use fpl_engine::convert::rigid_from_pose;
+use fpl_engine::params::Params;
+use fpl_engine::sensor_decode::{depth_from_image, intrinsics_from_camera_info};
+use fpl_engine::{Engine, EngineError, Input, Models, Output};
+use fpl_msgs::sensor_msgs::Image;
+use fpl_reconstruction::learned::{Placement, ViewModel, ViewModelKind};
+use fpl_reconstruction::{DepthImage, PinholeIntrinsics};
+use fpl_sim::recipe::{Recipe, WorldChoice, default_data_dir};
+use fpl_sim::sensor::{DepthNoise, PinholeCamera};
+use fpl_sim::{Recorded, SceneOptions, TrajectoryKind, WorldKind, make_scene, recording};
 use std::collections::VecDeque;
 
 /// The scale the stand-in's scene has (pi3 is not metric).

@@ -6,13 +6,13 @@
 //! `plan_from_density` is compared with the truth. Each PNG is decoded once.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test helpers fail the test
 
-use floorplan_localizer::core::cloud::PointCloud;
-use floorplan_localizer::core::density::{DensityMap, DensityParams, density_map};
-use floorplan_localizer::core::floorplan::decode_floorplan;
-use floorplan_localizer::core::frames::{Sim2, wrap_angle};
-use floorplan_localizer::core::ground_frame::GroundFrame;
-use floorplan_localizer::core::poses::MapGeometry;
-use floorplan_localizer::matcher::{ClassicalMatcher, ClassicalParams, MatchInput};
+use fpl_core::cloud::PointCloud;
+use fpl_core::density::{DensityMap, DensityParams, density_map};
+use fpl_core::floorplan::decode_floorplan;
+use fpl_core::frames::{Sim2, wrap_angle};
+use fpl_core::ground_frame::GroundFrame;
+use fpl_core::poses::MapGeometry;
+use fpl_matcher::{ClassicalMatcher, ClassicalParams, MatchInput};
 use image::RgbImage;
 use nalgebra::{Point2, Point3, Vector2, Vector3};
 use std::path::PathBuf;

@@ -17,15 +17,15 @@
 mod node_peer;
 mod replay_scene;
 
-use floorplan_localizer::bag::TopicQos;
-use floorplan_localizer::engine::convert::{rigid_from_pose, rigid_from_transform};
-use floorplan_localizer::messages::diagnostic_msgs::DiagnosticArray;
-use floorplan_localizer::messages::floorplan_localizer::ChunkAlignment;
-use floorplan_localizer::messages::geometry_msgs::{PoseStamped, PoseWithCovarianceStamped};
-use floorplan_localizer::messages::sensor_msgs::{CameraInfo, Image, Imu};
-use floorplan_localizer::messages::tf2_msgs::TFMessage;
-use floorplan_localizer::node::dds;
-use floorplan_localizer::sim::{Recorded, Scene, Stamped, recording};
+use fpl_engine::convert::{rigid_from_pose, rigid_from_transform};
+use fpl_io::bag::TopicQos;
+use fpl_msgs::diagnostic_msgs::DiagnosticArray;
+use fpl_msgs::floorplan_localizer::ChunkAlignment;
+use fpl_msgs::geometry_msgs::{PoseStamped, PoseWithCovarianceStamped};
+use fpl_msgs::sensor_msgs::{CameraInfo, Image, Imu};
+use fpl_msgs::tf2_msgs::TFMessage;
+use fpl_node::dds;
+use fpl_sim::{Recorded, Scene, Stamped, recording};
 use node_peer::*;
 use replay_scene::*;
 use ros2_client::Publisher;
@@ -132,15 +132,12 @@ fn node_localizes_the_scene_over_dds_and_stops_on_sigterm() {
         .create_topic(
             dds::dds_topic_name("/camera/depth/image_raw"),
             dds::type_name::<Image>(),
-            &floorplan_localizer::node::qos::profile(&reliable(10)),
+            &fpl_node::qos::profile(&reliable(10)),
         )
         .unwrap();
     let bogus: Publisher<NotAnImage> = peer
         .node
-        .create_publisher(
-            &bogus_topic,
-            Some(floorplan_localizer::node::qos::profile(&reliable(10))),
-        )
+        .create_publisher(&bogus_topic, Some(fpl_node::qos::profile(&reliable(10))))
         .unwrap();
 
     let poses_sub =
@@ -288,7 +285,7 @@ fn node_localizes_the_scene_over_dds_and_stops_on_sigterm() {
 
 #[test]
 fn parameters_are_served_validated_and_applied_and_sim_time_jumps_reset() {
-    use floorplan_localizer::messages::rosgraph_msgs::Clock;
+    use fpl_msgs::rosgraph_msgs::Clock;
     use ros2_client::ParameterValue as V;
     use ros2_client::rcl_interfaces::{
         GetParametersRequest, GetParametersResponse, ListParametersRequest, ListParametersResponse,
@@ -349,7 +346,7 @@ fn parameters_are_served_validated_and_applied_and_sim_time_jumps_reset() {
         peer.subscription::<ChunkAlignment>("/floorplan_localizer/alignment", reliable(10));
     std::thread::sleep(Duration::from_millis(1500));
     let tick = |ns: i64| Clock {
-        clock: floorplan_localizer::messages::builtin_interfaces::Time::from_nanos(ns),
+        clock: fpl_msgs::builtin_interfaces::Time::from_nanos(ns),
     };
     clock
         .publish(tick(scene.stamp_ns(0) - 1_000_000_000))
@@ -382,8 +379,7 @@ fn parameters_are_served_validated_and_applied_and_sim_time_jumps_reset() {
     std::thread::sleep(Duration::from_millis(1000));
     let mut pose = PoseWithCovarianceStamped::default();
     pose.header.frame_id = "map".into();
-    pose.header.stamp =
-        floorplan_localizer::messages::builtin_interfaces::Time::from_nanos(scene.stamp_ns(3));
+    pose.header.stamp = fpl_msgs::builtin_interfaces::Time::from_nanos(scene.stamp_ns(3));
     prior.publish(pose).unwrap();
     assert!(
         wait_until(Duration::from_secs(5), || node
@@ -395,7 +391,7 @@ fn parameters_are_served_validated_and_applied_and_sim_time_jumps_reset() {
     );
 
     // amcl's std_srvs/srv/Empty service answers, after the engine reinitialized.
-    use floorplan_localizer::node::services::{EmptyRequest, EmptyResponse};
+    use fpl_node::services::{EmptyRequest, EmptyResponse};
     let response: EmptyResponse = call_service(
         &mut peer,
         "reinitialize_global_localization",

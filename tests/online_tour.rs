@@ -4,13 +4,13 @@
 //! scene's true camera poses.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test helpers fail the test
 
-use floorplan_localizer::bag::BagReader;
-use floorplan_localizer::messages::floorplan_localizer::ChunkAlignment;
-use floorplan_localizer::sim::recipe::{Recipe, WorldChoice};
-use floorplan_localizer::sim::sensor::{DepthNoise, PinholeCamera};
-use floorplan_localizer::sim::{OdometryNoise, SceneOptions, TrajectoryKind, WorldKind};
-use floorplan_localizer::suite::run::{OUTPUT_DIR, run_scene};
-use floorplan_localizer::suite::runner::online_of;
+use fpl_io::bag::BagReader;
+use fpl_msgs::floorplan_localizer::ChunkAlignment;
+use fpl_sim::recipe::{Recipe, WorldChoice};
+use fpl_sim::sensor::{DepthNoise, PinholeCamera};
+use fpl_sim::{OdometryNoise, SceneOptions, TrajectoryKind, WorldKind};
+use fpl_suite::run::{OUTPUT_DIR, run_scene};
+use fpl_suite::runner::online_of;
 use nalgebra::{Quaternion, UnitQuaternion, Vector2, Vector3};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -55,9 +55,7 @@ fn alignments(output: &Path) -> Vec<ChunkAlignment> {
     for r in BagReader::open(output).unwrap() {
         let r = r.unwrap();
         if r.topic == "/floorplan_localizer/alignment" {
-            out.push(
-                floorplan_localizer::messages::cdr::decode::<ChunkAlignment>(&r.data).unwrap(),
-            );
+            out.push(fpl_msgs::cdr::decode::<ChunkAlignment>(&r.data).unwrap());
         }
     }
     out

@@ -4,16 +4,14 @@
 
 mod replay_scene;
 
-use floorplan_localizer::core::frames::rigid::Rigid3;
-use floorplan_localizer::engine::convert::{pose_msg, rigid_from_pose, rigid_from_transform};
-use floorplan_localizer::engine::{Engine, Input, Output};
-use floorplan_localizer::messages::geometry_msgs::PoseWithCovarianceStamped;
-use floorplan_localizer::messages::nav_msgs::{MapMetaData, OccupancyGrid};
-use floorplan_localizer::params::{GravitySource, Params};
-use floorplan_localizer::sim::scene::T0_NS;
-use floorplan_localizer::sim::{
-    Recorded, RecordingOptions, RgbOutput, Scene, SceneOptions, Stamped, recording,
-};
+use fpl_core::frames::rigid::Rigid3;
+use fpl_engine::convert::{pose_msg, rigid_from_pose, rigid_from_transform};
+use fpl_engine::params::{GravitySource, Params};
+use fpl_engine::{Engine, Input, Output};
+use fpl_msgs::geometry_msgs::PoseWithCovarianceStamped;
+use fpl_msgs::nav_msgs::{MapMetaData, OccupancyGrid};
+use fpl_sim::scene::T0_NS;
+use fpl_sim::{Recorded, RecordingOptions, RgbOutput, Scene, SceneOptions, Stamped, recording};
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
 use replay_scene::*;
 
@@ -137,7 +135,7 @@ fn occupancy_grid_floorplan_sets_resolution_and_origin() {
     info.origin.position.x = g.origin[0];
     info.origin.position.y = g.origin[1];
     let grid = OccupancyGrid {
-        header: floorplan_localizer::engine::convert::header(T0_NS, "map"),
+        header: fpl_engine::convert::header(T0_NS, "map"),
         info,
         data,
     };
@@ -211,7 +209,7 @@ fn states(out: &[Output]) -> Vec<String> {
 
 fn initial_pose(frame: &str, x: f64, y: f64, yaw: f64) -> PoseWithCovarianceStamped {
     let mut p = PoseWithCovarianceStamped {
-        header: floorplan_localizer::engine::convert::header(T0_NS, frame),
+        header: fpl_engine::convert::header(T0_NS, frame),
         ..PoseWithCovarianceStamped::default()
     };
     p.pose.pose = pose_msg(&Rigid3::from_parts(
@@ -229,7 +227,7 @@ fn an_initial_pose_localizes_the_first_chunk_and_reinitialize_forgets_it() {
     let scene = replay_scene::scene(&tracked_options(12));
     let truth = scene.trajectory.map_from_base[0];
     let t = truth.translation.vector;
-    let yaw = floorplan_localizer::engine::convert::yaw_of(&truth.rotation);
+    let yaw = fpl_engine::convert::yaw_of(&truth.rotation);
     // Without a prior the first chunk is never enough.
     let (out, _) = tracked_with_prior(None);
     assert_eq!(states(&out)[0], "NOT_LOCALIZED");

@@ -5,11 +5,11 @@
 
 mod replay_scene;
 
-use floorplan_localizer::bag::BagReader;
-use floorplan_localizer::engine::{Engine, EngineError, LogLevel};
-use floorplan_localizer::params::Params;
-use floorplan_localizer::replay::{self, ReplayError, ReplayOptions, ReplaySummary};
-use floorplan_localizer::sim::{RecordingOptions, SceneOptions, WrittenScene};
+use fpl_app::replay::{self, ReplayError, ReplayOptions, ReplaySummary};
+use fpl_engine::params::Params;
+use fpl_engine::{Engine, EngineError, LogLevel};
+use fpl_io::bag::BagReader;
+use fpl_sim::{RecordingOptions, SceneOptions, WrittenScene};
 use replay_scene::*;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -168,7 +168,7 @@ fn backends_without_their_model_are_refused_clearly() {
     // The default backends need no model; a learned one needs its network handed over.
     assert!(Engine::new(Params::default()).is_ok());
     let mut learned = Params::default();
-    learned.matcher.backend = floorplan_localizer::params::MatcherBackend::Learned;
+    learned.matcher.backend = fpl_engine::params::MatcherBackend::Learned;
     learned.matcher.model_path = "m.onnx".into();
     let err = Engine::new(learned).err().unwrap();
     assert!(matches!(
@@ -180,10 +180,10 @@ fn backends_without_their_model_are_refused_clearly() {
     ));
     assert!(err.to_string().contains("matcher.model_path"), "{err}");
     let mut p = Params::default();
-    p.reconstruction.backend = floorplan_localizer::params::ReconstructionBackend::Pi3;
+    p.reconstruction.backend = fpl_engine::params::ReconstructionBackend::Pi3;
     p.reconstruction.model_path = "p.onnx".into();
     p.alignment.known_scale = false;
-    p.gravity.source = floorplan_localizer::params::GravitySource::Geocalib;
+    p.gravity.source = fpl_engine::params::GravitySource::Geocalib;
     p.gravity.model_path = "g.onnx".into();
     let err = Engine::new(p).err().unwrap();
     assert!(
@@ -192,22 +192,19 @@ fn backends_without_their_model_are_refused_clearly() {
     );
     // GeoCalib reads photos: with depth images it is refused even with a network.
     let mut p = Params::default();
-    p.gravity.source = floorplan_localizer::params::GravitySource::Geocalib;
+    p.gravity.source = fpl_engine::params::GravitySource::Geocalib;
     p.gravity.model_path = "g.onnx".into();
     struct NoNet;
-    impl floorplan_localizer::engine::GravityNet for NoNet {
+    impl fpl_engine::GravityNet for NoNet {
         fn run(
             &mut self,
-            _: &floorplan_localizer::core::tensor::TensorF32,
+            _: &fpl_core::tensor::TensorF32,
             _: u64,
-        ) -> Result<
-            floorplan_localizer::core::tensor::NamedTensors,
-            floorplan_localizer::core::tensor::ModelError,
-        > {
+        ) -> Result<fpl_core::tensor::NamedTensors, fpl_core::tensor::ModelError> {
             unreachable!()
         }
     }
-    let models = floorplan_localizer::engine::Models {
+    let models = fpl_engine::Models {
         gravity_net: Some(Box::new(NoNet)),
         ..Default::default()
     };

@@ -6,10 +6,10 @@
 
 mod replay_scene;
 
-use floorplan_localizer::engine::convert::{rigid_from_pose, rigid_from_transform};
-use floorplan_localizer::messages::diagnostic_msgs::DiagnosticStatus;
-use floorplan_localizer::replay::{self, ReplayOptions};
-use floorplan_localizer::sim::{RecordingOptions, Scene, SceneOptions, write_scene};
+use fpl_app::replay::{self, ReplayOptions};
+use fpl_engine::convert::{rigid_from_pose, rigid_from_transform};
+use fpl_msgs::diagnostic_msgs::DiagnosticStatus;
+use fpl_sim::{RecordingOptions, Scene, SceneOptions, write_scene};
 use replay_scene::*;
 use std::path::{Path, PathBuf};
 

@@ -3,9 +3,9 @@
 //! green (truth) and red (estimate) where their plan pixels are; write failures are typed.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test helpers fail the test
 
-use floorplan_localizer::core::frames::Rigid3;
-use floorplan_localizer::core::poses::MapGeometry;
-use floorplan_localizer::report::{
+use fpl_core::frames::Rigid3;
+use fpl_core::poses::MapGeometry;
+use fpl_report::{
     ANGULAR_CDF_PNG, METRIC_CDF_PNG, POSITION_CDF_PNG, REPORT_JSON, REPORT_MD, Report, ReportChunk,
     ReportError, ReportInput, ReportView, TRAJECTORY_PNG, build_report, write_report,
 };

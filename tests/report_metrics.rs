@@ -4,12 +4,12 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test helpers fail the test
 
 use approx::assert_relative_eq;
-use floorplan_localizer::core::frames::Rigid3;
-use floorplan_localizer::core::metrics::{
+use fpl_core::frames::Rigid3;
+use fpl_core::metrics::{
     MetricParams, MetricsInput, PlanPose, PositionUnits, SceneInput, ViewEstimate, evaluate,
 };
-use floorplan_localizer::core::poses::MapGeometry;
-use floorplan_localizer::report::{
+use fpl_core::poses::MapGeometry;
+use fpl_report::{
     ReportChunk, ReportError, ReportInput, ReportView, ViewOutcome, build_report, pair_by_stamp,
 };
 use nalgebra::{Matrix3, Point2, Rotation3, Translation3, UnitQuaternion, Vector3};

@@ -12,7 +12,7 @@
 //! real `rosidl_adapter` from the ROS venv on the same files.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test helpers fail the test
 
-use floorplan_localizer::messages::definitions::dependencies;
+use fpl_msgs::definitions::dependencies;
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 

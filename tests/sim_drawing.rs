@@ -3,10 +3,10 @@
 //! `MapGeometry`), for axis-aligned, rotated and coarse sheets; room centres stay background.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test helpers fail the test
 
-use floorplan_localizer::sim::style::style;
-use floorplan_localizer::sim::world::Block;
-use floorplan_localizer::sim::world::BlockKind;
-use floorplan_localizer::sim::{WorldKind, generate_world, render_plan};
+use fpl_sim::style::style;
+use fpl_sim::world::Block;
+use fpl_sim::world::BlockKind;
+use fpl_sim::{WorldKind, generate_world, render_plan};
 use nalgebra::{Point2, Rotation2, Vector2};
 
 /// The corner `k` of `block` moved `d_m` inwards along both of the block's axes.

@@ -4,12 +4,12 @@
 //! run end to end on tiny settings.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test helpers fail the test
 
-use floorplan_localizer::bag::BagReader;
-use floorplan_localizer::replay::{self, ReplayOptions};
-use floorplan_localizer::sim::recipe::{Recipe, WorldChoice};
-use floorplan_localizer::sim::sensor::{DepthNoise, PinholeCamera};
-use floorplan_localizer::sim::{SceneOptions, TrajectoryKind, WorldKind, make_scene, write_scene};
-use floorplan_localizer::suite::{SuiteOptions, run_suite};
+use fpl_app::replay::{self, ReplayOptions};
+use fpl_io::bag::BagReader;
+use fpl_sim::recipe::{Recipe, WorldChoice};
+use fpl_sim::sensor::{DepthNoise, PinholeCamera};
+use fpl_sim::{SceneOptions, TrajectoryKind, WorldKind, make_scene, write_scene};
+use fpl_suite::{SuiteOptions, run_suite};
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -89,7 +89,7 @@ fn simulated_bag_replays_to_the_true_poses() {
                 .all(|d| d.plan_from_density.is_some() && d.density.is_some())
         );
         let text = std::fs::read_to_string(report.join("report.json")).unwrap();
-        let r: floorplan_localizer::report::Report = serde_json::from_str(&text).unwrap();
+        let r: fpl_report::Report = serde_json::from_str(&text).unwrap();
         assert_eq!(r.counts.evaluated_posed, 8);
         let pos = r.errors.position_error_m.unwrap();
         let ang = r.errors.angular_error_deg.unwrap();
@@ -126,23 +126,19 @@ fn mlstructfp_floors_extrude_with_free_space() {
         "/data/mlstructfp/fp.json"
     ))
     .unwrap();
-    let ids = floorplan_localizer::sim::mlstructfp::floor_ids(&text).unwrap();
+    let ids = fpl_sim::mlstructfp::floor_ids(&text).unwrap();
     assert_eq!(ids.len(), 7);
     for id in ids {
-        let floor = floorplan_localizer::sim::mlstructfp::real_floor(&text, id).unwrap();
+        let floor = fpl_sim::mlstructfp::real_floor(&text, id).unwrap();
         assert!(floor.world.blocks.len() >= 20, "{id}");
         let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(1);
-        let t = floorplan_localizer::sim::trajectory::make_trajectory(
-            &floor.world,
-            TrajectoryKind::Robot,
-            10,
-            &mut rng,
-        )
-        .unwrap();
+        let t =
+            fpl_sim::trajectory::make_trajectory(&floor.world, TrajectoryKind::Robot, 10, &mut rng)
+                .unwrap();
         assert_eq!(t.map_from_base.len(), 10);
     }
     // Downscaled geometry: source pixel (x scale, -y scale) / factor.
-    let g = floorplan_localizer::sim::drawing::mlstructfp_geometry(1920, 1356, 150.0, 5);
+    let g = fpl_sim::drawing::mlstructfp_geometry(1920, 1356, 150.0, 5);
     let p = g.map_to_plan_px(&nalgebra::Point2::new(3.0, -4.0));
     assert!((p.x - 3.0 * 150.0 / 5.0).abs() < 1e-9 && (p.y - 4.0 * 150.0 / 5.0).abs() < 1e-9);
 }
@@ -225,7 +221,7 @@ fn demo_runs_with_small_settings() {
     }
     // The default pipeline (classical matcher): an overlay for every aligned chunk.
     let text = std::fs::read_to_string(out.join("report/report.json")).unwrap();
-    let r: floorplan_localizer::report::Report = serde_json::from_str(&text).unwrap();
+    let r: fpl_report::Report = serde_json::from_str(&text).unwrap();
     assert_eq!(r.chunks.num_chunks, 2);
     assert!(
         r.notes.iter().any(|n| n == "matcher.backend: classical"),

@@ -10,17 +10,17 @@
 //! exits non-zero after writing them.
 
 use anyhow::{Context, Result, bail};
-use floorplan_localizer::core::density::{DensityParams, Projection};
-use floorplan_localizer::core::floorplan::decode_floorplan;
-use floorplan_localizer::core::frames::Sim2;
-use floorplan_localizer::core::ground_frame::GroundFrame;
-use floorplan_localizer::core::poses::MapGeometry;
-use floorplan_localizer::engine::alignment::{AlignConfig, GroundScene, PlanRef, align_scene};
-use floorplan_localizer::engine::engine::make_matcher;
-use floorplan_localizer::io::ply;
-use floorplan_localizer::matcher::Hypothesis;
-use floorplan_localizer::params::Params;
-use floorplan_localizer::report::draw_overlay;
+use fpl_core::density::Projection;
+use fpl_core::floorplan::decode_floorplan;
+use fpl_core::frames::Sim2;
+use fpl_core::ground_frame::GroundFrame;
+use fpl_core::poses::MapGeometry;
+use fpl_engine::alignment::{AlignConfig, GroundScene, PlanRef, align_scene};
+use fpl_engine::engine::make_matcher;
+use fpl_engine::params::Params;
+use fpl_io::ply;
+use fpl_matcher::Hypothesis;
+use fpl_report::draw_overlay;
 use nalgebra::Vector3;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -120,7 +120,7 @@ fn params_of(args: &AlignArgs) -> Result<Params> {
         params.matcher.min_confidence = c;
     }
     if let Some(encoder) = &args.encoder {
-        params.matcher.backend = floorplan_localizer::params::MatcherBackend::Learned;
+        params.matcher.backend = fpl_engine::params::MatcherBackend::Learned;
         params.matcher.model_path = encoder.display().to_string();
     }
     if let Some(lib) = &args.onnx_runtime {
@@ -135,15 +135,9 @@ pub fn run(args: &AlignArgs) -> Result<()> {
     let params = params_of(args)?;
     let ground = GroundFrame::from_gravity(Vector3::from(args.gravity)).context("--gravity")?;
     let cloud = ply::read_ply(&args.points)?;
-    let scene = GroundScene::from_cloud(
-        &cloud,
-        &ground,
-        &DensityParams::from(&params.density),
-        &[],
-        &[],
-        args.known_scale,
-    )
-    .with_context(|| format!("{}", args.points.display()))?;
+    let scene =
+        GroundScene::from_cloud(&cloud, &ground, &params.density, &[], &[], args.known_scale)
+            .with_context(|| format!("{}", args.points.display()))?;
     let bytes = std::fs::read(&args.floorplan)
         .with_context(|| format!("cannot read {}", args.floorplan.display()))?;
     let plan = decode_floorplan(&bytes).with_context(|| format!("{}", args.floorplan.display()))?;
@@ -153,7 +147,7 @@ pub fn run(args: &AlignArgs) -> Result<()> {
         resolution_m_per_px: args.resolution,
         origin: [0.0, 0.0, 0.0],
     };
-    let (mut models, notes) = floorplan_localizer::onnx::load_models(&params)?;
+    let (mut models, notes) = fpl_onnx::load_models(&params)?;
     for note in notes {
         eprintln!("{note}");
     }

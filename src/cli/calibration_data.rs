@@ -2,12 +2,12 @@
 //! [--seed-offset K]`: simulates scenes `K .. K + N` of one side of the train / held-out
 //! split, runs them through the engine with `matcher.min_confidence: 0`, and writes one CSV
 //! row per candidate of every chunk with its truth (see
-//! `floorplan_localizer::suite::calibration_data`); `scripts/fit_calibration.py` fits the
+//! `fpl_suite::calibration_data`); `scripts/fit_calibration.py` fits the
 //! score calibration on it.
 
 use anyhow::{Context, Result};
-use floorplan_localizer::suite::calibration_data::{CalibrationOptions, calibration_rows, csv};
-use floorplan_localizer::suite::split::Split;
+use fpl_suite::calibration_data::{CalibrationOptions, calibration_rows, csv};
+use fpl_suite::split::Split;
 use std::path::PathBuf;
 
 /// Arguments of the subcommand.

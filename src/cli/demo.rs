@@ -4,10 +4,10 @@
 //! trajectories, per-chunk density maps and overlays, and the metrics report into DIR.
 
 use anyhow::Result;
-use floorplan_localizer::sim::recipe::{Recipe, WorldChoice, default_data_dir};
-use floorplan_localizer::sim::sensor::DepthNoise;
-use floorplan_localizer::sim::{SceneOptions, TrajectoryKind};
-use floorplan_localizer::suite::{run_scene, write_chunk_images};
+use fpl_sim::recipe::{Recipe, WorldChoice, default_data_dir};
+use fpl_sim::sensor::DepthNoise;
+use fpl_sim::{SceneOptions, TrajectoryKind};
+use fpl_suite::{run_scene, write_chunk_images};
 use std::path::PathBuf;
 
 /// Arguments of the subcommand.
@@ -55,7 +55,7 @@ pub fn run(args: &DemoArgs) -> Result<()> {
     let images = write_chunk_images(&run, &args.out)?;
     let r = &run.report;
     let m = &r.metrics.overall;
-    let median = |d: Option<floorplan_localizer::report::Distribution>| {
+    let median = |d: Option<fpl_report::Distribution>| {
         d.map_or_else(|| "-".to_string(), |d| format!("{:.2}", d.median))
     };
     let ms: Vec<String> = run

@@ -4,10 +4,10 @@
 
 use super::timing::{Timing, time_repeats};
 use anyhow::{Context, Result};
-use floorplan_localizer::core::density::{self, DensityMap, DensityParams};
-use floorplan_localizer::core::frames::Sim2;
-use floorplan_localizer::core::ground_frame::GroundFrame;
-use floorplan_localizer::io::ply;
+use fpl_core::density::{self, DensityMap, DensityParams};
+use fpl_core::frames::Sim2;
+use fpl_core::ground_frame::GroundFrame;
+use fpl_io::ply;
 use nalgebra::Vector3;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -28,21 +28,22 @@ pub struct DensityArgs {
     /// Output metadata (JSON): ground frame, projection, filter counts, pixel mapping.
     #[arg(long, value_name = "META.json")]
     pub meta: Option<PathBuf>,
-    /// Side of the square density map in pixels.
-    #[arg(long, default_value_t = DensityParams::default().size_px)]
-    pub size: u32,
-    /// Empty margin on each side of the longer extent, as a fraction of the side.
-    #[arg(long, allow_negative_numbers = true, default_value_t = DensityParams::default().margin)]
-    pub margin: f64,
+    /// Side of the square density map in pixels (`density.size_px`).
+    #[arg(long = "size-px", alias = "size", default_value_t = DensityParams::default().size_px)]
+    pub size_px: u32,
+    /// Empty margin on each side of the longer extent, as a fraction of the side
+    /// (`density.margin_fraction`).
+    #[arg(long, alias = "margin", allow_negative_numbers = true, default_value_t = DensityParams::default().margin_fraction)]
+    pub margin_fraction: f64,
     /// Keep points whose confidence is above this percentile (ignored without confidences).
     #[arg(long, allow_negative_numbers = true, default_value_t = DensityParams::default().confidence_percentile)]
     pub confidence_percentile: f64,
     /// Lower percentile of the kept height band (ground +Y is down: drops the ceiling).
-    #[arg(long, allow_negative_numbers = true, default_value_t = DensityParams::default().height_low_percentile)]
-    pub height_low_percentile: f64,
+    #[arg(long, alias = "height-low-percentile", allow_negative_numbers = true, default_value_t = DensityParams::default().height_percentile_min)]
+    pub height_percentile_min: f64,
     /// Upper percentile of the kept height band (drops the floor).
-    #[arg(long, allow_negative_numbers = true, default_value_t = DensityParams::default().height_high_percentile)]
-    pub height_high_percentile: f64,
+    #[arg(long, alias = "height-high-percentile", allow_negative_numbers = true, default_value_t = DensityParams::default().height_percentile_max)]
+    pub height_percentile_max: f64,
     /// Keep x and z between this percentile and 100 minus it.
     #[arg(long, allow_negative_numbers = true, default_value_t = DensityParams::default().horizontal_percentile)]
     pub horizontal_percentile: f64,
@@ -80,11 +81,11 @@ fn parse_gravity(text: &str) -> Result<Gravity, String> {
 impl DensityArgs {
     fn params(&self) -> DensityParams {
         DensityParams {
-            size_px: self.size,
-            margin: self.margin,
+            size_px: self.size_px,
+            margin_fraction: self.margin_fraction,
             confidence_percentile: self.confidence_percentile,
-            height_low_percentile: self.height_low_percentile,
-            height_high_percentile: self.height_high_percentile,
+            height_percentile_min: self.height_percentile_min,
+            height_percentile_max: self.height_percentile_max,
             horizontal_percentile: self.horizontal_percentile,
             gamma: self.gamma,
         }

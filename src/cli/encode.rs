@@ -5,12 +5,12 @@
 //! timing the forward pass (`--repeat`: one JSON line per run on stdout).
 
 use anyhow::{Context, Result, bail};
-use floorplan_localizer::core::floorplan::{LetterboxParams, decode_floorplan, letterbox};
-use floorplan_localizer::core::tensor::TensorF32;
-use floorplan_localizer::matcher::PatchEncoder;
-use floorplan_localizer::matcher::learned::image_to_tensor;
-use floorplan_localizer::onnx::{OnnxEncoder, SessionOptions};
-use floorplan_localizer::params::OnnxDevice;
+use fpl_core::floorplan::{LetterboxParams, decode_floorplan, letterbox};
+use fpl_core::tensor::TensorF32;
+use fpl_engine::params::OnnxDevice;
+use fpl_matcher::PatchEncoder;
+use fpl_matcher::learned::image_to_tensor;
+use fpl_onnx::{OnnxEncoder, SessionOptions};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;

@@ -3,9 +3,9 @@
 
 use super::timing::{Timing, time_repeats};
 use anyhow::{Context, bail};
-use floorplan_localizer::core::correspondence::Correspondence;
-use floorplan_localizer::core::frames::Sim2;
-use floorplan_localizer::core::ransac::{
+use fpl_core::correspondence::Correspondence;
+use fpl_core::frames::Sim2;
+use fpl_core::ransac::{
     Ransac, RansacConfig, RansacResult, RefitWeighting, ScaleMode, Sim2Estimator,
 };
 use nalgebra::Point2;

@@ -1,13 +1,11 @@
 //! `floorplan_localizer metrics`: the evaluation metrics of SPEC 4 from per-view 2D poses.
 //!
-//! Reads the views JSON, computes [`floorplan_localizer::core::metrics::evaluate`] with the
+//! Reads the views JSON, computes [`fpl_core::metrics::evaluate`] with the
 //! authors' thresholds, writes the metrics JSON (to `--out` or stdout) and a short table on
 //! stderr.
 
 use anyhow::Context;
-use floorplan_localizer::core::metrics::{
-    MetricParams, MetricSummary, Metrics, MetricsInput, RecallAt, evaluate,
-};
+use fpl_core::metrics::{MetricParams, MetricSummary, Metrics, MetricsInput, RecallAt, evaluate};
 use std::path::PathBuf;
 
 const LONG_HELP: &str = "\

@@ -24,7 +24,7 @@ pub fn is_bare_node_command_line(args: &[String]) -> bool {
 
 /// Runs the node until SIGINT / SIGTERM.
 pub fn run(args: &NodeArgs) -> anyhow::Result<()> {
-    floorplan_localizer::node::run(&args.ros_args).context("node")
+    fpl_node::run(&args.ros_args).context("node")
 }
 
 #[cfg(test)]

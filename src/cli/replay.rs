@@ -1,10 +1,10 @@
 //! `floorplan_localizer replay BAG --params FILE [-p name:=value]... --output OUT [--report DIR]`
-//! (SPEC 3.4): a thin wrapper over [`floorplan_localizer::replay::run`]. Log lines and the
+//! (SPEC 3.4): a thin wrapper over [`fpl_app::replay::run`]. Log lines and the
 //! progress bar go to stderr, the one-line summary to stdout; a failure is one line and a
 //! non-zero exit (a truncated bag still leaves a closed output bag behind).
 
 use anyhow::{Result, bail};
-use floorplan_localizer::replay::{self, ReplayError, ReplayOptions};
+use fpl_app::replay::{self, ReplayError, ReplayOptions};
 use std::path::PathBuf;
 
 /// Arguments of the subcommand.

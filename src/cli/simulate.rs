@@ -5,9 +5,9 @@
 //! goes to `DIR/truth.json` too.
 
 use anyhow::{Context, Result};
-use floorplan_localizer::sim::recipe::default_data_dir;
-use floorplan_localizer::sim::sensor::{DepthNoise, PinholeCamera};
-use floorplan_localizer::sim::{
+use fpl_sim::recipe::default_data_dir;
+use fpl_sim::sensor::{DepthNoise, PinholeCamera};
+use fpl_sim::{
     Recipe, RecordingOptions, RgbOutput, SceneOptions, TrajectoryKind, WorldChoice, make_scene,
     write_scene, write_truth,
 };

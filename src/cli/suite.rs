@@ -3,7 +3,7 @@
 //! `DIR/NAME_chunks.csv` (one row per chunk). `--name all` runs every suite.
 
 use anyhow::Result;
-use floorplan_localizer::suite::{SUITE_NAMES, SuiteOptions, run_suite};
+use fpl_suite::{SUITE_NAMES, SuiteOptions, run_suite};
 use std::path::PathBuf;
 
 /// Arguments of the subcommand.

@@ -5,10 +5,10 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // a benchmark or example stops at its first failure
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use floorplan_localizer::core::correspondence::{
+use fpl_core::correspondence::{
     FeatureMap, MatchingParams, match_density_to_floorplan, sample_descriptors, soft_match,
 };
-use floorplan_localizer::core::floorplan::{LetterboxParams, letterbox};
+use fpl_core::floorplan::{LetterboxParams, letterbox};
 use image::{GrayImage, Luma, Rgb, RgbImage};
 use nalgebra::Point2;
 use rand::{Rng, SeedableRng};

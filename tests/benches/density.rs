@@ -5,10 +5,10 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // a benchmark or example stops at its first failure
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use floorplan_localizer::core::cloud::PointCloud;
-use floorplan_localizer::core::density::{self, DensityParams, DensityWorkspace};
-use floorplan_localizer::core::ground_frame::GroundFrame;
-use floorplan_localizer::core::stats;
+use fpl_core::cloud::PointCloud;
+use fpl_core::density::{self, DensityParams, DensityWorkspace};
+use fpl_core::ground_frame::GroundFrame;
+use fpl_core::stats;
 use nalgebra::{Point3, Rotation3, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

@@ -9,13 +9,13 @@
 
 use criterion::measurement::{Measurement, ValueFormatter, WallTime};
 use criterion::{Criterion, criterion_group, criterion_main};
-use floorplan_localizer::core::cloud::PointCloud;
-use floorplan_localizer::core::density::{DensityMap, DensityParams, density_map};
-use floorplan_localizer::core::frames::Sim2;
-use floorplan_localizer::core::ground_frame::GroundFrame;
-use floorplan_localizer::core::poses::MapGeometry;
-use floorplan_localizer::matcher::classical::plan_features::PlanFeatures;
-use floorplan_localizer::matcher::{ClassicalMatcher, ClassicalParams, MatchInput, Matcher};
+use fpl_core::cloud::PointCloud;
+use fpl_core::density::{DensityMap, DensityParams, density_map};
+use fpl_core::frames::Sim2;
+use fpl_core::ground_frame::GroundFrame;
+use fpl_core::poses::MapGeometry;
+use fpl_matcher::classical::plan_features::PlanFeatures;
+use fpl_matcher::{ClassicalMatcher, ClassicalParams, MatchInput, Matcher};
 use image::{Rgb, RgbImage};
 use nalgebra::{Point2, Point3, Vector2, Vector3};
 use std::hint::black_box;

@@ -4,9 +4,9 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // a benchmark or example stops at its first failure
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use floorplan_localizer::core::correspondence::Correspondence;
-use floorplan_localizer::core::frames::Sim2;
-use floorplan_localizer::core::ransac::{Ransac, RansacConfig, Sim2Estimator};
+use fpl_core::correspondence::Correspondence;
+use fpl_core::frames::Sim2;
+use fpl_core::ransac::{Ransac, RansacConfig, Sim2Estimator};
 use nalgebra::{Point2, Vector2};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

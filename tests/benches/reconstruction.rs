@@ -4,15 +4,13 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // a benchmark or example stops at its first failure
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use floorplan_localizer::core::density::{DensityParams, density_map};
-use floorplan_localizer::core::frames::{Rigid3, Sim2};
-use floorplan_localizer::core::ground_frame::GroundFrame;
-use floorplan_localizer::core::poses::MapGeometry;
-use floorplan_localizer::matcher::{
-    GroundTruthMatcher, GroundTruthParams, MatchInput, Matcher, TruthSource,
-};
-use floorplan_localizer::reconstruction::{
-    DepthImage, DepthParams, DepthView, PinholeIntrinsics, reconstruct_depth,
+use fpl_core::density::{DensityParams, density_map};
+use fpl_core::frames::{Rigid3, Sim2};
+use fpl_core::ground_frame::GroundFrame;
+use fpl_core::poses::MapGeometry;
+use fpl_matcher::{GroundTruthMatcher, GroundTruthParams, MatchInput, Matcher, TruthSource};
+use fpl_reconstruction::{
+    DepthImage, DepthView, PinholeIntrinsics, ReconstructionParams, reconstruct_depth,
 };
 use image::RgbImage;
 use nalgebra::{Translation3, UnitQuaternion, Vector2, Vector3};
@@ -62,16 +60,16 @@ fn views() -> Vec<DepthView> {
 fn bench(c: &mut Criterion) {
     let views = views();
     for stride_px in [1, 2] {
-        let params = DepthParams {
-            stride_px,
-            ..DepthParams::default()
+        let params = ReconstructionParams {
+            depth_stride_px: stride_px,
+            ..ReconstructionParams::default()
         };
         c.bench_function(
             &format!("reconstruct_depth_10x640x480_stride{stride_px}"),
             |b| b.iter(|| reconstruct_depth(black_box(&views), &params).unwrap()),
         );
     }
-    let rec = reconstruct_depth(&views, &DepthParams::default()).unwrap();
+    let rec = reconstruct_depth(&views, &ReconstructionParams::default()).unwrap();
     let ground = GroundFrame::from_gravity(Vector3::y()).unwrap();
     let density = density_map(&rec.cloud, &ground, &DensityParams::default()).unwrap();
     let geometry = MapGeometry::unscaled(800, 600);

@@ -7,8 +7,8 @@
 #[path = "../replay_scene/mod.rs"]
 mod replay_scene;
 
-use floorplan_localizer::replay::{self, ReplayOptions};
-use floorplan_localizer::sim::SceneOptions;
+use fpl_app::replay::{self, ReplayOptions};
+use fpl_sim::SceneOptions;
 use replay_scene::*;
 use std::time::Instant;
 

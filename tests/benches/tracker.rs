@@ -6,12 +6,12 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // a benchmark or example stops at its first failure
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use floorplan_localizer::core::frames::Sim2;
-use floorplan_localizer::core::frames::rigid::Rigid3;
-use floorplan_localizer::engine::alignment::SceneCandidate;
-use floorplan_localizer::engine::localization::{Localization, rigid_of};
-use floorplan_localizer::engine::tracker::Pose2;
-use floorplan_localizer::params::TrackingParams;
+use fpl_core::frames::Sim2;
+use fpl_core::frames::rigid::Rigid3;
+use fpl_engine::alignment::SceneCandidate;
+use fpl_engine::params::TrackingParams;
+use fpl_tracking::localization::{Localization, rigid_of};
+use fpl_tracking::tracker::Pose2;
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
 use std::hint::black_box;
 

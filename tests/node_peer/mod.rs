@@ -5,10 +5,10 @@
 
 #![allow(dead_code)]
 
-use floorplan_localizer::bag::TopicQos;
-use floorplan_localizer::messages::RosMessage;
-use floorplan_localizer::messages::diagnostic_msgs::DiagnosticArray;
-use floorplan_localizer::node::dds;
+use fpl_io::bag::TopicQos;
+use fpl_msgs::RosMessage;
+use fpl_msgs::diagnostic_msgs::DiagnosticArray;
+use fpl_node::dds;
 use ros2_client::{Context, Node, NodeName, NodeOptions, Publisher, Subscription};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};

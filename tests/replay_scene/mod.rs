@@ -1,4 +1,4 @@
-//! The replay tests' recorded run, made by the simulator (`floorplan_localizer::sim`): a box
+//! The replay tests' recorded run, made by the simulator (`fpl_sim`): a box
 //! room 8 m x 5 m, 2.5 m high, with a pillar, drawn at 2 cm per pixel, seen by a small depth
 //! camera 1 m up on a robot that drives along the room with its heading swinging (a quarter
 //! turn more every fourth image). 12 images, chunks of 4, exact depth and odometry, the
@@ -10,21 +10,21 @@
 
 #![allow(dead_code)]
 
-use floorplan_localizer::bag::BagReader;
-use floorplan_localizer::core::frames::rigid::Rigid3;
-use floorplan_localizer::engine::Input;
-use floorplan_localizer::messages::RosMessage;
-use floorplan_localizer::messages::diagnostic_msgs::DiagnosticArray;
-use floorplan_localizer::messages::floorplan_localizer::ChunkAlignment;
-use floorplan_localizer::messages::geometry_msgs::{PoseArray, PoseWithCovarianceStamped};
-use floorplan_localizer::messages::sensor_msgs::Image;
-use floorplan_localizer::messages::tf2_msgs::TFMessage;
-use floorplan_localizer::sim::builder::Builder;
-use floorplan_localizer::sim::sensor::{DepthNoise, PinholeCamera};
-use floorplan_localizer::sim::style::Style;
-use floorplan_localizer::sim::trajectory::{Trajectory, camera_mount, spins_at};
-use floorplan_localizer::sim::world::World;
-use floorplan_localizer::sim::{
+use fpl_core::frames::rigid::Rigid3;
+use fpl_engine::Input;
+use fpl_io::bag::BagReader;
+use fpl_msgs::RosMessage;
+use fpl_msgs::diagnostic_msgs::DiagnosticArray;
+use fpl_msgs::floorplan_localizer::ChunkAlignment;
+use fpl_msgs::geometry_msgs::{PoseArray, PoseWithCovarianceStamped};
+use fpl_msgs::sensor_msgs::Image;
+use fpl_msgs::tf2_msgs::TFMessage;
+use fpl_sim::builder::Builder;
+use fpl_sim::sensor::{DepthNoise, PinholeCamera};
+use fpl_sim::style::Style;
+use fpl_sim::trajectory::{Trajectory, camera_mount, spins_at};
+use fpl_sim::world::World;
+use fpl_sim::{
     Plan, Recorded, RecordingOptions, RgbOutput, Scene, SceneOptions, TrajectoryKind, WrittenScene,
     render_plan, scripted_scene, write_scene,
 };

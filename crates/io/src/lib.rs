@@ -1,0 +1,9 @@
+//! Files at the edge: rosbag2 bags ([`bag`]), floorplan drawings and map_server YAML
+//! ([`drawing`]), PLY point clouds ([`ply`]), and YAML with alias replay bounded by the text
+//! ([`yaml`]).
+#![deny(missing_docs)]
+
+pub mod bag;
+pub mod drawing;
+pub mod ply;
+pub mod yaml;

@@ -1,0 +1,114 @@
+//! `~/overlay` (`publish.overlay: true`): each aligned chunk's density map and cameras drawn
+//! on the floorplan ([`fpl_report::overlay`], the picture `align` and the suites write), as
+//! a sensor_msgs/Image rgb8 for RViz and Foxglove, stamped with the chunk's newest view.
+
+use fpl_engine::convert::header;
+use fpl_engine::floorplan_store::StoredFloorplan;
+use fpl_engine::outputs::ChunkDetail;
+use fpl_msgs::sensor_msgs::Image;
+use fpl_report::overlay::{cameras_plan_px, draw_overlay_with_cameras};
+use image::GrayImage;
+
+/// The unresolved name of the overlay topic.
+pub const OVERLAY_TOPIC: &str = "~/overlay";
+
+/// The overlay of an aligned chunk (density and alignment known), `None` otherwise. The
+/// cameras are those of the fitted alignment (the first candidate).
+pub fn overlay_image(detail: &ChunkDetail, plan: &StoredFloorplan) -> Option<Image> {
+    let density = detail.density.as_ref()?;
+    let plan_from_density = detail.plan_from_density.as_ref()?;
+    let gray = GrayImage::from_raw(density.size_px, density.size_px, density.pixels.clone())?;
+    let cameras = detail
+        .candidates
+        .first()
+        .map(|c| cameras_plan_px(&plan.geometry, &c.map_from_cameras))
+        .unwrap_or_default();
+    let rgb = draw_overlay_with_cameras(&plan.image, &gray, plan_from_density, &cameras);
+    let (width, height) = rgb.dimensions();
+    let stamp_ns = detail.stamps_ns.last().copied().unwrap_or(0);
+    Some(Image {
+        header: header(stamp_ns, ""),
+        height,
+        width,
+        encoding: "rgb8".into(),
+        is_bigendian: 0,
+        step: width * 3,
+        data: rgb.into_raw(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use fpl_core::cloud::PointCloud;
+    use fpl_core::density::{DensityMap, DensityParams, density_map};
+    use fpl_core::frames::Sim2;
+    use fpl_core::ground_frame::GroundFrame;
+    use fpl_core::poses::MapGeometry;
+    use image::{Rgb, RgbImage};
+    use nalgebra::{Isometry3, Point2, Point3, Translation3, UnitQuaternion, Vector2, Vector3};
+
+    /// A real density map (only its pixels and size matter to the overlay).
+    fn small_density() -> DensityMap {
+        let points: Vec<Point3<f64>> = (0..400)
+            .map(|i| Point3::new(f64::from(i % 20) * 0.1, 0.5, f64::from(i / 20) * 0.1))
+            .collect();
+        let cloud = PointCloud::new(points, None).unwrap();
+        let ground = GroundFrame::from_gravity(Vector3::y()).unwrap();
+        density_map(&cloud, &ground, &DensityParams::default()).unwrap()
+    }
+
+    fn plan() -> StoredFloorplan {
+        StoredFloorplan {
+            image: RgbImage::from_pixel(200, 100, Rgb([255, 255, 255])),
+            geometry: MapGeometry {
+                width_px: 200,
+                height_px: 100,
+                resolution_m_per_px: 0.05,
+                origin: [1.0, 2.0, 0.0],
+            },
+            source: "test".into(),
+        }
+    }
+
+    #[test]
+    fn cameras_go_to_plan_pixels_by_the_map_geometry() {
+        let plan = plan();
+        // Map (3, 4) -> local (2, 2) m -> (40, 100 - 40) px.
+        let camera =
+            Isometry3::from_parts(Translation3::new(3.0, 4.0, 1.2), UnitQuaternion::identity());
+        let px = cameras_plan_px(&plan.geometry, &[camera]);
+        assert!((px[0] - Point2::new(40.0, 60.0)).norm() < 1e-9, "{px:?}");
+    }
+
+    #[test]
+    fn an_aligned_chunk_gives_an_rgb8_image_of_the_plan_size() {
+        let plan = plan();
+        let mut density = small_density();
+        density.size_px = 8;
+        density.pixels = vec![0; 64];
+        let mut detail = ChunkDetail {
+            chunk_id: 4,
+            num_views: 1,
+            density: Some(density),
+            plan_from_density: Some(Sim2::new(1.0, 0.0, Vector2::new(10.0, 10.0))),
+            status: "ok".into(),
+            score: 1.0,
+            stamps_ns: vec![5, 7_000_000_001],
+            odom_from_cameras: vec![],
+            candidates: vec![],
+        };
+        let msg = overlay_image(&detail, &plan).unwrap();
+        assert_eq!((msg.width, msg.height, msg.step), (200, 100, 600));
+        assert_eq!(msg.encoding, "rgb8");
+        assert_eq!(msg.data.len(), 200 * 100 * 3);
+        assert_eq!(msg.header.stamp.as_nanos(), 7_000_000_001);
+        // The density (plan 10..18) is drawn in the overlay colour; far away the plan is white.
+        let at = |x: usize, y: usize| &msg.data[(y * 200 + x) * 3..(y * 200 + x) * 3 + 3];
+        assert_eq!(at(14, 14), fpl_report::overlay::DENSITY_RGB);
+        assert_eq!(at(150, 80), [255, 255, 255]);
+        // A rejected chunk (no alignment) has no overlay.
+        detail.plan_from_density = None;
+        assert!(overlay_image(&detail, &plan).is_none());
+    }
+}

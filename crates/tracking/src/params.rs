@@ -1,0 +1,62 @@
+//! The tracker's parameters (`tracker.*`), declared once with their ranges.
+
+use fpl_core::param_group;
+use fpl_core::params::Range;
+
+/// Largest accepted odometry drift rate (per metre or per radian): 100 %.
+pub const MAX_DRIFT: f64 = 1.0;
+
+param_group! {
+    /// Localization over time (`tracker.*`): hypotheses of map <- odom chained by odometry.
+    pub struct TrackingParams {
+        /// Robot mode: chain chunks by odometry and publish only when LOCALIZED; false = each chunk on its own.
+        enabled: bool = true,
+        /// Odometry translation drift, standard deviation per metre travelled.
+        drift_m_per_m: f64 = 0.05 => Range::closed(0.0, MAX_DRIFT),
+        /// Odometry yaw drift, standard deviation per radian turned.
+        drift_rad_per_rad: f64 = 0.05 => Range::closed(0.0, MAX_DRIFT),
+        /// Odometry yaw drift, standard deviation (rad) per metre travelled.
+        drift_rad_per_m: f64 = 0.01 => Range::closed(0.0, MAX_DRIFT),
+        /// LOCALIZED needs the leading hypothesis at least this probable.
+        localized_probability: f64 = 0.95 => Range::above(0.0, 1.0),
+        /// LOCALIZED needs the leader this many times as probable as the runner-up (null included).
+        localized_ratio: f64 = 10.0 => Range::closed(1.0, 1e6),
+        /// LOCALIZED needs the leader matched by at least this many chunks.
+        min_support: usize = 3 => Range::closed(1.0, 1000.0),
+        /// LOCALIZED needs the chunks since the tracker started to span at least this much travel (m).
+        min_travel_m: f64 = 1.0 => Range::closed(0.0, 1e4),
+        /// A new leader must lead this many consecutive chunks before poses switch to it.
+        switch_chunks: usize = 2 => Range::closed(1.0, 1000.0),
+        /// Chunks merged in odom into the submap that verifies the hypotheses (0 or 1 = off).
+        submap_chunks: usize = 3 => Range::closed(0.0, 20.0),
+        /// Most hypotheses kept.
+        max_hypotheses: usize = 20 => Range::closed(1.0, 1000.0),
+        /// Start from tracker.initial_pose instead of global localization.
+        set_initial_pose: bool = false,
+        /// [x, y, yaw] of frames.base in frames.map used when set_initial_pose is true.
+        initial_pose: [f64; 3] = [0.0, 0.0, 0.0] => Range::closed(-1e7, 1e7),
+        /// Standard deviation of the initial pose's x and y (m).
+        initial_pose_sigma_m: f64 = 0.5 => Range::above(0.0, 1e4),
+        /// Standard deviation of the initial pose's yaw (rad).
+        initial_pose_sigma_rad: f64 = 0.26 => Range::above(0.0, 10.0),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn huge_drifts_are_refused_by_name() {
+        for value in [1e100, 1e308, f64::INFINITY, f64::NAN, -1e-9] {
+            let p = TrackingParams {
+                drift_rad_per_m: value,
+                ..TrackingParams::default()
+            };
+            let err = p.validate().unwrap_err();
+            assert_eq!(err.field, "drift_rad_per_m", "{value}");
+            assert!(err.reason.contains("[0, 1]"), "{err}");
+        }
+        assert!(TrackingParams::default().validate().is_ok());
+    }
+}
