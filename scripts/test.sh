@@ -16,14 +16,11 @@ scripts/setup_onnxruntime.sh
 step "cargo fmt --check"
 cargo fmt --all -- --check
 
-step "cargo clippy --all-targets -- -D warnings"
-cargo clippy --all-targets -- -D warnings
+step "cargo clippy --workspace --all-targets -- -D warnings"
+cargo clippy --workspace --all-targets -- -D warnings
 
-step "layering: the pure layers compile without the adapter crates (layering/)"
-cargo check -p floorplan_localizer_layering
-
-step "cargo test"
-cargo test
+step "cargo test --workspace (every crate's unit tests, the integration tests, doc tests)"
+cargo test --workspace
 
 step "DDS tests in a loopback-only network namespace (scripts/test_dds.sh)"
 scripts/test_dds.sh

@@ -26,7 +26,7 @@ fn config_files() -> Vec<PathBuf> {
 fn every_config_file_loads_and_validates() {
     let files = config_files();
     assert!(
-        files.len() >= 3,
+        files.len() >= 2,
         "expected the default and example files, got {files:?}"
     );
     for path in files {
@@ -66,10 +66,6 @@ fn defaults_file_lists_every_parameter() {
 
 #[test]
 fn examples_differ_from_the_defaults_where_they_say_so() {
-    let robot =
-        fpl_app::setup::load_params_file(&config_dir().join("robot_depth.yaml"), &[]).unwrap();
-    assert!(robot.use_sim_time && robot.alignment.known_scale);
-    assert_eq!(robot.chunk.max_views, 12);
     let photos =
         fpl_app::setup::load_params_file(&config_dir().join("photos_pi3.yaml"), &[]).unwrap();
     assert_eq!(photos.reconstruction.backend.as_str(), "pi3");

@@ -239,20 +239,20 @@ fn manifests_below(dir: &Path, out: &mut Vec<PathBuf>) {
 #[test]
 fn the_root_is_the_only_package() {
     // colcon identifies the root (package.xml: ros.ament_cmake) and does not descend into a
-    // package; the root Cargo.toml and layering/Cargo.toml are therefore not packages of
-    // their own. No other manifest may appear below (a second floorplan_localizer would make
-    // colcon fail on the duplicate name). colcon-cargo's workspace identification fails on a
-    // `"."` workspace member, so the root package is a member only implicitly.
+    // package; the root Cargo.toml and the crates' Cargo.toml files are therefore not packages
+    // of their own. No other manifest may appear below (a second floorplan_localizer would
+    // make colcon fail on the duplicate name). colcon-cargo's workspace identification fails
+    // on a `"."` workspace member, so the root package is a member only implicitly.
     assert!(root().join("package.xml").is_file());
     assert!(root().join("CMakeLists.txt").is_file());
     let mut found = Vec::new();
     manifests_below(&root(), &mut found);
-    // layering/ is a member of the cargo workspace, which colcon-cargo (when installed) would
-    // list as a package of its own: COLCON_IGNORE keeps it out.
-    assert_eq!(found, vec![root().join("layering/COLCON_IGNORE")]);
+    // crates/ holds the members of the cargo workspace, which colcon-cargo (when installed)
+    // would list as packages of their own: COLCON_IGNORE keeps them out.
+    assert_eq!(found, vec![root().join("crates/COLCON_IGNORE")]);
     let cargo = std::fs::read_to_string(root().join("Cargo.toml")).unwrap();
     assert!(
-        cargo.contains("members = [\"layering\"]"),
+        cargo.contains("members = [\"crates/*\"]"),
         "no \".\" member"
     );
 }

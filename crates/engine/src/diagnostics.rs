@@ -6,6 +6,7 @@
 
 use super::convert::header;
 use fpl_msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
+use fpl_tracking::tracker::TrackerState;
 
 /// The status name.
 pub const STATUS_NAME: &str = "floorplan_localizer: alignment";
@@ -45,6 +46,18 @@ pub struct EngineStats {
     pub leader_probability: f64,
     /// Hypotheses the tracker holds.
     pub hypotheses: usize,
+}
+
+/// The level of the engine's state: with the tracker, OK when LOCALIZED, ERROR when LOST or on
+/// the wrong floorplan, WARN otherwise; without it, OK after an accepted chunk, WARN otherwise.
+pub fn diagnostics_level(state: Option<TrackerState>, last_chunk_ok: bool) -> u8 {
+    match state {
+        Some(TrackerState::Localized) => DiagnosticStatus::OK,
+        Some(TrackerState::Lost | TrackerState::FloorplanMismatch) => DiagnosticStatus::ERROR,
+        Some(TrackerState::NotLocalized | TrackerState::Ambiguous) => DiagnosticStatus::WARN,
+        None if last_chunk_ok => DiagnosticStatus::OK,
+        None => DiagnosticStatus::WARN,
+    }
 }
 
 /// The diagnostics message of `stats` at `stamp_ns`.
@@ -127,5 +140,22 @@ mod tests {
                 .any(|v| v.key == "processing_time_ms")
         );
         assert_eq!(d.status[0].level, DiagnosticStatus::WARN);
+    }
+
+    #[test]
+    fn lost_and_mismatch_are_errors_whoever_asks() {
+        for (state, level) in [
+            (TrackerState::Localized, DiagnosticStatus::OK),
+            (TrackerState::Lost, DiagnosticStatus::ERROR),
+            (TrackerState::FloorplanMismatch, DiagnosticStatus::ERROR),
+            (TrackerState::NotLocalized, DiagnosticStatus::WARN),
+            (TrackerState::Ambiguous, DiagnosticStatus::WARN),
+        ] {
+            for last_ok in [false, true] {
+                assert_eq!(diagnostics_level(Some(state), last_ok), level, "{state:?}");
+            }
+        }
+        assert_eq!(diagnostics_level(None, true), DiagnosticStatus::OK);
+        assert_eq!(diagnostics_level(None, false), DiagnosticStatus::WARN);
     }
 }

@@ -15,7 +15,7 @@ use super::Chunk;
 use super::alignment::{AlignConfig, SceneCandidate, align_scene};
 use super::chunker::{ChunkEvent, Chunker, ChunkerConfig, DropReason, View};
 use super::convert::rigid_from_pose;
-use super::diagnostics::{EngineStats, diagnostics};
+use super::diagnostics::{EngineStats, diagnostics, diagnostics_level};
 use super::error::EngineError;
 use super::floorplan_store::{self, StoredFloorplan};
 use super::gravity_step::ImuSample;
@@ -37,9 +37,8 @@ use fpl_matcher::{
     ClassicalMatcher, ClassicalParams, GroundTruthMatcher, GroundTruthParams, LearnedMatcher,
     Matcher, TruthPoses, TruthSource,
 };
-use fpl_msgs::diagnostic_msgs::DiagnosticStatus;
+use fpl_msgs::diagnostic_msgs::DiagnosticArray;
 use fpl_msgs::geometry_msgs::PoseWithCovarianceStamped;
-use fpl_msgs::sensor_msgs::Image;
 use fpl_msgs::tf2_msgs::TFMessage;
 use fpl_reconstruction::learned::{ViewModel, ViewModelKind};
 use fpl_tracking::localization::{Decision, Localization};
@@ -63,7 +62,6 @@ pub struct Engine {
     floorplan_from_file: bool,
     imu: StampedBuffer<ImuSample>,
     truth: Option<TruthPoses>,
-    last_image: Option<Image>,
     matcher: Box<dyn Matcher>,
     warnings: RateLimitedWarnings,
     stats: EngineStats,
@@ -218,7 +216,6 @@ impl Engine {
             floorplan_from_file: false,
             imu: StampedBuffer::new(window_ns, MAX_IMU_SAMPLES),
             truth: setup.truth,
-            last_image: None,
             matcher: setup.matcher,
             warnings: RateLimitedWarnings::default(),
             stats: EngineStats::default(),
@@ -260,11 +257,6 @@ impl Engine {
     /// The floorplan in use, if any.
     pub fn floorplan(&self) -> Option<&StoredFloorplan> {
         self.floorplan.as_ref()
-    }
-
-    /// The latest colour image (stored, unused by the depth backend).
-    pub fn last_image(&self) -> Option<&Image> {
-        self.last_image.as_ref()
     }
 
     /// The latest `/clock` time, if any arrived.
@@ -326,19 +318,14 @@ impl Engine {
             out.push(log(LogLevel::Warn, line));
         }
         self.stats.warnings_suppressed = self.warnings.suppressed();
-        let stamp = self.last_receive_ns;
-        out.push(Output::Diagnostics(diagnostics(
-            &self.stats,
-            stamp,
-            self.level(),
-        )));
+        out.push(Output::Diagnostics(self.diagnostics(self.last_receive_ns)));
         out
     }
 
     /// Inputs that do not make views.
     fn feed_side(&mut self, input: Input, out: &mut Vec<Output>) {
         match input {
-            Input::Image(image) => self.last_image = Some(image),
+            Input::Image(_) => {}
             Input::CameraInfo(info) => self.intake.set_camera_info(info),
             Input::Imu(imu) => {
                 let a = &imu.linear_acceleration;
@@ -743,10 +730,8 @@ impl Engine {
             });
         }
         self.record(&outcome, decision.as_ref(), out);
-        out.push(Output::Diagnostics(diagnostics(
-            &self.stats,
+        out.push(Output::Diagnostics(self.diagnostics(
             outcome.views.stamps_ns.last().copied().unwrap_or(0),
-            self.level(),
         )));
     }
 
@@ -884,21 +869,14 @@ impl Engine {
         ));
     }
 
-    /// The diagnostics level: with the tracker, OK when LOCALIZED, ERROR when LOST or on the
-    /// wrong floorplan, WARN otherwise; without it, OK after an accepted chunk, WARN otherwise.
-    fn level(&self) -> u8 {
-        if let Some(state) = self.localization_state() {
-            return match state {
-                TrackerState::Localized => DiagnosticStatus::OK,
-                TrackerState::Lost | TrackerState::FloorplanMismatch => DiagnosticStatus::ERROR,
-                TrackerState::NotLocalized | TrackerState::Ambiguous => DiagnosticStatus::WARN,
-            };
-        }
-        if self.stats.last_status == super::publish::STATUS_OK {
-            DiagnosticStatus::OK
-        } else {
-            DiagnosticStatus::WARN
-        }
+    /// The engine's `/diagnostics` stamped `stamp_ns`, with the level of its current state
+    /// ([`diagnostics_level`]): the same after a chunk and from the live node's timer.
+    pub fn diagnostics(&self, stamp_ns: i64) -> DiagnosticArray {
+        let level = diagnostics_level(
+            self.localization_state(),
+            self.stats.last_status == super::publish::STATUS_OK,
+        );
+        diagnostics(&self.stats, stamp_ns, level)
     }
 
     /// A rate-limited warning about `topic`.

@@ -31,6 +31,28 @@ pub enum InputTopic {
     Clock,
 }
 
+impl InputTopic {
+    /// Whether the engine reads this topic under `params`, so the live node subscribes to it:
+    /// photos only for a learned reconstruction, depth and CameraInfo only for the depth
+    /// backend, the IMU only for `gravity.source: imu`, the ground truth only for the
+    /// `ground_truth` test instrument, the floorplan topic only without `floorplan.path`, the
+    /// initial pose only with the tracker, `/clock` only with `use_sim_time`.
+    pub fn is_read(self, params: &crate::params::Params) -> bool {
+        use crate::params::{GravitySource, MatcherBackend, ReconstructionBackend};
+        let photos = params.reconstruction.backend != ReconstructionBackend::Depth;
+        match self {
+            Self::Image => photos,
+            Self::Depth | Self::CameraInfo => !photos,
+            Self::Floorplan => params.floorplan.path.is_empty(),
+            Self::Imu => params.gravity.source == GravitySource::Imu,
+            Self::GroundTruth => params.matcher.backend == MatcherBackend::GroundTruth,
+            Self::InitialPose => params.tracker.enabled,
+            Self::Tf | Self::TfStatic => true,
+            Self::Clock => params.use_sim_time,
+        }
+    }
+}
+
 /// The resolved name of each subscribed topic.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct InputTopics {
@@ -101,6 +123,49 @@ mod tests {
             topics.kind_of("/initialpose"),
             Some(InputTopic::InitialPose)
         );
+    }
+
+    #[test]
+    fn only_the_topics_the_engine_reads_are_read() {
+        use crate::params::{MatcherBackend, Params, ReconstructionBackend};
+        let depth = Params::default();
+        let read = |p: &Params| -> Vec<InputTopic> {
+            [
+                InputTopic::Image,
+                InputTopic::Depth,
+                InputTopic::CameraInfo,
+                InputTopic::Floorplan,
+                InputTopic::Imu,
+                InputTopic::GroundTruth,
+                InputTopic::InitialPose,
+                InputTopic::Tf,
+                InputTopic::TfStatic,
+                InputTopic::Clock,
+            ]
+            .into_iter()
+            .filter(|t| t.is_read(p))
+            .collect()
+        };
+        assert_eq!(
+            read(&depth),
+            [
+                InputTopic::Depth,
+                InputTopic::CameraInfo,
+                InputTopic::Floorplan,
+                InputTopic::InitialPose,
+                InputTopic::Tf,
+                InputTopic::TfStatic
+            ]
+        );
+        let mut photos = Params::default();
+        photos.reconstruction.backend = ReconstructionBackend::Pi3;
+        photos.matcher.backend = MatcherBackend::GroundTruth;
+        photos.floorplan.path = "plan.png".into();
+        photos.use_sim_time = true;
+        let r = read(&photos);
+        assert!(r.contains(&InputTopic::Image) && r.contains(&InputTopic::GroundTruth));
+        assert!(r.contains(&InputTopic::Clock) && !r.contains(&InputTopic::Depth));
+        assert!(!r.contains(&InputTopic::Floorplan));
     }
 
     #[test]

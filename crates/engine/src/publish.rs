@@ -27,11 +27,7 @@ use fpl_msgs::tf2_msgs::TFMessage;
 use fpl_tracking::calibration;
 use fpl_tracking::localization::{Decision, rigid_of, robot_covariance};
 
-/// The `status` of an accepted chunk.
-pub const STATUS_OK: &str = "ok";
-
-/// The `state` of a chunk judged on its own (no tracker).
-pub const STATE_PER_CHUNK: &str = "per_chunk";
+pub use fpl_msgs::floorplan_localizer::{STATE_PER_CHUNK, STATUS_OK};
 
 /// A tracked chunk's `status`: `ok` when its poses are published, otherwise the chunk's own
 /// rejection (if any) and why the tracker holds back.

@@ -6,6 +6,21 @@ use super::ros_message;
 use super::std_msgs::Header;
 use serde::{Deserialize, Serialize};
 
+/// `status` of a chunk whose `view_poses` are published as the localization (SPEC 3.2).
+pub const STATUS_OK: &str = "ok";
+/// `state` after a chunk: no hypothesis is sure enough yet.
+pub const STATE_NOT_LOCALIZED: &str = "NOT_LOCALIZED";
+/// `state`: two or more places are about as likely.
+pub const STATE_AMBIGUOUS: &str = "AMBIGUOUS";
+/// `state`: one place leads; poses and map -> odom are published.
+pub const STATE_LOCALIZED: &str = "LOCALIZED";
+/// `state`: the evidence contradicts the place the robot was localized at.
+pub const STATE_LOST: &str = "LOST";
+/// `state`: the views match no place of the floorplan.
+pub const STATE_FLOORPLAN_MISMATCH: &str = "FLOORPLAN_MISMATCH";
+/// `state` without the tracker (each chunk judged on its own).
+pub const STATE_PER_CHUNK: &str = "per_chunk";
+
 /// `floorplan_localizer/msg/ChunkAlignment`.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct ChunkAlignment {

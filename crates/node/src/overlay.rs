@@ -92,7 +92,7 @@ mod tests {
             num_views: 1,
             density: Some(density),
             plan_from_density: Some(Sim2::new(1.0, 0.0, Vector2::new(10.0, 10.0))),
-            status: "ok".into(),
+            status: fpl_msgs::floorplan_localizer::STATUS_OK.into(),
             score: 1.0,
             stamps_ns: vec![5, 7_000_000_001],
             odom_from_cameras: vec![],

@@ -429,9 +429,11 @@ fn subscribe_all(
     let qos = |t: InputTopic| input_qos(t, depth);
     macro_rules! sub {
         ($ty:ty, $topic:expr, $wrap:expr) => {{
-            let topic_name = name($topic);
-            let sub = dds::subscription::<$ty>(context, node, &topic_name, &qos($topic))?;
-            readers.spawn(local, sub, topic_name, lane($topic), $wrap);
+            if $topic.is_read(&setup.params) {
+                let topic_name = name($topic);
+                let sub = dds::subscription::<$ty>(context, node, &topic_name, &qos($topic))?;
+                readers.spawn(local, sub, topic_name, lane($topic), $wrap);
+            }
         }};
     }
     if name(InputTopic::Image).ends_with("/compressed") {
@@ -452,13 +454,11 @@ fn subscribe_all(
     );
     sub!(TFMessage, InputTopic::Tf, Input::Tf);
     sub!(TFMessage, InputTopic::TfStatic, Input::TfStatic);
-    if setup.params.use_sim_time {
-        let clock = readers.clock.clone();
-        sub!(Clock, InputTopic::Clock, move |c: Clock| {
-            clock.set_sim_ns(c.clock.as_nanos());
-            Input::Clock(c)
-        });
-    }
+    let clock = readers.clock.clone();
+    sub!(Clock, InputTopic::Clock, move |c: Clock| {
+        clock.set_sim_ns(c.clock.as_nanos());
+        Input::Clock(c)
+    });
     Ok(())
 }
 

@@ -9,7 +9,6 @@ use super::clock::{ClockEvent, JumpDetector, NodeClock};
 use super::logger::NodeLogger;
 use super::queue::{InputQueue, Pop};
 use super::tf_republish::TfRepublisher;
-use fpl_engine::diagnostics::diagnostics;
 use fpl_engine::params::Params;
 use fpl_engine::{Engine, Input, LogLevel, Output};
 use fpl_msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
@@ -323,13 +322,7 @@ impl Worker {
 
     /// The engine's status and the node's, stamped with the node clock.
     fn periodic_diagnostics(&self) -> DiagnosticArray {
-        let stats = self.engine.stats();
-        let level = if stats.last_status == fpl_engine::publish::STATUS_OK {
-            DiagnosticStatus::OK
-        } else {
-            DiagnosticStatus::WARN
-        };
-        let mut msg = diagnostics(stats, self.clock.now_ns(), level);
+        let mut msg = self.engine.diagnostics(self.clock.now_ns());
         msg.status.push(self.node_status());
         msg
     }

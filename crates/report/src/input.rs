@@ -59,7 +59,7 @@ pub struct ReportChunk {
 impl ReportChunk {
     /// True when the chunk was aligned (status `"ok"`).
     pub fn is_ok(&self) -> bool {
-        self.status.trim() == "ok"
+        self.status.trim() == fpl_msgs::floorplan_localizer::STATUS_OK
     }
 
     /// The rejection reason grouped for counting: the status up to its first `:` (so

@@ -31,19 +31,19 @@ use fpl_core::stats::percentile;
 use nalgebra::Vector2;
 
 /// Angular bound of a correct pose, degrees.
-pub const RECALL_DEG: f64 = 10.0;
+pub const RECALL_DEG: f64 = fpl_core::metrics::CORRECT_DEG;
 /// Position bound of a correct pose, metres.
-pub const RECALL_M: f64 = 0.5;
+pub const RECALL_M: f64 = fpl_core::metrics::CORRECT_M;
 /// Angular bound of a pose that is not wrong, degrees.
-pub const PRECISION_DEG: f64 = 20.0;
+pub const PRECISION_DEG: f64 = fpl_core::metrics::WRONG_BEYOND_DEG;
 /// Position bound of a pose that is not wrong, metres.
-pub const PRECISION_M: f64 = 1.0;
+pub const PRECISION_M: f64 = fpl_core::metrics::WRONG_BEYOND_M;
 /// A kidnapping is recovered from within this many chunks.
 pub const KIDNAP_RECOVERY_CHUNKS: usize = 3;
 /// Ground truth and published stamps this close are one view.
 pub const STAMP_TOLERANCE_NS: i64 = 1_000_000;
 /// The state a tracker reports when the floorplan does not match the views.
-pub const FLOORPLAN_MISMATCH: &str = "FLOORPLAN_MISMATCH";
+pub const FLOORPLAN_MISMATCH: &str = fpl_msgs::floorplan_localizer::STATE_FLOORPLAN_MISMATCH;
 
 /// One `~/alignment` message, in the order it was published.
 #[derive(Debug, Clone, PartialEq)]
@@ -63,7 +63,7 @@ pub struct OnlineChunk {
 impl OnlineChunk {
     /// True when the chunk's poses are the published localization.
     pub fn published(&self) -> bool {
-        self.status.trim() == "ok"
+        self.status.trim() == fpl_msgs::floorplan_localizer::STATUS_OK
     }
 }
 

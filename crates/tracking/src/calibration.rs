@@ -11,9 +11,9 @@
 //! calibration error, reliability, published precision against the threshold).
 
 /// A candidate counts as right within this distance of the true pose, metres.
-pub const RIGHT_WITHIN_M: f64 = 1.0;
+pub const RIGHT_WITHIN_M: f64 = fpl_core::metrics::WRONG_BEYOND_M;
 /// ... and this yaw, degrees.
-pub const RIGHT_WITHIN_DEG: f64 = 20.0;
+pub const RIGHT_WITHIN_DEG: f64 = fpl_core::metrics::WRONG_BEYOND_DEG;
 
 /// `p = 1 / (1 + exp(-(intercept + slope * score)))`.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -36,12 +36,13 @@ pub const INITIAL_POSE_WEIGHT: f64 = 0.8;
 
 impl fmt::Display for TrackerState {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        use fpl_msgs::floorplan_localizer as names;
         f.write_str(match self {
-            TrackerState::NotLocalized => "NOT_LOCALIZED",
-            TrackerState::Ambiguous => "AMBIGUOUS",
-            TrackerState::Localized => "LOCALIZED",
-            TrackerState::Lost => "LOST",
-            TrackerState::FloorplanMismatch => "FLOORPLAN_MISMATCH",
+            TrackerState::NotLocalized => names::STATE_NOT_LOCALIZED,
+            TrackerState::Ambiguous => names::STATE_AMBIGUOUS,
+            TrackerState::Localized => names::STATE_LOCALIZED,
+            TrackerState::Lost => names::STATE_LOST,
+            TrackerState::FloorplanMismatch => names::STATE_FLOORPLAN_MISMATCH,
         })
     }
 }

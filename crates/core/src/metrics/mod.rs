@@ -26,6 +26,17 @@ mod per_view;
 mod summary;
 
 pub use error::MetricsError;
+
+/// A pose counts as correct within this heading error, degrees (online recall; F3Loc's and
+/// UnLoc's indoor protocol uses the same 0.5 m).
+pub const CORRECT_DEG: f64 = 10.0;
+/// ... and this position error, metres.
+pub const CORRECT_M: f64 = 0.5;
+/// A pose counts as wrong beyond this heading error, degrees (online precision, the
+/// calibration's "right" label).
+pub const WRONG_BEYOND_DEG: f64 = 20.0;
+/// ... or beyond this position error, metres.
+pub const WRONG_BEYOND_M: f64 = 1.0;
 pub use evaluate::{Metrics, SceneMetrics, evaluate, evaluate_scene};
 pub use input::{MatchedPoint, MetricsInput, PlanPose, PositionUnits, SceneInput, ViewEstimate};
 pub use params::MetricParams;

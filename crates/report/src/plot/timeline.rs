@@ -32,13 +32,14 @@ const BAD: Rgb<u8> = Rgb([210, 0, 0]);
 
 /// The band colour of a tracker state.
 pub(crate) fn state_colour(state: &str) -> Rgb<u8> {
+    use fpl_msgs::floorplan_localizer as names;
     match state.trim() {
-        "LOCALIZED" => Rgb([120, 200, 120]),
-        "AMBIGUOUS" => Rgb([250, 200, 90]),
-        "NOT_LOCALIZED" => Rgb([190, 190, 190]),
-        "LOST" => Rgb([240, 110, 110]),
-        "FLOORPLAN_MISMATCH" => Rgb([170, 110, 210]),
-        "per_chunk" => Rgb([150, 190, 240]),
+        names::STATE_LOCALIZED => Rgb([120, 200, 120]),
+        names::STATE_AMBIGUOUS => Rgb([250, 200, 90]),
+        names::STATE_NOT_LOCALIZED => Rgb([190, 190, 190]),
+        names::STATE_LOST => Rgb([240, 110, 110]),
+        names::STATE_FLOORPLAN_MISMATCH => Rgb([170, 110, 210]),
+        names::STATE_PER_CHUNK => Rgb([150, 190, 240]),
         _ => Rgb([235, 235, 235]),
     }
 }
