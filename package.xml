@@ -20,7 +20,7 @@
   <depend>geometry_msgs</depend>
 
   <exec_depend>rosidl_default_runtime</exec_depend>
-  <!-- Types the node publishes or reads besides its own (SPEC 3): not needed to build, but a
+  <!-- Types the node publishes or reads besides its own (method.md §3): not needed to build, but a
        ROS user's tools (ros2 topic echo, RViz) need them to decode its topics. -->
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>

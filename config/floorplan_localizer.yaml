@@ -1,5 +1,5 @@
 # Default parameters of the floorplan_localizer node (ROS 2 params-file layout).
-# Names are a contract (SPEC 3.3); every value here is the built-in default
+# Names are a contract (method.md §3.3); every value here is the built-in default
 # (tests/config_files.rs checks that this file equals `Params::default()`).
 floorplan_localizer:
   ros__parameters:
@@ -38,6 +38,7 @@ floorplan_localizer:
       runtime_path: ""      # empty = ORT_DYLIB_PATH, then .onnxruntime/ (scripts/setup_onnxruntime.sh)
       device: cpu           # cpu | cuda
       threads: 2            # intra-op threads per model (0 = ONNX Runtime's choice)
+      max_memory_mb: 4096   # most MiB one model tensor may take (checked before allocating)
     alignment:
       known_scale: false
       min_score: 0.0        # reject a chunk whose inlier fraction is below this
@@ -59,11 +60,11 @@ floorplan_localizer:
       initial_pose_sigma_m: 0.5
       initial_pose_sigma_rad: 0.26
     chunk:
-      max_views: 10         # 1..=150 (SPEC 1.1)
+      max_views: 10         # 1..=150 (method.md §1.1)
       min_translation_m: 0.25  # skip a view that moved less than this ...
       min_rotation_deg: 10.0   # ... and turned less than this since the last kept view
       max_time_span_s: 30.0    # close a chunk before it spans more; 0 = no limit
-    density:                # SPEC 1.3 constants
+    density:                # method.md §1.3 constants
       size_px: 512
       margin_fraction: 0.1
       confidence_percentile: 45.0
@@ -71,7 +72,7 @@ floorplan_localizer:
       height_percentile_max: 80.0
       horizontal_percentile: 2.5
       gamma: 0.5
-    ransac:                 # SPEC 1.6
+    ransac:                 # method.md §1.6
       threshold_px: 20.48   # 0.04 * 512
       max_iterations: 2000
       confidence: 0.99

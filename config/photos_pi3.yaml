@@ -1,7 +1,7 @@
 # A collection of handheld photos (the paper's in-the-wild setting): pi3 reconstruction,
 # GeoCalib gravity, the learned DINOv3 matcher. Photos carry no odometry, so every photo is
 # kept (no motion or time triggers) and the scale is estimated. Model files are not bundled
-# (SPEC 2): point these paths at your exports.
+# (method.md §2): point these paths at your exports.
 floorplan_localizer:
   ros__parameters:
     floorplan:

@@ -2,7 +2,7 @@
 """Runs the core benchmarks against their independent references in one process and prints
 the speed ratios:
 
-- density map from 10 x 518 x 518 points: our Rust code vs our numpy reference (SPEC 1.3);
+- density map from 10 x 518 x 518 points: our Rust code vs our numpy reference (method.md §1.3);
 - Sim(2) RANSAC on 5,000 correspondences with 50 % outliers: ours vs OpenCV's
   estimateAffinePartial2D, with both accuracies.
 

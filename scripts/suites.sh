@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Runs every named benchmark suite on a --release build and writes the tables to
 # docs/suites/<name>.md (plus <name>_chunks.csv, one row per chunk, and <name>_scenes.csv, one row
-# per scene with the online numbers and one aggregate row per side of the train / held-out split).
+# per scene with the online numbers and one aggregate row per side of the train / held-out split),
+# each page stamped with date, commit and machine, and the README's tables rewritten from them.
 # Usage: scripts/suites.sh [SUITE...] [-- -p name:=value ...]
 # Environment: SUITES_OUT (scratch folder, default target/suites), SUITES_LIMIT (first N scenes).
 set -euo pipefail
@@ -15,11 +16,16 @@ limit=()
 [[ -n "${SUITES_LIMIT:-}" ]] && limit=(--limit "$SUITES_LIMIT")
 cargo build --release --bin floorplan_localizer
 mkdir -p docs/suites "$out"
+commit=$(git rev-parse --short HEAD 2>/dev/null || echo unknown)
+git diff --quiet HEAD 2>/dev/null || commit="$commit + uncommitted changes"
+stamp="$(date -u +%Y-%m-%d), commit $commit, $(nproc) cores"
 for s in "${suites[@]}"; do
   start=$(date +%s)
   ./target/release/floorplan_localizer suite --name "$s" --out "$out" "${limit[@]}" "$@"
-  cp "$out/$s.md" "docs/suites/$s.md"
+  # The page's second line says where its numbers came from (scripts/suite_tables.py reads it).
+  { head -n 1 "$out/$s.md"; echo; echo "- generated: $stamp"; tail -n +2 "$out/$s.md"; } > "docs/suites/$s.md"
   cp "$out/${s}_chunks.csv" "docs/suites/${s}_chunks.csv"
   cp "$out/${s}_scenes.csv" "docs/suites/${s}_scenes.csv"
   echo "suite $s: $(( $(date +%s) - start )) s -> docs/suites/$s.md"
 done
+python3 scripts/suite_tables.py   # the README's tables from the pages

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Tests that open DDS participants (SPEC 5: network safety). They are built first, while
+# Tests that open DDS participants (method.md §5: network safety). They are built first, while
 # cargo can reach its registry, and then run inside a private network namespace that holds
 # only `lo` (`unshare -n`, as root), so no DDS traffic can leave the machine. Fails (never
 # skips) when the namespace cannot be made.

@@ -71,3 +71,45 @@ fn examples_differ_from_the_defaults_where_they_say_so() {
     assert_eq!(photos.reconstruction.backend.as_str(), "pi3");
     assert_eq!(photos.chunk.max_time_span_s, 0.0);
 }
+
+/// The README's block between `<!-- NAME:begin -->` and `<!-- NAME:end -->`.
+fn readme_block(name: &str) -> String {
+    let readme =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md")).unwrap();
+    let begin = format!("<!-- {name}:begin -->\n");
+    let start = readme
+        .find(&begin)
+        .unwrap_or_else(|| panic!("no {begin} in README.md"))
+        + begin.len();
+    let end = readme[start..]
+        .find(&format!("<!-- {name}:end -->"))
+        .unwrap()
+        + start;
+    readme[start..end].to_string()
+}
+
+#[test]
+fn the_readme_parameter_table_is_what_the_binary_lists() {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_floorplan_localizer"))
+        .args(["params", "--format", "markdown"])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let listed = String::from_utf8(out.stdout).unwrap();
+    assert_eq!(
+        readme_block("params"),
+        listed,
+        "README.md's parameter table is stale: regenerate it with `floorplan_localizer params --format markdown`"
+    );
+    // The table lists every parameter with its built-in default, and so does the defaults file.
+    for d in Params::descriptors() {
+        assert!(
+            listed.contains(&format!(
+                "| `{}` | {} | `{}` |",
+                d.name, d.type_name, d.default
+            )),
+            "{}",
+            d.name
+        );
+    }
+}

@@ -1,4 +1,4 @@
-//! Letterboxing the real MLSTRUCT-FP drawings of `data/mlstructfp` (SPEC 1.4).
+//! Letterboxing the real MLSTRUCT-FP drawings of `data/mlstructfp` (method.md §1.4).
 //!
 //! Each floor of `fp.json` gives its drawing and wall rectangles in metres; a point (x, y) is
 //! at original pixel `(x * scale, -y * scale)` (the data's README). Walls are drawn as thin
@@ -81,7 +81,7 @@ fn check_floor(floor_id: &str) {
     let out = letterbox(&original, &LetterboxParams::default()).unwrap();
     let b = out.letterbox;
 
-    // Size and offsets (SPEC 1.4): landscape drawings fill the width.
+    // Size and offsets (method.md §1.4): landscape drawings fill the width.
     assert_eq!(out.image.dimensions(), (512, 512));
     let h_resized = (f64::from(h) * 512.0 / f64::from(w)).round() as u32;
     assert_eq!((b.off_x, b.off_y), (0, (512 - h_resized) / 2));

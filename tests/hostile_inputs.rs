@@ -4,8 +4,13 @@
 //! claimed length size an allocation before checking it against the bytes there. This test
 //! binary counts the bytes each thread holds (a counting global allocator) and asserts that
 //! reading each hostile input stays under [`BUDGET`], far below what its length fields claim.
-//! The last test runs the real binary on a PLY claiming 10^12 vertices.
+//! The real binary runs on a PLY claiming 10^12 vertices. Beyond lengths: photos claiming
+//! 65500 x 65500 px, photos far larger than the models read, model manifests naming devices,
+//! paths outside the model's folder or huge inputs, parameters set to NaN, infinity or 1e308,
+//! and an initial pose whose covariance overflows.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test helpers fail the test
+
+mod replay_scene;
 
 use fpl_core::floorplan::{FloorplanError, decode_floorplan};
 use fpl_io::bag::{BagError, BagReader};
@@ -425,4 +430,234 @@ fn density_cli_on_a_ply_claiming_a_trillion_vertices() {
         "{stderr}"
     );
     assert!(!out.exists());
+}
+
+/// A 16 x 16 baseline JPEG whose frame header then claims `width x height` px.
+fn jpeg_claiming(width: u16, height: u16) -> Vec<u8> {
+    use image::codecs::jpeg::JpegEncoder;
+    use image::{ExtendedColorType, ImageEncoder};
+    let mut jpeg = Vec::new();
+    JpegEncoder::new_with_quality(&mut jpeg, 90)
+        .write_image(&[128u8; 16 * 16 * 3], 16, 16, ExtendedColorType::Rgb8)
+        .unwrap();
+    // SOF0 (FF C0): length (2), precision (1), height (2), width (2).
+    let sof = jpeg.windows(2).position(|w| w == [0xff, 0xc0]).unwrap();
+    jpeg[sof + 5..sof + 7].copy_from_slice(&height.to_be_bytes());
+    jpeg[sof + 7..sof + 9].copy_from_slice(&width.to_be_bytes());
+    jpeg
+}
+
+#[test]
+fn a_jpeg_photo_claiming_65500_squared_pixels_is_refused_before_decoding() {
+    use fpl_engine::sensor_decode::photo_from_compressed;
+    use fpl_msgs::sensor_msgs::CompressedImage;
+    let photo = CompressedImage {
+        format: "jpeg".into(),
+        data: jpeg_claiming(65500, 65500),
+        ..CompressedImage::default()
+    };
+    let err = within_budget("JPEG photo", || photo_from_compressed(&photo)).unwrap_err();
+    assert!(err.to_string().contains("limit"), "{err}");
+    // The same bytes as a drawing: the same limits.
+    let drawing = within_budget("JPEG drawing", || decode_floorplan(&photo.data));
+    assert!(
+        matches!(drawing, Err(FloorplanError::Decode { .. })),
+        "{drawing:?}"
+    );
+    // The untouched 16 x 16 JPEG still decodes.
+    let fine = CompressedImage {
+        data: jpeg_claiming(16, 16),
+        ..photo
+    };
+    assert_eq!(photo_from_compressed(&fine).unwrap().dimensions(), (16, 16));
+}
+
+#[test]
+fn large_photos_are_reduced_to_the_models_size_at_intake() {
+    use fpl_engine::TfBuffer;
+    use fpl_engine::view_intake::{IntakeEvent, PhotoBudget, ViewData, ViewIntake};
+    use fpl_msgs::sensor_msgs::CompressedImage;
+    use image::codecs::png::PngEncoder;
+    use image::{ExtendedColorType, ImageEncoder};
+    let (w, h) = (3000u32, 2000u32);
+    let mut png = Vec::new();
+    PngEncoder::new(&mut png)
+        .write_image(
+            &vec![90u8; (w * h * 3) as usize],
+            w,
+            h,
+            ExtendedColorType::Rgb8,
+        )
+        .unwrap();
+    let budget = PhotoBudget {
+        long_side_px: 518,
+        min_short_side_px: 0,
+    };
+    let mut intake = ViewIntake::new("odom", 0).with_photo_budget(budget);
+    let tf = TfBuffer::new(fpl_engine::TfBufferConfig::default()).unwrap();
+    let mut kept = Vec::new();
+    let start = LIVE.with(Cell::get);
+    for i in 0..10i64 {
+        let photo = CompressedImage {
+            header: Header {
+                stamp: fpl_msgs::builtin_interfaces::Time::from_nanos(1_000_000_000 * (i + 1)),
+                frame_id: "camera".into(),
+            },
+            format: "png".into(),
+            data: png.clone(),
+        };
+        kept.extend(intake.push_compressed_photo(&photo, 1_000_000_000 * (i + 1), &tf));
+    }
+    let held = LIVE.with(Cell::get).saturating_sub(start);
+    let sizes: Vec<(u32, u32)> = kept
+        .iter()
+        .filter_map(|e| match e {
+            IntakeEvent::Ready(v) => match &v.payload.data {
+                ViewData::Photo(p) => Some(p.dimensions()),
+                _ => None,
+            },
+            _ => None,
+        })
+        .collect();
+    assert_eq!(sizes, vec![(518, 345); 10], "{kept:?}");
+    // Ten photos as the model sees them: about 5 MB, not the 180 MB they decode to.
+    assert!(held < 16 << 20, "ten photos hold {held} bytes");
+    // GeoCalib's short side is kept too.
+    let geocalib = PhotoBudget {
+        long_side_px: 518,
+        min_short_side_px: 320,
+    };
+    let reduced = geocalib.reduce(image::RgbImage::new(4000, 1000));
+    assert_eq!(reduced.dimensions(), (1280, 320));
+    assert_eq!(
+        geocalib.reduce(image::RgbImage::new(300, 200)).dimensions(),
+        (300, 200)
+    );
+}
+
+#[test]
+fn model_manifests_naming_devices_outside_paths_or_huge_inputs_are_refused_quickly() {
+    use fpl_onnx::{MANIFEST_FORMAT, Manifest, ModelKind, manifest_path};
+    let dir = tempfile::tempdir().unwrap();
+    let model = dir.path().join("m.onnx");
+    std::fs::write(&model, b"model bytes").unwrap();
+    let sha = fpl_onnx::sha256_file(&model).unwrap();
+    let check = |extra: &str| {
+        let manifest = format!(
+            r#"{{"format": "{MANIFEST_FORMAT}", "kind": "pi3", "sha256": "{sha}"{extra}}}"#
+        );
+        std::fs::write(manifest_path(&model), manifest).unwrap();
+        within_budget(extra, || Manifest::load_and_check(&model, ModelKind::Pi3))
+            .unwrap_err()
+            .to_string()
+    };
+    for file in ["/dev/zero", "../../etc/passwd", "/abs/weights.bin"] {
+        let err = check(&format!(
+            r#", "external_data": [{{"file": "{file}", "sha256": "00"}}]"#
+        ));
+        assert!(err.contains("inside the model's folder"), "{file}: {err}");
+    }
+    std::os::unix::fs::symlink("/dev/zero", dir.path().join("zero.bin")).unwrap();
+    let err = check(r#", "external_data": [{"file": "zero.bin", "sha256": "00"}]"#);
+    assert!(err.contains("not a regular file"), "{err}");
+    let err = check(r#", "input_size": [14000, 14000]"#);
+    assert!(err.contains("input_size [14000, 14000]"), "{err}");
+}
+
+/// A params file setting `name` to `value` in its group, loaded as the node and replay load it.
+fn load_with(group: &str, field: &str, value: &str) -> String {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("p.yaml");
+    std::fs::write(
+        &file,
+        format!("floorplan_localizer:\n  ros__parameters:\n    {group}:\n      {field}: {value}\n"),
+    )
+    .unwrap();
+    fpl_app::setup::load_params_file(&file, &[])
+        .unwrap_err()
+        .to_string()
+}
+
+#[test]
+fn non_finite_and_huge_parameter_values_are_refused_by_name() {
+    for value in [".nan", ".inf", "-.inf", ".NaN"] {
+        let err = load_with("density", "gamma", value);
+        assert!(
+            err.contains("density.gamma") && err.contains("finite") && err.contains("p.yaml"),
+            "{value}: {err}"
+        );
+        assert!(!err.contains("line"), "{value}: {err}");
+    }
+    for field in ["drift_m_per_m", "drift_rad_per_rad", "drift_rad_per_m"] {
+        for value in ["1e100", "1e308"] {
+            let err = load_with("tracker", field, value);
+            assert!(
+                err.contains(&format!("tracker.{field}")) && err.contains("must be in [0, 1]"),
+                "{field} = {value}: {err}"
+            );
+        }
+    }
+    let err = load_with("onnx", "max_memory_mb", "1");
+    assert!(err.contains("onnx.max_memory_mb"), "{err}");
+}
+
+#[test]
+fn an_initial_pose_with_an_absurd_covariance_publishes_no_nan() {
+    use fpl_core::frames::Rigid3;
+    use fpl_engine::convert::{header, pose_msg};
+    use fpl_engine::{Engine, Input, Output};
+    use fpl_msgs::geometry_msgs::PoseWithCovarianceStamped;
+    use nalgebra::{Translation3, UnitQuaternion, Vector3};
+    let scene = replay_scene::scene(&replay_scene::tracked_options(12));
+    let truth = scene.trajectory.map_from_base[0];
+    let t = truth.translation.vector;
+    let yaw = fpl_engine::convert::yaw_of(&truth.rotation);
+    for variance in [1e160, 1e200, 1e300, f64::MAX] {
+        let mut prior = PoseWithCovarianceStamped {
+            header: header(fpl_sim::scene::T0_NS, "map"),
+            ..PoseWithCovarianceStamped::default()
+        };
+        prior.pose.pose = pose_msg(&Rigid3::from_parts(
+            Translation3::new(t.x, t.y, 0.0),
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw),
+        ));
+        prior.pose.covariance[0] = variance;
+        prior.pose.covariance[7] = variance;
+        prior.pose.covariance[35] = variance;
+        let mut params =
+            fpl_engine::params::Params::from_yaml_str(&scene.params_yaml(), "/floorplan_localizer")
+                .unwrap();
+        params.tf.message_wait_s = 1.0;
+        let mut engine = Engine::new(params).unwrap();
+        let out = replay_scene::feed_engine(&mut engine, &scene, Some(Input::InitialPose(prior)));
+        let finite = |p: &fpl_msgs::geometry_msgs::Pose| {
+            let (a, q) = (&p.position, &p.orientation);
+            [a.x, a.y, a.z, q.x, q.y, q.z, q.w]
+                .iter()
+                .all(|v| v.is_finite())
+        };
+        let mut hypotheses = 0;
+        for o in &out {
+            match o {
+                Output::Hypotheses(h) => {
+                    hypotheses += h.poses.len();
+                    assert!(h.poses.iter().all(finite), "{variance}: {h:?}");
+                }
+                Output::FloorplanPose(p) => {
+                    assert!(finite(&p.pose.pose), "{variance}: {p:?}");
+                    assert!(p.pose.covariance.iter().all(|v| v.is_finite()), "{p:?}");
+                }
+                Output::Alignment(a) => {
+                    assert!(a.view_poses.iter().all(|v| finite(&v.pose)), "{a:?}");
+                }
+                _ => {}
+            }
+        }
+        assert!(hypotheses > 0, "{variance}: no hypotheses published");
+        assert!(
+            out.iter().any(|o| matches!(o, Output::Log { message, .. }
+                if message.contains("initial pose covariance ignored"))),
+            "{variance}: the covariance was not refused"
+        );
+    }
 }

@@ -1,5 +1,5 @@
 //! The live node over DDS, end to end: the built binary is started as a child
-//! process with `--ros-args`; a second ros2-client Context (one per node, SPEC 5) publishes
+//! process with `--ros-args`; a second ros2-client Context (one per node, method.md §5) publishes
 //! the simulated box-room run of `replay_scene` (floorplan, TF, CameraInfo, IMU, depth
 //! images, ground truth) and receives `floorplan_pose`, `~/alignment`, `/tf` map -> odom and
 //! `/diagnostics`, checked against the truth; a malformed message is skipped and counted; a
@@ -7,7 +7,7 @@
 //! status 0 within 2 s. A second run serves, validates and applies parameters, takes an
 //! `/initialpose`, answers `~/reinitialize_global_localization` and resets on a /clock jump.
 //!
-//! NETWORK SAFETY (SPEC 5): this test opens DDS participants, so it runs only inside a
+//! NETWORK SAFETY (method.md §5): this test opens DDS participants, so it runs only inside a
 //! loopback-only network namespace: `scripts/test_dds.sh` runs it under
 //! `unshare -n sh -c 'ip link set lo up; ...'`. It is `test = false` in Cargo.toml (plain
 //! `cargo test` does not build it) and refuses to run, failing, where it can see any

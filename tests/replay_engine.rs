@@ -11,7 +11,7 @@ use fpl_engine::{Engine, Input, Output};
 use fpl_msgs::geometry_msgs::PoseWithCovarianceStamped;
 use fpl_msgs::nav_msgs::{MapMetaData, OccupancyGrid};
 use fpl_sim::scene::T0_NS;
-use fpl_sim::{Recorded, RecordingOptions, RgbOutput, Scene, SceneOptions, Stamped, recording};
+use fpl_sim::{Recorded, RecordingOptions, RgbOutput, Scene, SceneOptions, recording};
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
 use replay_scene::*;
 
@@ -30,30 +30,8 @@ fn scene_with(recording: RecordingOptions) -> Scene {
     })
 }
 
-/// Feeds the scene's recording: the latched messages, then `floorplan` if given, then each
-/// image's messages 1 ms after their stamp with the odometry last (it arrives after the
-/// image). Returns every output.
 fn feed(engine: &mut Engine, scene: &Scene, floorplan: Option<Input>) -> Vec<Output> {
-    let (latched, images): (Vec<Stamped>, Vec<Stamped>) =
-        recording(scene).partition(|m| m.log_time_ns < T0_NS);
-    let mut out = Vec::new();
-    for m in latched {
-        out.extend(engine.feed(engine_input(m.message), m.log_time_ns));
-    }
-    if let Some(input) = floorplan {
-        out.extend(engine.feed(input, T0_NS - 1));
-    }
-    for image in images.chunk_by(|a, b| a.log_time_ns == b.log_time_ns) {
-        let (tf, others): (Vec<&Stamped>, Vec<&Stamped>) = image
-            .iter()
-            .partition(|m| matches!(m.message, Recorded::Tf(_)));
-        for m in others.into_iter().chain(tf) {
-            let input = engine_input(m.message.clone());
-            out.extend(engine.feed(input, m.log_time_ns + 1_000_000));
-        }
-    }
-    out.extend(engine.finish());
-    out
+    feed_engine(engine, scene, floorplan)
 }
 
 fn statuses(out: &[Output]) -> Vec<String> {

@@ -1,4 +1,4 @@
-//! The replay report's numbers: known poses with known errors give the SPEC 4 metrics that
+//! The replay report's numbers: known poses with known errors give the method.md §4 metrics that
 //! `core::metrics` computes for the same 2D poses, pairing by stamp leaves unmatched views as
 //! misses (coverage < 1), chunk statistics count statuses, and bad input gives typed errors.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test helpers fail the test

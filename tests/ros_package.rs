@@ -302,7 +302,7 @@ fn chunk_alignment_has_the_spec_fields_in_order() {
             (p.next().unwrap().to_string(), p.next().unwrap().to_string())
         })
         .collect();
-    // SPEC 3.2 minimum, in this relative order.
+    // method.md §3.2 minimum, in this relative order.
     let spec = [
         ("std_msgs/Header", "header"),
         ("uint32", "chunk_id"),

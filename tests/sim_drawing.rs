@@ -1,5 +1,5 @@
 //! Drawing styles keep the geometry exact: every wall corner, nudged half a pixel into the
-//! wall, lands on a pixel drawn in the wall colour (SPEC 3.3 mapping of the plan's
+//! wall, lands on a pixel drawn in the wall colour (method.md §3.3 mapping of the plan's
 //! `MapGeometry`), for axis-aligned, rotated and coarse sheets; room centres stay background.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test helpers fail the test
 

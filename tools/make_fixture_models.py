@@ -309,7 +309,8 @@ def build_vggt(poses: np.ndarray, fx, fy) -> onnx.ModelProto:
     return g.model([images_input("images", "S")], outputs)
 
 
-def build_geocalib(roll: float, pitch: float, vfov: float) -> onnx.ModelProto:
+def build_geocalib(roll: float, pitch: float, vfov: float,
+                   nmf_shape: tuple[int, ...] = NMF_SHAPE) -> onnx.ModelProto:
     g = Graph("geocalib_fixture")
     shape = g.op("Shape", "image")
     h = g.op("Cast", g.op("Gather", shape, g.const(2, np.int64)), to=TensorProto.FLOAT)
@@ -343,7 +344,7 @@ def build_geocalib(roll: float, pitch: float, vfov: float) -> onnx.ModelProto:
     t = TensorProto.FLOAT
     inputs = [
         helper.make_tensor_value_info("image", t, [1, 3, "h", "w"]),
-        helper.make_tensor_value_info("nmf_bases", t, list(NMF_SHAPE)),
+        helper.make_tensor_value_info("nmf_bases", t, list(nmf_shape)),
     ]
     outputs = [
         helper.make_tensor_value_info("up_field", t, [1, 2, "h", "w"]),
@@ -384,7 +385,7 @@ def build_encoder() -> onnx.ModelProto:
 
 def depth_coded_views(n: int, pad_top: int = 63) -> np.ndarray:
     """[1, n, 3, SIDE, SIDE]: depth-coded views of tilted planes (z from 0.8 m to about 9 m),
-    a hole of no return in each, white padding rows above and below (as SPEC 1.1 pads a
+    a hole of no return in each, white padding rows above and below (as method.md §1.1 pads a
     518 x 392 photo)."""
     v, u = np.mgrid[0:SIDE, 0:SIDE]
     out = np.ones((1, n, 3, SIDE, SIDE), dtype=np.float32)
@@ -480,6 +481,9 @@ def main(argv=None) -> int:
     p.add_argument("--pitch-deg", type=float, help="geocalib pitch (default: truth view 0, else 0)")
     p.add_argument("--vfov-deg", type=float,
                    help="geocalib vertical field of view (default: truth camera, else 60)")
+    p.add_argument("--nmf-shape", default=",".join(map(str, NMF_SHAPE)),
+                   help="geocalib: the declared shape of its nmf_bases input (a hostile "
+                        "declaration such as 1,30000,30000 tests the node's memory budget)")
     p.add_argument("--no-reference", action="store_true",
                    help="skip the reference inputs and onnxruntime outputs")
     args = p.parse_args(argv)
@@ -527,7 +531,9 @@ def main(argv=None) -> int:
             "fails in Reshape", reference, n))
     if "geocalib" in wanted:
         written.append(write_model(
-            args.out, "geocalib_fixture", "geocalib", build_geocalib(roll, pitch, vfov), "none",
+            args.out, "geocalib_fixture", "geocalib",
+            build_geocalib(roll, pitch, vfov, tuple(int(d) for d in args.nmf_shape.split(","))),
+            "none",
             None, f"perspective fields of roll {roll} rad, pitch {pitch} rad, vfov {vfov} rad",
             reference, n))
     if "encoder" in wanted:

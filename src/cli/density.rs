@@ -1,4 +1,4 @@
-//! `floorplan_localizer density`: a PLY point cloud to the SceneAligner density map (SPEC 1.3),
+//! `floorplan_localizer density`: a PLY point cloud to the SceneAligner density map (method.md §1.3),
 //! written as an 8-bit gray PNG plus a JSON file with everything needed to map pixels back to
 //! the ground frame.
 

@@ -77,7 +77,7 @@ pub fn run(args: &EncodeArgs) -> Result<()> {
     let bytes = std::fs::read(&args.image)
         .with_context(|| format!("cannot read {}", args.image.display()))?;
     let image = decode_floorplan(&bytes).with_context(|| args.image.display().to_string())?;
-    let image = if image.dimensions() == (512, 512) {
+    let image = if image.dimensions() == (fpl_core::CANVAS_PX, fpl_core::CANVAS_PX) {
         image
     } else {
         letterbox(&image, &LetterboxParams::default())?.image
@@ -94,6 +94,7 @@ pub fn run(args: &EncodeArgs) -> Result<()> {
             OnnxDevice::Cpu
         },
         threads: args.threads,
+        ..SessionOptions::from_params(&fpl_engine::params::OnnxParams::default())
     };
     let mut notes = Vec::new();
     let mut encoder = OnnxEncoder::open(&args.model.display().to_string(), &options, &mut notes)?;

@@ -1,5 +1,5 @@
 //! `fit-sim2`: estimates a Sim(2) from a CSV of correspondences with the library's RANSAC
-//! (SPEC 1.6), for parity tests against OpenCV and for timing the in-memory estimator.
+//! (method.md §1.6), for parity tests against OpenCV and for timing the in-memory estimator.
 
 use super::timing::{Timing, time_repeats};
 use anyhow::{Context, bail};

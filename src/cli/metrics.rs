@@ -1,4 +1,4 @@
-//! `floorplan_localizer metrics`: the evaluation metrics of SPEC 4 from per-view 2D poses.
+//! `floorplan_localizer metrics`: the evaluation metrics of method.md §4 from per-view 2D poses.
 //!
 //! Reads the views JSON, computes [`fpl_core::metrics::evaluate`] with the
 //! authors' thresholds, writes the metrics JSON (to `--out` or stdout) and a short table on
@@ -9,7 +9,7 @@ use fpl_core::metrics::{MetricParams, MetricSummary, Metrics, MetricsInput, Reca
 use std::path::PathBuf;
 
 const LONG_HELP: &str = "\
-Compute the evaluation metrics of SceneAligner (SPEC 4) from per-view 2D poses.
+Compute the evaluation metrics of SceneAligner (method.md §4) from per-view 2D poses.
 
 Per view: angular error (degrees, [0, 180]) between predicted and true viewing directions and
 positional error = centre distance / (max(W, H) * sqrt(2)). Per scene: angular recall @ 5, 10,

@@ -8,6 +8,7 @@ mod encode;
 mod fit_sim2;
 mod metrics;
 mod node;
+mod params;
 mod replay;
 mod simulate;
 mod suite;
@@ -24,7 +25,8 @@ use std::process::ExitCode;
     about,
     long_about = None,
     after_help = "Start the ROS 2 node: floorplan_localizer [--ros-args ...] (no subcommand), \
-                  or floorplan_localizer node --ros-args ..."
+                  or floorplan_localizer node --ros-args ... Every parameter with its default and \
+                  range: floorplan_localizer params"
 )]
 struct Cli {
     #[command(subcommand)]
@@ -35,18 +37,20 @@ struct Cli {
 enum Command {
     /// Align a point cloud to a floorplan (classical or learned matcher): density, pose, overlay.
     Align(align::AlignArgs),
-    /// Project a point cloud to the top-down density map of SceneAligner (SPEC 1.3).
+    /// Project a point cloud to the top-down density map of SceneAligner (method.md §1.3).
     Density(density::DensityArgs),
     /// Run the learned matcher's ONNX encoder on one image and write its patch tokens (.npy).
     Encode(encode::EncodeArgs),
-    /// Estimate a Sim(2) from 2D correspondences with RANSAC (SPEC 1.6).
+    /// Estimate a Sim(2) from 2D correspondences with RANSAC (method.md §1.6).
     FitSim2(fit_sim2::FitSim2Args),
-    /// Compute the evaluation metrics of SPEC 4 from per-view poses.
+    /// Compute the evaluation metrics of method.md §4 from per-view poses.
     Metrics(metrics::MetricsArgs),
-    /// Replay a rosbag2 through the engine and write what the node would publish (SPEC 3.4).
+    /// Replay a rosbag2 through the engine and write what the node would publish (method.md §3.4).
     Replay(replay::ReplayArgs),
     /// Run the live ROS 2 node (also the default with no subcommand or with --ros-args).
     Node(node::NodeArgs),
+    /// List every parameter of the node: type, default, range and what it does.
+    Params(params::ParamsArgs),
     /// Write a synthetic rosbag2 with ground truth from a seeded building.
     Simulate(simulate::SimulateArgs),
     /// Simulate a building, replay it with the default pipeline and write the results.
@@ -78,6 +82,7 @@ pub fn main() -> ExitCode {
         Command::FitSim2(args) => fit_sim2::run(args),
         Command::Metrics(args) => metrics::run(args),
         Command::Replay(args) => replay::run(args),
+        Command::Params(args) => params::run(args),
         Command::Simulate(args) => simulate::run(args),
         Command::Demo(args) => demo::run(args),
         Command::Suite(args) => suite::run(args),

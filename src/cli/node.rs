@@ -1,4 +1,4 @@
-//! `floorplan_localizer [node] [--ros-args ...]`: the live ROS 2 node (SPEC 3.4).
+//! `floorplan_localizer [node] [--ros-args ...]`: the live ROS 2 node (method.md §3.4).
 //! With no subcommand, or when the first argument is `--ros-args` (what `ros2 run` and
 //! `ros2 launch` pass), the whole command line goes to the node unchanged.
 

@@ -1,5 +1,5 @@
 //! `floorplan_localizer replay BAG --params FILE [-p name:=value]... --output OUT [--report DIR]`
-//! (SPEC 3.4): a thin wrapper over [`fpl_app::replay::run`]. Log lines and the
+//! (method.md §3.4): a thin wrapper over [`fpl_app::replay::run`]. Log lines and the
 //! progress bar go to stderr, the one-line summary to stdout; a failure is one line and a
 //! non-zero exit (a truncated bag still leaves a closed output bag behind).
 
@@ -23,7 +23,7 @@ pub struct ReplayArgs {
     /// Output rosbag2 directory (MCAP); must not exist or be empty.
     #[arg(long, value_name = "OUT")]
     pub output: PathBuf,
-    /// Write the SPEC 4 metrics (JSON, Markdown, plots) against the bag's ground truth here.
+    /// Write the method.md §4 metrics (JSON, Markdown, plots) against the bag's ground truth here.
     #[arg(long, value_name = "DIR")]
     pub report: Option<PathBuf>,
 }

@@ -1,5 +1,5 @@
 //! `floorplan_localizer simulate --world ... --style ... --trajectory ... --seed N --out DIR`
-//! (SPEC 3.4): writes a synthetic rosbag2 (`DIR/bag`) with ground truth, the params
+//! (method.md §3.4): writes a synthetic rosbag2 (`DIR/bag`) with ground truth, the params
 //! file `DIR/params.yaml` that `replay` needs, and the drawing `DIR/floorplan.png`; with
 //! `--rgb raw|compressed` the bag also carries the RGB views, with `--truth` the ground truth
 //! goes to `DIR/truth.json` too.

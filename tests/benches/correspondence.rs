@@ -1,4 +1,4 @@
-//! Cost of the learned-correspondence logic at SPEC 1.5 sizes (10,000 queries, 32 x 32 x 768
+//! Cost of the learned-correspondence logic at method.md §1.5 sizes (10,000 queries, 32 x 32 x 768
 //! feature maps: a 7.9 G multiply-add similarity) and of letterboxing a 9600 x 6784 drawing.
 //!
 //! Run: `cargo bench --bench correspondence`.

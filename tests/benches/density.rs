@@ -1,5 +1,5 @@
 //! Density-map speed on one chunk of ten pi3 views: 10 x 518 x 518 = 2,683,240 points
-//! (SPEC 1.1, 1.3). In memory: ground frame through rendering on 1 thread and on the default
+//! (method.md §1.1, 1.3). In memory: ground frame through rendering on 1 thread and on the default
 //! thread count of `DensityWorkspace` (2 where available), a fresh workspace, plus the
 //! percentile selection alone. `cargo bench --bench density`.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // a benchmark or example stops at its first failure

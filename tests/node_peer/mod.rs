@@ -1,5 +1,5 @@
 //! Helpers of the DDS tests (tests/node_dds.rs): the node binary as a child process, a
-//! ros2-client peer with its own Context (one per node, SPEC 5), polling helpers, parameter
+//! ros2-client peer with its own Context (one per node, method.md §5), polling helpers, parameter
 //! and other service calls, and the guard that refuses to open DDS outside a loopback-only network
 //! namespace.
 

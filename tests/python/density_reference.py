@@ -1,6 +1,6 @@
-"""Independent numpy implementation of the SceneAligner density map (SPEC 1.3).
+"""Independent numpy implementation of the SceneAligner density map (method.md §1.3).
 
-Written from the SPEC text, not from the Rust code, so that the parity tests compare two
+Written from the text of docs/method.md, not from the Rust code, so that the parity tests compare two
 implementations. Arithmetic order is spelled out where bit-exactness depends on it:
 
 - The ground-frame rotation and the point rotation use explicit element-wise products and
@@ -50,7 +50,7 @@ def _cross(a, b):
 
 
 def ground_rotation(gravity_down) -> np.ndarray:
-    """Rows x, y, z of the ground frame (SPEC 1.3 Gram-Schmidt), +Y along gravity."""
+    """Rows x, y, z of the ground frame (method.md §1.3 Gram-Schmidt), +Y along gravity."""
     g = [float(c) for c in gravity_down]
     y = _normalize(g)
     x_ref = [1.0, 0.0, 0.0]
@@ -76,7 +76,7 @@ class DensityResult:
 
 
 def density_map(points, confidence, gravity_down, **params) -> DensityResult:
-    """SPEC 1.3 on float64 points (N, 3) in the reference frame; confidence float32 or None."""
+    """method.md §1.3 on float64 points (N, 3) in the reference frame; confidence float32 or None."""
     p = {**DEFAULTS, **params}
     size = int(p["size"])
     points = np.asarray(points, dtype=np.float64)

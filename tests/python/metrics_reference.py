@@ -1,6 +1,6 @@
-"""Independent numpy implementation of the evaluation metrics of SPEC 4.
+"""Independent numpy implementation of the evaluation metrics of method.md §4.
 
-Written from SPEC 4 and the paper (Sec. 4.1-4.2), not from the Rust code. Conventions,
+Written from method.md §4 and the paper (Sec. 4.1-4.2), not from the Rust code. Conventions,
 which `src/core/metrics` documents and mirrors:
 - a threshold is met when error <= threshold;
 - a view without a prediction is a miss in every recall; coverage = posed / views;

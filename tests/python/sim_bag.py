@@ -3,14 +3,14 @@
 Why: the replay tests must not trust our own bag writer or our own simulator. This module
 builds a seeded indoor world in numpy, renders what a ground robot with a depth camera would
 record, and writes it with `rosbags` (MCAP or sqlite3, rosbag2 version 9, Jazzy types), with
-topic names, types and QoS of SPEC 3.1, plus the params file the replay needs (SPEC 3.3).
+topic names, types and QoS of method.md §3.1, plus the params file the replay needs (method.md §3.3).
 
 The world (map frame, REP-103: x forward/east, y left/north, z up, metres):
 - a rectangular building split into three rooms by two interior walls, each with a door (a
   gap in the plan, a lintel above it in 3D), walls 0.1 m thick, ceiling at 2.6 m;
 - a few clutter boxes on the floor (in 3D only, not in the drawing);
 - a floorplan drawing of the full-height walls: rgb8, white background, black walls,
-  `resolution_m` metres per pixel, bottom-left corner at `plan_origin` (map_server / SPEC 3.3).
+  `resolution_m` metres per pixel, bottom-left corner at `plan_origin` (map_server / method.md §3.3).
 
 The robot drives a polyline through both doors at constant speed; `base_link` sits on the
 floor with small roll/pitch noise, the camera (`camera_link`, REP-103 axes) is 0.1 m forward
@@ -125,7 +125,7 @@ class World:
 
 @dataclasses.dataclass
 class Floorplan:
-    """The drawing and where it lies in the map (SPEC 3.3 convention)."""
+    """The drawing and where it lies in the map (method.md §3.3 convention)."""
 
     image: np.ndarray  # (H, W, 3) uint8
     resolution_m: float
@@ -327,7 +327,7 @@ def render_floorplan(world: World, resolution_m: float, margin_m: float) -> Floo
 
 
 def plan_px_from_map(plan: Floorplan, xy: np.ndarray) -> np.ndarray:
-    """Map (x, y) -> floorplan pixel (u, v), inverse of SPEC 3.3's pixel -> map."""
+    """Map (x, y) -> floorplan pixel (u, v), inverse of method.md §3.3's pixel -> map."""
     ox, oy, oyaw = plan.origin
     local = (np.asarray(xy) - [ox, oy]) @ rot_z(oyaw)[:2, :2]
     return np.stack([local[..., 0] / plan.resolution_m,
@@ -486,7 +486,7 @@ def qos(reliable: bool, transient_local: bool, depth: int) -> Qos:
         zero, zero, QosLiveliness.AUTOMATIC, zero, False)
 
 
-# (topic key) -> (type, QoS as SPEC 3.1 and as a recorder would see the publishers)
+# (topic key) -> (type, QoS as method.md §3.1 and as a recorder would see the publishers)
 TOPIC_TYPES = {
     "floorplan": ("sensor_msgs/msg/Image", qos(True, True, 1)),
     "tf_static": ("tf2_msgs/msg/TFMessage", qos(True, True, 1)),

@@ -1,4 +1,4 @@
-"""rosbag2 interoperability against the independent `rosbags` package (SPEC section 5).
+"""rosbag2 interoperability against the independent `rosbags` package (method.md §5).
 
 - rosbags writes MCAP and sqlite3 bags (version 9); our reader (examples/bag_dump) must decode
   every message to exactly the values Python wrote, in log-time order.

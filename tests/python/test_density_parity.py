@@ -1,4 +1,4 @@
-"""Parity of `floorplan_localizer density` with an independent numpy implementation (SPEC 1.3).
+"""Parity of `floorplan_localizer density` with an independent numpy implementation (method.md §1.3).
 
 Seeded random scenes (rooms and corridors as vertical planes, floor, ceiling, clutter, noise,
 outliers, confidences) are tilted by a random rotation, written as PLY in several encodings,

@@ -126,7 +126,7 @@ def views(sim):
 
 
 def model_input(rgb: np.ndarray) -> np.ndarray:
-    """SPEC 1.1 for a 518 x 392 view: no resize, white rows above and below."""
+    """method.md §1.1 for a 518 x 392 view: no resize, white rows above and below."""
     image = np.ones((3, 518, 518), dtype=np.float32)
     image[:, PAD_TOP:PAD_TOP + rgb.shape[0]] = rgb.transpose(2, 0, 1).astype(np.float32) / 255
     return image

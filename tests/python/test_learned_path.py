@@ -173,6 +173,23 @@ def test_geocalib_gravity_from_its_network(scene, fpl_bin):
     assert rotation_error_deg(scene, [m for m in tilted if m.status == "ok"]) > 5.0
 
 
+def test_a_model_declaring_a_huge_input_is_refused_before_allocating(scene, fpl_bin):
+    """A GeoCalib export whose `nmf_bases` input is declared [1, 30000, 30000] (3.6 GB of
+    random bases to feed) is refused at load with the budget it breaks, in seconds."""
+    huge = scene["root"] / "geocalib_huge"
+    subprocess.run([sys.executable, REPO / "tools" / "make_fixture_models.py", "--out", huge,
+                    "--truth", scene["sim"] / "truth.json", "--no-reference", "--models",
+                    "geocalib", "--nmf-shape", "1,30000,30000"], check=True, timeout=300)
+    model = scene["models"] / "pi3_fixture.onnx"
+    base = [o for o in COMMON if not o.startswith("gravity.source")] + [
+        "reconstruction.backend:=pi3", f"reconstruction.model_path:={model}",
+        "gravity.source:=geocalib", f"gravity.model_path:={huge / 'geocalib_fixture.onnx'}"]
+    _, proc = replay(fpl_bin, scene, "out_geocalib_huge", base, check=False)
+    assert proc.returncode != 0
+    assert "nmf_bases" in proc.stderr and "onnx.max_memory_mb" in proc.stderr, proc.stderr
+    assert "panicked" not in proc.stderr
+
+
 def test_photos_with_the_weight_free_matcher_publish_only_right_poses(scene, fpl_bin):
     """The default matcher on photos (unknown scale): what it publishes is right."""
     model = scene["models"] / "pi3_fixture.onnx"

@@ -1,4 +1,4 @@
-"""Parity of `floorplan_localizer metrics` with the numpy reference of SPEC 4.
+"""Parity of `floorplan_localizer metrics` with the numpy reference of method.md §4.
 
 Random scenes (several seeds) mix views with and without predictions, yaw and direction
 inputs, pixel and metre positions, known and unknown resolutions, and errors placed just

@@ -1,10 +1,10 @@
-"""End-to-end `floorplan_localizer replay` on bags written by Python `rosbags` (SPEC 3.4).
+"""End-to-end `floorplan_localizer replay` on bags written by Python `rosbags` (method.md §3.4).
 
 The bags come from `sim_bag.py` (numpy ray casting, `rosbags` writer: independent of our bag
 writer and of any Rust simulator); the output is read back with `rosbags` (`AnyReader`, types
 from the embedded schemas; ChunkAlignment also decoded with the definition parsed from
 `msg/ChunkAlignment.msg` by `get_types_from_msg`). Checked, for MCAP and sqlite3 inputs:
-- the topics and types of SPEC 3.2, latched `floorplan_pose`;
+- the topics and types of method.md §3.2, latched `floorplan_pose`;
 - one ChunkAlignment per chunk, status ok, view_poses stamped with the image stamps, each pose
   within 0.1 m and 3 deg of the generated truth (the ground-truth matcher is nearly exact);
 - floorplan_pose (base_link in map) and map -> odom against the known truth;
@@ -115,7 +115,7 @@ def rotation_error_deg(a: np.ndarray, b: np.ndarray) -> float:
 
 
 def heading_error_deg(a: np.ndarray, b: np.ndarray) -> float:
-    """SPEC 4 angular error: optical z axes projected on the floor plane, wrapped to [0, 180]."""
+    """method.md §4 angular error: optical z axes projected on the floor plane, wrapped to [0, 180]."""
     ya = math.atan2(a[1, 2], a[0, 2])
     yb = math.atan2(b[1, 2], b[0, 2])
     return abs(math.degrees(math.remainder(ya - yb, 2 * math.pi)))
@@ -362,7 +362,7 @@ def test_map_to_odom_is_the_known_offset(good):
         assert stamp_ns(t.header.stamp) in chunk_stamps
         m = transform_matrix(t.transform)
         assert math.hypot(m[0, 3] - x, m[1, 3] - y) < POSITION_TOLERANCE_M
-        assert m[2, 3] == 0.0  # planar (SPEC 3.2, REP-105)
+        assert m[2, 3] == 0.0  # planar (method.md §3.2, REP-105)
         assert abs(m[2, 2] - 1.0) < 1e-9
         got_yaw = math.atan2(m[1, 0], m[0, 0])
         assert abs(math.degrees(math.remainder(got_yaw - yaw, 2 * math.pi))) < ANGLE_TOLERANCE_DEG
@@ -375,7 +375,7 @@ def test_density_maps_and_diagnostics(good):
         assert (image.encoding, image.width, image.height, image.step) == ("mono8", 512, 512, 512)
         assert stamp_ns(image.header.stamp) == stamp_ns(alignment.header.stamp)
         pixels = np.asarray(image.data).reshape(512, 512)
-        assert pixels.min() == 0  # the densest pixel is black (SPEC 1.3 normalisation)
+        assert pixels.min() == 0  # the densest pixel is black (method.md §1.3 normalisation)
         assert (pixels < 255).sum() > 300  # the walls were seen (5 views of 40 x 30 points)
         assert (pixels == 255).mean() > 0.9  # and most of the map is empty
     diagnostics = good.of("/diagnostics")
@@ -398,7 +398,7 @@ def test_report_metrics(good):
 
 
 def test_report_view_errors_equal_numpy(good):
-    """The report's per-view errors against SPEC 4 computed here from the published poses."""
+    """The report's per-view errors against method.md §4 computed here from the published poses."""
     report = json.loads((good.report / "report.json").read_text())
     truth = views_by_stamp(good.sim)
     estimates = dict(posed_views(good))

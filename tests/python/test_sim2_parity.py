@@ -1,5 +1,5 @@
 """Parity of `fit-sim2` with OpenCV's `estimateAffinePartial2D`, the reference implementation's
-Sim(2) RANSAC (SPEC 1.6), on seeded synthetic scenes with known truth.
+Sim(2) RANSAC (method.md §1.6), on seeded synthetic scenes with known truth.
 
 Accuracy measure: the RMS distance, over a 33 x 33 grid covering the 512 x 512 source frame,
 between the points mapped by the true Sim(2) and by the estimate (target-frame pixels). Ours must

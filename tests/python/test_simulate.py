@@ -1,5 +1,5 @@
 """`floorplan_localizer simulate` writes ordinary rosbag2 bags: the independent
-`rosbags` reader opens one with only the embedded schemas and finds the SPEC 3.1 topics,
+`rosbags` reader opens one with only the embedded schemas and finds the method.md §3.1 topics,
 types and counts, a floorplan of the size and encoding the params file's geometry assumes,
 and one ground-truth camera pose per depth image stamp, inside the floorplan's extent.
 """
@@ -73,7 +73,7 @@ def test_rosbags_reads_a_simulated_bag(tmp_path, run_fpl):
     assert png.is_file()
     assert floorplan.encoding == "rgb8" and floorplan.step == 3 * floorplan.width
     width, height = floorplan.width, floorplan.height
-    # Every true camera centre lies on the sheet (SPEC 3.3 mapping inverted).
+    # Every true camera centre lies on the sheet (method.md §3.3 mapping inverted).
     c, s = math.cos(origin[2]), math.sin(origin[2])
     for x, y in truth_xy:
         dx, dy = x - origin[0], y - origin[1]

@@ -118,7 +118,7 @@ pub fn tracked_options(views: usize) -> SceneOptions {
 }
 
 /// The camera of the learned-backend fixtures: 518 x 392 (long side 518, short side a
-/// multiple of 14: SPEC 1.1 pads 63 white rows above and below, resizes nothing), about 77
+/// multiple of 14: method.md §1.1 pads 63 white rows above and below, resizes nothing), about 77
 /// degrees wide.
 pub const FIXTURE_CAMERA: PinholeCamera = PinholeCamera {
     width_px: 518,
@@ -264,5 +264,35 @@ pub fn read_published(dir: &Path) -> Published {
             other => panic!("unexpected topic {other}"),
         }
     }
+    out
+}
+
+/// Feeds the scene's recording: the latched messages, then `floorplan` if given, then each
+/// image's messages 1 ms after their stamp with the odometry last (it arrives after the
+/// image). Returns every output.
+pub fn feed_engine(
+    engine: &mut fpl_engine::Engine,
+    scene: &Scene,
+    floorplan: Option<Input>,
+) -> Vec<fpl_engine::Output> {
+    let (latched, images): (Vec<fpl_sim::Stamped>, Vec<fpl_sim::Stamped>) =
+        fpl_sim::recording(scene).partition(|m| m.log_time_ns < fpl_sim::scene::T0_NS);
+    let mut out = Vec::new();
+    for m in latched {
+        out.extend(engine.feed(engine_input(m.message), m.log_time_ns));
+    }
+    if let Some(input) = floorplan {
+        out.extend(engine.feed(input, fpl_sim::scene::T0_NS - 1));
+    }
+    for image in images.chunk_by(|a, b| a.log_time_ns == b.log_time_ns) {
+        let (tf, others): (Vec<&fpl_sim::Stamped>, Vec<&fpl_sim::Stamped>) = image
+            .iter()
+            .partition(|m| matches!(m.message, Recorded::Tf(_)));
+        for m in others.into_iter().chain(tf) {
+            let input = engine_input(m.message.clone());
+            out.extend(engine.feed(input, m.log_time_ns + 1_000_000));
+        }
+    }
+    out.extend(engine.finish());
     out
 }

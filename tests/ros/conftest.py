@@ -1,7 +1,7 @@
 """Fixtures for the interoperability tests against real ROS 2 Jazzy (rclpy on Fast DDS) and
 Cyclone DDS peers.
 
-Safety (SPEC 5): every test that opens a DDS participant runs inside a network namespace that
+Safety (method.md §5): every test that opens a DDS participant runs inside a network namespace that
 holds only `lo` (scripts/test_dds.sh enters one with `unshare -n`); `loopback_only` refuses to
 start a participant anywhere else. The DDS environment (loopback discovery for Fast DDS and
 Cyclone, a test domain id) is set here, before rclpy or cyclonedds load.

@@ -2,7 +2,7 @@
 discovery for Fast DDS (`ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`, which rmw_fastrtps_cpp and
 the node both honour) and for Cyclone DDS (the `lo` interface, unicast peer 127.0.0.1 with
 participant indices so Fast DDS's localhost unicast discovery finds it), and a test domain.
-These add to, never replace, the loopback-only network namespace (SPEC 5)."""
+These add to, never replace, the loopback-only network namespace (method.md §5)."""
 
 import os
 

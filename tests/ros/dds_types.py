@@ -7,7 +7,7 @@ and one response struct, `pkg::srv::dds_::Type_Request_` / `_Response_`, on the 
 `rq/<name>Request` and `rr/<name>Reply`; an empty IDL struct is not allowed, so each holds one
 `uint8 structure_needs_at_least_one_member`. ROS 2 maps
 `pkg/msg/Type` to the DDS type `pkg::msg::dds_::Type_` and topic `name` to `rt/name`
-(SPEC 5; ROS 2 design "Topic and Service name mapping to DDS"); fields keep the .msg order, so
+(method.md §5; ROS 2 design "Topic and Service name mapping to DDS"); fields keep the .msg order, so
 these dataclasses are CDR-compatible with rclpy and the node. test_interface_package.py checks
 ChunkAlignment_ against msg/ChunkAlignment.msg as parsed by the real rosidl_adapter.
 """

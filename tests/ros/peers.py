@@ -3,7 +3,7 @@
 - `RosPeer`: a ROS 2 Jazzy rclpy node (Fast DDS) that publishes a simulated scene as a robot
   driver would (floorplan latched = reliable + transient local; depth, CameraInfo best effort;
   ground truth; /clock), an RViz-style /initialpose (reliable, volatile), and subscribes to the
-  node's outputs with the QoS of SPEC 3.2 (~/hypotheses included) and to /rosout.
+  node's outputs with the QoS of method.md §3.2 (~/hypotheses included) and to /rosout.
 - `CyclonePeer`: a Cyclone DDS participant with the IDL types of dds_types.py that publishes
   /tf and /tf_static (tf2_msgs has no wheel) and reads ~/alignment, ~/hypotheses and /tf.
 Messages are built from tests/python/sim_bag.py's numpy world, so the truth is known.

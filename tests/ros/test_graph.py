@@ -1,6 +1,6 @@
 """What `ros2 node list` / `ros2 topic list -t` / `ros2 service list -t` show of the node, read from
 the ROS graph by rclpy (the ros_discovery_info and endpoint discovery rclpy's CLI uses), with
-`-r __ns:=` and `-r __node:=` remaps and an input remap applied (SPEC 3, 3.4)."""
+`-r __ns:=` and `-r __node:=` remaps and an input remap applied (method.md §3, 3.4)."""
 
 from __future__ import annotations
 
@@ -59,7 +59,7 @@ def test_remapped_node_appears_in_the_ros_graph(start_node):
         # The default depth name is remapped away: no subscription of the node there.
         subs = peer.node.get_subscriptions_info_by_topic("/camera/depth/image_raw")
         assert not [s for s in subs if s.node_name == "loc"], subs
-        # With use_sim_time, /clock is read as rosgraph_msgs/Clock (SPEC 5: ros2-client's own
+        # With use_sim_time, /clock is read as rosgraph_msgs/Clock (method.md §5: ros2-client's own
         # clock reader uses builtin_interfaces/Time and cannot match a real /clock).
         clock = {s.topic_type for s in peer.node.get_subscriptions_info_by_topic("/clock")}
         assert "rosgraph_msgs/msg/Clock" in clock, clock

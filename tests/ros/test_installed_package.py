@@ -279,7 +279,7 @@ def test_overlay_reaches_rclpy_with_the_stock_image_type(installed_run):
 
 
 def plan_pixel(plan, xy) -> tuple[float, float]:
-    """Map (x, y) to plan pixel (u, v): the inverse of SPEC 3.3's pixel -> map."""
+    """Map (x, y) to plan pixel (u, v): the inverse of method.md §3.3's pixel -> map."""
     ox, oy, oyaw = plan.origin
     dx, dy = xy[0] - ox, xy[1] - oy
     c, s = np.cos(oyaw), np.sin(oyaw)

@@ -64,6 +64,7 @@ pub enum SetupError {
 pub fn load_params(sources: &[ParamSource], node_name: &str) -> Result<Params, SetupError> {
     let mut params = Params::default();
     let mut base_dirs: BTreeMap<String, Option<PathBuf>> = BTreeMap::new();
+    let mut files: BTreeMap<String, String> = BTreeMap::new();
     for source in sources {
         match source {
             ParamSource::File(path) => {
@@ -74,17 +75,26 @@ pub fn load_params(sources: &[ParamSource], node_name: &str) -> Result<Params, S
                 let origin = path.display().to_string();
                 let dir = path.parent().map(Path::to_path_buf);
                 for name in params.apply_yaml_str(&text, node_name, &origin)? {
-                    base_dirs.insert(name, dir.clone());
+                    base_dirs.insert(name.clone(), dir.clone());
+                    files.insert(name, origin.clone());
                 }
             }
             ParamSource::Override(text) => {
                 let name = params.apply_override(text)?;
-                base_dirs.insert(name, None);
+                base_dirs.insert(name.clone(), None);
+                files.remove(&name);
             }
         }
     }
     resolve_paths(&mut params, &base_dirs)?;
-    params.validate()?;
+    params.validate().map_err(|err| match &err {
+        // A value a file gave is named with its file.
+        ParamsError::Invalid { name, .. } if files.contains_key(name) => ParamsError::InFile {
+            origin: files[name].clone(),
+            error: Box::new(err),
+        },
+        _ => err,
+    })?;
     Ok(params)
 }
 

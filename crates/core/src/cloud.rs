@@ -1,4 +1,4 @@
-//! The point cloud every reconstruction backend produces (SPEC 1.1): points in the
+//! The point cloud every reconstruction backend produces (method.md §1.1): points in the
 //! reconstruction's reference frame (camera 0, OpenCV axes) with optional per-point confidences
 //! (pi3's sigmoid of `conf`, VGGT's `world_points_conf`, or none for depth cameras).
 

@@ -1,4 +1,4 @@
-//! The gravity-aligned ground frame of SPEC 1.3 (SceneAligner Sec. 3.1).
+//! The gravity-aligned ground frame of method.md §1.3 (SceneAligner Sec. 3.1).
 //!
 //! The density map looks at the scene from above, so the reconstruction (expressed in camera
 //! 0's frame) is first rotated so that +Y points down along gravity and X, Z span the floor.

@@ -1,11 +1,11 @@
 //! The SceneAligner method as a pure library: no ROS, DDS, async runtime, ONNX or file I/O.
 //!
-//! Data flows one way (SceneAligner Sec. 3; SPEC section 1):
+//! Data flows one way (SceneAligner Sec. 3; method.md §1):
 //! gravity -> ground frame -> density map -> correspondences -> Sim(2) RANSAC -> poses -> metrics.
 //!
 //! # Conventions shared by every module
 //! - Transforms are named `target_from_source` and compose right to left.
-//! - The *ground frame* (SPEC 1.3) is a rotation of the reconstruction's reference frame
+//! - The *ground frame* (method.md §1.3) is a rotation of the reconstruction's reference frame
 //!   (camera 0): +Y points down along gravity, X and Z span the horizontal plane.
 //!   Its horizontal coordinates are written `(x, z)`.
 //! - 2D image-like frames (density pixels, floorplan pixels) have u to the right and v down,
@@ -33,7 +33,7 @@ pub mod tensor;
 
 use nalgebra::Point2;
 
-/// Side of the square canvas of the method (SPEC 1.3, 1.4): the density map, the letterboxed
+/// Side of the square canvas of the method (method.md §1.3, 1.4): the density map, the letterboxed
 /// floorplan, and the frame RANSAC's threshold and the PCK metric are measured in.
 pub const CANVAS_PX: u32 = 512;
 

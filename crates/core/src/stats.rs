@@ -1,6 +1,6 @@
 //! Exact numpy-compatible percentiles (numpy's default method "linear", Hyndman & Fan type 7).
 //!
-//! The density-map filters of SPEC 1.3 are thresholds at percentiles of millions of values;
+//! The density-map filters of method.md §1.3 are thresholds at percentiles of millions of values;
 //! for the density map to match the authors' numpy pipeline pixel for pixel, the thresholds
 //! must match numpy bit for bit. numpy 2.x (`numpy/lib/_function_base_impl.py`) computes
 //! - `q = q / 100`, virtual index `vi = (n - 1) * q` in f64;

@@ -1,6 +1,6 @@
 //! Dense f32 tensors as the learned models exchange them: a shape and a row-major buffer.
 //!
-//! The networks of the learned path (SPEC 2) run outside the pure layers; these types are the
+//! The networks of the learned path (method.md §2) run outside the pure layers; these types are the
 //! boundary. Preprocessing builds [`TensorF32`] inputs, a runtime turns them into named
 //! outputs ([`NamedTensors`]), decoding checks each output's shape against its contract and
 //! reports a [`ModelError`] naming what was expected.

@@ -1,9 +1,9 @@
 //! The alignment stage: a scene in the ground frame + a floorplan + the alignment settings +
-//! a matcher -> an [`Alignment`] or a [`ChunkRejection`] (SPEC 1.3 - 1.6). The engine, the
+//! a matcher -> an [`Alignment`] or a [`ChunkRejection`] (method.md §1.3 - 1.6). The engine, the
 //! `align` command, the suites and the tests all run this one function, so a chunk is judged
 //! the same way everywhere.
 //!
-//! Choices made here, each a reading of SPEC 1.6 / 3.3:
+//! Choices made here, each a reading of method.md §1.6 / 3.3:
 //! - `ransac.threshold_px` is in pixels of the 512 px letterboxed floorplan (`0.04 * 512`);
 //!   the matcher's targets are pixels of the ORIGINAL drawing, so the threshold is scaled by
 //!   [`MapGeometry::original_per_canvas_px`].

@@ -1,5 +1,5 @@
 //! Groups the stream of views into chunks, the unit the method reconstructs and aligns
-//! (SceneAligner Sec. 3; SPEC 1.1: at most 150 views per reconstruction, best <= 10).
+//! (SceneAligner Sec. 3; method.md §1.1: at most 150 views per reconstruction, best <= 10).
 //!
 //! A chunk closes when it holds `max_views` views, or before a view would make it span more
 //! than `max_time_span`. A view that moved less than `min_translation_m` *and* turned less than

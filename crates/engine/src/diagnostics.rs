@@ -1,4 +1,4 @@
-//! The engine's `/diagnostics` (SPEC 3.2: health, last error, timings): one
+//! The engine's `/diagnostics` (method.md §3.2: health, last error, timings): one
 //! `DiagnosticStatus` named `floorplan_localizer: alignment` after every chunk and at the end
 //! of the input. Timings come from message stamps (chunk span, latency of the chunk's newest
 //! view behind the input that closed it), never from the wall clock; a processing time measured

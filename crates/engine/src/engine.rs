@@ -28,7 +28,7 @@ use super::publish::chunk_outputs;
 use super::stamped_buffer::StampedBuffer;
 use super::submap::Submap;
 use super::tf_buffer::{TfBuffer, TfBufferConfig, TfInsert, TfKind};
-use super::view_intake::{IntakeEvent, ViewIntake, ViewPayload};
+use super::view_intake::{IntakeEvent, PhotoBudget, ViewIntake, ViewPayload};
 use super::warnings::RateLimitedWarnings;
 use crate::params::{GravitySource, MatcherBackend, Params, ReconstructionBackend};
 use fpl_core::correspondence::MatchingParams;
@@ -42,6 +42,7 @@ use fpl_msgs::geometry_msgs::PoseWithCovarianceStamped;
 use fpl_msgs::tf2_msgs::TFMessage;
 use fpl_reconstruction::learned::{ViewModel, ViewModelKind};
 use fpl_tracking::localization::{Decision, Localization};
+use fpl_tracking::params::{MAX_PRIOR_SIGMA_M, MAX_PRIOR_SIGMA_RAD};
 use fpl_tracking::tracker::TrackerState;
 use nalgebra::{Matrix3, Vector3};
 use std::sync::Mutex;
@@ -205,11 +206,22 @@ impl Engine {
         let window_ns = side_stream_window_ns(&params);
         let setup = make_matcher(&params, &mut models)?;
         let photos = params.reconstruction.backend != ReconstructionBackend::Depth;
+        let mut intake = ViewIntake::new(&params.frames.odom, wait_ns);
+        if let Some(model) = &models.view_model {
+            intake = intake.with_photo_budget(PhotoBudget {
+                long_side_px: model.input_side(),
+                min_short_side_px: if models.gravity_net.is_some() {
+                    fpl_core::gravity::GEOCALIB_SHORT_SIDE as u32
+                } else {
+                    0
+                },
+            });
+        }
         Ok(Self {
             photos,
             view_model: models.view_model.map(Mutex::new),
             gravity_net: models.gravity_net.map(Mutex::new),
-            intake: ViewIntake::new(&params.frames.odom, wait_ns),
+            intake,
             tf,
             chunker,
             floorplan: None,
@@ -405,10 +417,19 @@ impl Engine {
         };
         let c = &pose.pose.covariance;
         let cov = Matrix3::new(c[0], c[1], c[5], c[6], c[7], c[11], c[30], c[31], c[35]);
-        let cov = if cov.iter().all(|v| v.is_finite()) && cov.cholesky().is_some() {
+        let cov = if usable_prior_covariance(&cov) {
             cov
         } else {
-            initial_pose_covariance(&self.params.tracker)
+            let fallback = initial_pose_covariance(&self.params.tracker);
+            if cov.iter().any(|v| *v != 0.0) {
+                let why = format!(
+                    "{topic}: initial pose covariance ignored (not finite, not positive definite, \
+                     or a standard deviation above {MAX_PRIOR_SIGMA_M} m / {MAX_PRIOR_SIGMA_RAD} rad): \
+                     using tracker.initial_pose_sigma_m / _rad"
+                );
+                self.warn(out, &topic, "bad covariance", why);
+            }
+            fallback
         };
         let stamp_ns = pose.header.stamp.as_nanos();
         let may_defer = self.pending_prior.is_none();
@@ -530,7 +551,7 @@ impl Engine {
     }
 
     /// Stores a new floorplan, or logs why it was refused. A file given by `floorplan.path`
-    /// wins over the topic (SPEC 3.3: "used instead of the topic").
+    /// wins over the topic (method.md §3.3: "used instead of the topic").
     fn set_floorplan(
         &mut self,
         result: Result<StoredFloorplan, floorplan_store::FloorplanStoreError>,
@@ -629,7 +650,7 @@ impl Engine {
 
     /// Views into the chunker, skipped images into warnings, closed chunks into outputs.
     fn handle_intake(&mut self, events: Vec<IntakeEvent>, out: &mut Vec<Output>) {
-        let topic = self.params.topics.depth.clone();
+        let (topic, what) = self.view_topic();
         for event in events {
             match event {
                 IntakeEvent::Ready(view) => {
@@ -646,7 +667,7 @@ impl Engine {
                 IntakeEvent::Skipped { stamp_ns, error } => {
                     self.stats.views_skipped += 1;
                     let message = format!(
-                        "{topic}: depth image at {:.3} s skipped: {error}",
+                        "{topic}: {what} at {:.3} s skipped: {error}",
                         stamp_ns as f64 / NANOS_PER_SEC
                     );
                     self.warn(out, &topic, error.reason_key(), message);
@@ -662,7 +683,7 @@ impl Engine {
         stamp_ns: i64,
         out: &mut Vec<Output>,
     ) {
-        let topic = self.params.topics.depth.clone();
+        let (topic, _) = self.view_topic();
         for event in events {
             match event {
                 ChunkEvent::Closed(chunk) => self.process_chunk(chunk, out),
@@ -680,6 +701,16 @@ impl Engine {
                 }
                 ChunkEvent::Kept { .. } => {}
             }
+        }
+    }
+
+    /// The topic the views come from and what they are: photos on `topics.image` for the
+    /// learned backends, depth images on `topics.depth` otherwise.
+    fn view_topic(&self) -> (String, &'static str) {
+        if self.photos {
+            (self.params.topics.image.clone(), "photo")
+        } else {
+            (self.params.topics.depth.clone(), "depth image")
         }
     }
 
@@ -889,6 +920,18 @@ impl Engine {
 }
 
 /// The covariance (x, y, yaw) of an initial pose from `tracker.initial_pose_sigma_*`.
+/// A covariance of (x, y, yaw) that the tracker can use: finite, positive definite, and no
+/// standard deviation beyond [`MAX_PRIOR_SIGMA_M`] / [`MAX_PRIOR_SIGMA_RAD`] (larger ones
+/// overflow the Gaussian's products into NaN poses).
+fn usable_prior_covariance(cov: &Matrix3<f64>) -> bool {
+    let (m2, r2) = (MAX_PRIOR_SIGMA_M.powi(2), MAX_PRIOR_SIGMA_RAD.powi(2));
+    cov.iter().all(|v| v.is_finite())
+        && cov[(0, 0)] <= m2
+        && cov[(1, 1)] <= m2
+        && cov[(2, 2)] <= r2
+        && cov.cholesky().is_some()
+}
+
 fn initial_pose_covariance(t: &crate::params::TrackingParams) -> Matrix3<f64> {
     let (m, r) = (t.initial_pose_sigma_m, t.initial_pose_sigma_rad);
     Matrix3::from_diagonal(&Vector3::new(m * m, m * m, r * r))

@@ -1,4 +1,4 @@
-//! The floorplan the engine aligns to, and where it sits in the map frame (SPEC 3.1, 3.3).
+//! The floorplan the engine aligns to, and where it sits in the map frame (method.md §3.1, 3.3).
 //!
 //! Three sources, one result (an RGB8 drawing and its [`MapGeometry`]):
 //! - a `sensor_msgs/Image` on `topics.floorplan`, read by

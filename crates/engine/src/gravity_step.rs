@@ -1,5 +1,5 @@
 //! The gravity direction of a chunk in its reference frame (camera 0), from the source that
-//! `gravity.source` names (SPEC 1.2):
+//! `gravity.source` names (method.md §1.2):
 //! - `odom`: the odometry frame's -z (REP-105), `reference_from_odom = inv(odom_from_camera_0)`;
 //! - `imu`: the accelerometer samples stamped within the chunk's window (widened by
 //!   [`IMU_WINDOW_MARGIN_NS`] on each side, so a one-view chunk has samples), each rotated

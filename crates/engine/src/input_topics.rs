@@ -1,4 +1,4 @@
-//! The resolved names of the subscribed topics (SPEC 3.1): the `topics.*` parameters expanded
+//! The resolved names of the subscribed topics (method.md §3.1): the `topics.*` parameters expanded
 //! in the node's namespace and remapped (`topics.initial_pose` included), plus the fixed
 //! `/tf`, `/tf_static` and `/clock`. The
 //! replayer routes bag records by these names; the live node subscribes to them.

@@ -1,5 +1,5 @@
 //! What the engine is fed: one typed message per call, already decoded (STYLE: "parse at the
-//! edge"; SPEC 3.1 lists the topics). The live node and the bag replayer build the same
+//! edge"; method.md §3.1 lists the topics). The live node and the bag replayer build the same
 //! [`Input`]s, so both run the same code from here on.
 
 pub use fpl_core::floorplan::FloorplanFile;

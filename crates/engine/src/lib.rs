@@ -1,13 +1,13 @@
 //! The message-driven engine that the live node and the bag replayer share (STYLE: "the node,
-//! the bag replayer and the CLI feed the same message-driven engine"; SPEC 3).
+//! the bag replayer and the CLI feed the same message-driven engine"; method.md §3).
 //!
 //! - [`Engine`] ([`mod@engine`]): typed [`Input`]s in, [`Output`]s out, one call per message;
 //! - [`inputs`], [`outputs`], [`input_topics`]: the messages and the topics they travel on;
 //! - [`view_intake`]: depth image + CameraInfo + TF (or a photo) -> view, waiting briefly for
 //!   transforms;
-//! - [`chunker`]: groups views into the chunks the method reconstructs (SPEC 1.1);
+//! - [`chunker`]: groups views into the chunks the method reconstructs (method.md §1.1);
 //! - [`pipeline`]: one chunk through reconstruction, gravity, density map, matcher, RANSAC
-//!   and the pose chain; [`publish`] turns its outcome into the messages of SPEC 3.2;
+//!   and the pose chain; [`publish`] turns its outcome into the messages of method.md §3.2;
 //! - [`tf_buffer`]: the transform tree of `/tf` and `/tf_static`, looked up at message stamps;
 //! - [`floorplan_store`], [`gravity_step`], [`covariance`], [`diagnostics`], [`warnings`],
 //!   [`stamped_buffer`], [`seeds`], [`convert`]: the pieces those use;
@@ -45,6 +45,7 @@ pub mod submap;
 pub mod tf_buffer;
 pub mod view_intake;
 pub mod warnings;
+pub mod yaml;
 
 pub use chunker::{Chunk, ChunkEvent, Chunker, ChunkerConfig, View};
 pub use engine::Engine;

@@ -1,4 +1,4 @@
-//! What the engine publishes (SPEC 3.2) and on which topic: [`Output`] is one message for one
+//! What the engine publishes (method.md §3.2) and on which topic: [`Output`] is one message for one
 //! topic, [`OutputTopics`] the resolved topic names, so the live node and the replayer write
 //! the same messages to the same names.
 
@@ -13,7 +13,7 @@ use fpl_msgs::sensor_msgs::Image;
 use fpl_msgs::tf2_msgs::TFMessage;
 use std::fmt;
 
-/// The node name of SPEC 3.
+/// The node name of method.md §3.
 pub const NODE_NAME: &str = "floorplan_localizer";
 
 /// Severity of a [`Output::Log`] line (rcl's levels).
@@ -64,7 +64,7 @@ pub enum Output {
     },
 }
 
-/// What a chunk produced that is not published (SPEC 3.2 has no topic for
+/// What a chunk produced that is not published (method.md §3.2 has no topic for
 /// `plan_from_density`): kept by the engine only after [`crate::Engine::keep_chunk_details`],
 /// for the demo's overlays and the suites; the bag writer never sees it.
 #[derive(Debug, Clone, PartialEq)]
@@ -117,7 +117,7 @@ impl OutputTopic {
         Self::Hypotheses,
     ];
 
-    /// The unresolved name of SPEC 3.2.
+    /// The unresolved name of method.md §3.2.
     pub fn default_name(self) -> &'static str {
         match self {
             Self::FloorplanPose => "floorplan_pose",
@@ -129,7 +129,7 @@ impl OutputTopic {
         }
     }
 
-    /// The publisher QoS of SPEC 3.2: `floorplan_pose` reliable + transient local depth 1,
+    /// The publisher QoS of method.md §3.2: `floorplan_pose` reliable + transient local depth 1,
     /// the rest reliable and volatile (`/tf` depth 100 as tf2's broadcaster).
     pub fn qos(self) -> TopicQos {
         match self {

@@ -1,4 +1,4 @@
-//! One closed chunk through the method, end to end (SceneAligner Sec. 3; SPEC 1):
+//! One closed chunk through the method, end to end (SceneAligner Sec. 3; method.md §1):
 //! views -> `reconstruct_depth` -> gravity -> [`GroundFrame`] -> [`GroundScene`] (density
 //! map) -> the alignment stage ([`align_scene`]: matcher, Sim(2) RANSAC, pose chain) ->
 //! per-view `map_from_camera`.

@@ -1,4 +1,4 @@
-//! A chunk's outcome as the messages of SPEC 3.2: the density map, exactly one
+//! A chunk's outcome as the messages of method.md §3.2: the density map, exactly one
 //! `ChunkAlignment`, and for an accepted chunk `floorplan_pose` and map -> odom.
 //!
 //! - `floorplan_pose`: `frames.base` in `frames.map` at the newest view's stamp,
@@ -28,6 +28,14 @@ use fpl_tracking::calibration;
 use fpl_tracking::localization::{Decision, rigid_of, robot_covariance};
 
 pub use fpl_msgs::floorplan_localizer::{STATE_PER_CHUNK, STATUS_OK};
+
+/// Whether every number of `pose` is finite (a NaN pose is never published).
+fn pose_is_finite(pose: &fpl_msgs::geometry_msgs::Pose) -> bool {
+    let (p, q) = (&pose.position, &pose.orientation);
+    [p.x, p.y, p.z, q.x, q.y, q.z, q.w]
+        .iter()
+        .all(|v| v.is_finite())
+}
 
 /// A tracked chunk's `status`: `ok` when its poses are published, otherwise the chunk's own
 /// rejection (if any) and why the tracker holds back.
@@ -120,7 +128,9 @@ fn tracked_outputs(
             poses: d
                 .hypotheses
                 .iter()
+                .filter(|h| h.is_finite())
                 .map(|h| pose_msg(&(rigid_of(h) * odom_from_body)))
+                .filter(pose_is_finite)
                 .collect(),
         }));
     }

@@ -1,4 +1,4 @@
-//! Why a chunk got no pose: the `status` text of its `ChunkAlignment` (SPEC 3.2: "ok" or the
+//! Why a chunk got no pose: the `status` text of its `ChunkAlignment` (method.md §3.2: "ok" or the
 //! reason it was rejected). Each variant says what failed with the numbers that matter.
 
 use super::gravity_step::GravityStepError;

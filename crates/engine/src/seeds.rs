@@ -1,4 +1,4 @@
-//! Per-chunk seeds derived from `random_seed` (SPEC 3.3: every random choice derives from
+//! Per-chunk seeds derived from `random_seed` (method.md §3.3: every random choice derives from
 //! it). Each consumer gets its own stream so that changing, say, the matcher's sampling does
 //! not shift RANSAC's: `seed = splitmix64(random_seed ^ splitmix64(chunk_id * K + stream))`,
 //! splitmix64 being the finaliser of Steele et al. (2014), the standard seed scrambler.

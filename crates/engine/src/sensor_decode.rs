@@ -10,15 +10,15 @@
 //! Only the camera matrix `K` of a `CameraInfo` is read (see
 //! [`fpl_reconstruction::intrinsics`]). Camera images become RGB photos for the learned
 //! backends: raw `rgb8`, `bgr8`, `rgba8`, `bgra8`, `mono8`, or compressed PNG / JPEG with the
-//! EXIF orientation applied and alpha composited on white (SPEC 1.1).
+//! EXIF orientation applied and alpha composited on white (method.md §1.1).
 
-use fpl_core::floorplan::{RawImage, composite_on_white, floorplan_from_raw};
+use fpl_core::floorplan::{RawImage, composite_on_white, decode_bounded, floorplan_from_raw};
 use fpl_core::frames::Rigid3;
 use fpl_msgs::sensor_msgs::{CameraInfo, CompressedImage, Image};
 use fpl_reconstruction::{
     DepthImage, DepthView, PinholeIntrinsics, ReconstructionError, SUPPORTED_DEPTH_ENCODINGS,
 };
-use image::{ImageDecoder, ImageReader, Limits, RgbImage};
+use image::RgbImage;
 
 /// Millimetres per metre, for `16UC1`.
 const MM_PER_M: f32 = 1000.0;
@@ -186,19 +186,8 @@ pub fn photo_from_image(image: &Image) -> Result<RgbImage, ReconstructionError> 
 /// An RGB photo from a compressed camera image (PNG or JPEG), EXIF orientation applied.
 pub fn photo_from_compressed(image: &CompressedImage) -> Result<RgbImage, ReconstructionError> {
     let fail = |reason: String| ReconstructionError::Photo { reason };
-    let reader = ImageReader::new(std::io::Cursor::new(&image.data))
-        .with_guessed_format()
+    let decoded = decode_bounded(&image.data, true)
         .map_err(|e| fail(format!("format {:?}: {e}", image.format)))?;
-    let mut decoder = reader
-        .into_decoder()
-        .map_err(|e| fail(format!("format {:?}: {e}", image.format)))?;
-    decoder
-        .set_limits(Limits::default())
-        .map_err(|e| fail(e.to_string()))?;
-    let orientation = decoder.orientation().map_err(|e| fail(e.to_string()))?;
-    let mut decoded = image::DynamicImage::from_decoder(decoder)
-        .map_err(|e| fail(format!("format {:?}: {e}", image.format)))?;
-    decoded.apply_orientation(orientation);
     let rgb = composite_on_white(&decoded);
     if rgb.width() == 0 || rgb.height() == 0 {
         return Err(fail("the image is empty".into()));

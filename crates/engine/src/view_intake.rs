@@ -130,6 +130,38 @@ struct Waiting {
     payload: ViewPayload,
 }
 
+/// The largest a photo is kept: the learned reconstruction sees `long_side_px` on the long
+/// side, GeoCalib `min_short_side_px` on the short side (0 without it), so a larger photo is
+/// reduced at intake (bicubic, aspect kept, never enlarged) and a chunk of 9000 x 9000 photos
+/// holds only what the models use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PhotoBudget {
+    /// The reconstruction model's input side.
+    pub long_side_px: u32,
+    /// The short side GeoCalib resizes to (0 when it does not run).
+    pub min_short_side_px: u32,
+}
+
+impl PhotoBudget {
+    /// `photo`, reduced to the budget when larger.
+    pub fn reduce(&self, photo: RgbImage) -> RgbImage {
+        let (w, h) = photo.dimensions();
+        let (long, short) = (w.max(h).max(1), w.min(h).max(1));
+        let scale = (f64::from(self.long_side_px) / f64::from(long))
+            .max(f64::from(self.min_short_side_px) / f64::from(short));
+        if scale >= 1.0 {
+            return photo;
+        }
+        let size = |n: u32| ((f64::from(n) * scale).round() as u32).max(1);
+        image::imageops::resize(
+            &photo,
+            size(w),
+            size(h),
+            image::imageops::FilterType::CatmullRom,
+        )
+    }
+}
+
 /// Pairs depth images with calibration and transforms.
 #[derive(Debug, Clone)]
 pub struct ViewIntake {
@@ -137,6 +169,7 @@ pub struct ViewIntake {
     wait_ns: i64,
     camera_info: Option<CameraInfo>,
     waiting: VecDeque<Waiting>,
+    photo_budget: Option<PhotoBudget>,
 }
 
 /// Whether a TF error may go away when more transforms arrive.
@@ -155,7 +188,14 @@ impl ViewIntake {
             wait_ns: wait_ns.max(0),
             camera_info: None,
             waiting: VecDeque::new(),
+            photo_budget: None,
         }
+    }
+
+    /// Reduces every photo to `budget` as it arrives (the learned models' sizes).
+    pub fn with_photo_budget(mut self, budget: PhotoBudget) -> Self {
+        self.photo_budget = Some(budget);
+        self
     }
 
     /// Forgets the waiting images and the CameraInfo (it comes back with the next one).
@@ -213,8 +253,13 @@ impl ViewIntake {
         received_ns: i64,
         tf: &TfBuffer,
     ) -> Vec<IntakeEvent> {
+        let budget = self.photo_budget;
         let decoded = photo
             .map_err(ViewError::Decode)
+            .map(|photo| match budget {
+                Some(b) => b.reduce(photo),
+                None => photo,
+            })
             .and_then(|photo| photo_payload(photo, &header.frame_id));
         self.push(header.stamp.as_nanos(), decoded, received_ns, tf)
     }

@@ -1,4 +1,4 @@
-//! Loading `floorplan.path` (SPEC 3.3): a PNG/JPG/GIF drawing, or a map_server YAML
+//! Loading `floorplan.path` (method.md §3.3): a PNG/JPG/GIF drawing, or a map_server YAML
 //! (`image`, `resolution`, `origin`, `negate`; nav2 map_server's format) whose image path is
 //! relative to the YAML file. The YAML's resolution and origin override the parameters. This
 //! is the file I/O the engine does not do; the engine is fed the result as a

@@ -6,4 +6,4 @@
 pub mod bag;
 pub mod drawing;
 pub mod ply;
-pub mod yaml;
+pub use fpl_engine::yaml;

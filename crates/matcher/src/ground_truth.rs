@@ -5,11 +5,11 @@
 //! ([`TruthPoses`]), or a fixed similarity
 //! and returns what a perfect matcher with controlled noise and outliers would. It exists so
 //! that the engine, the Sim(2) RANSAC, the pose chain, the replay and the reports can be tested
-//! end to end before (and independently of) the learned matcher of SPEC 1.5.
+//! end to end before (and independently of) the learned matcher of method.md §1.5.
 //!
 //! Procedure, all draws from one `ChaCha8Rng` seeded with [`MatchInput::seed`]:
 //! 1. density pixels are drawn with replacement in proportion to their darkness `255 - gray`,
-//!    weights below `min_weight` set to 0 (the learned matcher's query sampling, SPEC 1.5);
+//!    weights below `min_weight` set to 0 (the learned matcher's query sampling, method.md §1.5);
 //! 2. each pixel centre `(col + 0.5, row + 0.5)` goes density px -> ground `(x, z)`
 //!    ([`Projection::ground_from_pixel`](fpl_core::density::Projection::ground_from_pixel))
 //!    -> map (the truth) -> original floorplan px ([`MapGeometry::map_to_plan_px`](fpl_core::poses::MapGeometry::map_to_plan_px)), plus
@@ -45,7 +45,7 @@ pub struct GroundTruthParams {
     pub noise_px: f64,
     /// Fraction of correspondences whose target is uniform in the floorplan image, in [0, 1].
     pub outlier_fraction: f64,
-    /// Density pixels with darkness `255 - gray` below this are never sampled (SPEC 1.5: 20).
+    /// Density pixels with darkness `255 - gray` below this are never sampled (method.md §1.5: 20).
     pub min_weight: u8,
 }
 
@@ -222,7 +222,7 @@ fn check_floorplan(input: &MatchInput) -> Result<(), MatcherError> {
     Ok(())
 }
 
-/// The darkness sampler of the density map (SPEC 1.5's query distribution, see the module
+/// The darkness sampler of the density map (method.md §1.5's query distribution, see the module
 /// doc); errors when the buffer has the wrong size or no pixel carries weight.
 fn darkness_sampler(density: &DensityMap, min_weight: u8) -> Result<DarknessSampler, MatcherError> {
     let side = density.size_px as usize;

@@ -1,4 +1,4 @@
-//! The `learned` matcher (SceneAligner Sec. 3.3; SPEC 1.5): one shared encoder (DINOv3
+//! The `learned` matcher (SceneAligner Sec. 3.3; method.md §1.5): one shared encoder (DINOv3
 //! ViT-B/16 with the LoRA adapter merged) embeds the density map and the letterboxed
 //! floorplan; [`match_density_to_floorplan`] turns the two feature grids into reliable
 //! correspondences, which go back to ORIGINAL floorplan pixels through the letterbox.
@@ -18,7 +18,7 @@ use std::sync::Mutex;
 /// The name `matcher.backend` uses.
 pub const LEARNED_BACKEND: &str = "learned";
 
-/// ImageNet mean of the encoder's input normalisation (SPEC 1.5).
+/// ImageNet mean of the encoder's input normalisation (method.md §1.5).
 pub const IMAGENET_MEAN: [f32; 3] = [0.485, 0.456, 0.406];
 /// ImageNet standard deviation.
 pub const IMAGENET_STD: [f32; 3] = [0.229, 0.224, 0.225];
@@ -103,7 +103,7 @@ pub struct LearnedMatcher {
 }
 
 impl LearnedMatcher {
-    /// A matcher around `encoder` with the SPEC 1.5 constants.
+    /// A matcher around `encoder` with the method.md §1.5 constants.
     pub fn new(
         encoder: Box<dyn PatchEncoder>,
         params: MatchingParams,

@@ -1,8 +1,8 @@
 //! Correspondence backends: density map + floorplan -> density px -> floorplan px matches.
 //!
-//! SceneAligner's alignment (paper Sec. 3.2-3.3; SPEC 1.5, 1.6) matches the chunk's density
+//! SceneAligner's alignment (paper Sec. 3.2-3.3; method.md §1.5, 1.6) matches the chunk's density
 //! map against the floorplan and fits a Sim(2) to the matches with RANSAC. The engine holds
-//! one backend behind the [`Matcher`] trait (`matcher.backend`, SPEC 3.3), so every backend
+//! one backend behind the [`Matcher`] trait (`matcher.backend`, method.md §3.3), so every backend
 //! feeds the same RANSAC and pose chain:
 //! - [`GroundTruthMatcher`] (`ground_truth`): a TEST INSTRUMENT that fabricates
 //!   correspondences from the true alignment, read from its own [`TruthSource`] (never from
@@ -10,7 +10,7 @@
 //!   camera poses;
 //! - [`ClassicalMatcher`] (`classical`, the default): weight-free wall registration
 //!   ([`classical`]);
-//! - [`LearnedMatcher`] (`learned`, SPEC 1.5): an encoder's patch features and the core's
+//! - [`LearnedMatcher`] (`learned`, method.md §1.5): an encoder's patch features and the core's
 //!   correspondence logic ([`learned`]).
 #![deny(missing_docs)]
 

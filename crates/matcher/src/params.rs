@@ -7,7 +7,7 @@ use fpl_core::params::{ParamError, Range};
 pub const DEFAULT_THREADS: usize = 2;
 
 fpl_core::param_choice! {
-    /// How density-map pixels are matched to floorplan pixels (`matcher.backend`, SPEC 1.5).
+    /// How density-map pixels are matched to floorplan pixels (`matcher.backend`, method.md §1.5).
     MatcherBackend, "string (classical | learned | ground_truth)" {
         /// A weight-free classical matcher.
         Classical = "classical",
@@ -27,7 +27,7 @@ impl MatcherBackend {
 }
 
 param_group! {
-    /// Density-map to floorplan matching (`matcher.*`, SPEC 1.5).
+    /// Density-map to floorplan matching (`matcher.*`, method.md §1.5).
     pub struct MatcherParams {
         /// Backend: classical (weight-free) or learned (DINOv3 + LoRA ONNX model).
         backend: MatcherBackend = MatcherBackend::Classical,

@@ -1,7 +1,7 @@
 //! The true `map_from_ground` of a chunk, from ground-truth camera poses.
 //!
 //! A replay with recorded ground truth knows each view's camera in the map
-//! (`ground_truth/camera_pose`, SPEC 3.1) and, from the reconstruction, the same camera in the
+//! (`ground_truth/camera_pose`, method.md §3.1) and, from the reconstruction, the same camera in the
 //! ground frame. The horizontal similarity ground `(x, z)` -> map `(x, y)` (the Sim(2) of
 //! [`MapFromGround`](fpl_core::poses::MapFromGround)) follows from the camera centres by
 //! least squares (Umeyama 1991, reusing [`umeyama_sim2`]) when at least two centres are

@@ -3,9 +3,9 @@
 //! A matcher turns a chunk's density map and the floorplan into correspondences from density
 //! pixels to pixels of the ORIGINAL floorplan image (not the 512 px letterbox: a learned
 //! backend maps its letterboxed matches back with
-//! [`Letterbox`](fpl_core::floorplan::Letterbox)), which the Sim(2) RANSAC (SPEC 1.6)
+//! [`Letterbox`](fpl_core::floorplan::Letterbox)), which the Sim(2) RANSAC (method.md §1.6)
 //! consumes. Backends: `ground_truth` (test instrument, [`super::GroundTruthMatcher`]);
-//! `classical` and `learned` (SPEC 1.5) implement the same trait.
+//! `classical` and `learned` (method.md §1.5) implement the same trait.
 
 use super::MatcherError;
 use fpl_core::correspondence::Correspondence;
@@ -62,7 +62,7 @@ impl<'a> MatchInput<'a> {
 }
 
 /// An alternative alignment a matcher considered (structural or symmetric ambiguity,
-/// SPEC 1.7).
+/// method.md §1.7).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Hypothesis {
     /// Density pixels -> original floorplan pixels.

@@ -1,7 +1,7 @@
 //! The one CDR codec of the crate: ROS 2 payloads as rosbag2 stores them and DDS carries them.
 //!
 //! A ROS 2 serialized message is a 4-byte encapsulation header followed by the plain CDR body
-//! (OMG CDR, DDS-XTypes 1.3 section 7.4.3 "XCDR1"; SPEC section 5): `00 01 00 00` for little
+//! (OMG CDR, DDS-XTypes 1.3 section 7.4.3 "XCDR1"; method.md §5): `00 01 00 00` for little
 //! endian (what every ROS 2 middleware writes), `00 00 00 00` for big endian. Bytes 2-3 are
 //! options and are ignored on decode. Alignment is relative to the start of the body. The body
 //! is encoded by `cdr-encoding`, the serializer rustdds uses, so bag and live data take the

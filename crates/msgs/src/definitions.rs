@@ -2,7 +2,7 @@
 //! the complete `ros2msg` schema text built from them.
 //!
 //! rosbag2 stores a "complete message definition" with every MCAP schema (rosbag2
-//! `docs/message_definition_encoding.md`; SPEC section 5): the type's own `.msg` text first,
+//! `docs/message_definition_encoding.md`; method.md §5): the type's own `.msg` text first,
 //! then each type it depends on (recursively, each once, depth first in field order) after a
 //! line of 80 `=` and a line `MSG: pkg/msg/Type`. Tools without the type installed (rosbags,
 //! Foxglove) decode the bag from that text alone.

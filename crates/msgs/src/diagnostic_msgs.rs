@@ -1,4 +1,4 @@
-//! `diagnostic_msgs`: the `/diagnostics` output (SPEC 3.2).
+//! `diagnostic_msgs`: the `/diagnostics` output (method.md §3.2).
 
 use super::ros_message;
 use super::std_msgs::Header;

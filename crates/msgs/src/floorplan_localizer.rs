@@ -1,12 +1,12 @@
 //! `floorplan_localizer/msg/ChunkAlignment`, field for field as `msg/ChunkAlignment.msg`
-//! (SPEC 3.2 `~/alignment`): one per processed chunk, rejected ones included.
+//! (method.md §3.2 `~/alignment`): one per processed chunk, rejected ones included.
 
 use super::geometry_msgs::PoseStamped;
 use super::ros_message;
 use super::std_msgs::Header;
 use serde::{Deserialize, Serialize};
 
-/// `status` of a chunk whose `view_poses` are published as the localization (SPEC 3.2).
+/// `status` of a chunk whose `view_poses` are published as the localization (method.md §3.2).
 pub const STATUS_OK: &str = "ok";
 /// `state` after a chunk: no hypothesis is sure enough yet.
 pub const STATE_NOT_LOCALIZED: &str = "NOT_LOCALIZED";

@@ -1,4 +1,4 @@
-//! `geometry_msgs`: points, rotations, poses and transforms of the ROS interface (SPEC 3),
+//! `geometry_msgs`: points, rotations, poses and transforms of the ROS interface (method.md §3),
 //! REP-103 axes, metres and unit quaternions `(x, y, z, w)`.
 
 use super::ros_message;
@@ -105,7 +105,7 @@ impl Default for PoseWithCovariance {
     }
 }
 
-/// `geometry_msgs/msg/PoseWithCovarianceStamped` (the `floorplan_pose` output, SPEC 3.2).
+/// `geometry_msgs/msg/PoseWithCovarianceStamped` (the `floorplan_pose` output, method.md §3.2).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct PoseWithCovarianceStamped {
     /// Stamp and frame of the pose.

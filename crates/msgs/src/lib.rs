@@ -1,7 +1,7 @@
 //! ROS 2 message types as plain serde structs, and the one CDR codec that carries them.
 //!
-//! The ROS 2 interface contract (SPEC section 3) names these types; ros2-client ships none of
-//! them (SPEC section 5), so they are written here in `.msg` field order, which is all CDR
+//! The ROS 2 interface contract (method.md §3) names these types; ros2-client ships none of
+//! them (method.md §5), so they are written here in `.msg` field order, which is all CDR
 //! needs: plain CDR has no field names, only order, alignment and lengths. Bags
 //! ([`fpl_io::bag`]) and, later, DDS parse bytes into these types once, through [`cdr`]
 //! (STYLE: "parse at the edge").

@@ -1,4 +1,4 @@
-//! `nav_msgs`: the occupancy grid a floorplan may arrive as (SPEC 3.1 `floorplan`).
+//! `nav_msgs`: the occupancy grid a floorplan may arrive as (method.md §3.1 `floorplan`).
 
 use super::builtin_interfaces::Time;
 use super::geometry_msgs::Pose;

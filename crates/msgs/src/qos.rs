@@ -1,8 +1,8 @@
-//! The QoS choices a topic is published with (SPEC 3.1, 3.2): reliability, durability and
+//! The QoS choices a topic is published with (method.md §3.1, 3.2): reliability, durability and
 //! depth. The live node turns them into DDS QoS, the bag writer into rosbag2's recorded
 //! profiles, and the engine names them for each output.
 
-/// The QoS choices a writer needs: reliability, durability and depth (SPEC 3.2).
+/// The QoS choices a writer needs: reliability, durability and depth (method.md §3.2).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct TopicQos {
     /// Reliable (true) or best effort.

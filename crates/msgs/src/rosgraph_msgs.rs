@@ -1,5 +1,5 @@
 //! `rosgraph_msgs`: the `/clock` message of simulated time. ros2-client listens to `/clock`
-//! with the wrong type (SPEC section 5), so this crate handles sim time with this type.
+//! with the wrong type (method.md §5), so this crate handles sim time with this type.
 
 use super::builtin_interfaces::Time;
 use super::ros_message;

@@ -1,4 +1,4 @@
-//! `sensor_msgs`: camera images, calibration, IMU and point clouds (SPEC 3.1 inputs,
+//! `sensor_msgs`: camera images, calibration, IMU and point clouds (method.md §3.1 inputs,
 //! 3.2 `~/density_map`). Byte payloads use [`serde_fields::bytes`] so a megabyte image is
 //! one copy, not a million visits.
 

@@ -1,4 +1,4 @@
-//! `tf2_msgs`: the message of `/tf` and `/tf_static` (SPEC 3.1, 3.2).
+//! `tf2_msgs`: the message of `/tf` and `/tf_static` (method.md §3.1, 3.2).
 
 use super::geometry_msgs::TransformStamped;
 use super::ros_message;

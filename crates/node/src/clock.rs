@@ -1,6 +1,6 @@
 //! The node's time: with `use_sim_time` the latest `/clock`
 //! (rosgraph_msgs/Clock through our own subscription: ros2-client's built-in one listens with
-//! the wrong type, SPEC 5), else the system clock. The time is only the *receive* time the
+//! the wrong type, method.md §5), else the system clock. The time is only the *receive* time the
 //! engine uses for waiting and latency; published stamps come from sensor stamps.
 //! [`JumpDetector`] notices time running back by more than [`JUMP_BACK_THRESHOLD_NS`] (a bag
 //! played in a loop) so the node can reset the chunker and the TF buffer.

@@ -1,6 +1,6 @@
 //! The node's DDS entities: one participant and one ros2-client Context per
-//! node (two nodes in one Context do not see each other, SPEC 5), restricted to 127.0.0.1
-//! when `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST` or `dds.only_loopback` (SPEC 5: rustdds
+//! node (two nodes in one Context do not see each other, method.md §5), restricted to 127.0.0.1
+//! when `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST` or `dds.only_loopback` (method.md §5: rustdds
 //! announces on every interface otherwise), on the domain of `ROS_DOMAIN_ID`; topics named
 //! `rt/<resolved name>` with the DDS type names of [`fpl_msgs`].
 

@@ -1,4 +1,4 @@
-//! The live ROS 2 node (SPEC 3, 5): ros2-client / rustdds I/O around the same
+//! The live ROS 2 node (method.md §3, 5): ros2-client / rustdds I/O around the same
 //! [`fpl_engine::Engine`] that `replay` drives.
 //!
 //! - [`runner`]: command line -> parameters, DDS entities, tasks, worker, shutdown;

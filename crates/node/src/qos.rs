@@ -1,5 +1,5 @@
-//! The QoS of every subscription and publication (SPEC 3.1, 3.2), set explicitly because
-//! ros2-client's defaults differ from rclcpp's (SPEC 5): sensor streams best effort (they
+//! The QoS of every subscription and publication (method.md §3.1, 3.2), set explicitly because
+//! ros2-client's defaults differ from rclcpp's (method.md §5): sensor streams best effort (they
 //! match reliable and best-effort publishers alike, as rclcpp's `SensorDataQoS`), the
 //! floorplan reliable + transient local depth 1 (a latched map, as map_server), `/tf` reliable
 //! (tf2's listener, depth 100), `/tf_static` reliable + transient local (tf2's static

@@ -1,5 +1,5 @@
 //! The `--ros-args` part of a command line, as rcl parses it (rcl `arguments.c`; ROS 2 docs
-//! "Passing ROS arguments to nodes via the command-line"; SPEC 3.4).
+//! "Passing ROS arguments to nodes via the command-line"; method.md §3.4).
 //!
 //! `--ros-args` opens a ROS section and `--` (or the end) closes it; there may be several.
 //! Inside: `-r`/`--remap [node:]from:=to` (also `__ns:=/x`, `__node:=name`, `__name:=name`),

@@ -311,7 +311,7 @@ fn node_options(setup: &NodeSetup, gate: &ParamGate, controls: &Sender<Control>)
         }))
 }
 
-/// The publishers of SPEC 3.2.
+/// The publishers of method.md §3.2.
 fn make_publishers(
     context: &Context,
     node: &mut Node,
@@ -411,7 +411,7 @@ impl Readers {
     }
 }
 
-/// Subscribes every input of SPEC 3.1 with its QoS.
+/// Subscribes every input of method.md §3.1 with its QoS.
 fn subscribe_all(
     local: &LocalSet,
     context: &Context,

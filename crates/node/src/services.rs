@@ -1,4 +1,4 @@
-//! The node's ROS 2 services (SPEC 3.2), served through ros2-client with the rmw request /
+//! The node's ROS 2 services (method.md §3.2), served through ros2-client with the rmw request /
 //! reply mapping (`ServiceMapping::Enhanced`, what rmw_fastrtps and rmw_cyclonedds speak):
 //!
 //! - `~/reinitialize_global_localization` (std_srvs/srv/Empty, nav2_amcl's name): the request

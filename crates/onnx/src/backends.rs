@@ -13,7 +13,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::path::Path;
 
-/// The default model side of pi3 and VGGT (SPEC 1.1).
+/// The default model side of pi3 and VGGT (method.md §1.1).
 pub const DEFAULT_VIEW_SIDE: u32 = 518;
 
 fn contract(
@@ -96,6 +96,13 @@ fn open_checked(
     notes: &mut Vec<String>,
 ) -> Result<(ModelSession, Option<Manifest>), OnnxError> {
     let path = Path::new(path);
+    if let Err(source) = super::manifest::regular_file_size(path) {
+        return Err(OnnxError::ModelFile {
+            parameter,
+            path: path.to_path_buf(),
+            source,
+        });
+    }
     let manifest = Manifest::load_and_check(path, kind)?;
     let session = ModelSession::open(parameter, path, kind.name(), options)?;
     notes.push(match &manifest {
@@ -184,6 +191,11 @@ impl OnnxViewModel {
             None if h > 0 && h == w => u32::try_from(h).unwrap_or(DEFAULT_VIEW_SIDE),
             None => DEFAULT_VIEW_SIDE,
         };
+        let views = params.chunk.max_views;
+        let input = [1, views, 3, side as usize, side as usize];
+        if let Err(reason) = options.check_tensor("input `images` of a full chunk", &input) {
+            return Err(contract(parameter, &session, name, reason));
+        }
         if (h > 0 && h != i64::from(side)) || (w > 0 && w != i64::from(side)) || side % 14 != 0 {
             return Err(contract(
                 parameter,
@@ -297,6 +309,11 @@ impl OnnxGravityNet {
                     .iter()
                     .map(|&d| usize::try_from(d).ok().filter(|&d| d > 0))
                     .collect();
+                if let Some(f) = &fixed {
+                    if let Err(reason) = options.check_tensor(&format!("input `{NMF_INPUT}`"), f) {
+                        return Err(contract(parameter, &session, "geocalib", reason));
+                    }
+                }
                 match fixed {
                     Some(f) if port.is_f32 && !f.is_empty() => Some(f),
                     _ => {

@@ -16,6 +16,6 @@ mod runtime;
 mod session;
 
 pub use backends::{OnnxEncoder, OnnxGravityNet, OnnxViewModel, engine_with_models, load_models};
-pub use manifest::{MANIFEST_FORMAT, Manifest, ModelKind, manifest_path};
+pub use manifest::{MANIFEST_FORMAT, Manifest, ModelKind, manifest_path, sha256_file};
 pub use runtime::{OnnxError, RUNTIME_DIR, SETUP_SCRIPT, find_runtime_library, init_runtime};
 pub use session::{ModelSession, SessionOptions};

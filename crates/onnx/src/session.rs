@@ -18,6 +18,8 @@ pub struct SessionOptions {
     pub device: OnnxDevice,
     /// `onnx.threads` (0 = ONNX Runtime's choice).
     pub threads: usize,
+    /// `onnx.max_memory_mb` in bytes: the most one input tensor may take.
+    pub max_tensor_bytes: u64,
 }
 
 impl SessionOptions {
@@ -27,6 +29,24 @@ impl SessionOptions {
             runtime_path: p.runtime_path.clone(),
             device: p.device,
             threads: p.threads,
+            max_tensor_bytes: (p.max_memory_mb as u64).saturating_mul(1 << 20),
+        }
+    }
+
+    /// `Ok` when a tensor of `dims` f32 values fits in `onnx.max_memory_mb`; the error says
+    /// what it would take. Checked before the tensor is allocated.
+    pub fn check_tensor(&self, what: &str, dims: &[usize]) -> Result<(), String> {
+        let bytes = dims
+            .iter()
+            .try_fold(4u64, |acc, &d| acc.checked_mul(d as u64));
+        match bytes {
+            Some(b) if b <= self.max_tensor_bytes => Ok(()),
+            _ => Err(format!(
+                "{what} {dims:?} would take {} MiB, more than onnx.max_memory_mb = {}",
+                bytes.map_or("more than 2^64 bytes".to_string(), |b| (b >> 20)
+                    .to_string()),
+                self.max_tensor_bytes >> 20
+            )),
         }
     }
 }

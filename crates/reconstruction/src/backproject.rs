@@ -1,16 +1,16 @@
 //! The `depth` reconstruction backend: back-projection of depth images through pinhole
-//! intrinsics, into the frame of camera 0 (SPEC 1.1's reference frame).
+//! intrinsics, into the frame of camera 0 (method.md §1.1's reference frame).
 //!
 //! Each kept pixel `(u, v)` (integer column and row) with depth `d` (along the optical axis)
 //! becomes the camera-frame point `((u - cx) / fx * d, (v - cy) / fy * d, d)`, the convention
 //! of OpenCV's `rgbd::depthTo3d` and ROS `depth_image_proc` (point_cloud_xyz), then
 //! `reference_from_camera_i * p` with
 //! `reference_from_camera_i = inv(odom_from_camera_0) * odom_from_camera_i`, the re-expression
-//! in camera 0 that SPEC 1.1 prescribes for pi3's output. Odometry is metric, so the
+//! in camera 0 that method.md §1.1 prescribes for pi3's output. Odometry is metric, so the
 //! reconstruction is metric.
 //!
 //! The cloud carries no confidences: a depth sensor gives none per point, and inventing one
-//! (from depth, say) would make the density map's 45th-percentile confidence filter (SPEC 1.3)
+//! (from depth, say) would make the density map's 45th-percentile confidence filter (method.md §1.3)
 //! drop nearly half of valid measurements for no reason. With `confidence = None` the density
 //! map skips that filter.
 

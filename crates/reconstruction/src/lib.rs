@@ -1,6 +1,6 @@
 //! Reconstruction backends: a chunk of views to a 3D point cloud in the reference frame.
 //!
-//! SceneAligner reconstructs each chunk of photos with pi3 (paper Sec. 3.1; SPEC 1.1) and
+//! SceneAligner reconstructs each chunk of photos with pi3 (paper Sec. 3.1; method.md §1.1) and
 //! re-expresses everything in camera 0's frame. Robots with a depth camera and odometry need no
 //! network for this step: the `depth` backend ([`reconstruct_depth`]) back-projects registered
 //! depth images (REP-118 encodings) through the pinhole intrinsics of their `CameraInfo` and

@@ -13,9 +13,9 @@ fpl_core::param_choice! {
     ReconstructionBackend, "string (depth | pi3 | vggt)" {
         /// Depth images back-projected with the camera intrinsics and odometry (metric).
         Depth = "depth",
-        /// The pi3 feed-forward model on the chunk's images (SPEC 1.1; needs a model file).
+        /// The pi3 feed-forward model on the chunk's images (method.md §1.1; needs a model file).
         Pi3 = "pi3",
-        /// The VGGT model (SPEC 2; needs a model file).
+        /// The VGGT model (method.md §2; needs a model file).
         Vggt = "vggt",
     }
 }
@@ -33,7 +33,7 @@ impl ReconstructionBackend {
 }
 
 param_group! {
-    /// The 3D reconstruction of a chunk (`reconstruction.*`, SPEC 1.1, 2).
+    /// The 3D reconstruction of a chunk (`reconstruction.*`, method.md §1.1, 2).
     pub struct ReconstructionParams {
         /// Backend: depth (metric, from depth images), pi3 or vggt (ONNX models).
         backend: ReconstructionBackend = ReconstructionBackend::Depth,

@@ -1,4 +1,4 @@
-//! From replayed views to the SPEC 4 metrics: the conversion to `core::metrics` inputs and
+//! From replayed views to the method.md §4 metrics: the conversion to `core::metrics` inputs and
 //! the report's own statistics.
 //!
 //! Positions are the camera centres' map-frame `(x, y)`; headings are the optical axes
@@ -20,7 +20,7 @@ use fpl_core::metrics::{
 };
 
 /// What the report cannot compute from a replay, said in every report.
-const PCK_NOTE: &str = "PCK and RMSE (SPEC 4) are not computed: they need matcher \
+const PCK_NOTE: &str = "PCK and RMSE (method.md §4) are not computed: they need matcher \
     correspondences with known true plan positions, which a replay does not record.";
 
 /// A view after classification: its metrics input, or why it is not in the metrics.
@@ -30,7 +30,7 @@ enum Classified {
     Excluded(String),
 }
 
-/// Builds the report: SPEC 4 metrics with the authors' thresholds over the views that have
+/// Builds the report: method.md §4 metrics with the authors' thresholds over the views that have
 /// ground truth, error distributions, chunk statistics and per-view errors.
 ///
 /// A view whose true pose is unusable (non-finite, optical axis vertical) is excluded and

@@ -1,5 +1,5 @@
 //! Chunk statistics: how many chunks were aligned, why the others were rejected, and how
-//! their scores and inlier counts are distributed (SPEC 3.2 `ChunkAlignment`).
+//! their scores and inlier counts are distributed (method.md §3.2 `ChunkAlignment`).
 
 use super::distribution::median;
 use super::{ChunkRow, ChunkStatistics, Distribution, ReportChunk, ViewOutcome, ViewReport};

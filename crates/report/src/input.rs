@@ -1,5 +1,5 @@
 //! What a replay hands to the report: the floorplan, its geometry, per-view true and
-//! estimated camera poses, and one record per processed chunk (SPEC 3.1-3.2).
+//! estimated camera poses, and one record per processed chunk (method.md §3.1-3.2).
 
 use fpl_core::frames::Rigid3;
 use fpl_core::poses::MapGeometry;
@@ -14,7 +14,7 @@ pub struct ReportInput {
     /// The original floorplan drawing, drawn under the trajectories; `None` gives a white
     /// canvas fitted to them.
     pub floorplan: Option<RgbImage>,
-    /// How the floorplan sits in the map frame (size, resolution, origin; SPEC 3.3).
+    /// How the floorplan sits in the map frame (size, resolution, origin; method.md §3.3).
     pub geometry: MapGeometry,
     /// The views, one per image stamp (see [`super::pair_by_stamp`]).
     pub views: Vec<ReportView>,
@@ -39,7 +39,7 @@ pub struct ReportView {
     pub estimate_map_from_camera: Option<Rigid3>,
 }
 
-/// One processed chunk, as `ChunkAlignment` reports it (SPEC 3.2).
+/// One processed chunk, as `ChunkAlignment` reports it (method.md §3.2).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ReportChunk {
     /// The chunk's id.

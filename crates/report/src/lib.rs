@@ -1,11 +1,11 @@
-//! The replay report: SPEC 4 metrics of a replayed run as JSON and Markdown, with PNG plots.
+//! The replay report: method.md §4 metrics of a replayed run as JSON and Markdown, with PNG plots.
 //!
-//! `floorplan_localizer replay BAG ... --report DIR` (SPEC 3.4) evaluates what the node
+//! `floorplan_localizer replay BAG ... --report DIR` (method.md §3.4) evaluates what the node
 //! published against the bag's ground truth (`ground_truth/camera_pose`, one per image
-//! stamp, SPEC 3.1). This module is an adapter, not part of the method: it pairs the poses
+//! stamp, method.md §3.1). This module is an adapter, not part of the method: it pairs the poses
 //! by stamp ([`pair_by_stamp`]), converts them to the inputs of
 //! [`core::metrics`](fpl_core::metrics) (which implements the authors' protocol, paper
-//! Sec. 4; SPEC 4) and adds what a replay can tell that a benchmark table cannot: coverage,
+//! Sec. 4; method.md §4) and adds what a replay can tell that a benchmark table cannot: coverage,
 //! chunk statuses and scores, per-view errors and the worst views ([`build_report`]). It
 //! then writes `report.json`, `report.md` and plots drawn with the `image` crate
 //! ([`write_report`]): the recall curves (error CDFs) and the trajectories on the floorplan.

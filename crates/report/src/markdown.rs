@@ -38,7 +38,7 @@ fn header(md: &mut String, r: &Report) {
     let _ = writeln!(md, "# Replay report: {}\n", r.scene_name);
     let _ = writeln!(
         md,
-        "Made by {}: the SPEC 4 metrics (SceneAligner's evaluation protocol) of the poses the \
+        "Made by {}: the method.md §4 metrics (SceneAligner's evaluation protocol) of the poses the \
          node published, against the ground truth (`ground_truth/camera_pose`), paired by \
          image stamp.\n",
         r.generator

@@ -6,7 +6,7 @@ use fpl_core::poses::MapGeometry;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
-/// The evaluation of one replay: SPEC 4 metrics, chunk statistics and per-view errors.
+/// The evaluation of one replay: method.md §4 metrics, chunk statistics and per-view errors.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Report {
     /// What made the report (`floorplan_localizer <version>`).
@@ -22,7 +22,7 @@ pub struct Report {
     pub notes: Vec<String>,
     /// How many views there were, and of what kind.
     pub counts: ViewCounts,
-    /// SPEC 4 metrics of the evaluated views (one scene). Its per-view errors
+    /// method.md §4 metrics of the evaluated views (one scene). Its per-view errors
     /// (`scenes[0].views`) are left empty: they are in [`Report::views`].
     pub metrics: Metrics,
     /// Distributions of the per-view errors over the posed evaluated views.
@@ -77,7 +77,7 @@ pub struct ViewReport {
     pub posed: bool,
     /// Angle between the true and estimated viewing directions on the plan, degrees.
     pub angular_error_deg: Option<f64>,
-    /// Centre distance over the letterboxed plan diagonal (SPEC 4).
+    /// Centre distance over the letterboxed plan diagonal (method.md §4).
     pub positional_error: Option<f64>,
     /// Centre distance in metres, when the resolution is known.
     pub position_error_m: Option<f64>,

@@ -20,7 +20,7 @@
 //! - On a wrong floorplan nothing should be published: whether any pose was, and whether a
 //!   chunk reported the state `FLOORPLAN_MISMATCH`.
 //!
-//! Angular errors are between the optical axes projected on the floor (SPEC 4, as
+//! Angular errors are between the optical axes projected on the floor (method.md §4, as
 //! [`fpl_core::metrics`]); positions are the camera centres' map `(x, y)` times
 //! `metres_per_unit` (1 with a known resolution).
 

@@ -1,7 +1,7 @@
 //! The overlay: an aligned density map drawn over its floorplan, for eyes.
 //!
 //! `align`, the benchmark suites and the node's `~/overlay` show what a matcher found by
-//! drawing the density map (SPEC 1.4: dark = dense) where `plan_from_density` puts it on the
+//! drawing the density map (method.md §1.4: dark = dense) where `plan_from_density` puts it on the
 //! floorplan, and the chunk's cameras on top. The plan is lightened so the overlay stands out;
 //! each output pixel is mapped back to the plan, then to density pixels by the inverse Sim(2),
 //! and the density pixel found there (nearest) gives its darkness `(255 - gray) / 255`.

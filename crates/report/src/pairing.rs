@@ -1,6 +1,6 @@
 //! Pairing ground-truth poses with published poses by stamp.
 //!
-//! SPEC 3.1: the ground truth is one `PoseStamped` per image stamp, and SPEC 3.2 stamps every
+//! method.md §3.1: the ground truth is one `PoseStamped` per image stamp, and method.md §3.2 stamps every
 //! published view pose with its image stamp, so the two normally agree exactly; a tolerance
 //! absorbs recorders that re-stamp. The pairing is one-to-one and deterministic: candidate
 //! pairs within the tolerance are taken in order of increasing stamp gap (ties by truth, then

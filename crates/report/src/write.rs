@@ -26,7 +26,7 @@ pub const TIMELINE_PNG: &str = "timeline.png";
 
 const CDF_LEGEND: &str = "Blue staircase: fraction of the evaluated views whose error is <= x \
     (the recall at x; views without a pose never count, so it ends at or below the grey \
-    dashed coverage line). Orange dashed lines: the SPEC 4 thresholds, with a blue dot at \
+    dashed coverage line). Orange dashed lines: the method.md §4 thresholds, with a blue dot at \
     the recall. Errors beyond the right edge (1.5 x the largest threshold) are not drawn.";
 
 /// Writes the report's files into `dir` (created if missing) and returns their paths:

@@ -1,5 +1,5 @@
 //! Floorplan drawings rendered from the world's blocks in a [`Style`], with exact geometry:
-//! the raster's [`MapGeometry`] (resolution, origin with the sheet's yaw; SPEC 3.3) is chosen
+//! the raster's [`MapGeometry`] (resolution, origin with the sheet's yaw; method.md §3.3) is chosen
 //! first, then every pixel centre is mapped to the map frame and tested against the blocks,
 //! so a wall's corner lands on the pixel `MapGeometry::map_to_plan_px` names.
 

@@ -1,7 +1,7 @@
 //! Seeded procedural buildings: rooms along a corridor with doors, open
 //! halls with columns, L/T/U and cross-shaped churches, hotel-like rows of identical rooms,
 //! and near-symmetric layouts (the structural and symmetric ambiguities of SceneAligner
-//! Sec. 5 / SPEC 1.7). Same kind and seed, same world.
+//! Sec. 5 / method.md §1.7). Same kind and seed, same world.
 
 use super::builder::Builder;
 use super::world::World;

@@ -1,12 +1,12 @@
 //! The simulator: seeded buildings, their drawings and depth-camera recordings with
-//! ground truth, written as ordinary rosbag2 files in the SPEC 3.1 input contract, so
+//! ground truth, written as ordinary rosbag2 files in the method.md §3.1 input contract, so
 //! `replay` and the live node consume them unchanged and every accuracy claim has exact
 //! ground truth (no public dataset can be downloaded here).
 //!
 //! - [`world`], [`builder`], [`generate`]: procedural buildings (rooms and corridors with
 //!   doors, halls with columns, L/T/U/cross churches, hotel rows, near-symmetric halls);
 //!   [`mlstructfp`]: the real MLStructFP drawings' walls extruded to 3D.
-//! - [`style`], [`drawing`]: floorplan drawings in several styles with exact SPEC 3.3 geometry.
+//! - [`style`], [`drawing`]: floorplan drawings in several styles with exact method.md §3.3 geometry.
 //! - [`trajectory`], [`tour`], [`raycast`], [`sensor`]: camera motion in free space (robot
 //!   tours through the rooms among them, photo spins) and pinhole depth by ray casting with
 //!   noise, dropouts, outliers and far background; [`rgb`]: the RGB view beside each depth

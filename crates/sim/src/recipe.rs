@@ -78,7 +78,9 @@ pub fn default_data_dir() -> PathBuf {
     if local.join("fp.json").is_file() {
         return local;
     }
+    // This crate lives at crates/sim of the repository.
     Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
         .join("data")
         .join("mlstructfp")
 }

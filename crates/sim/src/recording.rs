@@ -2,7 +2,7 @@
 //! [`super::writer::write_scene`] stores in the bag, and what a test feeds the engine or
 //! publishes over DDS, so every consumer sees the same messages.
 //!
-//! The SPEC 3.1 input contract: `/tf_static` base_link -> camera optical frame and the drawing
+//! The method.md §3.1 input contract: `/tf_static` base_link -> camera optical frame and the drawing
 //! latched on `/floorplan` one second before the first image; then per image `/tf` odom ->
 //! base_link, CameraInfo, `/imu/data` (frame base_link, no orientation, the accelerometer's
 //! specific force of a robot at rest), optionally the RGB view ([`super::rgb`]: rgb8 on
@@ -47,7 +47,7 @@ pub const RGB_COMPRESSED_TOPIC: &str = "/camera/image_raw/compressed";
 /// Topic of the true camera poses.
 pub const GROUND_TRUTH_TOPIC: &str = "/ground_truth/camera_pose";
 
-/// What a recording contains; the default is the complete, correct SPEC 3.1 recording.
+/// What a recording contains; the default is the complete, correct method.md §3.1 recording.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RecordingOptions {
     /// Publish CameraInfo with each image.

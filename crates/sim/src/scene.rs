@@ -1,6 +1,6 @@
 //! A simulated recording: a world, its drawing, a trajectory, the odometry the robot would
 //! report (map -> odom offset, optional drift, [`super::odometry`]), the camera and the depth
-//! imperfections, plus the params a replay needs (SPEC 3.3). [`SceneOptions`] says what to
+//! imperfections, plus the params a replay needs (method.md §3.3). [`SceneOptions`] says what to
 //! make; [`build_scene`] makes it deterministically from the seed; [`scripted_scene`] takes a
 //! given trajectory and map -> odom instead, for runs whose every pose a test names.
 //!

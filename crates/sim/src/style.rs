@@ -1,4 +1,4 @@
-//! Drawing styles of the simulated floorplans (SPEC 1.4: real drawings
+//! Drawing styles of the simulated floorplans (method.md §1.4: real drawings
 //! vary): background, wall rendering, colour layers, door swings, labels, furniture, title
 //! block, JPEG artefacts, and the sheet's rotation and resolution.
 

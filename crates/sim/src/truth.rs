@@ -1,5 +1,5 @@
 //! A scene's ground truth as one JSON document (`truth.json` beside the bag): the camera,
-//! its intrinsics in the 518 x 518 model input of SPEC 1.1, every view's pose in the map and
+//! its intrinsics in the 518 x 518 model input of method.md §1.1, every view's pose in the map and
 //! in odom, and the chunk-relative poses of the first group of views, which the fixture models
 //! (`tools/make_fixture_models.py`) bake in. Matrices are 4 x 4, row-major, flattened.
 
@@ -12,7 +12,7 @@ use serde::Serialize;
 
 /// The `format` of the document.
 pub const TRUTH_FORMAT: &str = "floorplan_localizer-sim-truth/1";
-/// Side of the square model input of the learned reconstruction (SPEC 1.1).
+/// Side of the square model input of the learned reconstruction (method.md §1.1).
 pub const MODEL_INPUT_PX: u32 = 518;
 
 /// The truth of a scene.
@@ -30,7 +30,7 @@ pub struct Truth {
     pub frame_id: String,
     /// The camera (pixel `(u, v)` looks along `((u - cx) / fx, (v - cy) / fy, 1)`).
     pub camera: Intrinsics,
-    /// The camera in the model input after SPEC 1.1 preprocessing.
+    /// The camera in the model input after method.md §1.1 preprocessing.
     pub model_input: ModelInput,
     /// Views per group: the spin's views per spot for `spins`, else `chunk.max_views`.
     pub group_views: usize,

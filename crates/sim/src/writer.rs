@@ -1,5 +1,5 @@
 //! The simulator's only file I/O: a [`Scene`]'s [`recording`] as a rosbag2 MCAP directory in
-//! the SPEC 3.1 input contract, the params file next to it (SPEC 3.3), and the drawing as
+//! the method.md §3.1 input contract, the params file next to it (method.md §3.3), and the drawing as
 //! PNG; plus loading the MLStructFP drawings.
 
 use super::SimError;

@@ -10,7 +10,7 @@
 //! [`views`] (20 to 40) views, 10-view chunks and a known scale. A candidate's truth compares
 //! its implied `map <- odom` ([`implied_map_from_odom`] of its cameras and the chunk's
 //! odometry) with the same of the views' true cameras, and its views with the true views by
-//! the SPEC 4 per-view errors (medians over the chunk's views). It is right within
+//! the method.md §4 per-view errors (medians over the chunk's views). It is right within
 //! [`RIGHT_WITHIN_M`] and [`RIGHT_WITHIN_DEG`].
 
 use super::SuiteError;
@@ -84,9 +84,9 @@ pub struct CandidateRow {
     pub position_error_m: f64,
     /// Yaw difference of the same, degrees in [0, 180].
     pub yaw_error_deg: f64,
-    /// Median over the chunk's views of the SPEC 4 angular error, degrees.
+    /// Median over the chunk's views of the method.md §4 angular error, degrees.
     pub median_angular_error_deg: f64,
-    /// Median over the chunk's views of the SPEC 4 positional error (fraction of the
+    /// Median over the chunk's views of the method.md §4 positional error (fraction of the
     /// letterboxed plan diagonal).
     pub median_positional_error: f64,
     /// Within [`RIGHT_WITHIN_M`] and [`RIGHT_WITHIN_DEG`].
@@ -198,7 +198,7 @@ fn median(values: &[f64]) -> f64 {
     fpl_core::stats::percentile(values, 50.0).unwrap_or(f64::NAN)
 }
 
-/// The SPEC 4 medians (angular degrees, positional fraction) of `cameras` against `truth`.
+/// The method.md §4 medians (angular degrees, positional fraction) of `cameras` against `truth`.
 fn median_view_errors(geometry: &MapGeometry, cameras: &[Rigid3], truth: &[Rigid3]) -> (f64, f64) {
     let views: Option<Vec<ViewEstimate>> = cameras
         .iter()

@@ -4,7 +4,7 @@
 //!
 //! - `indoor`: rooms, halls, churches; robot and handheld; 10-view chunks; known scale.
 //! - `unknown-scale`: the same kinds with `alignment.known_scale: false`.
-//! - `single-view`: one view per chunk (the hardest case of SPEC 1.7).
+//! - `single-view`: one view per chunk (the hardest case of method.md §1.7).
 //! - `exterior`: loops around buildings, no ceiling, far background.
 //! - `real-drawings`: the MLStructFP plans (real drawings, walls extruded).
 //! - `ambiguous`: hotel rows of identical rooms and near-symmetric halls.

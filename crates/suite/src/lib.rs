@@ -1,7 +1,7 @@
 //! Named, versioned benchmark suites over simulated scenes: each suite is a fixed
 //! list of scene recipes ([`catalog`]) that one call generates, replays through the engine
 //! and scores ([`runner`]) into one table per suite plus a CSV row per chunk ([`table`]):
-//! SPEC 4 metrics averaged over scenes, coverage, published-pose precision, rejection rate,
+//! method.md §4 metrics averaged over scenes, coverage, published-pose precision, rejection rate,
 //! a precision/recall curve of the chunk score, wall time per chunk (measured in the
 //! replay layer, [`fpl_app::replay::ChunkTiming`]), and localization over time per side of the
 //! train / held-out split ([`split`], [`fpl_report::online`]). [`run`] also serves `demo`;

@@ -1,5 +1,5 @@
 //! A suite's numbers: one [`ChunkRecord`] per chunk (the CSV), one [`SceneRecord`] per scene,
-//! and the suite table (Markdown): SPEC 4 metrics averaged over scenes (each scene's value is
+//! and the suite table (Markdown): method.md §4 metrics averaged over scenes (each scene's value is
 //! already its views' mean), coverage, published-pose precision (fraction of published
 //! chunks whose views' median errors are within (30 deg, 20 %)), rejection rate, the
 //! precision/recall of "correct" above a few score thresholds, and wall time per chunk; and
@@ -62,7 +62,7 @@ pub struct SceneRecord {
     pub scene: String,
     /// Views with ground truth.
     pub views: usize,
-    /// The scene's SPEC 4 values.
+    /// The scene's method.md §4 values.
     pub summary: MetricSummary,
     /// Its side of the split.
     pub split: Option<Split>,

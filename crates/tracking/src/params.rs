@@ -5,6 +5,11 @@ use fpl_core::params::Range;
 
 /// Largest accepted odometry drift rate (per metre or per radian): 100 %.
 pub const MAX_DRIFT: f64 = 1.0;
+/// Largest standard deviation of a pose prior's position, metres (parameters and
+/// `/initialpose` alike: larger ones overflow the Gaussian's products into NaN poses).
+pub const MAX_PRIOR_SIGMA_M: f64 = 1e4;
+/// Largest standard deviation of a pose prior's yaw, radians.
+pub const MAX_PRIOR_SIGMA_RAD: f64 = 10.0;
 
 param_group! {
     /// Localization over time (`tracker.*`): hypotheses of map <- odom chained by odometry.
@@ -36,9 +41,9 @@ param_group! {
         /// [x, y, yaw] of frames.base in frames.map used when set_initial_pose is true.
         initial_pose: [f64; 3] = [0.0, 0.0, 0.0] => Range::closed(-1e7, 1e7),
         /// Standard deviation of the initial pose's x and y (m).
-        initial_pose_sigma_m: f64 = 0.5 => Range::above(0.0, 1e4),
+        initial_pose_sigma_m: f64 = 0.5 => Range::above(0.0, MAX_PRIOR_SIGMA_M),
         /// Standard deviation of the initial pose's yaw (rad).
-        initial_pose_sigma_rad: f64 = 0.26 => Range::above(0.0, 10.0),
+        initial_pose_sigma_rad: f64 = 0.26 => Range::above(0.0, MAX_PRIOR_SIGMA_RAD),
     }
 }
 

@@ -1,5 +1,5 @@
 //! `floorplan_localizer replay BAG --params FILE [-p name:=value]... --output OUT [--report DIR]`
-//! (SPEC 3.4): a recorded run through the very engine the live node runs
+//! (method.md §3.4): a recorded run through the very engine the live node runs
 //! ([`fpl_engine::Engine`]), faster than real time and reproducibly, written as the
 //! rosbag2 the node would have published.
 //!

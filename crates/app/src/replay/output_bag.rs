@@ -1,6 +1,6 @@
 //! Writes the engine's publications to a rosbag2 (MCAP) the way a recorder would see them:
-//! each on its SPEC 3.2 topic, created on first use with its publisher QoS, at the log time
-//! of the input that produced it. Log lines are not messages of SPEC 3.2 and are not written.
+//! each on its method.md §3.2 topic, created on first use with its publisher QoS, at the log time
+//! of the input that produced it. Log lines are not messages of method.md §3.2 and are not written.
 
 use fpl_engine::{Output, OutputTopic, OutputTopics};
 use fpl_io::bag::metadata::BagInfo;

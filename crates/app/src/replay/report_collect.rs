@@ -1,7 +1,7 @@
 //! What `--report DIR` needs from a replay: the bag's ground-truth camera poses and what the
 //! engine published for each view and chunk (`~/alignment`), handed to [`fpl_report`].
 //! Ground truth is matched to published view poses by stamp (the GroundTruth stamp is the
-//! image stamp, SPEC 3.1) within [`PAIRING_TOLERANCE_NS`].
+//! image stamp, method.md §3.1) within [`PAIRING_TOLERANCE_NS`].
 
 use fpl_core::frames::rigid::Rigid3;
 use fpl_core::poses::MapGeometry;

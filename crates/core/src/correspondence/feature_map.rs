@@ -1,4 +1,4 @@
-//! Dense feature maps: a grid of descriptors, row-major with channels last (SPEC 1.5).
+//! Dense feature maps: a grid of descriptors, row-major with channels last (method.md §1.5).
 //!
 //! The encoder's `x_norm_patchtokens` of shape (1, 1024, 768) is a 32 x 32 grid of
 //! 768-channel tokens in row-major order: token `i` is at row `i / 32`, column `i % 32`.

@@ -1,6 +1,6 @@
 //! Bilinear sampling of a feature map at normalised coordinates, with the semantics of
 //! PyTorch's `F.grid_sample(mode='bilinear', padding_mode='zeros', align_corners=False)`
-//! (SPEC 1.5), and L2 normalisation as `F.normalize(p=2, eps=1e-12)`.
+//! (method.md §1.5), and L2 normalisation as `F.normalize(p=2, eps=1e-12)`.
 //!
 //! A normalised coordinate `x` in [-1, 1] spans the *edges* of the map: pixel coordinate
 //! `ix = ((x + 1) * W - 1) / 2`, so `x = -1` is the left edge of cell 0 and `x = 1` the right

@@ -1,4 +1,4 @@
-//! The learned matcher end to end, from feature maps to pixel correspondences (SPEC 1.5).
+//! The learned matcher end to end, from feature maps to pixel correspondences (method.md §1.5).
 //!
 //! [`match_density_to_floorplan`] samples the query points with a seeded ChaCha8 stream and
 //! calls [`match_queries`], which an outside reference can also drive with its own points.

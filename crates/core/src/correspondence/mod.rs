@@ -1,5 +1,5 @@
 //! Correspondences between density-map pixels and floorplan pixels, and the learned
-//! matcher's logic around the network (SceneAligner Sec. 3.3 and appendix; SPEC 1.5).
+//! matcher's logic around the network (SceneAligner Sec. 3.3 and appendix; method.md §1.5).
 //!
 //! Given two feature maps (the DINOv3 patch tokens of the density map and of the letterboxed
 //! floorplan, whatever produced them), the matcher
@@ -13,7 +13,7 @@
 //!    50 % alone when fewer than 10 survive ([`selection`]);
 //! 5. returns [`Correspondence`]s in pixels ([`matching`]).
 //!
-//! Every constant is a field of [`MatchingParams`] whose `Default` is SPEC 1.5.
+//! Every constant is a field of [`MatchingParams`] whose `Default` is method.md §1.5.
 
 pub mod feature_map;
 pub mod grid_sample;

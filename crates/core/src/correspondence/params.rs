@@ -1,5 +1,5 @@
 //! Parameters of the learned-correspondence stage; `Default` holds the constants of the
-//! authors' implementation (SPEC 1.5).
+//! authors' implementation (method.md §1.5).
 
 use super::CorrespondenceError;
 use serde::{Deserialize, Serialize};

@@ -1,4 +1,4 @@
-//! Query points: density-map pixels drawn in proportion to their darkness (SPEC 1.5).
+//! Query points: density-map pixels drawn in proportion to their darkness (method.md §1.5).
 //!
 //! The authors draw `N = 10,000` pixels with replacement, probability proportional to
 //! `255 - gray` (dark = dense), with weights below 20 set to 0 so that faint noise is never
@@ -60,7 +60,7 @@ pub fn sample_query_points<R: Rng + ?Sized>(
 }
 
 /// Pixels drawn with replacement in proportion to their darkness `255 - gray`, weights below
-/// `min_weight` set to 0 (SPEC 1.5): one cumulative table and a binary search per draw. Shared
+/// `min_weight` set to 0 (method.md §1.5): one cumulative table and a binary search per draw. Shared
 /// by the query sampler here and the ground-truth test matcher, so both draw alike.
 #[derive(Debug, Clone)]
 pub struct DarknessSampler {

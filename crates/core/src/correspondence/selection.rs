@@ -1,5 +1,5 @@
 //! Choosing reliable matches: top confidence AND mutual nearest neighbours, with a fallback
-//! (SceneAligner Sec. 3.3 and Table "effect of correspondence filtering"; SPEC 1.5).
+//! (SceneAligner Sec. 3.3 and Table "effect of correspondence filtering"; method.md §1.5).
 //!
 //! A query is confident when its confidence is at least the k-th largest confidence,
 //! `k = floor(N * keep_fraction)` (at least 1), so ties at the threshold are all kept. The

@@ -1,5 +1,5 @@
 //! Soft matching of query descriptors against floorplan patches (SceneAligner Sec. 3.3;
-//! SPEC 1.5).
+//! method.md §1.5).
 //!
 //! With unit descriptors `d_i` (queries) and `f_p` (floorplan patches), `S = D F^T` holds
 //! cosine similarities; `prob = softmax(S / T)` per query (T = 0.02, shifted by the row maximum
@@ -11,7 +11,7 @@
 //!
 //! Cost: the product is `N x C x P` multiply-adds (10,000 x 768 x 1,024 = 7.9 G), done by
 //! nalgebra's `matrixmultiply` GEMM in f32, with S laid out query-major so each query's
-//! softmax runs over one contiguous row of 1,024 values. S (N x P f32, 41 MB at SPEC sizes) is
+//! softmax runs over one contiguous row of 1,024 values. S (N x P f32, 41 MB at the sizes of method.md §1.5) is
 //! the only large buffer; the softmax is evaluated in place.
 
 use super::CorrespondenceError;
@@ -76,7 +76,7 @@ pub fn soft_match(
 fn similarity_rows(queries: &Descriptors, floorplan: &FeatureMap) -> Vec<f32> {
     let (n, c, p) = (queries.count, queries.channels, floorplan.len());
     // D^T is C x N column-major without a copy (column i = descriptor i). F (P x C) is copied
-    // once into column-major order (0.8 M values at SPEC sizes, negligible next to the GEMM).
+    // once into column-major order (0.8 M values at the sizes of method.md §1.5, negligible next to the GEMM).
     let d_t = DMatrixView::from_slice_generic(&queries.data, Dyn(c), Dyn(n));
     let f = DMatrix::from_row_slice(p, c, &floorplan.data);
     // F D^T is P x N column-major, i.e. S row-major N x P.

@@ -1,7 +1,7 @@
 //! The density map in four streaming passes, with the same result as the plain filters of
 //! [`super::filter`] followed by [`super::render`], bit for bit.
 //!
-//! Every numpy percentile of SPEC 1.3 is an order statistic of the survivors of the previous
+//! Every numpy percentile of method.md §1.3 is an order statistic of the survivors of the previous
 //! filter. A regular sample of the cloud, filtered with the exact thresholds known so far,
 //! gives for each percentile a [`RankWindow`]: a value interval that holds the wanted ranks
 //! with overwhelming probability. The passes count the values below each window and keep the

@@ -1,4 +1,4 @@
-//! The three point filters of SPEC 1.3, in the authors' order, each a numpy-exact percentile
+//! The three point filters of method.md §1.3, in the authors' order, each a numpy-exact percentile
 //! threshold on the survivors of the previous one:
 //! 1. confidence: keep `conf > p(conf, 45)` (skipped when the cloud has no confidences);
 //! 2. height: keep `p(y, 5) <= y <= p(y, 80)` in the ground frame (+Y down);

@@ -1,4 +1,4 @@
-//! The top-down density map of SceneAligner (paper Sec. 3.1; SPEC 1.3).
+//! The top-down density map of SceneAligner (paper Sec. 3.1; method.md §1.3).
 //!
 //! A reconstructed point cloud, expressed in the reconstruction's reference frame, is rotated
 //! into the gravity-aligned [`GroundFrame`], filtered (confidence, height band, horizontal

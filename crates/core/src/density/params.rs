@@ -1,4 +1,4 @@
-//! The constants of the density map (SPEC 1.3), declared once as the `density.*` parameter
+//! The constants of the density map (method.md §1.3), declared once as the `density.*` parameter
 //! group: the authors' values as defaults, a range per field, and the rule that the height band
 //! is not inverted.
 
@@ -12,7 +12,7 @@ pub const MIN_SIZE_PX: u32 = 16;
 pub const MAX_SIZE_PX: u32 = 8192;
 
 param_group! {
-    /// Parameters of the density map (`density.*`); `Default` gives the values of SPEC 1.3.
+    /// Parameters of the density map (`density.*`); `Default` gives the values of method.md §1.3.
     #[derive(Copy)]
     pub struct DensityParams {
         /// Side of the square density map in pixels.

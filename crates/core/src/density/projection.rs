@@ -1,4 +1,4 @@
-//! The map from ground coordinates `(x, z)` to density-map pixels (SPEC 1.3):
+//! The map from ground coordinates `(x, z)` to density-map pixels (method.md §1.3):
 //! `scale = size * (1 - 2 * margin) / max(width_m, height_m)`,
 //! `cx = (size - width_m * scale) / 2`, `cz = (size - height_m * scale) / 2`,
 //! `u = (x - min_x) * scale + cx`, `v = (size - 1) - ((z - min_z) * scale + cz)`.
@@ -36,7 +36,7 @@ impl Extent {
     }
 }
 
-/// Ground `(x, z)` to density pixel `(u, v)`: the parameters of SPEC 1.3.
+/// Ground `(x, z)` to density pixel `(u, v)`: the parameters of method.md §1.3.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Projection {
     /// Pixels per metre.
@@ -88,7 +88,7 @@ impl Projection {
         Point2::new(x, z)
     }
 
-    /// `size - 1` as f64: the v of the map's bottom edge in the formula of SPEC 1.3.
+    /// `size - 1` as f64: the v of the map's bottom edge in the formula of method.md §1.3.
     fn last_px(&self) -> f64 {
         f64::from(self.size_px) - 1.0
     }

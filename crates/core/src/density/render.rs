@@ -1,4 +1,4 @@
-//! Rendering the filtered ground points into the gray density image (SPEC 1.3).
+//! Rendering the filtered ground points into the gray density image (method.md §1.3).
 //!
 //! `u, v` in f64, rounded to f32, truncated toward zero (so -0.5 lands in pixel 0); points
 //! whose pixel is outside `[0, size - 1]` are dropped; counts per pixel; then in f32

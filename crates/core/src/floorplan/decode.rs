@@ -1,4 +1,4 @@
-//! Decoding floorplan drawings from bytes to RGB8 (SPEC 1.4).
+//! Decoding floorplan drawings from bytes to RGB8 (method.md §1.4).
 //!
 //! Follows what the authors' PIL code does with a drawing: the EXIF orientation of a JPEG is
 //! *not* applied, an animated GIF contributes its middle frame (index `n_frames // 2`, as
@@ -18,8 +18,8 @@ use std::io::Cursor;
 pub fn decode_floorplan(bytes: &[u8]) -> Result<RgbImage, FloorplanError> {
     let format = image::guess_format(bytes).map_err(|_| FloorplanError::UnknownFormat)?;
     let rgb = match format {
-        ImageFormat::Png => composite_on_white(&decode_still(bytes, format, "PNG")?),
-        ImageFormat::Jpeg => composite_on_white(&decode_still(bytes, format, "JPEG")?),
+        ImageFormat::Png => composite_on_white(&decode_still(bytes, "PNG")?),
+        ImageFormat::Jpeg => composite_on_white(&decode_still(bytes, "JPEG")?),
         ImageFormat::Gif => composite_rgba_on_white(&decode_gif_middle_frame(bytes)?),
         _ => return Err(FloorplanError::UnknownFormat),
     };
@@ -32,14 +32,52 @@ pub fn decode_floorplan(bytes: &[u8]) -> Result<RgbImage, FloorplanError> {
     Ok(rgb)
 }
 
-/// Decodes a single-image format with the `image` crate's default memory limits.
-/// The JPEG decoder leaves EXIF orientation alone unless asked, as wanted here.
-fn decode_still(
-    bytes: &[u8],
-    format: ImageFormat,
-    name: &'static str,
-) -> Result<DynamicImage, FloorplanError> {
-    image::load_from_memory_with_format(bytes, format).map_err(|source| FloorplanError::Decode {
+/// Most bytes one decoded image may take (the `image` crate's default allocation limit).
+pub const MAX_DECODED_BYTES: u64 = 512 * 1024 * 1024;
+/// Longest side of an image decoded from outside, pixels.
+pub const MAX_SIDE_PX: u32 = 32_768;
+
+/// The limits every image from outside is decoded under: drawings and camera photos alike.
+pub fn image_limits() -> Limits {
+    let mut limits = Limits::default();
+    limits.max_image_width = Some(MAX_SIDE_PX);
+    limits.max_image_height = Some(MAX_SIDE_PX);
+    limits.max_alloc = Some(MAX_DECODED_BYTES);
+    limits
+}
+
+/// Decodes a PNG or JPEG (any format the `image` crate was built with) under
+/// [`image_limits`]: the size the file claims is checked before any pixel buffer is
+/// allocated, so a small file that claims 65500 x 65500 pixels is refused at once. With
+/// `orient`, the EXIF orientation is applied (camera photos; drawings keep theirs).
+pub fn decode_bounded(bytes: &[u8], orient: bool) -> Result<DynamicImage, image::ImageError> {
+    let reader = image::ImageReader::new(Cursor::new(bytes)).with_guessed_format()?;
+    let mut decoder = reader.into_decoder()?;
+    let limits = image_limits();
+    decoder.set_limits(limits.clone())?;
+    let (width, height) = decoder.dimensions();
+    limits.check_dimensions(width, height)?;
+    if decoder.total_bytes() > MAX_DECODED_BYTES {
+        return Err(image::ImageError::Limits(
+            image::error::LimitError::from_kind(image::error::LimitErrorKind::InsufficientMemory),
+        ));
+    }
+    let orientation = if orient {
+        Some(decoder.orientation()?)
+    } else {
+        None
+    };
+    let mut decoded = DynamicImage::from_decoder(decoder)?;
+    if let Some(orientation) = orientation {
+        decoded.apply_orientation(orientation);
+    }
+    Ok(decoded)
+}
+
+/// Decodes a single-image format under [`image_limits`]. The JPEG decoder leaves EXIF
+/// orientation alone unless asked, as wanted here.
+fn decode_still(bytes: &[u8], name: &'static str) -> Result<DynamicImage, FloorplanError> {
+    decode_bounded(bytes, false).map_err(|source| FloorplanError::Decode {
         format: name,
         source,
     })
@@ -47,7 +85,7 @@ fn decode_still(
 
 /// The composited frame `n_frames // 2` of a GIF. Two passes (count, then decode up to the
 /// middle) keep at most one full frame in memory. The canvas size in the file is checked
-/// against the same default memory limits as the still formats before any frame is allocated
+/// against the same limits as the still formats before any frame is allocated
 /// (the GIF decoder alone has none).
 fn decode_gif_middle_frame(bytes: &[u8]) -> Result<RgbaImage, FloorplanError> {
     let gif_error = |source| FloorplanError::Decode {
@@ -56,7 +94,7 @@ fn decode_gif_middle_frame(bytes: &[u8]) -> Result<RgbaImage, FloorplanError> {
     };
     let frames = || -> Result<image::Frames<'_>, FloorplanError> {
         let mut decoder = GifDecoder::new(Cursor::new(bytes)).map_err(gif_error)?;
-        decoder.set_limits(Limits::default()).map_err(gif_error)?;
+        decoder.set_limits(image_limits()).map_err(gif_error)?;
         Ok(decoder.into_frames())
     };
     let mut n_frames = 0usize;

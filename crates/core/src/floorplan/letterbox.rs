@@ -1,4 +1,4 @@
-//! Letterboxing a floorplan to the matcher's square input, and the mapping back (SPEC 1.4).
+//! Letterboxing a floorplan to the matcher's square input, and the mapping back (method.md §1.4).
 //!
 //! The authors resize the drawing with PIL's BICUBIC filter so that `max(w, h) = 512`
 //! (`w' = round(w * 512 / max(w, h))`, Python's round-half-to-even), then paste it on a white
@@ -19,7 +19,7 @@ use nalgebra::{Point2, Vector2};
 
 pub use crate::CANVAS_PX;
 
-/// Letterbox parameters; `Default` is SPEC 1.4.
+/// Letterbox parameters; `Default` is method.md §1.4.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LetterboxParams {
@@ -139,7 +139,7 @@ impl Letterbox {
 }
 
 /// Resizes a drawing bicubically so its long side is `size_px` and pastes it centred on a
-/// white square canvas (SPEC 1.4).
+/// white square canvas (method.md §1.4).
 pub fn letterbox(
     image: &RgbImage,
     params: &LetterboxParams,

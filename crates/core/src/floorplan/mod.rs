@@ -1,5 +1,5 @@
 //! Floorplan preprocessing: decoding drawings to RGB and letterboxing them to the matcher's
-//! square input (SPEC 1.4).
+//! square input (method.md §1.4).
 //!
 //! The authors' pipeline opens a drawing with PIL (no EXIF orientation, the middle frame of a
 //! GIF), converts it to RGB, resizes it bicubically so its long side is 512 px and pastes it
@@ -14,13 +14,16 @@ pub mod raw;
 #[cfg(test)]
 mod test_png;
 
-pub use decode::{composite_on_white, decode_floorplan};
+pub use decode::{
+    MAX_DECODED_BYTES, MAX_SIDE_PX, composite_on_white, decode_bounded, decode_floorplan,
+    image_limits,
+};
 pub use letterbox::{CANVAS_PX, Letterbox, LetterboxParams, LetterboxedFloorplan, letterbox};
 pub use raw::{PixelEncoding, RawImage, floorplan_from_raw};
 
 use thiserror::Error;
 
-/// A floorplan drawing read from a file by the caller (`floorplan.path`, SPEC 3.3). A map_server YAML gives the resolution and origin, which then
+/// A floorplan drawing read from a file by the caller (`floorplan.path`, method.md §3.3). A map_server YAML gives the resolution and origin, which then
 /// override the parameters.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FloorplanFile {

@@ -1,4 +1,4 @@
-//! Floorplans from raw pixels, as a ROS `sensor_msgs/Image` carries them (SPEC 3.1).
+//! Floorplans from raw pixels, as a ROS `sensor_msgs/Image` carries them (method.md §3.1).
 //!
 //! A `sensor_msgs/Image` has `width`, `height`, an `encoding` string, `step` (the row stride in
 //! bytes, which may include padding) and `data`. This module reads the 8-bit encodings a

@@ -2,7 +2,7 @@
 //!
 //! Camera poses from reconstruction backends and TF are rigid transforms; pi3's camera head
 //! returns an unconstrained 3 x 3 matrix that must be projected onto SO(3) with an SVD
-//! (SPEC 2: ONNX has no SVD, so it happens here).
+//! (method.md §2: ONNX has no SVD, so it happens here).
 
 use nalgebra::{Isometry3, Matrix3, Matrix4, Rotation3, Translation3, UnitQuaternion};
 use thiserror::Error;

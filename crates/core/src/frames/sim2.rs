@@ -1,7 +1,7 @@
 //! The 2D similarity transform Sim(2): `p' = scale * R(rotation_rad) * p + translation`.
 //!
 //! Sim(2) is the model the paper estimates between the density map and the floorplan
-//! (SceneAligner, Sec. 3.3; SPEC 1.6). Name values of this type `target_from_source`
+//! (SceneAligner, Sec. 3.3; method.md §1.6). Name values of this type `target_from_source`
 //! (`plan_from_density`) and compose right to left:
 //! `plan_from_ground = plan_from_density * density_from_ground`.
 

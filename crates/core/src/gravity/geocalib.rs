@@ -1,4 +1,4 @@
-//! GeoCalib's calibration from perspective fields: the Levenberg-Marquardt half (SPEC 1.2, 2).
+//! GeoCalib's calibration from perspective fields: the Levenberg-Marquardt half (method.md §1.2, 2).
 //!
 //! GeoCalib (Veicht et al., ECCV 2024, `cvg/GeoCalib`) predicts, per pixel of a 320-pixel
 //! image, an *up* vector field, a *latitude* field and their confidences, then fits a pinhole
@@ -38,7 +38,7 @@
 //! The unknown *up* direction is the unit vector `g` of the camera frame that GeoCalib calls
 //! its gravity (`Gravity.vec3d`); it points UP, against gravity:
 //! `g(roll, pitch) = (-sin(roll) cos(pitch), -cos(roll) cos(pitch), sin(pitch))`,
-//! so `roll = pitch = 0` gives `(0, -1, 0)` (SPEC 1.2). Equivalently the camera-to-level
+//! so `roll = pitch = 0` gives `(0, -1, 0)` (method.md §1.2). Equivalently the camera-to-level
 //! rotation is `R_x(pitch) * R_z(roll)`: positive pitch tilts the optical axis up (a camera
 //! looking down has `pitch < 0` and `g_z < 0`; the latitude of the principal ray equals the
 //! pitch), positive roll turns the camera about its optical axis from x towards y (clockwise

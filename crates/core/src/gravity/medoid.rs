@@ -1,4 +1,4 @@
-//! The spherical medoid and the GeoCalib gravity of the authors (SPEC 1.2).
+//! The spherical medoid and the GeoCalib gravity of the authors (method.md §1.2).
 //!
 //! The authors negate GeoCalib's per-photo *up* vector, rotate it into camera 0
 //! (`g_i = R_cam0_from_ci * (-up_i)`) and keep the input minimising the sum of great-circle

@@ -1,16 +1,16 @@
 //! Gravity: the "down" direction of a reconstruction, in its reference frame (camera 0).
 //!
 //! SceneAligner levels every reconstruction with gravity before projecting it to a top-down
-//! density map (paper Sec. 3.2; SPEC 1.2). The authors take, per photo, GeoCalib's *up* vector,
+//! density map (paper Sec. 3.2; method.md §1.2). The authors take, per photo, GeoCalib's *up* vector,
 //! negate it, rotate it into camera 0 and keep the spherical medoid. This module implements that
 //! procedure exactly ([`spherical_medoid`], [`down_from_geocalib`]) and the weight-free sources
-//! SPEC 1.2 asks for: the odometry frame's -z ([`down_from_odometry`]), an IMU's accelerometer
+//! method.md §1.2 asks for: the odometry frame's -z ([`down_from_odometry`]), an IMU's accelerometer
 //! ([`down_from_imu`]) and the upright-photo consensus ([`down_from_upright_cameras`], after
 //! COLMAP's image-orientation aligner). [`solve_geocalib`] is GeoCalib's own calibration
 //! (roll, pitch, focal) from the perspective fields its network predicts.
 //!
 //! Every function returns a unit vector pointing DOWN (along gravity) in the reference frame;
-//! the ground frame (SPEC 1.3) takes it as its +Y axis.
+//! the ground frame (method.md §1.3) takes it as its +Y axis.
 
 mod error;
 mod geocalib;

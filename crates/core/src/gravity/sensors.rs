@@ -1,4 +1,4 @@
-//! Gravity from robot sensors: the odometry frame and an IMU (SPEC 1.2).
+//! Gravity from robot sensors: the odometry frame and an IMU (method.md §1.2).
 //!
 //! REP-105's odom frame is gravity-aligned on ground robots (z up), so its -z expressed in the
 //! reference frame is down. An accelerometer at rest measures the specific force, which points

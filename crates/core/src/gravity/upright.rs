@@ -1,4 +1,4 @@
-//! Upright-photo consensus: gravity from camera orientations alone (SPEC 1.2).
+//! Upright-photo consensus: gravity from camera orientations alone (method.md §1.2).
 //!
 //! People hold cameras roughly upright, so each camera's +y axis (its "down" in OpenCV axes)
 //! expressed in the reference frame is a noisy vote for gravity. The consensus follows COLMAP's

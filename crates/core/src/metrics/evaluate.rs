@@ -1,4 +1,4 @@
-//! Evaluation of scenes and their aggregation into the overall metrics (SPEC 4).
+//! Evaluation of scenes and their aggregation into the overall metrics (method.md §4).
 
 use super::per_view::{SceneScale, view_errors};
 use super::summary::{mean_summary, scene_summary};

@@ -13,7 +13,7 @@ pub enum PositionUnits {
     /// Original floorplan pixels (u right, v down).
     #[default]
     PlanPx,
-    /// Map-frame metres (SPEC 3.3); needs a known resolution for the plan diagonal.
+    /// Map-frame metres (method.md §3.3); needs a known resolution for the plan diagonal.
     MapM,
 }
 
@@ -43,7 +43,7 @@ impl PlanPose {
         }
     }
 
-    /// The 2D pose of a camera in the map frame (SPEC 3.2 `view_poses`): its centre's x, y
+    /// The 2D pose of a camera in the map frame (method.md §3.2 `view_poses`): its centre's x, y
     /// and the heading of its optical axis on the map plane; positions are then `map_m`.
     pub fn from_map_camera(map_from_camera: &Rigid3) -> Result<Self, PoseError> {
         let heading = camera_heading(map_from_camera)?;
@@ -97,7 +97,7 @@ pub struct ViewEstimate {
 }
 
 /// One correspondence check: where the matcher put a point and where it truly is, both in
-/// letterboxed floorplan pixels (the 512 x 512 canvas of SPEC 1.4).
+/// letterboxed floorplan pixels (the 512 x 512 canvas of method.md §1.4).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MatchedPoint {

@@ -1,5 +1,5 @@
 //! The evaluation metrics of SceneAligner, after the authors' protocol (paper Sec. 4.1-4.2;
-//! SPEC 4), which follows C3Po for photos and LASER / F3Loc / UnLoc for metric recall.
+//! method.md §4), which follows C3Po for photos and LASER / F3Loc / UnLoc for metric recall.
 //!
 //! Per view: the angular error is the angle between the predicted and true viewing directions
 //! on the floorplan plane, degrees in [0, 180]; the positional error is the distance between the

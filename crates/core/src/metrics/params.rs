@@ -1,4 +1,4 @@
-//! Thresholds of the metrics, defaulting to the authors' protocol (SPEC 4).
+//! Thresholds of the metrics, defaulting to the authors' protocol (method.md §4).
 
 use super::MetricsError;
 use serde::{Deserialize, Serialize};
@@ -28,7 +28,7 @@ pub struct MetricParams {
 }
 
 impl Default for MetricParams {
-    /// SPEC 4: Ang@5/10/20/30 deg, Pos@5/10/20 %, combined (30 deg, 20 %), metric
+    /// method.md §4: Ang@5/10/20/30 deg, Pos@5/10/20 %, combined (30 deg, 20 %), metric
     /// @0.1/0.5/1 m and (30 deg, 1 m), PCK@1/3/5/10/15/30 % of 512 px.
     fn default() -> Self {
         Self {

@@ -1,4 +1,4 @@
-//! Per-view errors: angular error on the plan plane and normalised positional error (SPEC 4).
+//! Per-view errors: angular error on the plan plane and normalised positional error (method.md §4).
 
 use super::{PositionUnits, SceneInput, ViewEstimate};
 use nalgebra::Vector2;

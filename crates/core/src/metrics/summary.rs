@@ -1,4 +1,4 @@
-//! Recalls, PCK and RMSE of one scene, and their mean over scenes (SPEC 4).
+//! Recalls, PCK and RMSE of one scene, and their mean over scenes (method.md §4).
 
 use super::{MetricParams, ViewErrors};
 use serde::{Deserialize, Serialize};

@@ -1,6 +1,6 @@
-//! Camera yaw in the map: the optical z axis projected on the map's XY plane (SPEC 1.6, 4).
+//! Camera yaw in the map: the optical z axis projected on the map's XY plane (method.md §1.6, 4).
 //!
-//! The evaluation protocol compares viewing directions on the floorplan (SPEC 4), and the
+//! The evaluation protocol compares viewing directions on the floorplan (method.md §4), and the
 //! Sim(2) rotates the yaw about the vertical axis; this is where a 3D camera orientation
 //! becomes that 2D direction.
 

@@ -1,6 +1,6 @@
 //! `map_from_ground`: the chain ground -> density -> plan -> map as one similarity, in 2D and 3D.
 //!
-//! Chain (SPEC 1.3, 1.6, 3.3), every step `target_from_source`:
+//! Chain (method.md §1.3, 1.6, 3.3), every step `target_from_source`:
 //! `map = M_f(flip(P(D_f(flip(x, z)))))` with `D_f = density_from_ground_flipped`,
 //! `P = plan_from_density` and `M_f = map_from_plan_flipped`. Since
 //! `flip * S * flip = conjugate_by_flip(S)` is again a Sim(2) (rotation negated, translation's
@@ -10,7 +10,7 @@
 //! In 3D the ground frame has +Y down and the map Z up. The axis permutation
 //! `P3: (x, y, z) -> (x, z, -y)` (determinant +1) takes the ground frame to a z-up frame whose
 //! horizontal axes are the ground `(x, z)`; then `p_map = s Rz(yaw) P3 p + (t, s floor_y)`, so
-//! the floor `y = floor_y` lands at Z = 0 and heights scale with the Sim(2) scale (SPEC 1.6).
+//! the floor `y = floor_y` lands at Z = 0 and heights scale with the Sim(2) scale (method.md §1.6).
 
 use super::{MapGeometry, PoseError};
 use crate::frames::{Rigid3, Sim2};
@@ -170,7 +170,7 @@ mod tests {
                 Vector2::new(rng.random_range(-30.0..30.0), rng.random_range(-30.0..30.0)),
             );
             let g = geometry(&mut rng);
-            // Density projection as SPEC 1.3 builds it: scale and offset of (x, -z).
+            // Density projection as method.md §1.3 builds it: scale and offset of (x, -z).
             let d_f = Sim2::new(
                 rng.random_range(5.0..50.0),
                 0.0,

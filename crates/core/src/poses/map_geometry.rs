@@ -1,4 +1,4 @@
-//! Floorplan raster geometry: plan pixels <-> map metres (SPEC 3.3, map_server convention).
+//! Floorplan raster geometry: plan pixels <-> map metres (method.md §3.3, map_server convention).
 
 use super::PoseError;
 use crate::frames::Sim2;
@@ -72,7 +72,7 @@ impl MapGeometry {
     }
 
     /// Plan pixel `(u, v)` to the map frame: `(x', y') = (u r, (H - v) r)`, rotated by the
-    /// origin yaw, plus the origin (SPEC 3.3).
+    /// origin yaw, plus the origin (method.md §3.3).
     pub fn plan_px_to_map(&self, u: f64, v: f64) -> Point2<f64> {
         let r = self.effective_resolution_m_per_px();
         let local = Vector2::new(u * r, (f64::from(self.height_px) - v) * r);
@@ -117,7 +117,7 @@ impl MapGeometry {
     }
 
     /// How many original plan pixels one pixel of the 512 px letterbox canvas spans
-    /// (`max(W, H) / 512`, SPEC 1.4): thresholds given on the canvas scale by it.
+    /// (`max(W, H) / 512`, method.md §1.4): thresholds given on the canvas scale by it.
     pub fn original_per_canvas_px(&self) -> f64 {
         f64::from(self.width_px.max(self.height_px)) / f64::from(crate::floorplan::CANVAS_PX)
     }

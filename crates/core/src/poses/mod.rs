@@ -1,10 +1,10 @@
 //! Floorplan-frame poses: from the ground frame of a reconstruction to the map frame.
 //!
 //! SceneAligner aligns the density map to the floorplan with a Sim(2) and applies it to every
-//! point and camera (paper Sec. 3.3; SPEC 1.6). This module composes the chain
-//! ground `(x, z)` -> density pixels -> floorplan pixels -> map metres (SPEC 3.3's map_server
+//! point and camera (paper Sec. 3.3; method.md §1.6). This module composes the chain
+//! ground `(x, z)` -> density pixels -> floorplan pixels -> map metres (method.md §3.3's map_server
 //! convention) into the single proper similarity `map_from_ground` that `ChunkAlignment`
-//! publishes (SPEC 3.2), lifts it to 3D (the ground frame's +Y points down, the map's Z up) and
+//! publishes (method.md §3.2), lifts it to 3D (the ground frame's +Y points down, the map's Z up) and
 //! maps camera poses and their yaw.
 //!
 //! Two axis flips happen along the chain (`(x, z) -> (u, v)` has v = -z, and

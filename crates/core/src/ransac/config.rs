@@ -1,5 +1,5 @@
 //! Parameters of the RANSAC driver, with OpenCV's `estimateAffinePartial2D` defaults
-//! (SPEC 1.6: threshold `0.04 * 512` px, confidence 0.99, 2000 iterations, 10 refinements).
+//! (method.md §1.6: threshold `0.04 * 512` px, confidence 0.99, 2000 iterations, 10 refinements).
 //! The user-facing ones are the `ransac.*` parameter group ([`RansacParams`]); the driver's
 //! [`RansacConfig`] adds the refinement and the seed.
 
@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 pub const DEFAULT_THRESHOLD_PX: f64 = 0.04 * CANVAS_PX as f64;
 
 param_group! {
-    /// The Sim(2) RANSAC (`ransac.*`, SPEC 1.6).
+    /// The Sim(2) RANSAC (`ransac.*`, method.md §1.6).
     #[derive(Copy)]
     pub struct RansacParams {
         /// Inlier threshold in floorplan pixels of the 512 canvas (0.04 * 512).

@@ -1,7 +1,7 @@
 //! The RANSAC loop: sample, fit, score, locally optimise, stop adaptively, refine.
 //!
 //! It follows OpenCV's `RANSACPointSetRegistrator` (used by `estimateAffinePartial2D`, the
-//! reference of SPEC 1.6) in its sampling, threshold test (`residual <= threshold_px`) and
+//! reference of method.md §1.6) in its sampling, threshold test (`residual <= threshold_px`) and
 //! adaptive stopping rule, and departs from it where that buys accuracy:
 //!
 //! - **Scoring: MSAC** (Torr & Zisserman 2000) instead of a plain inlier count. The score is

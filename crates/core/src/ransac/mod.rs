@@ -1,7 +1,7 @@
 //! Robust model fitting: a generic RANSAC driver and the Sim(2) estimator the method needs.
 //!
 //! SceneAligner aligns the density map to the floorplan with a 4-DoF similarity estimated by
-//! RANSAC from the learned correspondences (paper Sec. 3.3; SPEC 1.6). The reference
+//! RANSAC from the learned correspondences (paper Sec. 3.3; method.md §1.6). The reference
 //! implementation calls OpenCV's `estimateAffinePartial2D` (2-point minimal solver, inlier
 //! threshold `0.04 * 512 = 20.48` px, confidence 0.99, at most 2000 iterations, then
 //! Levenberg-Marquardt on the inliers). This module reproduces that procedure with the same

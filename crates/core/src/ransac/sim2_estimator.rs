@@ -1,6 +1,6 @@
 //! The Sim(2) estimator on correspondences: 2-point minimal solver, Umeyama refit, and a
 //! fixed-scale variant for metric reconstructions with a known plan resolution
-//! (SPEC 1.6 and 3.3 `alignment.known_scale`; the reference is OpenCV's
+//! (method.md §1.6 and 3.3 `alignment.known_scale`; the reference is OpenCV's
 //! `estimateAffinePartial2D`).
 
 use super::RansacError;

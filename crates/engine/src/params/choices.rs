@@ -1,12 +1,12 @@
-//! The string-valued choices of the engine's and the node's own parameters (SPEC 3.3) as
-//! Rust enums, spelled as the SPEC writes them, so a typo is an error, not a silent default.
+//! The string-valued choices of the engine's and the node's own parameters (method.md §3.3) as
+//! Rust enums, spelled as method.md §3.3 writes them, so a typo is an error, not a silent default.
 //! The stages' choices live with their stages ([`ReconstructionBackend`], [`MatcherBackend`]).
 
 pub use fpl_matcher::MatcherBackend;
 pub use fpl_reconstruction::ReconstructionBackend;
 
 fpl_core::param_choice! {
-    /// Where gravity comes from (`gravity.source`, SPEC 1.2).
+    /// Where gravity comes from (`gravity.source`, method.md §1.2).
     GravitySource, "string (odom | imu | geocalib | upright)" {
         /// The odometry frame's -z (REP-105: odom is gravity-aligned on ground robots).
         Odom = "odom",

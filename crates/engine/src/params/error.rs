@@ -90,13 +90,14 @@ pub enum ParamsError {
         /// The sections the file has.
         sections: Vec<String>,
     },
-    /// A name or type error inside a params file.
-    #[error("{origin}: {source}")]
+    /// A name, type or value error inside a params file (the message includes the cause;
+    /// not a `source`, so `{:#}` does not print it twice).
+    #[error("{origin}: {error}")]
     InFile {
         /// The file (or `<string>`).
         origin: String,
         /// The error of the parameter.
-        source: Box<ParamsError>,
+        error: Box<ParamsError>,
     },
 }
 

@@ -45,10 +45,11 @@ pub struct ParamsFile {
 impl ParamsFile {
     /// Parses the YAML text of a params file.
     pub fn parse(text: &str, origin: &str) -> Result<Self, ParamsError> {
-        let root: YamlNode = serde_saphyr::from_str(text).map_err(|err| ParamsError::Yaml {
-            origin: origin.to_string(),
-            message: first_line(&err),
-        })?;
+        let root: YamlNode =
+            crate::yaml::from_str_bounded(text).map_err(|err| ParamsError::Yaml {
+                origin: origin.to_string(),
+                message: first_line(&err),
+            })?;
         let mut sections = Vec::new();
         match root {
             YamlNode::Map(entries) => collect_sections(origin, "", entries, &mut sections)?,

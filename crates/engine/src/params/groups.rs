@@ -1,4 +1,4 @@
-//! The parameter groups the engine and the node own (SPEC 3.3 names, plus the chunking, TF
+//! The parameter groups the engine and the node own (method.md §3.3 names, plus the chunking, TF
 //! and node knobs), each declared once with [`param_group!`]: doc line, type, default and, for
 //! numbers, range; cross-field rules beside them. The stages declare their own groups
 //! (`density.*`, `ransac.*` in fpl_core, `reconstruction.*`, `matcher.*`, `tracker.*` in their
@@ -9,7 +9,7 @@ use super::names::validate_topic_name;
 use fpl_core::param_group;
 use fpl_core::params::{ParamError, Range};
 
-/// The most views one reconstruction takes (SPEC 1.1).
+/// The most views one reconstruction takes (method.md §1.1).
 pub const MAX_VIEWS_PER_CHUNK: usize = 150;
 /// Longest duration in seconds any time parameter accepts (a day).
 pub const MAX_SECONDS: f64 = 86_400.0;
@@ -17,7 +17,7 @@ pub const MAX_SECONDS: f64 = 86_400.0;
 pub const MAX_COORDINATE_M: f64 = 1e7;
 
 param_group! {
-    /// Frame ids (`frames.*`, SPEC 3.3).
+    /// Frame ids (`frames.*`, method.md §3.3).
     pub struct FrameParams {
         /// Fixed frame of the floorplan; poses are published in it.
         map: String = "map".to_string(),
@@ -63,7 +63,7 @@ fn frame_rules(f: &FrameParams) -> Result<(), ParamError> {
 }
 
 param_group! {
-    /// Input topic names (`topics.*`, SPEC 3.1); relative names resolve in the node namespace.
+    /// Input topic names (`topics.*`, method.md §3.1); relative names resolve in the node namespace.
     pub struct TopicParams {
         /// Camera images (sensor_msgs/Image, or CompressedImage on `.../compressed`).
         image: String = "camera/image_raw".to_string(),
@@ -103,7 +103,7 @@ fn topic_rules(t: &TopicParams) -> Result<(), ParamError> {
 }
 
 param_group! {
-    /// The floorplan drawing (`floorplan.*`, SPEC 3.3).
+    /// The floorplan drawing (`floorplan.*`, method.md §3.3).
     pub struct FloorplanParams {
         /// PNG/JPG or map_server YAML used instead of the topic (relative: to the params file that sets it); empty = use the topic.
         path: String = String::new(),
@@ -115,7 +115,7 @@ param_group! {
 }
 
 param_group! {
-    /// The gravity direction of a chunk (`gravity.*`, SPEC 1.2).
+    /// The gravity direction of a chunk (`gravity.*`, method.md §1.2).
     pub struct GravityParams {
         /// Source: odom, imu, geocalib (ONNX model) or upright (photos taken upright).
         source: GravitySource = GravitySource::Odom,
@@ -150,9 +150,9 @@ param_group! {
 }
 
 param_group! {
-    /// The Sim(2) alignment and when a chunk's result is rejected (`alignment.*`, SPEC 1.6).
+    /// The Sim(2) alignment and when a chunk's result is rejected (`alignment.*`, method.md §1.6).
     pub struct AlignmentParams {
-        /// Fix the Sim(2) scale from a metric scene and floorplan.resolution (else estimate it). Read-only at run time.
+        /// Fix the Sim(2) scale from a metric scene and floorplan.resolution (else estimate it).
         known_scale: bool = false,
         /// Reject a chunk whose inlier fraction (RANSAC inliers / correspondences) is below this.
         min_score: f64 = 0.0 => Range::closed(0.0, 1.0),
@@ -162,7 +162,7 @@ param_group! {
 }
 
 param_group! {
-    /// How views are grouped into chunks (`chunk.*`, SPEC 1.1: at most 150, best <= 10).
+    /// How views are grouped into chunks (`chunk.*`, method.md §1.1: at most 150, best <= 10).
     pub struct ChunkParams {
         /// Views per chunk; a chunk closes when it has this many (1..=150).
         max_views: usize = 10 => Range::closed(1.0, MAX_VIEWS_PER_CHUNK as f64),
@@ -221,7 +221,7 @@ param_group! {
 }
 
 param_group! {
-    /// The live node's DDS participant (`dds.*`, SPEC 5).
+    /// The live node's DDS participant (`dds.*`, method.md §5).
     pub struct DdsParams {
         /// Announce and multicast on 127.0.0.1 only (also set by ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST).
         only_loopback: bool = false,

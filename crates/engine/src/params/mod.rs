@@ -1,4 +1,4 @@
-//! The node's parameter tree (SPEC 3.3, 3.4): one typed struct composed of the groups their
+//! The node's parameter tree (method.md §3.3, 3.4): one typed struct composed of the groups their
 //! owners declare (`density.*` and `ransac.*` in fpl_core, `reconstruction.*`, `matcher.*`,
 //! `tracker.*` in their stage crates, the engine's and the node's own groups in [`groups`]).
 //!
@@ -63,7 +63,7 @@ macro_rules! params_root {
         groups { $( $(#[doc = $gdoc:literal])+ $group:ident : $gty:ty, )+ }
         scalars { $( $(#[doc = $sdoc:literal])+ $scalar:ident : $sty:ty = $sdefault:expr $(=> $srange:expr)?, )+ }
     ) => {
-        /// Every parameter of the node (SPEC 3.3), grouped as the params file nests them.
+        /// Every parameter of the node (method.md §3.3), grouped as the params file nests them.
         #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
         #[serde(deny_unknown_fields, default)]
         pub struct Params {
@@ -228,6 +228,15 @@ impl Params {
     pub fn set(&mut self, name: &str, value: &ParamValue) -> Result<(), ParamsError> {
         self.store(name, value).map_err(|err| match err {
             SetError::Unknown => Self::unknown(name),
+            SetError::WrongType(expected)
+                if is_non_finite(value) && expected.contains("double") =>
+            {
+                ParamsError::Invalid {
+                    name: name.to_string(),
+                    value: value.to_string(),
+                    reason: "must be a finite number".to_string(),
+                }
+            }
             SetError::WrongType(expected) => ParamsError::WrongType {
                 name: name.to_string(),
                 expected,
@@ -303,15 +312,24 @@ impl Params {
     }
 }
 
+/// YAML's spellings of NaN and the infinities, which reach a parameter as strings.
+fn is_non_finite(value: &ParamValue) -> bool {
+    let ParamValue::String(s) = value else {
+        return false;
+    };
+    let s = s.trim().trim_start_matches(['+', '-']).to_ascii_lowercase();
+    matches!(s.as_str(), ".nan" | ".inf" | "nan" | "inf" | "infinity")
+}
+
 /// Prefixes a name-level error with the file it came from.
 fn in_file(origin: &str, err: ParamsError) -> ParamsError {
     match err {
-        ParamsError::UnknownParameter { .. } | ParamsError::WrongType { .. } => {
-            ParamsError::InFile {
-                origin: origin.to_string(),
-                source: Box::new(err),
-            }
-        }
+        ParamsError::UnknownParameter { .. }
+        | ParamsError::WrongType { .. }
+        | ParamsError::Invalid { .. } => ParamsError::InFile {
+            origin: origin.to_string(),
+            error: Box::new(err),
+        },
         other => other,
     }
 }

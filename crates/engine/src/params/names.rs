@@ -5,7 +5,7 @@
 //! node's private namespace (`~/ping` -> `/my_ns/my_node/ping`), an absolute name stays, and
 //! `{node}`, `{ns}` / `{namespace}` are substituted. Remap rules (`-r from:=to`) compare the
 //! *expanded* name with the expanded `from` of each rule; the first match wins and its `to` is
-//! expanded in turn (SPEC 3, 3.4).
+//! expanded in turn (method.md §3, 3.4).
 
 use thiserror::Error;
 

@@ -12,7 +12,7 @@ pub fn parse_yaml(text: &str) -> Result<ParamValue, String> {
     if text.trim().is_empty() {
         return Ok(ParamValue::String(String::new()));
     }
-    let node: YamlNode = serde_saphyr::from_str(text).map_err(|err| first_line(&err))?;
+    let node: YamlNode = crate::yaml::from_str_bounded(text).map_err(|err| first_line(&err))?;
     node.into_value()
 }
 

@@ -1,6 +1,6 @@
 //! rosbag2 bags: reading MCAP and sqlite3 storage, writing MCAP, as ROS 2 Jazzy does.
 //!
-//! SPEC 3.4 (`replay BAG ... --output OUT`) and SPEC section 5 (rosbag2 facts): a bag is a
+//! method.md §3.4 (`replay BAG ... --output OUT`) and method.md §5 (rosbag2 facts): a bag is a
 //! directory with `metadata.yaml` and one or more storage files, or a bare `.mcap` / `.db3`.
 //! Records carry raw CDR payloads; [`fpl_msgs`] turns them into typed messages, so a
 //! replayed bag and a live topic are parsed by the same code.

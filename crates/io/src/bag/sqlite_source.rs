@@ -1,6 +1,6 @@
 //! One sqlite3 storage file (`.db3`, rosbag2's first storage plugin) as a stream of records.
 //!
-//! Tables as rosbag2 `rosbag2_storage_default_plugins` creates them (SPEC section 5):
+//! Tables as rosbag2 `rosbag2_storage_default_plugins` creates them (method.md §5):
 //! `topics(id, name, type, serialization_format, offered_qos_profiles, ...)` and
 //! `messages(id, topic_id, timestamp, data)` with an index on `timestamp`. Records are read in
 //! pages by keyset (`(timestamp, id)` after the last one seen), so memory stays at one page and

@@ -1,7 +1,7 @@
 //! Writing a rosbag2 MCAP bag as ROS 2 Jazzy records one: a directory with `<name>_0.mcap` and
 //! `metadata.yaml` (version 9), MCAP profile `ros2`, schema encoding `ros2msg` with the
 //! complete definition from [`fpl_msgs::definitions`], channel encoding `cdr`, channel
-//! metadata `offered_qos_profiles` (SPEC section 5; rosbag2 `rosbag2_storage_mcap`).
+//! metadata `offered_qos_profiles` (method.md §5; rosbag2 `rosbag2_storage_mcap`).
 //!
 //! Deterministic by construction (STYLE: reproducible replay): no wall-clock time is written,
 //! zstd runs single-threaded, and channels, schemas and metadata are in the order of calls,

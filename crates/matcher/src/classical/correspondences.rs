@@ -1,7 +1,7 @@
 //! Correspondences under the refined pose: density wall pixels -> their nearest plan wall pixel.
 //!
-//! The downstream Sim(2) RANSAC (SPEC 1.6) and its inlier statistics need matches, not a pose.
-//! Density pixels are drawn in proportion to their darkness (the SPEC 1.5 query sampler,
+//! The downstream Sim(2) RANSAC (method.md §1.6) and its inlier statistics need matches, not a pose.
+//! Density pixels are drawn in proportion to their darkness (the method.md §1.5 query sampler,
 //! [`DarknessSampler`]), mapped to the plan by the refined pose, and paired with the nearest wall
 //! pixel of the finest level within [`SEARCH_RADIUS_PX`] (an ICP-style closest-point pairing,
 //! Besl & McKay 1992). The target is that pixel's centre in ORIGINAL plan pixels; pixels with no

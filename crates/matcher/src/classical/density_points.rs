@@ -1,7 +1,7 @@
 //! Density map -> weighted wall points, and the dominant wall orientation of a raster.
 //!
-//! The density map (SPEC 1.3) is dark where many points of the wall band project, so each
-//! pixel with darkness `255 - gray >= min_weight` (SPEC 1.5's query threshold) becomes a point
+//! The density map (method.md §1.3) is dark where many points of the wall band project, so each
+//! pixel with darkness `255 - gray >= min_weight` (method.md §1.5's query threshold) becomes a point
 //! at its centre `(col + 0.5, row + 0.5)` weighted by its line contrast ([`WallPoint::weight`]). Orientations come from a
 //! magnitude-weighted histogram of gradient directions folded modulo 90 degrees: man-made
 //! buildings are mostly rectilinear, so the rotation between density and plan is, modulo 90

@@ -1,10 +1,10 @@
 //! `classical`: the weight-free density-map -> floorplan matcher (the default backend).
 //!
-//! The learned matcher of SceneAligner (paper Sec. 3.2; SPEC 1.5) needs DINOv3 weights. This
+//! The learned matcher of SceneAligner (paper Sec. 3.2; method.md §1.5) needs DINOv3 weights. This
 //! backend needs none: it registers the density map's walls to the drawing's walls directly,
 //! in the spirit of chamfer / distance-transform matching (Barrow et al. 1977; Borgefors 1988)
 //! with an FFT translation search (Reddy & Chatterji 1996), then hands correspondences to the
-//! same Sim(2) RANSAC as every backend (SPEC 1.6).
+//! same Sim(2) RANSAC as every backend (method.md §1.6).
 //!
 //! 1. [`plan_features`]: the drawing -> a wall mask pyramid (background = dominant colour,
 //!    ink = colour difference, area-averaged, small components such as text dropped), with
@@ -237,7 +237,7 @@ impl ClassicalMatcher {
         })
     }
 
-    /// The scale of `plan_from_density` when it is known (SPEC 3.3 `alignment.known_scale`).
+    /// The scale of `plan_from_density` when it is known (method.md §3.3 `alignment.known_scale`).
     fn known_scale(&self, input: &MatchInput) -> Option<f64> {
         if !self.params.known_scale {
             return None;

@@ -8,7 +8,7 @@ pub struct ClassicalParams {
     /// Search only rotation and translation, with the scale from `floorplan.resolution` and the
     /// density projection, when the plan has a metric resolution (`alignment.known_scale`).
     pub known_scale: bool,
-    /// Density pixels darker than this (`255 - gray`) are wall evidence (SPEC 1.5: 20).
+    /// Density pixels darker than this (`255 - gray`) are wall evidence (method.md §1.5: 20).
     pub min_weight: u8,
     /// Score-map sigma, density pixels (> 0); mapped to each level by the scale.
     pub sigma_density_px: f64,

@@ -156,7 +156,7 @@ fn ransac_on_the_matches_gives_back_the_truth_chain() {
         .unwrap();
     let density_from_ground_flipped = f.density.projection.density_from_ground_flipped();
     let free = Sim2Estimator::free();
-    // Known scale: plan px per metre over density px per metre (SPEC 3.3 alignment.known_scale).
+    // Known scale: plan px per metre over density px per metre (method.md §3.3 alignment.known_scale).
     let known = (1.0 / f.geometry.resolution_m_per_px) / f.density.projection.scale;
     let fixed = Sim2Estimator::fixed_scale(known).unwrap();
     for estimator in [free, fixed] {

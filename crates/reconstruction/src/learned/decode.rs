@@ -1,5 +1,5 @@
 //! The learned reconstructions' outputs to a [`Reconstruction`] in camera 0's frame
-//! (SPEC 1.1, 2; docs/models.md).
+//! (method.md §1.1, 2; docs/models.md).
 //!
 //! - pi3: `local_points` [1, N, H, W, 3] in each camera's frame, `conf` [1, N, H, W, 1]
 //!   logits (sigmoid gives the confidence), and camera-to-world poses, either `camera_poses`

@@ -1,4 +1,4 @@
-//! The learned reconstruction backends (`reconstruction.backend: pi3 | vggt`; SPEC 1.1, 2):
+//! The learned reconstruction backends (`reconstruction.backend: pi3 | vggt`; method.md §1.1, 2):
 //! photos in, a [`Reconstruction`] in camera 0's frame out.
 //!
 //! The network runs behind [`ViewModel`] (the ONNX adapter implements it outside the pure

@@ -1,4 +1,4 @@
-//! Photos to the learned reconstruction's input tensor (SPEC 1.1).
+//! Photos to the learned reconstruction's input tensor (method.md §1.1).
 //!
 //! Bicubic resize so the long side is the model side (518 px) and the short side
 //! `round(short * side / long / 14) * 14`, then white padding (1.0) to a `side x side` square,
@@ -29,7 +29,7 @@ pub struct Placement {
 }
 
 impl Placement {
-    /// The SPEC 1.1 placement of a `width x height` photo in a `side x side` input.
+    /// The method.md §1.1 placement of a `width x height` photo in a `side x side` input.
     pub fn new(width: u32, height: u32, side: u32) -> Result<Self, String> {
         if width == 0 || height == 0 {
             return Err(format!("the image is {width} x {height} px"));

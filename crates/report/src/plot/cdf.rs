@@ -1,5 +1,5 @@
 //! Error CDF plots: the fraction of evaluated views whose error is `<=` x, which is the
-//! recall at threshold x (SPEC 4). Views without a pose never reach the curve, so it tops at
+//! recall at threshold x (method.md §4). Views without a pose never reach the curve, so it tops at
 //! the coverage. Threshold marks are dashed vertical lines with a dot at the recall.
 
 use super::canvas::Canvas;

@@ -1,6 +1,6 @@
 //! The trajectory plot: true camera centres in green and estimated ones in red on the
 //! floorplan, each camera's heading a short tick, a grey line from each true centre to its
-//! estimate. Positions go map -> plan pixels through `MapGeometry::map_to_plan_px` (SPEC 3.3),
+//! estimate. Positions go map -> plan pixels through `MapGeometry::map_to_plan_px` (method.md §3.3),
 //! then to the canvas: the floorplan downscaled to at most [`MAX_SIDE_PX`] keeping its lines
 //! (`downscale`), in light grey, or,
 //! without a floorplan, a white canvas fitted to the trajectories with the plan's outline.

@@ -1,5 +1,7 @@
-//! YAML read from files (rosbag2 `metadata.yaml`, map_server floorplan YAML), with alias
-//! replay bounded by the text's own length.
+//! YAML text from outside (params files, `-p` values, rosbag2 `metadata.yaml`, map_server
+//! floorplan YAML), parsed with alias replay bounded by the text's own length. Non-finite
+//! numbers (`.nan`, `.inf`) reach the caller as their canonical strings, so a parameter set to
+//! one is refused by its name, not by a line and column.
 //!
 //! An alias (`*name`) replays the events of its anchor, so a few hundred bytes of nested
 //! aliases can stand for 10^9 values (an "alias bomb"). `serde-saphyr` caps replay at a fixed
@@ -14,6 +16,7 @@ pub fn bounded_options(text: &str) -> serde_saphyr::Options {
         alias_limits: serde_saphyr::alias_limits! {
             max_total_replayed_events: text.len(),
         },
+        reject_non_finite_typeless_float: false,
     }
 }
 
