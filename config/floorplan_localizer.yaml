@@ -38,7 +38,7 @@ floorplan_localizer:
       runtime_path: ""      # empty = ORT_DYLIB_PATH, then .onnxruntime/ (scripts/setup_onnxruntime.sh)
       device: cpu           # cpu | cuda
       threads: 2            # intra-op threads per model (0 = ONNX Runtime's choice)
-      max_memory_mb: 4096   # most MiB one model tensor may take (checked before allocating)
+      max_memory_mb: 1024   # most MiB one model tensor may take (checked before allocating)
     alignment:
       known_scale: false
       min_score: 0.0        # reject a chunk whose inlier fraction is below this

@@ -1,11 +1,11 @@
 #!/usr/bin/env python3
-"""Fits the score calibration of src/engine/calibration.rs and evaluates it.
+"""Fits the score calibration of crates/tracking/src/calibration.rs and evaluates it.
 
 Reads the per-candidate CSVs of `floorplan_localizer calibration-data` (train and held-out
-sides of src/suite/split.rs), fits `p = 1 / (1 + exp(-(a + b score)))` by maximum likelihood
+sides of crates/suite/src/split.rs), fits `p = 1 / (1 + exp(-(a + b score)))` by maximum likelihood
 (Newton / IRLS) per rank group (rank 0: the RANSAC-fitted best, scored by the matcher's
 confidence; rank >= 1: the matcher's alternatives, scored by their fit quality) on TRAIN only,
-writes the constants between the marker comments of src/engine/calibration.rs, and evaluates
+writes the constants between the marker comments of crates/tracking/src/calibration.rs, and evaluates
 on HELD-OUT: log-loss, Brier score, expected calibration error (10 equal-width bins),
 reliability table and diagram, and for the single-chunk path (rank 0 published when
 p >= threshold) precision against recall, the threshold that reaches the target precision on
@@ -16,7 +16,7 @@ in the test venv, tests/python/requirements.txt), imported only when the image i
 
     /work/main/.venv/bin/python scripts/fit_calibration.py \
         [--train data/calibration/train.csv.gz] [--heldout data/calibration/heldout.csv.gz] \
-        [--rust src/engine/calibration.rs] [--doc docs/calibration.md] \
+        [--rust crates/tracking/src/calibration.rs] [--doc docs/calibration.md] \
         [--image docs/calibration_reliability.png] [--no-write]
 """
 
@@ -36,7 +36,7 @@ import numpy as np
 REPO = pathlib.Path(__file__).resolve().parents[1]
 TRAIN_CSV = REPO / "data" / "calibration" / "train.csv.gz"
 HELDOUT_CSV = REPO / "data" / "calibration" / "heldout.csv.gz"
-RUST_FILE = REPO / "src" / "engine" / "calibration.rs"
+RUST_FILE = REPO / "crates" / "tracking" / "src" / "calibration.rs"
 DOC_FILE = REPO / "docs" / "calibration.md"
 IMAGE_FILE = REPO / "docs" / "calibration_reliability.png"
 
@@ -45,7 +45,7 @@ END_MARKER = "// END FITTED CONSTANTS"
 GROUPS = (("BEST", "rank 0 (fitted best)"), ("ALTERNATIVE", "rank >= 1 (alternatives)"))
 BINS = 10
 TARGET_PRECISION = 0.95
-# The default `matcher.min_confidence` (src/params/groups.rs), reported for comparison.
+# The default `matcher.min_confidence` (crates/matcher/src/params.rs), reported for comparison.
 DEFAULT_MIN_CONFIDENCE = 0.6
 
 NUMERIC = ("scene", "chunk_id", "chunk_views", "rank", "score", "best_score", "num_candidates",
@@ -301,8 +301,8 @@ def report(train: dict[str, np.ndarray], heldout: dict[str, np.ndarray], fits: d
          "The probability that a chunk's candidate is right (its implied `map <- odom` within "
          "`RIGHT_WITHIN_M` = 1 m and `RIGHT_WITHIN_DEG` = 20 deg of the truth), as "
          "`p = 1 / (1 + exp(-(intercept + slope * score)))` per rank group "
-         "(src/engine/calibration.rs). Fitted by maximum likelihood (Newton / IRLS) on the "
-         "TRAIN side of src/suite/split.rs only; every number below marked held-out is on "
+         "(crates/tracking/src/calibration.rs). Fitted by maximum likelihood (Newton / IRLS) on the "
+         "TRAIN side of crates/suite/src/split.rs only; every number below marked held-out is on "
          "buildings, drawing styles, depth cameras and seeds never fitted on.", "",
          "## Reproduce", "", "```sh",
          "cargo build --release",

@@ -10,7 +10,7 @@
 use std::fs;
 use std::path::{Path, PathBuf};
 
-/// Paths and keywords that must not appear in the code (comments excluded) of `src/core`.
+/// Paths and keywords that must not appear in the code (comments excluded) of `crates/core/src`.
 const FORBIDDEN: &[(&str, &str)] = &[
     ("ros2_client", "ROS 2 client library"),
     ("rustdds", "DDS implementation"),

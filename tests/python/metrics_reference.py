@@ -1,7 +1,7 @@
 """Independent numpy implementation of the evaluation metrics of method.md §4.
 
 Written from method.md §4 and the paper (Sec. 4.1-4.2), not from the Rust code. Conventions,
-which `src/core/metrics` documents and mirrors:
+which `crates/core/src/metrics` documents and mirrors:
 - a threshold is met when error <= threshold;
 - a view without a prediction is a miss in every recall; coverage = posed / views;
 - angular error = atan2(|a x b|, a . b) of the unit viewing directions, in degrees [0, 180];

@@ -1,7 +1,7 @@
-"""The score calibration of src/engine/calibration.rs is reproducible and calibrated.
+"""The score calibration of crates/tracking/src/calibration.rs is reproducible and calibrated.
 
 - Refitting `scripts/fit_calibration.py` on the committed train CSV gives the constants
-  committed in src/engine/calibration.rs (to 1e-6): nobody edited them by hand, and the data
+  committed in crates/tracking/src/calibration.rs (to 1e-6): nobody edited them by hand, and the data
   they came from is the committed data.
 - On the committed held-out CSV (buildings, styles, cameras and seeds never fitted on) the
   committed model's probabilities have an expected calibration error below a bound.

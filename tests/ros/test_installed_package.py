@@ -264,12 +264,12 @@ def test_overlay_reaches_rclpy_with_the_stock_image_type(installed_run):
         assert (overlay.height, overlay.width, overlay.step) == (height, width, 3 * width)
         assert peers.stamp_ns(overlay.header.stamp) == peers.stamp_ns(alignment.header.stamp)
         pixels = np.frombuffer(bytes(overlay.data), np.uint8).reshape(height, width, 3)
-        # The density colour (crimson, src/report/overlay.rs, alpha >= 0.55 over the lightened
+        # The density colour (crimson, crates/report/src/overlay.rs, alpha >= 0.55 over the lightened
         # plan) covers the chunk's walls: red well above green and blue.
         rgb = pixels.astype(int)
         crimson = (rgb[..., 0] - rgb[..., 1] > 100) & (rgb[..., 0] - rgb[..., 2] > 80)
         assert crimson.sum() > 100, crimson.sum()
-        # Each camera is a blue dot (src/report/overlay.rs) within 3 px of its true plan pixel.
+        # Each camera is a blue dot (crates/report/src/overlay.rs) within 3 px of its true plan pixel.
         blue = np.all(pixels == [0, 90, 255], axis=-1)
         for pose in alignment.view_poses:
             view = truth[peers.stamp_ns(pose.header.stamp)]
@@ -288,7 +288,7 @@ def plan_pixel(plan, xy) -> tuple[float, float]:
 
 
 def test_a_normal_run_logs_no_error(installed_run):
-    """Errors are for faults (src/engine/rejection.rs): a drive that localizes logs none on
+    """Errors are for faults (crates/engine/src/rejection.rs): a drive that localizes logs none on
     /rosout, and its chunks are reported at INFO."""
     from rcl_interfaces.msg import Log
 

@@ -145,7 +145,7 @@ param_group! {
         /// Intra-op threads of each model (0 = ONNX Runtime's choice).
         threads: usize = 2 => Range::closed(0.0, 256.0),
         /// Most memory, MiB, one model input or output tensor may take (sizes from a model or its manifest are checked against it before anything is allocated).
-        max_memory_mb: usize = 4096 => Range::closed(16.0, 1_048_576.0),
+        max_memory_mb: usize = 1024 => Range::closed(16.0, 1_048_576.0),
     }
 }
 
