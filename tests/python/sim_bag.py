@@ -538,7 +538,7 @@ def params_yaml(config: SimConfig, plan: Floorplan) -> str:
         f"      resolution: {plan.resolution_m!r}\n"
         f"      origin: [{ox!r}, {oy!r}, {oyaw!r}]\n"
         "    matcher:\n"
-        "      backend: ground_truth   # test instrument until the real matchers exist\n"
+        "      backend: ground_truth   # test instrument: the tests check all but the matcher\n"
         "    alignment:\n"
         "      known_scale: true\n"
         "    chunk:\n"

@@ -25,6 +25,18 @@ pub enum MatcherError {
         /// Its rotation, radians.
         rotation_rad: f64,
     },
+    /// The backend computes no score volume.
+    #[error("the {backend} matcher computes no score volume")]
+    NoVolume {
+        /// The backend.
+        backend: &'static str,
+    },
+    /// A score volume was asked for with an impossible request.
+    #[error("score volume request: {reason}")]
+    BadVolumeRequest {
+        /// What is wrong.
+        reason: String,
+    },
     /// A parameter is out of range.
     #[error("matcher parameter {name} = {value} must be {expected}")]
     InvalidParam {

@@ -31,7 +31,9 @@ pub use ground_truth::{GROUND_TRUTH_BACKEND, GroundTruthMatcher, GroundTruthPara
 pub use learned::{InputNormalization, LEARNED_BACKEND, LearnedMatcher, PatchEncoder};
 pub use params::{MatcherBackend, MatcherParams};
 pub use truth::{TruthPoses, truth_map_from_ground};
-pub use types::{Hypothesis, MatchInput, MatchResult, Matcher};
+pub use types::{
+    Hypothesis, MatchInput, MatchResult, Matcher, ScoreVolume, VolumeRequest, VolumeWindow,
+};
 
 /// FNV-1a over every third row of pixels: with the size, the key under which a matcher keeps
 /// what it computed of a floorplan.

@@ -84,6 +84,63 @@ pub struct MatchResult {
     pub backend: &'static str,
 }
 
+/// Which alignments a score volume covers: the Sim(2) `plan_from_density` of known `scale`,
+/// each rotation of `rotations_rad`, and every translation that puts the density pixel
+/// `anchor_density_px` on the centre of a cell of a `width x height` grid of `cell_px` floorplan
+/// pixels (cell `(i, j)` centred on `((i + 0.5) cell_px, (j + 0.5) cell_px)`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct VolumeRequest {
+    /// Floorplan pixels per density pixel (known: a metric scene on a metric drawing).
+    pub scale: f64,
+    /// The rotations of `plan_from_density`, radians.
+    pub rotations_rad: Vec<f64>,
+    /// The density pixel the cells locate.
+    pub anchor_density_px: nalgebra::Point2<f64>,
+    /// Cell side, floorplan pixels.
+    pub cell_px: f64,
+    /// Cells across.
+    pub width: usize,
+    /// Cells down.
+    pub height: usize,
+    /// Only cells within this many cells of `window_centre` (every cell when `None`), for a
+    /// search around a known place.
+    pub window: Option<VolumeWindow>,
+}
+
+/// A part of a volume's cells and rotations.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VolumeWindow {
+    /// Centre cell (fractional).
+    pub centre: nalgebra::Point2<f64>,
+    /// Half side, cells.
+    pub radius_cells: f64,
+}
+
+/// A matcher's score of every alignment of a [`VolumeRequest`], in the backend's own units
+/// (a calibration turns them into likelihood ratios), `scores[(k * height + j) * width + i]`
+/// for rotation `k` and cell `(i, j)`; cells outside the request's window score NaN.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScoreVolume {
+    /// Cells across.
+    pub width: usize,
+    /// Cells down.
+    pub height: usize,
+    /// Rotations (the request's).
+    pub rotations: usize,
+    /// One score per rotation and cell.
+    pub scores: Vec<f32>,
+}
+
+impl ScoreVolume {
+    /// The score of rotation `k` at cell `(i, j)`.
+    pub fn at(&self, k: usize, i: usize, j: usize) -> f32 {
+        self.scores
+            .get((k * self.height + j) * self.width + i)
+            .copied()
+            .unwrap_or(f32::NAN)
+    }
+}
+
 /// A correspondence backend.
 pub trait Matcher: Send {
     /// The backend's name, as `matcher.backend` spells it.
@@ -91,4 +148,16 @@ pub trait Matcher: Send {
 
     /// Finds correspondences for one chunk.
     fn find(&self, input: &MatchInput) -> Result<MatchResult, MatcherError>;
+
+    /// Scores every alignment of `request` (the dense evidence of localization over time).
+    fn score_volume(
+        &self,
+        input: &MatchInput,
+        request: &VolumeRequest,
+    ) -> Result<ScoreVolume, MatcherError> {
+        let _ = (input, request);
+        Err(MatcherError::NoVolume {
+            backend: self.name(),
+        })
+    }
 }

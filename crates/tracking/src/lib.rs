@@ -4,8 +4,10 @@
 //! robot may act on. Pure: no ROS, DDS, async runtime, files or clock.
 #![deny(missing_docs)]
 
+pub mod belief;
 pub mod calibration;
 pub mod candidate;
+pub mod evidence;
 pub mod localization;
 pub mod params;
 pub mod tracker;

@@ -41,6 +41,7 @@ pub mod plan_features;
 pub mod refine;
 pub mod score;
 pub mod search;
+pub mod volume;
 
 #[cfg(test)]
 pub(crate) mod synthetic;
@@ -49,7 +50,10 @@ mod tests;
 
 pub use params::ClassicalParams;
 
-use super::{Hypothesis, MatchInput, MatchResult, Matcher, MatcherError, image_hash};
+use super::{
+    Hypothesis, MatchInput, MatchResult, Matcher, MatcherError, ScoreVolume, VolumeRequest,
+    image_hash,
+};
 use density_points::{WallPoint, dominant_orientation, wall_points};
 use fpl_core::correspondence::Correspondence;
 use fpl_core::density::DensityMap;
@@ -67,6 +71,9 @@ pub const CLASSICAL_BACKEND: &str = "classical";
 
 /// Sigma of the wall-proximity map the free-space samples are checked against, finest-level px.
 const FREE_SPACE_SIGMA_PX: f64 = 1.5;
+/// Narrowest wall-proximity sigma of a score volume, cells (a wall then still reaches the
+/// cells beside it).
+const VOLUME_MIN_SIGMA_CELLS: f64 = 0.75;
 /// The longest level side the coarse search correlates at, px.
 const MAX_SEARCH_SIDE_PX: usize = 512;
 /// The longest density footprint the coarse search correlates, level px.
@@ -98,6 +105,7 @@ struct Cached {
 pub struct ClassicalMatcher {
     params: ClassicalParams,
     cache: Mutex<Option<Cached>>,
+    cell_maps: Mutex<Option<(u64, Arc<volume::CellMap>)>>,
 }
 
 impl std::fmt::Debug for ClassicalMatcher {
@@ -115,7 +123,68 @@ impl ClassicalMatcher {
         Ok(Self {
             params,
             cache: Mutex::new(None),
+            cell_maps: Mutex::new(None),
         })
+    }
+
+    /// The score volume of `request` (see [`volume`]): the plan's walls on the request's
+    /// cells, cached while the drawing and the grid stay the same.
+    pub fn volume(
+        &self,
+        input: &MatchInput,
+        request: &VolumeRequest,
+    ) -> Result<ScoreVolume, MatcherError> {
+        check_density(input.density)?;
+        let ok_request = request.scale.is_finite()
+            && request.scale > 0.0
+            && request.cell_px.is_finite()
+            && request.cell_px > 0.0
+            && request.width > 0
+            && request.height > 0
+            && request.rotations_rad.iter().all(|r| r.is_finite())
+            && request.anchor_density_px.iter().all(|v| v.is_finite());
+        if !ok_request {
+            return Err(MatcherError::BadVolumeRequest {
+                reason: format!("{request:?}"),
+            });
+        }
+        let plan = self.plan_features(input.floorplan)?;
+        let size = input.density.size_px as usize;
+        let points = wall_points(&input.density.pixels, size, self.params.min_weight);
+        if points.is_empty() {
+            return Err(MatcherError::NoDarkPixels {
+                min_weight: self.params.min_weight,
+            });
+        }
+        let reach = volume::reach(&points, request);
+        let key = image_hash(input.floorplan);
+        let cached = self.cell_maps.lock().ok().and_then(|g| {
+            g.as_ref()
+                .filter(|(k, m)| *k == key && m.fits(request, reach))
+                .map(|(_, m)| Arc::clone(m))
+        });
+        let map = match cached {
+            Some(m) => m,
+            None => {
+                // Room for the farthest point a depth camera sees, so the map rarely rebuilds.
+                let pad =
+                    2 * (reach.ceil() as usize).max(request.width.max(request.height) / 4) + 2;
+                let sigma_cells = (self.params.sigma_density_px * request.scale / request.cell_px)
+                    .max(VOLUME_MIN_SIGMA_CELLS);
+                let m = Arc::new(volume::CellMap::new(
+                    &plan,
+                    request,
+                    sigma_cells,
+                    self.params.exterior_penalty,
+                    pad,
+                )?);
+                if let Ok(mut g) = self.cell_maps.lock() {
+                    *g = Some((key, Arc::clone(&m)));
+                }
+                m
+            }
+        };
+        volume::score_volume(&map, &points, request, self.params.threads)
     }
 
     /// The parameters.
@@ -301,7 +370,7 @@ impl ClassicalMatcher {
         let level = plan
             .levels
             .iter()
-            .find(|l| l.width.max(l.height) <= 512)
+            .find(|l| l.width.max(l.height) <= MAX_SEARCH_SIDE_PX)
             .or(plan.levels.last());
         let p = level.and_then(|l| {
             let ink: Vec<f32> = l.wall.iter().map(|&b| if b { 1.0 } else { 0.0 }).collect();
@@ -536,5 +605,13 @@ impl Matcher for ClassicalMatcher {
             alternatives: a.alternatives,
             backend: CLASSICAL_BACKEND,
         })
+    }
+
+    fn score_volume(
+        &self,
+        input: &MatchInput,
+        request: &VolumeRequest,
+    ) -> Result<ScoreVolume, MatcherError> {
+        self.volume(input, request)
     }
 }

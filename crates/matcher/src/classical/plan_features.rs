@@ -144,10 +144,14 @@ impl WallLevel {
     }
 }
 
-/// The most frequent colour (5 bits per channel), sampled on a grid of about 512 x 512.
+/// Samples per side of the grid the dominant colour is counted on.
+const COLOUR_SAMPLES_PER_SIDE: u32 = 512;
+
+/// The most frequent colour (5 bits per channel), sampled on a grid of about
+/// [`COLOUR_SAMPLES_PER_SIDE`] squared.
 fn dominant_colour(plan: &RgbImage) -> [u8; 3] {
     let (w, h) = plan.dimensions();
-    let step = (w.max(h) / 512).max(1);
+    let step = (w.max(h) / COLOUR_SAMPLES_PER_SIDE).max(1);
     let mut hist = vec![0u32; 1 << 15];
     for y in (0..h).step_by(step as usize) {
         for x in (0..w).step_by(step as usize) {

@@ -148,7 +148,7 @@ pub fn coarse_search(
 
 /// `work(i)` for `i` in `0..n`, in index order, on `threads` (1 or 2) workers that take the
 /// next index as they finish (jobs differ in size, so a fixed split would leave one idle).
-fn in_parallel<T: Send>(
+pub(crate) fn in_parallel<T: Send>(
     n: usize,
     threads: usize,
     work: impl Fn(usize) -> Option<T> + Sync,

@@ -1,0 +1,112 @@
+//! A chunk's evidence on the belief: the matcher's score of every cell and yaw bin, turned into
+//! the log-likelihood ratio of "this cell is the right place" against "a wrong place" by a
+//! calibration fitted per matcher backend on the training split only (their raw scores mean
+//! different things).
+//!
+//! A calibration is a table of log-likelihood ratios over evenly spaced raw scores,
+//! interpolated linearly and held constant beyond its ends, so a chunk cannot claim more than
+//! its most telling score ever did in training.
+
+/// A score -> log-likelihood-ratio table.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScoreCalibration {
+    /// The raw score of the first entry.
+    pub lo: f32,
+    /// The raw score of the last entry.
+    pub hi: f32,
+    /// Log-likelihood ratios at `lo, lo + step, ..., hi`.
+    pub llr: Vec<f32>,
+}
+
+impl ScoreCalibration {
+    /// The log-likelihood ratio of raw score `s` (NaN: the most negative entry).
+    pub fn llr_of(&self, s: f32) -> f32 {
+        let n = self.llr.len();
+        let (Some(&first), Some(&last)) = (self.llr.first(), self.llr.last()) else {
+            return 0.0;
+        };
+        if n == 1 || !(self.hi > self.lo) {
+            return first;
+        }
+        if s.is_nan() {
+            return self.llr.iter().copied().fold(f32::INFINITY, f32::min);
+        }
+        let x = (s - self.lo) / (self.hi - self.lo) * (n - 1) as f32;
+        if x <= 0.0 {
+            return first;
+        }
+        if x >= (n - 1) as f32 {
+            return last;
+        }
+        let a = x.floor() as usize;
+        let t = x - a as f32;
+        self.llr[a] * (1.0 - t) + self.llr[a + 1] * t
+    }
+}
+
+/// Log-likelihood ratios on a belief grid, `(k, j, i)` order as
+/// [`crate::belief::BeliefGrid::index`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct LlrVolume {
+    /// Cells across.
+    pub width: usize,
+    /// Cells down.
+    pub height: usize,
+    /// Yaw bins.
+    pub yaw_bins: usize,
+    /// One ratio per cell and bin.
+    pub llr: Vec<f32>,
+}
+
+impl LlrVolume {
+    /// The ratios of `scores` (same layout) under `calibration`, scaled by `weight` (the
+    /// evidence exponent: 1 trusts the calibration as it is).
+    pub fn from_scores(
+        width: usize,
+        height: usize,
+        yaw_bins: usize,
+        scores: &[f32],
+        calibration: &ScoreCalibration,
+        weight: f32,
+    ) -> Self {
+        Self {
+            width,
+            height,
+            yaw_bins,
+            llr: scores
+                .iter()
+                .map(|&s| weight * calibration.llr_of(s))
+                .collect(),
+        }
+    }
+
+    /// The ratio at bin `k`, cell `(i, j)`.
+    pub fn at(&self, k: usize, i: usize, j: usize) -> f32 {
+        self.llr
+            .get((k * self.height + j) * self.width + i)
+            .copied()
+            .unwrap_or(0.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_table_interpolates_and_saturates() {
+        let c = ScoreCalibration {
+            lo: 0.0,
+            hi: 1.0,
+            llr: vec![-4.0, 0.0, 6.0],
+        };
+        assert_eq!(c.llr_of(-1.0), -4.0);
+        assert_eq!(c.llr_of(0.25), -2.0);
+        assert_eq!(c.llr_of(0.75), 3.0);
+        assert_eq!(c.llr_of(5.0), 6.0);
+        assert_eq!(c.llr_of(f32::NAN), -4.0);
+        let v = LlrVolume::from_scores(2, 1, 1, &[0.5, 1.0], &c, 0.5);
+        assert_eq!(v.llr, vec![0.0, 3.0]);
+        assert_eq!(v.at(0, 1, 0), 3.0);
+    }
+}
