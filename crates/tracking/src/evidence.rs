@@ -25,7 +25,7 @@ impl ScoreCalibration {
         let (Some(&first), Some(&last)) = (self.llr.first(), self.llr.last()) else {
             return 0.0;
         };
-        if n == 1 || !(self.hi > self.lo) {
+        if n == 1 || self.hi.is_nan() || self.lo.is_nan() || self.hi <= self.lo {
             return first;
         }
         if s.is_nan() {

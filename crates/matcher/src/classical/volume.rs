@@ -222,7 +222,7 @@ pub fn score_volume(
     threads: usize,
 ) -> Result<ScoreVolume, MatcherError> {
     let total: f64 = points.iter().map(|p| p.weight).sum();
-    if !(total > 0.0) {
+    if total.is_nan() || total <= 0.0 {
         return Err(MatcherError::BadVolumeRequest {
             reason: "the density map has no wall points".into(),
         });

@@ -51,9 +51,9 @@ pub fn shift_slice(
             let dst = &mut scratch[nj as usize * width..(nj as usize + 1) * width];
             let lo = (-sx).max(0) as usize;
             let hi = (width as i64 - sx).min(width as i64).max(0) as usize;
-            for i in lo..hi {
+            for (i, &s) in src.iter().enumerate().take(hi).skip(lo) {
                 let ni = (i as i64 + sx) as usize;
-                dst[ni] += w * src[i];
+                dst[ni] += w * s;
             }
         }
     }
