@@ -43,18 +43,27 @@ floorplan_localizer:
       known_scale: false
       min_score: 0.0        # reject a chunk whose inlier fraction is below this
       min_inliers: 10       # reject a chunk with fewer RANSAC inliers
-    tracker:                # localization over time (robot mode)
+    tracker:                # localization over time (robot mode): a belief over map <- odom
       enabled: true         # false = each chunk on its own (photo collections, no odometry)
       drift_m_per_m: 0.05   # odometry drift: sd per metre travelled
       drift_rad_per_rad: 0.05  # sd per radian turned
       drift_rad_per_m: 0.01    # yaw sd per metre travelled
-      localized_probability: 0.95  # publish only when the leader is this probable ...
-      localized_ratio: 10.0    # ... this many times the runner-up (null included) ...
-      min_support: 3           # ... matched by this many chunks ...
+      cell_m: 0.2              # belief cells on the drawing (m) ...
+      yaw_bins: 72             # ... and yaw bins over the circle
+      kidnap_per_m: 0.01       # chance per metre of being carried elsewhere
+      null_per_m: 0.005        # chance per metre that the drawing stops explaining the views
+      null_prior: 0.2          # mass of "no place on this drawing" at the start
+      evidence_weight: 1.0     # weight of a chunk's calibrated evidence
+      localized_probability: 0.95  # publish only when the leading place holds this much ...
+      min_support: 2           # ... its walls were confirmed by this many chunks ...
       min_travel_m: 1.0        # ... after this much travel
-      switch_chunks: 2         # chunks a new leader must lead before poses switch to it
-      submap_chunks: 3         # chunks merged in odom to verify the hypotheses (0 = off)
-      max_hypotheses: 20
+      switch_chunks: 2         # chunks a new place must lead before poses switch to it
+      mode_radius_m: 1.0       # a place: the mass within this distance ...
+      mode_radius_deg: 15.0    # ... and this yaw
+      window_m: 5.0            # while LOCALIZED, chunks are scored this near the fix ...
+      window_deg: 20.0         # ... and this near its yaw
+      submap_chunks: 3         # chunks merged in odom to refine the fix (0 = the chunk alone)
+      max_hypotheses: 20       # places reported on ~/hypotheses
       set_initial_pose: false  # start from initial_pose instead of global localization
       initial_pose: [0.0, 0.0, 0.0]  # [x, y, yaw] of frames.base in frames.map
       initial_pose_sigma_m: 0.5
@@ -84,6 +93,7 @@ floorplan_localizer:
       depth: 10             # live node: messages kept per input stream; the oldest is dropped
     publish:
       overlay: false        # live node: ~/overlay (rgb8), density and cameras drawn on the floorplan
+      belief: false         # live node: ~/belief (mono8), the belief of localization seen from above
     dds:
       only_loopback: false  # 127.0.0.1 only (also with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST)
     random_seed: 0

@@ -14,7 +14,7 @@ train, and what it gives on held-out.
 Fitting and evaluation need numpy only; the reliability diagram is drawn with OpenCV (already
 in the test venv, tests/python/requirements.txt), imported only when the image is written.
 
-    /work/main/.venv/bin/python scripts/fit_calibration.py \
+    .venv/bin/python scripts/fit_calibration.py \
         [--train data/calibration/train.csv.gz] [--heldout data/calibration/heldout.csv.gz] \
         [--rust crates/tracking/src/calibration.rs] [--doc docs/calibration.md] \
         [--image docs/calibration_reliability.png] [--no-write]
@@ -310,7 +310,7 @@ def report(train: dict[str, np.ndarray], heldout: dict[str, np.ndarray], fits: d
          "target/release/floorplan_localizer calibration-data --split heldout --scenes 120 --out /tmp/heldout.csv",
          "gzip -n -9 -c /tmp/train.csv > data/calibration/train.csv.gz",
          "gzip -n -9 -c /tmp/heldout.csv > data/calibration/heldout.csv.gz",
-         "/work/main/.venv/bin/python scripts/fit_calibration.py   # rewrites the constants, this file and the PNG",
+         ".venv/bin/python scripts/fit_calibration.py   # rewrites the constants, this file and the PNG",
          "```", "",
          f"Data: `{rel(train_path)}` ({len(train['rank'])} candidates), "
          f"`{rel(heldout_path)}` ({len(heldout['rank'])} candidates); scenes of 20-40 views, "

@@ -11,7 +11,7 @@
 #   --dest      target folder (default <repo>/.onnxruntime)
 #   --force     download and extract again even when the stamp says it is done
 # Environment:
-#   PYTHON            python with pip (default: <repo>/.venv/bin/python, /work/main/.venv/bin/python, python3)
+#   PYTHON            python with pip (default: <repo>/.venv/bin/python, python3)
 #   ORT_WHEEL_CACHE   where wheels are downloaded (default ~/.cache/floorplan_localizer/wheels)
 #
 # Idempotent: a stamp file records the package and version; a rerun with the same arguments
@@ -65,7 +65,7 @@ if [ "$force" = 0 ] && [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$want" ] && [ -
 fi
 
 pick_python() {
-  for p in "${PYTHON:-}" "$repo/.venv/bin/python" /work/main/.venv/bin/python python3; do
+  for p in "${PYTHON:-}" "$repo/.venv/bin/python" python3; do
     [ -n "$p" ] || continue
     if command -v "$p" >/dev/null 2>&1 && "$p" -m pip --version >/dev/null 2>&1; then
       echo "$p"

@@ -28,6 +28,11 @@ pub struct CalibrationDataArgs {
     /// The MLStructFP folder for the held-out real drawings (default: data/mlstructfp).
     #[arg(long)]
     pub data_dir: Option<PathBuf>,
+    /// `candidates` (one row per candidate of every chunk: the per-chunk score calibration) or
+    /// `volume` (robot tours scored globally, right and wrong cells: the belief's evidence
+    /// calibration).
+    #[arg(long, default_value = "candidates", value_parser = ["candidates", "volume"])]
+    pub kind: String,
 }
 
 /// Generates the rows and writes the CSV.
@@ -43,6 +48,17 @@ pub fn run(args: &CalibrationDataArgs) -> Result<()> {
     {
         anyhow::bail!("--seed-offset + --scenes must be at most 10000 (the seeds of one suite)");
     }
+    if args.kind == "volume" {
+        let rows = fpl_suite::volume_calibration::volume_rows(
+            split,
+            args.scenes,
+            args.seed_offset,
+            args.data_dir.clone(),
+        )?;
+        write(&args.out, &fpl_suite::volume_calibration::csv(&rows))?;
+        println!("{} rows: {}", rows.len(), args.out.display());
+        return Ok(());
+    }
     let options = CalibrationOptions {
         split,
         scenes: args.scenes,
@@ -50,10 +66,15 @@ pub fn run(args: &CalibrationDataArgs) -> Result<()> {
         data_dir: args.data_dir.clone(),
     };
     let rows = calibration_rows(&options, |line| eprintln!("{line}"))?;
-    if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).with_context(|| format!("{}", dir.display()))?;
-    }
-    std::fs::write(&args.out, csv(&rows)).with_context(|| format!("{}", args.out.display()))?;
+    write(&args.out, &csv(&rows))?;
     println!("{} rows: {}", rows.len(), args.out.display());
     Ok(())
+}
+
+/// Writes `text` to `path`, making its folder.
+fn write(path: &std::path::Path, text: &str) -> Result<()> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("{}", dir.display()))?;
+    }
+    std::fs::write(path, text).with_context(|| format!("{}", path.display()))
 }

@@ -6,7 +6,7 @@
 
 use super::convert::header;
 use fpl_msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
-use fpl_tracking::tracker::TrackerState;
+use fpl_tracking::TrackerState;
 
 /// The status name.
 pub const STATUS_NAME: &str = "floorplan_localizer: alignment";
@@ -52,9 +52,7 @@ pub struct EngineStats {
 /// the wrong floorplan, WARN otherwise; without it, OK after an accepted chunk, WARN otherwise.
 pub fn diagnostics_level(state: Option<TrackerState>, last_chunk_ok: bool) -> u8 {
     match state {
-        Some(TrackerState::Localized) => DiagnosticStatus::OK,
-        Some(TrackerState::Lost | TrackerState::FloorplanMismatch) => DiagnosticStatus::ERROR,
-        Some(TrackerState::NotLocalized | TrackerState::Ambiguous) => DiagnosticStatus::WARN,
+        Some(s) => s.diagnostics_level(),
         None if last_chunk_ok => DiagnosticStatus::OK,
         None => DiagnosticStatus::WARN,
     }

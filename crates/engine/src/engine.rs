@@ -12,7 +12,8 @@
 //! capped, the waiting queue is capped.
 
 use super::Chunk;
-use super::alignment::{AlignConfig, SceneCandidate, align_scene};
+use super::alignment::GroundScene;
+use super::belief_step::{SceneFrame, evidence_of};
 use super::chunker::{ChunkEvent, Chunker, ChunkerConfig, DropReason, View};
 use super::convert::rigid_from_pose;
 use super::diagnostics::{EngineStats, diagnostics, diagnostics_level};
@@ -22,9 +23,10 @@ use super::gravity_step::ImuSample;
 use super::inputs::Input;
 use super::live_hooks::{RuntimeParamError, changed_params, is_runtime_param};
 use super::models::{GravityNet, Models};
-use super::outputs::{LogLevel, Output};
+use super::outputs::{ChunkVolume, LogLevel, Output};
 use super::pipeline::{ChunkContext, ChunkOutcome, PlanRef, run_chunk};
 use super::publish::chunk_outputs;
+use super::seeds::{SeedStream, chunk_seed};
 use super::stamped_buffer::StampedBuffer;
 use super::submap::Submap;
 use super::tf_buffer::{TfBuffer, TfBufferConfig, TfInsert, TfKind};
@@ -35,19 +37,23 @@ use fpl_core::correspondence::MatchingParams;
 use fpl_core::frames::rigid::Rigid3;
 use fpl_matcher::{
     ClassicalMatcher, ClassicalParams, GroundTruthMatcher, GroundTruthParams, LearnedMatcher,
-    Matcher, TruthPoses, TruthSource,
+    MatchInput, Matcher, TruthPoses, TruthSource,
 };
 use fpl_msgs::diagnostic_msgs::DiagnosticArray;
 use fpl_msgs::geometry_msgs::PoseWithCovarianceStamped;
 use fpl_msgs::tf2_msgs::TFMessage;
 use fpl_reconstruction::learned::{ViewModel, ViewModelKind};
+use fpl_tracking::TrackerState;
+use fpl_tracking::evidence::{LlrVolume, calibration_for};
 use fpl_tracking::localization::{Decision, Localization};
+use fpl_tracking::localization::{EvidenceQuery, Refined};
 use fpl_tracking::params::{MAX_PRIOR_SIGMA_M, MAX_PRIOR_SIGMA_RAD};
-use fpl_tracking::tracker::TrackerState;
 use nalgebra::{Matrix3, Vector3};
 use std::sync::Mutex;
 
 pub(super) const NANOS_PER_SEC: f64 = 1e9;
+/// A leading place holding at least this mass is refined on the submap.
+const REFINE_FROM_MASS: f64 = 0.5;
 /// Most IMU samples kept (about 100 s at 200 Hz).
 pub(super) const MAX_IMU_SAMPLES: usize = 20_000;
 /// Side streams are kept this much longer than a chunk may span.
@@ -69,6 +75,8 @@ pub struct Engine {
     clock_ns: Option<i64>,
     last_receive_ns: i64,
     chunk_details: Option<Vec<super::outputs::ChunkDetail>>,
+    /// The latest chunk's score volume, for its detail.
+    pending_volume: Option<ChunkVolume>,
     localization: Option<Localization>,
     initial_pose_pending: bool,
     pending_prior: Option<(Rigid3, Matrix3<f64>, i64)>,
@@ -234,6 +242,7 @@ impl Engine {
             clock_ns: None,
             last_receive_ns: 0,
             chunk_details: None,
+            pending_volume: None,
             localization: None,
             initial_pose_pending: params.tracker.set_initial_pose,
             pending_prior: None,
@@ -386,6 +395,11 @@ impl Engine {
 
     /// The tracker's state after the latest chunk; `None` without the tracker or before its
     /// first chunk.
+    pub fn localization(&self) -> Option<&Localization> {
+        self.localization.as_ref()
+    }
+
+    /// The state of localization over time after the latest chunk (`None` without it).
     pub fn localization_state(&self) -> Option<TrackerState> {
         self.localization.as_ref().and_then(Localization::state)
     }
@@ -539,9 +553,7 @@ impl Engine {
             ));
             return;
         }
-        let r = g.effective_resolution_m_per_px();
-        let area = (f64::from(g.width_px) * r) * (f64::from(g.height_px) * r);
-        match Localization::new(&self.params.tracker, area.max(1.0)) {
+        match Localization::new(&self.params.tracker, g) {
             Ok(loc) => self.localization = Some(loc),
             Err(e) => out.push(log(
                 LogLevel::Error,
@@ -758,6 +770,7 @@ impl Engine {
                 stamps_ns: outcome.views.stamps_ns.clone(),
                 odom_from_cameras: outcome.views.odom_from_cameras.clone(),
                 candidates: outcome.candidates.clone(),
+                volume: self.pending_volume.take(),
             });
         }
         self.record(&outcome, decision.as_ref(), out);
@@ -766,13 +779,26 @@ impl Engine {
         )));
     }
 
-    /// The tracker's decision on a chunk; `None` without the tracker.
+    /// Localization's decision on a chunk; `None` without localization over time.
     fn track(&mut self, outcome: &ChunkOutcome, out: &mut Vec<Output>) -> Option<Decision> {
-        if self.initial_pose_pending && self.localization.is_some() {
+        if let Some(chunk) = &outcome.submap_chunk {
+            self.submap.push(chunk.clone());
+        }
+        let poses = self.odom_from_bases(outcome);
+        let query = match self.localization.as_mut()?.predict(&poses) {
+            Ok(q) => q,
+            Err(e) => {
+                out.push(log(
+                    LogLevel::Error,
+                    format!("chunk {}: localization failed: {e}", outcome.views.chunk_id),
+                ));
+                return None;
+            }
+        };
+        if self.initial_pose_pending {
             self.initial_pose_pending = false;
             let [x, y, yaw] = self.params.tracker.initial_pose;
-            let map_from_base =
-                fpl_tracking::localization::rigid_of(&fpl_tracking::tracker::Pose2::new(x, y, yaw));
+            let map_from_base = fpl_tracking::rigid_of(&fpl_tracking::Pose2::new(x, y, yaw));
             let cov = initial_pose_covariance(&self.params.tracker);
             let stamp = outcome.views.stamps_ns.first().copied().unwrap_or(0);
             self.apply_initial_pose(&map_from_base, &cov, stamp, false, out);
@@ -781,52 +807,139 @@ impl Engine {
             // Odometry has arrived with the chunk's views: a second miss is a warning.
             self.apply_initial_pose(&map_from_base, &cov, stamp, false, out);
         }
-        if let Some(chunk) = &outcome.submap_chunk {
-            self.submap.push(chunk.clone());
-        }
-        let (submap_candidates, submap_cameras) = self.submap_candidates(outcome.views.chunk_id);
-        let loc = self.localization.as_mut()?;
-        match loc.on_chunk(
-            &outcome.views.odom_from_cameras,
-            &outcome.candidates,
-            &submap_candidates,
-            &submap_cameras,
-        ) {
-            Ok(d) => Some(d),
+        let evidence = self.chunk_evidence(outcome, &query, out);
+        let assessment = match self.localization.as_mut()?.update(evidence.as_ref()) {
+            Ok(a) => a,
             Err(e) => {
                 out.push(log(
                     LogLevel::Error,
-                    format!(
-                        "chunk {}: tracker update failed: {e}",
-                        outcome.views.chunk_id
-                    ),
+                    format!("chunk {}: localization failed: {e}", outcome.views.chunk_id),
                 ));
-                None
+                return None;
             }
+        };
+        let refined = assessment
+            .leader()
+            .filter(|l| l.mass >= REFINE_FROM_MASS)
+            .and_then(|l| self.refine(outcome, &l.map_from_odom));
+        Some(self.localization.as_mut()?.decide(&assessment, refined))
+    }
+
+    /// `frames.base` in odom at each view's stamp (the camera itself where TF has no base):
+    /// localization measures travel, and anchors its belief, at the base.
+    fn odom_from_bases(&self, outcome: &ChunkOutcome) -> Vec<Rigid3> {
+        let v = &outcome.views;
+        v.stamps_ns
+            .iter()
+            .zip(&v.odom_from_cameras)
+            .zip(&v.camera_frames)
+            .map(|((&stamp, odom_from_camera), frame)| {
+                match self.tf.lookup(frame, &self.params.frames.base, stamp) {
+                    Ok(camera_from_base) => odom_from_camera * camera_from_base,
+                    Err(_) => *odom_from_camera,
+                }
+            })
+            .collect()
+    }
+
+    /// The chunk's scene placed in odom for the matcher, with the floorplan it is matched to.
+    fn scene_frame<'a>(
+        &'a self,
+        scene: &'a GroundScene,
+        odom_from_camera0: &'a Rigid3,
+    ) -> Option<(SceneFrame<'a>, &'a StoredFloorplan)> {
+        let plan = self.floorplan.as_ref()?;
+        let scale = plan
+            .geometry
+            .known_plan_from_density_scale(scene.density.projection.scale)?;
+        Some((
+            SceneFrame {
+                scene,
+                odom_from_camera0,
+                geometry: &plan.geometry,
+                scale,
+            },
+            plan,
+        ))
+    }
+
+    /// What the matcher looks at for `scene`.
+    fn match_input<'a>(
+        &self,
+        scene: &'a GroundScene,
+        plan: &'a StoredFloorplan,
+        positions: &'a [nalgebra::Point2<f64>],
+        chunk_id: u32,
+    ) -> MatchInput<'a> {
+        MatchInput {
+            density: &scene.density,
+            floorplan: &plan.image,
+            geometry: &plan.geometry,
+            view_positions_px: positions,
+            view_stamps_ns: &scene.view_stamps_ns,
+            ground_from_cameras: &scene.ground_from_cameras,
+            metric: scene.metric,
+            seed: chunk_seed(self.params.random_seed, chunk_id, SeedStream::Matcher),
         }
     }
 
-    /// The candidates of the accumulated submap and its cameras in odom (empty while it holds
-    /// fewer than two chunks, or when its alignment fails).
-    fn submap_candidates(&self, chunk_id: u32) -> (Vec<SceneCandidate>, Vec<Rigid3>) {
-        let (Some(plan), Some(Ok(scene))) = (
-            self.floorplan.as_ref(),
-            self.submap.scene(&self.params.density),
-        ) else {
-            return (Vec::new(), Vec::new());
+    /// The chunk's calibrated evidence for `query` (`None` when the chunk has no scene, its
+    /// matcher scores no volume or the scores do not fit the query).
+    fn chunk_evidence(
+        &mut self,
+        outcome: &ChunkOutcome,
+        query: &EvidenceQuery,
+        out: &mut Vec<Output>,
+    ) -> Option<LlrVolume> {
+        let scene = outcome.scene.as_ref()?;
+        let camera0 = outcome.views.odom_from_cameras.first()?;
+        let (frame, plan) = self.scene_frame(scene, camera0)?;
+        let request = frame.volume_request(query)?;
+        let positions = scene.view_positions_px();
+        let input = self.match_input(scene, plan, &positions, outcome.views.chunk_id);
+        let calibration = calibration_for(self.matcher.name())?;
+        let result = self.matcher.score_volume(&input, &request);
+        let volume = match result {
+            Ok(v) => v,
+            Err(e) => {
+                let why = format!(
+                    "chunk {}: no evidence for localization: {e}",
+                    outcome.views.chunk_id
+                );
+                let topic = self.params.topics.depth.clone();
+                self.warn(out, &topic, "no evidence", why);
+                return None;
+            }
         };
-        let config = AlignConfig::from(&self.params).for_tracking();
-        let outcome = align_scene(
-            &scene,
-            PlanRef {
-                image: &plan.image,
-                geometry: &plan.geometry,
-            },
-            &config,
-            self.matcher.as_ref(),
-            chunk_id,
-        );
-        (outcome.candidates, self.submap.odom_from_cameras())
+        let weight = self.params.tracker.evidence_weight as f32;
+        let evidence = evidence_of(query, &volume, &calibration, weight);
+        if self.chunk_details.is_some() {
+            self.pending_volume = Some(ChunkVolume {
+                chunk_id: outcome.views.chunk_id,
+                query: query.clone(),
+                volume,
+            });
+        }
+        evidence
+    }
+
+    /// The leading place refined on the accumulated submap (the chunk alone while the submap
+    /// holds one chunk): a windowed match around it.
+    fn refine(&self, outcome: &ChunkOutcome, leader: &fpl_tracking::Pose2) -> Option<Refined> {
+        let submap_scene = self.submap.scene(&self.params.density).and_then(Result::ok);
+        let submap_cameras = self.submap.odom_from_cameras();
+        let (scene, cameras) = match (&submap_scene, submap_cameras.first()) {
+            (Some(s), Some(_)) if self.submap.len() >= 2 => (s, &submap_cameras),
+            _ => (outcome.scene.as_ref()?, &outcome.views.odom_from_cameras),
+        };
+        let camera0 = cameras.first()?;
+        let (frame, plan) = self.scene_frame(scene, camera0)?;
+        let initial = frame.plan_from_density_of(leader)?;
+        let positions = scene.view_positions_px();
+        let input = self.match_input(scene, plan, &positions, outcome.views.chunk_id);
+        let refined = self.matcher.refine(&input, &initial).ok()??;
+        let map_from_odom = frame.map_from_odom_of(&refined.plan_from_density)?;
+        Some(Refined { map_from_odom })
     }
 
     /// Updates the statistics with a chunk's outcome and logs a rejection.
@@ -872,9 +985,9 @@ impl Engine {
 
     /// The statistics and the log line of a chunk the tracker judged.
     fn record_tracked(&mut self, outcome: &ChunkOutcome, d: &Decision, out: &mut Vec<Output>) {
-        self.stats.localization_state = d.status.state.to_string();
-        self.stats.leader_probability = d.status.leader.map_or(0.0, |l| l.probability);
-        self.stats.hypotheses = d.status.hypotheses;
+        self.stats.localization_state = d.state.to_string();
+        self.stats.leader_probability = d.leader_probability();
+        self.stats.hypotheses = d.places.len();
         let status = super::publish::tracked_status(outcome, d);
         self.stats.last_status = status.clone();
         if d.publish.is_some() {
@@ -885,7 +998,7 @@ impl Engine {
         self.stats.last_error = status.clone();
         // Faults are errors; a lost robot or the wrong floorplan a warning; a chunk that only
         // adds evidence while the tracker is not sure yet is expected, so INFO.
-        let level = match (&outcome.result, d.status.state) {
+        let level = match (&outcome.result, d.state) {
             (Err(r), _) if r.log_level() == LogLevel::Error => LogLevel::Error,
             (_, TrackerState::Lost | TrackerState::FloorplanMismatch) => LogLevel::Warn,
             _ => LogLevel::Info,

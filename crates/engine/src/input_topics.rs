@@ -35,8 +35,9 @@ impl InputTopic {
     /// Whether the engine reads this topic under `params`, so the live node subscribes to it:
     /// photos only for a learned reconstruction, depth and CameraInfo only for the depth
     /// backend, the IMU only for `gravity.source: imu`, the ground truth only for the
-    /// `ground_truth` test instrument, the floorplan topic only without `floorplan.path`, the
-    /// initial pose only with the tracker, `/clock` only with `use_sim_time`.
+    /// `ground_truth` test instrument, the floorplan topic only without `floorplan.path`,
+    /// `/clock` only with `use_sim_time`. `/initialpose` is always read: without localization
+    /// over time the engine says why it cannot use one.
     pub fn is_read(self, params: &crate::params::Params) -> bool {
         use crate::params::{GravitySource, MatcherBackend, ReconstructionBackend};
         let photos = params.reconstruction.backend != ReconstructionBackend::Depth;
@@ -46,7 +47,7 @@ impl InputTopic {
             Self::Floorplan => params.floorplan.path.is_empty(),
             Self::Imu => params.gravity.source == GravitySource::Imu,
             Self::GroundTruth => params.matcher.backend == MatcherBackend::GroundTruth,
-            Self::InitialPose => params.tracker.enabled,
+            Self::InitialPose => true,
             Self::Tf | Self::TfStatic => true,
             Self::Clock => params.use_sim_time,
         }

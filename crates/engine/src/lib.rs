@@ -20,6 +20,7 @@
 #![deny(missing_docs)]
 
 pub mod alignment;
+pub mod belief_step;
 pub mod chunker;
 pub mod convert;
 pub mod covariance;
@@ -53,6 +54,8 @@ pub use error::EngineError;
 pub use input_topics::{InputTopic, InputTopics};
 pub use inputs::{FloorplanFile, Input};
 pub use models::{GravityNet, Models};
-pub use outputs::{ChunkDetail, LogLevel, NODE_NAME, Output, OutputTopic, OutputTopics};
+pub use outputs::{
+    ChunkDetail, ChunkVolume, LogLevel, NODE_NAME, Output, OutputTopic, OutputTopics,
+};
 pub use rejection::ChunkRejection;
 pub use tf_buffer::{TfBuffer, TfBufferConfig, TfError, TfKind};

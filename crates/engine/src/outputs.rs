@@ -87,6 +87,19 @@ pub struct ChunkDetail {
     pub odom_from_cameras: Vec<fpl_core::frames::rigid::Rigid3>,
     /// The fitted alignment and the matcher's alternatives, best first.
     pub candidates: Vec<crate::alignment::SceneCandidate>,
+    /// The score volume localization over time asked for (robot mode), with its query.
+    pub volume: Option<ChunkVolume>,
+}
+
+/// A chunk's score volume and the belief query it answered.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChunkVolume {
+    /// The chunk id.
+    pub chunk_id: u32,
+    /// What was scored: the belief's grid, anchor, yaw bins and window.
+    pub query: fpl_tracking::localization::EvidenceQuery,
+    /// The matcher's raw scores.
+    pub volume: fpl_matcher::ScoreVolume,
 }
 
 /// Which published topic an output goes to.

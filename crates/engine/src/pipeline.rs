@@ -80,6 +80,8 @@ pub struct ChunkOutcome {
     pub views: ChunkViews,
     /// The density map, when it was made.
     pub density: Option<DensityMap>,
+    /// The chunk's scene (density map, cameras in the ground frame), when it was made.
+    pub scene: Option<GroundScene>,
     /// RANSAC's numbers.
     pub fit: FitStats,
     /// The fitted alignment (if any) and the matcher's alternatives, best first.
@@ -121,7 +123,7 @@ pub fn run_chunk(chunk: Chunk<ViewPayload>, ctx: &ChunkContext<'_>) -> ChunkOutc
         photos,
     };
     let mut fit = FitStats::default();
-    let mut density = None;
+    let mut scene = None;
     let mut candidates = Vec::new();
     let mut submap_chunk = None;
     let result = align(
@@ -129,13 +131,14 @@ pub fn run_chunk(chunk: Chunk<ViewPayload>, ctx: &ChunkContext<'_>) -> ChunkOutc
         &views,
         ctx,
         &mut fit,
-        &mut density,
+        &mut scene,
         &mut candidates,
         &mut submap_chunk,
     );
     ChunkOutcome {
         views,
-        density,
+        density: scene.as_ref().map(|s| s.density.clone()),
+        scene,
         fit,
         candidates,
         submap_chunk,
@@ -221,13 +224,13 @@ fn ground_scene(
     )
 }
 
-/// The chain from views to the alignment; leaves the density map and fit numbers behind.
+/// The chain from views to the alignment; leaves the scene and fit numbers behind.
 fn align(
     inputs: &ChunkInputs,
     views: &ChunkViews,
     ctx: &ChunkContext<'_>,
     fit: &mut FitStats,
-    density_out: &mut Option<DensityMap>,
+    scene_out: &mut Option<GroundScene>,
     candidates: &mut Vec<SceneCandidate>,
     submap_chunk: &mut Option<SubmapChunk>,
 ) -> Result<Alignment, ChunkRejection> {
@@ -247,6 +250,6 @@ fn align(
         }
         None => Err(ChunkRejection::NoFloorplan),
     };
-    *density_out = Some(scene.density);
+    *scene_out = Some(scene);
     result
 }

@@ -24,8 +24,9 @@ use fpl_msgs::geometry_msgs::{
 };
 use fpl_msgs::sensor_msgs::Image;
 use fpl_msgs::tf2_msgs::TFMessage;
+use fpl_tracking::Decision;
 use fpl_tracking::calibration;
-use fpl_tracking::localization::{Decision, rigid_of, robot_covariance};
+use fpl_tracking::pose2::{rigid_of, robot_covariance};
 
 pub use fpl_msgs::floorplan_localizer::{STATE_PER_CHUNK, STATUS_OK};
 
@@ -42,8 +43,8 @@ fn pose_is_finite(pose: &fpl_msgs::geometry_msgs::Pose) -> bool {
 pub fn tracked_status(outcome: &ChunkOutcome, decision: &Decision) -> String {
     match (&outcome.result, decision.publish.is_some()) {
         (_, true) => STATUS_OK.to_string(),
-        (Err(r), false) => format!("{r}; {}", decision.reason),
-        (Ok(_), false) => decision.reason.clone(),
+        (Err(r), false) => format!("{r}; {}", decision.reason()),
+        (Ok(_), false) => decision.reason(),
     }
 }
 
@@ -104,9 +105,9 @@ fn tracked_outputs(
     let newest_ns = views.stamps_ns.last().copied().unwrap_or(0);
     let mut msg = alignment_msg(outcome, params);
     msg.status = tracked_status(outcome, d);
-    msg.state = d.status.state.to_string();
-    msg.probability = d.status.leader.map_or(0.0, |l| l.probability);
-    msg.num_hypotheses = u32::try_from(d.status.hypotheses).unwrap_or(u32::MAX);
+    msg.state = d.state.to_string();
+    msg.probability = d.leader_probability();
+    msg.num_hypotheses = u32::try_from(d.places.len()).unwrap_or(u32::MAX);
     msg.view_poses.clear();
     let map_from_odom = d.publish.map(|p| rigid_of(&p));
     if let Some(map_from_odom) = &map_from_odom {
@@ -126,10 +127,11 @@ fn tracked_outputs(
         outputs.push(Output::Hypotheses(PoseArray {
             header: header(newest_ns, &params.frames.map),
             poses: d
-                .hypotheses
+                .places
                 .iter()
+                .map(|p| p.map_from_odom)
                 .filter(|h| h.is_finite())
-                .map(|h| pose_msg(&(rigid_of(h) * odom_from_body)))
+                .map(|h| pose_msg(&(rigid_of(&h) * odom_from_body)))
                 .filter(pose_is_finite)
                 .collect(),
         }));

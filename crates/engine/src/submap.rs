@@ -1,8 +1,8 @@
 //! The accumulated submap of robot mode: the clouds of the last chunks, merged in the odom
 //! frame (odometry chains them), as one [`GroundScene`] that the alignment stage matches like
-//! a chunk. A submap spans several rooms and tens of metres, so it separates twin rooms and
-//! turned corridors that one chunk cannot; the tracker uses its candidates to verify the
-//! hypotheses it holds ([`fpl_tracking::tracker::Tracker::verify`]).
+//! a chunk. A submap spans several rooms and tens of metres, so it pins down a place that one
+//! chunk fits loosely: localization over time refines its fix on it (a windowed match around
+//! the fix), and never counts it as evidence (its views are already counted by their chunks).
 //!
 //! The submap's ground frame is odom's (REP-105: z up, so gravity is -z); chunks keep at most
 //! [`POINTS_PER_CHUNK`] points (an even stride through the chunk's cloud).

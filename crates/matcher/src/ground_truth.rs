@@ -21,7 +21,7 @@
 //! drawing; they are kept, as the truth puts them there. The score is `1 - outlier_fraction`.
 
 use super::truth::TruthPoses;
-use super::{MatchInput, MatchResult, Matcher, MatcherError};
+use super::{Hypothesis, MatchInput, MatchResult, Matcher, MatcherError};
 use fpl_core::correspondence::Correspondence;
 use fpl_core::correspondence::DarknessSampler;
 use fpl_core::density::DensityMap;
@@ -112,6 +112,9 @@ pub enum TruthSource {
     Fixed(Sim2),
 }
 
+/// Rotation spread of the instrument's score volume, radians.
+pub const TRUTH_VOLUME_SIGMA_RAD: f64 = 0.1;
+
 /// TEST INSTRUMENT: correspondences made from the true `map_from_ground` (module doc).
 #[derive(Debug, Clone)]
 pub struct GroundTruthMatcher {
@@ -181,6 +184,58 @@ impl Matcher for GroundTruthMatcher {
             score: 1.0 - self.params.outlier_fraction,
             alternatives: Vec::new(),
             backend: GROUND_TRUTH_BACKEND,
+        })
+    }
+
+    /// The truth itself: the instrument refines any pose to the true alignment.
+    fn refine(
+        &self,
+        input: &MatchInput,
+        initial: &fpl_core::frames::Sim2,
+    ) -> Result<Option<Hypothesis>, MatcherError> {
+        let truth = checked_truth(self.truth_of(input), input)?;
+        let a = Point2::new(0.0, 0.0);
+        let b = Point2::new(1.0, 0.0);
+        let (pa, pb) = (plan_px_of(input, &truth, &a), plan_px_of(input, &truth, &b));
+        let rotation = (pb.y - pa.y).atan2(pb.x - pa.x);
+        let scale = (pb - pa).norm();
+        let _ = initial;
+        Ok(Some(Hypothesis {
+            plan_from_density: Sim2::new(scale, rotation, pa.coords),
+            score: 1.0,
+        }))
+    }
+
+    /// The truth as a volume: `exp(-d^2 / 2)` of the distance `d` (cells) from the anchor's true
+    /// cell times `exp(-a^2 / 2 s^2)` of the rotation error `a` (`s` = [`TRUTH_VOLUME_SIGMA_RAD`]).
+    fn score_volume(
+        &self,
+        input: &MatchInput,
+        request: &crate::VolumeRequest,
+    ) -> Result<crate::ScoreVolume, MatcherError> {
+        let truth = checked_truth(self.truth_of(input), input)?;
+        let a = request.anchor_density_px;
+        let at = plan_px_of(input, &truth, &a);
+        let ahead = plan_px_of(input, &truth, &Point2::new(a.x + 1.0, a.y));
+        let true_rotation = (ahead.y - at.y).atan2(ahead.x - at.x);
+        let (ci, cj) = (at.x / request.cell_px - 0.5, at.y / request.cell_px - 0.5);
+        let (w, h) = (request.width, request.height);
+        let mut scores = Vec::with_capacity(w * h * request.rotations_rad.len());
+        for &r in &request.rotations_rad {
+            let e = (r - true_rotation).sin().atan2((r - true_rotation).cos());
+            let yaw_term = (-0.5 * (e / TRUTH_VOLUME_SIGMA_RAD).powi(2)).exp();
+            for j in 0..h {
+                for i in 0..w {
+                    let d2 = (i as f64 - ci).powi(2) + (j as f64 - cj).powi(2);
+                    scores.push(((-0.5 * d2).exp() * yaw_term) as f32);
+                }
+            }
+        }
+        Ok(crate::ScoreVolume {
+            width: w,
+            height: h,
+            rotations: request.rotations_rad.len(),
+            scores,
         })
     }
 }

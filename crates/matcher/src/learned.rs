@@ -199,6 +199,68 @@ impl Matcher for LearnedMatcher {
             backend: LEARNED_BACKEND,
         })
     }
+
+    /// The matches as votes: every correspondence (density px -> original plan px, weighted by
+    /// its confidence) puts the anchor where the request's rotation and scale say, bilinearly on
+    /// the request's cells; the volume is the share of the votes near each cell (a 3 x 3 box
+    /// around it). A place many confident matches agree on scores high.
+    fn score_volume(
+        &self,
+        input: &MatchInput,
+        request: &crate::VolumeRequest,
+    ) -> Result<crate::ScoreVolume, MatcherError> {
+        let matched = self.find(input)?;
+        let total: f64 = matched.correspondences.iter().map(|c| c.confidence).sum();
+        let (w, h) = (request.width, request.height);
+        let mut scores = Vec::with_capacity(w * h * request.rotations_rad.len());
+        for &r in &request.rotations_rad {
+            let (sin, cos) = r.sin_cos();
+            let mut votes = vec![0.0f64; w * h];
+            for c in &matched.correspondences {
+                let d = c.source - request.anchor_density_px;
+                let rotated = nalgebra::Vector2::new(cos * d.x - sin * d.y, sin * d.x + cos * d.y);
+                let anchor = c.target - request.scale * rotated;
+                let (x, y) = (
+                    anchor.x / request.cell_px - 0.5,
+                    anchor.y / request.cell_px - 0.5,
+                );
+                let (x0, y0) = (x.floor(), y.floor());
+                let (fx, fy) = (x - x0, y - y0);
+                for (dx, dy, k) in [
+                    (0.0, 0.0, (1.0 - fx) * (1.0 - fy)),
+                    (1.0, 0.0, fx * (1.0 - fy)),
+                    (0.0, 1.0, (1.0 - fx) * fy),
+                    (1.0, 1.0, fx * fy),
+                ] {
+                    let (i, j) = (x0 + dx, y0 + dy);
+                    if i >= 0.0 && j >= 0.0 && (i as usize) < w && (j as usize) < h {
+                        votes[j as usize * w + i as usize] += c.confidence * k;
+                    }
+                }
+            }
+            for j in 0..h {
+                for i in 0..w {
+                    let mut near = 0.0;
+                    for jj in j.saturating_sub(1)..(j + 2).min(h) {
+                        for ii in i.saturating_sub(1)..(i + 2).min(w) {
+                            near += votes[jj * w + ii];
+                        }
+                    }
+                    scores.push(if total > 0.0 {
+                        (near / total) as f32
+                    } else {
+                        0.0
+                    });
+                }
+            }
+        }
+        Ok(crate::ScoreVolume {
+            width: w,
+            height: h,
+            rotations: request.rotations_rad.len(),
+            scores,
+        })
+    }
 }
 
 #[cfg(test)]

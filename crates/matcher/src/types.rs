@@ -160,4 +160,15 @@ pub trait Matcher: Send {
             backend: self.name(),
         })
     }
+
+    /// Refines an alignment already known to within a cell of the belief (`None`: the backend
+    /// does not refine, the caller keeps `initial`).
+    fn refine(
+        &self,
+        input: &MatchInput,
+        initial: &Sim2,
+    ) -> Result<Option<Hypothesis>, MatcherError> {
+        let _ = (input, initial);
+        Ok(None)
+    }
 }

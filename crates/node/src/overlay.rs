@@ -11,6 +11,28 @@ use image::GrayImage;
 
 /// The unresolved name of the overlay topic.
 pub const OVERLAY_TOPIC: &str = "~/overlay";
+/// The unresolved name of the belief topic.
+pub const BELIEF_TOPIC: &str = "~/belief";
+
+/// `~/belief` (`publish.belief: true`): the belief of localization over time seen from above,
+/// mono8, one pixel per cell (the drawing's pixels divided by `tracker.cell_m`), 255 at the most
+/// probable cell, square-root scaled.
+pub fn belief_image(belief: &fpl_tracking::belief::Belief, stamp_ns: i64, frame: &str) -> Image {
+    let g = belief.grid();
+    let (width, height) = (
+        u32::try_from(g.width).unwrap_or(u32::MAX),
+        u32::try_from(g.height).unwrap_or(u32::MAX),
+    );
+    Image {
+        header: header(stamp_ns, frame),
+        height,
+        width,
+        encoding: "mono8".into(),
+        is_bigendian: 0,
+        step: width,
+        data: belief.top_view(),
+    }
+}
 
 /// The overlay of an aligned chunk (density and alignment known), `None` otherwise. The
 /// cameras are those of the fitted alignment (the first candidate).
@@ -97,6 +119,7 @@ mod tests {
             stamps_ns: vec![5, 7_000_000_001],
             odom_from_cameras: vec![],
             candidates: vec![],
+            volume: None,
         };
         let msg = overlay_image(&detail, &plan).unwrap();
         assert_eq!((msg.width, msg.height, msg.step), (200, 100, 600));

@@ -9,7 +9,7 @@ use super::clock::NodeClock;
 use super::dds::{self, DISCOVERY_RANGE_ENV};
 use super::error::NodeError;
 use super::logger::{NodeLogger, output_enabled};
-use super::overlay::OVERLAY_TOPIC;
+use super::overlay::{BELIEF_TOPIC, OVERLAY_TOPIC};
 use super::parameters::{ParamGate, declarations};
 use super::qos::{input_qos, output_qos};
 use super::queue::InputQueue;
@@ -84,6 +84,8 @@ pub struct NodeSetup {
     pub outputs: OutputTopics,
     /// The resolved `~/overlay`, when `publish.overlay` is on.
     pub overlay: Option<String>,
+    /// The resolved `~/belief`, when `publish.belief` is on.
+    pub belief: Option<String>,
     /// Resolved service names.
     pub services: ServiceNames,
 }
@@ -120,6 +122,16 @@ impl NodeSetup {
         } else {
             None
         };
+        let belief = if params.publish.belief {
+            Some(resolve_name(
+                BELIEF_TOPIC,
+                &identity,
+                &ros_args.remaps,
+                RemapKind::Topic,
+            )?)
+        } else {
+            None
+        };
         let services = ServiceNames::resolve(&identity, &ros_args.remaps)?;
         Ok(Self {
             ros_args,
@@ -130,6 +142,7 @@ impl NodeSetup {
             inputs,
             outputs,
             overlay,
+            belief,
             services,
         })
     }
@@ -183,6 +196,7 @@ pub fn run<S: AsRef<str>>(args: &[S]) -> Result<(), NodeError> {
         &mut node,
         &setup.outputs,
         setup.overlay.as_deref(),
+        setup.belief.as_deref(),
     )?;
     let queue = Arc::new(InputQueue::new(&lanes(setup.params.queue.depth)));
     let readers = Readers {
@@ -317,6 +331,7 @@ fn make_publishers(
     node: &mut Node,
     outputs: &OutputTopics,
     overlay: Option<&str>,
+    belief: Option<&str>,
 ) -> Result<Publishers, NodeError> {
     let qos = |t: OutputTopic| output_qos(t);
     Ok(Publishers {
@@ -353,6 +368,9 @@ fn make_publishers(
         )?,
         // Volatile and reliable, as ~/density_map.
         overlay: overlay
+            .map(|name| dds::publisher(context, node, name, &qos(OutputTopic::DensityMap)))
+            .transpose()?,
+        belief: belief
             .map(|name| dds::publisher(context, node, name, &qos(OutputTopic::DensityMap)))
             .transpose()?,
     })

@@ -67,6 +67,8 @@ pub struct Publishers {
     pub hypotheses: Publisher<PoseArray>,
     /// `~/overlay`, when `publish.overlay` is on.
     pub overlay: Option<Publisher<Image>>,
+    /// `~/belief`, when `publish.belief` is on.
+    pub belief: Option<Publisher<Image>>,
 }
 
 /// Period of a rate in Hz; `None` for 0.
@@ -185,8 +187,32 @@ impl Worker {
             self.engine
                 .set_processing_time_ms(started.elapsed().as_secs_f64() * 1e3);
         }
+        let chunk_stamp = outputs.iter().find_map(|o| match o {
+            Output::Alignment(a) => Some(a.header.stamp.as_nanos()),
+            _ => None,
+        });
         self.publish_all(outputs);
         self.publish_overlays();
+        if let Some(stamp_ns) = chunk_stamp {
+            self.publish_belief(stamp_ns);
+        }
+    }
+
+    /// `~/belief` after a chunk, when localization over time runs.
+    fn publish_belief(&mut self, stamp_ns: i64) {
+        let Some(publisher) = &self.publishers.belief else {
+            return;
+        };
+        let frame = self.engine.params().frames.map.clone();
+        let Some(msg) = self
+            .engine
+            .localization()
+            .map(|l| super::overlay::belief_image(l.belief(), stamp_ns, &frame))
+        else {
+            return;
+        };
+        let e = publisher.publish(msg).err();
+        self.report("~/belief", e);
     }
 
     /// `~/overlay` for each chunk the engine aligned since the last call.

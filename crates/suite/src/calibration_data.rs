@@ -25,7 +25,7 @@ use fpl_engine::{ChunkDetail, Engine, Input};
 use fpl_sim::recipe::{Recipe, WorldChoice, default_data_dir};
 use fpl_sim::{Scene, SceneOptions, TrajectoryKind, make_scene, recording};
 use fpl_tracking::calibration::{RIGHT_WITHIN_DEG, RIGHT_WITHIN_M};
-use fpl_tracking::tracker::{Pose2, implied_map_from_odom};
+use fpl_tracking::{Pose2, implied_map_from_odom};
 use std::fmt::Write as _;
 use std::path::PathBuf;
 

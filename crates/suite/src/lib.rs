@@ -14,6 +14,7 @@ pub mod run;
 pub mod runner;
 pub mod split;
 pub mod table;
+pub mod volume_calibration;
 
 pub use catalog::{SUITE_NAMES, SUITE_VERSION, SuiteScene, suite_scenes};
 pub use run::{SceneRun, run_scene, write_chunk_images};

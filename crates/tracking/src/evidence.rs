@@ -7,6 +7,55 @@
 //! interpolated linearly and held constant beyond its ends, so a chunk cannot claim more than
 //! its most telling score ever did in training.
 
+/// The calibration of the `ground_truth` instrument's volume (`exp(-d^2 / 2)` of the distance
+/// to the true cell times the rotation term): by construction, not fitted. It measures
+/// everything but the matcher.
+pub fn instrument_calibration() -> ScoreCalibration {
+    ScoreCalibration {
+        lo: 0.0,
+        hi: 1.0,
+        llr: vec![-3.0, -1.0, 2.0, 6.0, 10.0],
+    }
+}
+
+/// The calibration of a matcher backend's raw volume scores (`None`: the backend computes no
+/// volume). The fitted tables are written between the markers by
+/// `scripts/fit_volume_calibration.py` from the training split only (docs/calibration.md).
+pub fn calibration_for(backend: &str) -> Option<ScoreCalibration> {
+    match backend {
+        "ground_truth" => Some(instrument_calibration()),
+        "classical" => Some(ScoreCalibration {
+            lo: CLASSICAL_LO,
+            hi: CLASSICAL_HI,
+            llr: CLASSICAL_LLR.to_vec(),
+        }),
+        "learned" => Some(ScoreCalibration {
+            lo: LEARNED_LO,
+            hi: LEARNED_HI,
+            llr: LEARNED_LLR.to_vec(),
+        }),
+        _ => None,
+    }
+}
+
+// BEGIN FITTED VOLUME CALIBRATION
+/// Raw score of the classical table's first entry.
+pub const CLASSICAL_LO: f32 = -0.5;
+/// Raw score of its last entry.
+pub const CLASSICAL_HI: f32 = 1.0;
+/// Log-likelihood ratios of the classical matcher's scores.
+pub const CLASSICAL_LLR: [f32; 16] = [
+    -4.4743, -4.4743, -4.4743, -4.4743, -4.4743, -4.4743, -3.2292, -1.3074, -0.7858, 0.1858,
+    1.1947, 2.5906, 4.3318, 5.8075, 6.8626, 7.1427,
+];
+/// Raw score of the learned table's first entry.
+pub const LEARNED_LO: f32 = 0.0;
+/// Raw score of its last entry.
+pub const LEARNED_HI: f32 = 1.0;
+/// Log-likelihood ratios of the learned matcher's scores.
+pub const LEARNED_LLR: [f32; 3] = [-2.0000, 0.0000, 4.0000];
+// END FITTED VOLUME CALIBRATION
+
 /// A score -> log-likelihood-ratio table.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ScoreCalibration {

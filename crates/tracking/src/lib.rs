@@ -1,7 +1,8 @@
-//! Localization over time: hypotheses of `map <- odom` chained across chunks by odometry
-//! ([`tracker`]), fed with each chunk's candidate alignments ([`candidate`]) weighed by a
-//! calibration of the matcher's scores ([`calibration`]); [`localization`] decides what the
-//! robot may act on. Pure: no ROS, DDS, async runtime, files or clock.
+//! Localization over time: a dense belief over `map <- odom` on a grid of the drawing
+//! ([`belief`]), moved by odometry and fed by each chunk's calibrated evidence ([`evidence`]);
+//! [`localization`] reads places off it and decides what the robot may act on ([`state`]).
+//! [`calibration`] turns a per-chunk candidate's score into a probability (chunks judged on
+//! their own). Pure: no ROS, DDS, async runtime, files or clock.
 #![deny(missing_docs)]
 
 pub mod belief;
@@ -10,7 +11,11 @@ pub mod candidate;
 pub mod evidence;
 pub mod localization;
 pub mod params;
-pub mod tracker;
+pub mod pose2;
+pub mod state;
 
 pub use candidate::SceneCandidate;
+pub use localization::{Decision, Localization};
 pub use params::TrackingParams;
+pub use pose2::{Pose2, implied_map_from_odom, pose2_of, rigid_of};
+pub use state::{TrackerState, Withheld};

@@ -1,446 +1,590 @@
-//! Localization over time inside the engine: each chunk's candidate alignments and the
-//! odometry travelled since the previous chunk go into the [`Tracker`]; what comes out is a
-//! [`Decision`]: the tracker's state, and the `map <- odom` to publish only when the robot
-//! may act on it.
+//! Localization over time on the dense belief ([`crate::belief`]): each chunk moves the belief
+//! by the odometry travelled since the previous one, multiplies in the chunk's evidence, reads
+//! the places off it, and decides what the robot may act on.
 //!
-//! - Candidates: every [`SceneCandidate`] (the RANSAC-fitted best and the matcher's
-//!   alternatives) becomes the `map <- odom` its views imply
-//!   ([`implied_map_from_odom`]) with the calibrated probability of its rank and score
-//!   ([`super::calibration`]). Its covariance is the alignment's uncertainty at the robot
-//!   ([`CANDIDATE_SIGMA_M`], [`CANDIDATE_SIGMA_RAD`]) carried to `map <- odom`: a yaw error
-//!   turns the odom origin about the robot, so it moves the translation by the lever arm.
-//! - Odometry: the path length and the turning of the views' cameras in odom since the last
-//!   chunk drive [`Tracker::predict`].
-//! - Publish gate: LOCALIZED, at least `tracker.min_travel_m` of travel since the tracker
-//!   (re)started, and, once a leader has been published, a different leader only after it led
-//!   `tracker.switch_chunks` consecutive chunks (hysteresis).
+//! A chunk is three calls, because the evidence is computed by the caller (the engine holds the
+//! matcher and the chunk's scene):
+//! 1. [`Localization::predict`]: the chunk's bases (or cameras) in odom move the anchor and
+//!    diffuse; the returned [`EvidenceQuery`] says which yaw bins and which cells to score
+//!    (every one for a global search; a window around the fix while LOCALIZED, which is what
+//!    keeps a localized robot cheap);
+//! 2. [`Localization::update`]: the log-likelihood ratios of those cells (none for a chunk that
+//!    saw nothing usable: the belief then only moves by odometry, so a fix survives chunks
+//!    without evidence) update the belief, and the leading place comes back as an
+//!    [`Assessment`];
+//! 3. [`Localization::decide`]: with the caller's refinement of the leading place (a windowed
+//!    match of the accumulated submap), the state and the `map <- odom` to publish.
+//!
+//! States: LOCALIZED when the leading place holds `tracker.localized_probability` of the mass,
+//! supported by `tracker.min_support` chunks' evidence, after `tracker.min_travel_m`; AMBIGUOUS
+//! when two places hold a share each; LOST when evidence took a fix's mass away;
+//! FLOORPLAN_MISMATCH when "no place" holds most of it; NOT_LOCALIZED otherwise. A chunk whose
+//! own evidence contradicts the fix is not published under it.
 
-use super::calibration;
-use super::tracker::{
-    Candidate, Pose2, Tracker, TrackerError, TrackerParams, TrackerState, TrackerStatus,
-    implied_map_from_odom,
-};
-use crate::candidate::SceneCandidate;
+use crate::belief::{Belief, BeliefError, BeliefGrid, BeliefRates, Mode, Motion};
+use crate::evidence::LlrVolume;
 use crate::params::TrackingParams;
+use crate::pose2::{Pose2, map_from_odom_covariance, travel};
+use crate::state::{TrackerState, Withheld};
 use fpl_core::frames::rigid::Rigid3;
 use fpl_core::frames::yaw_of;
-use nalgebra::{Matrix2, Matrix3, Translation3, UnitQuaternion, Vector2, Vector3};
-use std::fmt;
+use fpl_core::poses::MapGeometry;
+use nalgebra::{Matrix2, Matrix3, Point2, Vector2, Vector3};
+use thiserror::Error;
 
-/// Standard deviation of a candidate's robot position in the map, metres.
-pub const CANDIDATE_SIGMA_M: f64 = 0.3;
-/// Standard deviation of a candidate's robot heading in the map, radians (about 3 degrees).
-pub const CANDIDATE_SIGMA_RAD: f64 = 0.05;
-/// Share of the mass an operator's initial pose takes when it arrives.
-pub const INITIAL_POSE_WEIGHT: f64 = 0.8;
+/// Mass below which a leader counts as lost once it was a fix.
+pub const LOST_PROBABILITY: f64 = 0.5;
+/// Mass each of two places needs for AMBIGUOUS.
+pub const AMBIGUOUS_PROBABILITY: f64 = 0.15;
+/// Mass of "no place" for FLOORPLAN_MISMATCH.
+pub const MISMATCH_PROBABILITY: f64 = 0.9;
+/// A chunk's log-likelihood ratio near the fix below which it contradicts the fix.
+pub const CONTRADICTION_LLR: f64 = -1.0;
+/// A chunk supports a place when its ratio near the place is at least this.
+pub const SUPPORT_LLR: f64 = 1.0;
+/// Share of the mass an operator's initial pose takes.
+pub const INITIAL_POSE_WEIGHT: f64 = 0.9;
+/// Standard deviation of a published position that a refinement gives at least, metres.
+pub const MIN_SIGMA_M: f64 = 0.05;
+/// ... and of its yaw, radians.
+pub const MIN_SIGMA_RAD: f64 = 0.02;
 
-impl fmt::Display for TrackerState {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        use fpl_msgs::floorplan_localizer as names;
-        f.write_str(match self {
-            TrackerState::NotLocalized => names::STATE_NOT_LOCALIZED,
-            TrackerState::Ambiguous => names::STATE_AMBIGUOUS,
-            TrackerState::Localized => names::STATE_LOCALIZED,
-            TrackerState::Lost => names::STATE_LOST,
-            TrackerState::FloorplanMismatch => names::STATE_FLOORPLAN_MISMATCH,
-        })
+/// Why localization could not start or go on.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum LocalizationError {
+    /// The drawing has no metric scale.
+    #[error("localization over time needs a floorplan with a resolution")]
+    NotMetric,
+    /// The belief refused.
+    #[error(transparent)]
+    Belief(#[from] BeliefError),
+    /// No pose was given for the chunk.
+    #[error("a chunk without poses")]
+    NoPoses,
+}
+
+/// Which cells and yaw bins the caller scores for a chunk.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EvidenceQuery {
+    /// The belief's grid.
+    pub grid: BeliefGrid,
+    /// The anchor, metres in odom: the cells locate it.
+    pub anchor_odom: Vector2<f64>,
+    /// The yaw bins to score, with the `map <- odom` yaw of each.
+    pub bins: Vec<(usize, f64)>,
+    /// Only cells within this square window (centre cell, half side in cells), or all.
+    pub window: Option<(Point2<f64>, f64)>,
+}
+
+/// A place on the belief as a `map <- odom`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Place {
+    /// The place's mean `map <- odom`.
+    pub map_from_odom: Pose2,
+    /// Its probability mass.
+    pub mass: f64,
+    /// Its mean cell (fractional) and yaw bin.
+    pub cell: Point2<f64>,
+    /// Its yaw bin.
+    pub bin: usize,
+}
+
+/// What a chunk's evidence left: the places, best first, and "no place".
+#[derive(Debug, Clone, PartialEq)]
+pub struct Assessment {
+    /// The places, heaviest first (at most `tracker.max_hypotheses`).
+    pub places: Vec<Place>,
+    /// The mass of "no place on this drawing".
+    pub null: f64,
+    /// The chunk's best log-likelihood ratio near the leading place (`None`: no evidence).
+    pub chunk_llr_at_leader: Option<f64>,
+}
+
+impl Assessment {
+    /// The leading place.
+    pub fn leader(&self) -> Option<&Place> {
+        self.places.first()
     }
 }
 
-/// What the tracker made of a chunk.
+/// What localization made of a chunk: the typed decision every consumer reads.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Decision {
-    /// The state and the leader after the chunk.
-    pub status: TrackerStatus,
+    /// The state after the chunk.
+    pub state: TrackerState,
+    /// The places, heaviest first (`~/hypotheses`).
+    pub places: Vec<Place>,
+    /// The mass of "no place".
+    pub null: f64,
     /// The `map <- odom` to publish, when the robot may act on it.
     pub publish: Option<Pose2>,
-    /// Why nothing is published (empty when something is).
-    pub reason: String,
-    /// Covariance of the whole mixture about the published pose (x, y, yaw of `map <- odom`).
+    /// Why nothing is published (`None` when something is).
+    pub withheld: Option<Withheld>,
+    /// Covariance (x, y, yaw) of the published (or leading) `map <- odom`.
     pub covariance: Matrix3<f64>,
-    /// Every hypothesis' `map <- odom`, most probable first.
-    pub hypotheses: Vec<Pose2>,
 }
 
-/// The tracker and the bookkeeping around it.
+impl Decision {
+    /// The leading place's mass (0 without one).
+    pub fn leader_probability(&self) -> f64 {
+        self.places.first().map_or(0.0, |p| p.mass)
+    }
+
+    /// Why nothing is published, as text (empty when something is).
+    pub fn reason(&self) -> String {
+        self.withheld
+            .as_ref()
+            .map(ToString::to_string)
+            .unwrap_or_default()
+    }
+}
+
+/// The refinement of a place the caller could make (a match of the accumulated submap in a
+/// window around it).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Refined {
+    /// The refined `map <- odom`.
+    pub map_from_odom: Pose2,
+}
+
+/// Localization over time (module doc).
 #[derive(Debug, Clone)]
 pub struct Localization {
-    tracker: Tracker,
-    min_travel_m: f64,
-    switch_chunks: usize,
-    last_camera: Option<Rigid3>,
+    params: TrackingParams,
+    geometry: MapGeometry,
+    belief: Belief,
+    last_pose: Option<Rigid3>,
     travelled_m: f64,
-    published_leader: Option<u64>,
-    challenger: Option<(u64, usize)>,
-    last_state: Option<TrackerState>,
+    state: Option<TrackerState>,
+    /// The last published `map <- odom`.
+    published: Option<Pose2>,
+    /// A new leading place and the chunks it has led, before poses switch to it.
+    challenger: Option<(Pose2, usize)>,
+    /// The leading place and the chunks whose evidence supported it.
+    support: Option<(Pose2, usize)>,
+    chunks: usize,
+    query: Option<EvidenceQuery>,
 }
 
-/// The planar pose of a z-up rigid transform: x, y and the yaw about z.
-pub fn pose2_of(t: &Rigid3) -> Pose2 {
-    Pose2::new(
-        t.translation.vector.x,
-        t.translation.vector.y,
-        yaw_of(&t.rotation),
-    )
-}
-
-/// A planar pose as a rigid transform (z = 0, yaw about z).
-pub fn rigid_of(p: &Pose2) -> Rigid3 {
-    Rigid3::from_parts(
-        Translation3::new(p.x, p.y, 0.0),
-        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), p.yaw),
-    )
-}
-
-/// d(R(yaw) p)/d(yaw).
-fn rotated_derivative(yaw: f64, p: &Vector2<f64>) -> Vector2<f64> {
-    let (s, c) = yaw.sin_cos();
-    Matrix2::new(-s, -c, c, -s) * p
-}
-
-/// The covariance of `map <- odom` for a robot pose in the map known to `cov_robot` (x, y,
-/// yaw), the robot being at `robot_in_odom`: `t = p_map - R(yaw) p_odom`.
-pub fn map_from_odom_covariance(
-    map_from_odom: &Pose2,
-    robot_in_odom: &Vector2<f64>,
-    cov_robot: &Matrix3<f64>,
-) -> Matrix3<f64> {
-    let d = -rotated_derivative(map_from_odom.yaw, robot_in_odom);
-    let j = Matrix3::new(1.0, 0.0, d.x, 0.0, 1.0, d.y, 0.0, 0.0, 1.0);
-    j * cov_robot * j.transpose()
-}
-
-/// The covariance of the robot's pose in the map (x, y, yaw) given `map <- odom`'s: `p_map =
-/// R(yaw) p_odom + t`.
-pub fn robot_covariance(
-    map_from_odom: &Pose2,
-    robot_in_odom: &Vector2<f64>,
-    cov_map_from_odom: &Matrix3<f64>,
-) -> Matrix3<f64> {
-    let d = rotated_derivative(map_from_odom.yaw, robot_in_odom);
-    let j = Matrix3::new(1.0, 0.0, d.x, 0.0, 1.0, d.y, 0.0, 0.0, 1.0);
-    j * cov_map_from_odom * j.transpose()
-}
-
-/// The heading of a camera's optical axis in odom (about z).
-fn heading(camera: &Rigid3) -> f64 {
-    let z = camera.rotation * Vector3::z();
-    z.y.atan2(z.x)
-}
-
-/// Path length and absolute turning through `cameras`, starting from `from`.
-fn travel(from: Option<&Rigid3>, cameras: &[Rigid3]) -> (f64, f64) {
-    let mut prev = from;
-    let (mut metres, mut turned) = (0.0, 0.0);
-    for c in cameras {
-        if let Some(p) = prev {
-            let d = c.translation.vector - p.translation.vector;
-            metres += d.xy().norm();
-            let w = heading(c) - heading(p);
-            turned += w.sin().atan2(w.cos()).abs();
-        }
-        prev = Some(c);
-    }
-    (metres, turned)
+/// Floorplan pixels per map metre as a linear map (the drawing's axes and its origin's yaw).
+fn px_from_map(geometry: &MapGeometry) -> Matrix2<f64> {
+    let o = geometry.map_to_plan_px(&Point2::origin());
+    let x = geometry.map_to_plan_px(&Point2::new(1.0, 0.0)) - o;
+    let y = geometry.map_to_plan_px(&Point2::new(0.0, 1.0)) - o;
+    Matrix2::new(x.x, y.x, x.y, y.y)
 }
 
 impl Localization {
-    /// A tracker from `tracker.*` for a map of `map_area` square map units.
-    pub fn new(params: &TrackingParams, map_area: f64) -> Result<Self, TrackerError> {
-        let tracker = Tracker::new(TrackerParams {
-            map_area,
-            ..TrackerParams::from(params)
-        })?;
+    /// Localization on the drawing of `geometry` (metric) with `tracker.*`.
+    pub fn new(params: &TrackingParams, geometry: &MapGeometry) -> Result<Self, LocalizationError> {
+        if !geometry.has_metric_scale() {
+            return Err(LocalizationError::NotMetric);
+        }
+        let cell_px = params.cell_m / geometry.resolution_m_per_px;
+        let grid = BeliefGrid::new(
+            geometry.width_px,
+            geometry.height_px,
+            cell_px,
+            params.yaw_bins,
+        )
+        .ok_or(BeliefError::NotFinite { what: "the grid" })?;
+        let rates = BeliefRates {
+            drift_m_per_m: params.drift_m_per_m,
+            drift_rad_per_rad: params.drift_rad_per_rad,
+            drift_rad_per_m: params.drift_rad_per_m,
+            kidnap_per_m: params.kidnap_per_m,
+            null_per_m: params.null_per_m,
+            null_prior: params.null_prior,
+        };
+        let belief = Belief::new(grid, rates, Vector2::zeros(), px_from_map(geometry))?;
         Ok(Self {
-            tracker,
-            min_travel_m: params.min_travel_m,
-            switch_chunks: params.switch_chunks,
-            last_camera: None,
+            params: params.clone(),
+            geometry: *geometry,
+            belief,
+            last_pose: None,
             travelled_m: 0.0,
-            published_leader: None,
+            state: None,
+            published: None,
             challenger: None,
-            last_state: None,
+            support: None,
+            chunks: 0,
+            query: None,
         })
     }
 
     /// The state after the latest chunk, if any was seen.
     pub fn state(&self) -> Option<TrackerState> {
-        self.last_state
+        self.state
     }
 
-    /// Forgets every hypothesis and the travel so far.
+    /// The belief.
+    pub fn belief(&self) -> &Belief {
+        &self.belief
+    }
+
+    /// Forgets every place and the travel so far (global localization from scratch).
     pub fn reset(&mut self) {
-        self.tracker.reset();
+        self.belief.reset();
         self.travelled_m = 0.0;
-        self.published_leader = None;
+        self.state = None;
+        self.published = None;
         self.challenger = None;
-        self.last_state = None;
+        self.support = None;
+        self.chunks = 0;
+        self.query = None;
+    }
+
+    /// The `map <- odom` of the anchor at `cell` (fractional) with yaw `yaw`.
+    pub fn map_from_odom_at(&self, cell: &Point2<f64>, yaw: f64) -> Pose2 {
+        let (u, v) = self.belief.grid().centre_px(0, 0);
+        let g = self.belief.grid();
+        let px = Point2::new(u + cell.x * g.cell_px, v + cell.y * g.cell_px);
+        let x = self.geometry.plan_px_to_map(px.x, px.y);
+        let a = self.belief.anchor_odom();
+        let (s, c) = yaw.sin_cos();
+        Pose2::new(x.x - (c * a.x - s * a.y), x.y - (s * a.x + c * a.y), yaw)
+    }
+
+    /// The anchor's cell (fractional) under `map_from_odom`.
+    pub fn cell_of(&self, map_from_odom: &Pose2) -> Point2<f64> {
+        let x = map_from_odom.apply(&self.belief.anchor_odom());
+        let px = self.geometry.map_to_plan_px(&Point2::new(x.x, x.y));
+        let (i, j) = self.belief.grid().cell_of_px(px.x, px.y);
+        Point2::new(i, j)
     }
 
     /// An operator's pose of the robot in the map (x, y, yaw, with its covariance) at a time
-    /// the robot was at `odom_from_robot`.
+    /// the robot was at `odom_from_robot`: most of the mass goes to a Gaussian about it.
     pub fn initial_pose(
         &mut self,
         map_from_robot: &Rigid3,
         cov_robot: &Matrix3<f64>,
         odom_from_robot: &Rigid3,
-    ) -> Result<(), TrackerError> {
-        let map_from_odom = pose2_of(&(map_from_robot * odom_from_robot.inverse()));
+    ) -> Result<(), LocalizationError> {
+        let map_from_odom = crate::pose2::pose2_of(&(map_from_robot * odom_from_robot.inverse()));
         let robot = odom_from_robot.translation.vector.xy();
-        let covariance = map_from_odom_covariance(&map_from_odom, &robot, cov_robot);
-        self.published_leader = None;
+        // The prior is on the anchor: its spread adds the yaw lever arm from the robot.
+        let lever = (self.belief.anchor_odom() - robot).norm();
+        let sigma_m = (cov_robot[(0, 0)].max(cov_robot[(1, 1)]).max(0.0)).sqrt()
+            + lever * cov_robot[(2, 2)].max(0.0).sqrt();
+        let sigma_rad = cov_robot[(2, 2)].max(0.0).sqrt();
+        let g = *self.belief.grid();
+        let sigma_cells = (sigma_m / (g.cell_px * self.geometry.resolution_m_per_px)).max(0.5);
+        let cell = self.cell_of(&map_from_odom);
+        self.belief.apply_prior(
+            Vector2::new(cell.x, cell.y),
+            map_from_odom.yaw,
+            sigma_cells,
+            sigma_rad.max(g.bin_rad() / 2.0),
+            INITIAL_POSE_WEIGHT,
+        )?;
+        // The operator vouches for it: it needs no support of its own.
+        self.support = Some((map_from_odom, self.params.min_support));
+        self.published = None;
         self.challenger = None;
-        self.tracker.apply_prior(&Candidate {
-            map_from_odom,
-            covariance,
-            probability: INITIAL_POSE_WEIGHT,
-        })
+        Ok(())
     }
 
-    /// The candidates of a chunk whose views stood at `odom_from_cameras`.
-    pub fn candidates(
-        candidates: &[SceneCandidate],
-        odom_from_cameras: &[Rigid3],
-    ) -> Vec<Candidate> {
-        let n = odom_from_cameras.len().max(1) as f64;
-        let robot: Vector2<f64> = odom_from_cameras
-            .iter()
-            .map(|c| c.translation.vector.xy())
-            .sum::<Vector2<f64>>()
-            / n;
-        let cov_robot = Matrix3::from_diagonal(&Vector3::new(
-            CANDIDATE_SIGMA_M * CANDIDATE_SIGMA_M,
-            CANDIDATE_SIGMA_M * CANDIDATE_SIGMA_M,
-            CANDIDATE_SIGMA_RAD * CANDIDATE_SIGMA_RAD,
-        ));
-        candidates
-            .iter()
-            .filter_map(|c| {
-                let map_from_odom = implied_map_from_odom(&c.map_from_cameras, odom_from_cameras)?;
-                Some(Candidate {
-                    map_from_odom,
-                    covariance: map_from_odom_covariance(&map_from_odom, &robot, &cov_robot),
-                    probability: calibration::probability(c.rank, c.score),
-                })
-            })
-            .collect()
-    }
-
-    /// One chunk: views at `odom_from_cameras`, its candidates (empty when it was rejected
-    /// before the matcher or RANSAC found anything), and the candidates of the accumulated
-    /// submap whose views stood at `submap_cameras` (both empty without a submap).
-    pub fn on_chunk(
+    /// Step 1 (module doc): the chunk's poses in odom (bases, or cameras without a base; the
+    /// newest last) move the belief; what to score comes back.
+    pub fn predict(
         &mut self,
-        odom_from_cameras: &[Rigid3],
-        candidates: &[SceneCandidate],
-        submap_candidates: &[SceneCandidate],
-        submap_cameras: &[Rigid3],
-    ) -> Result<Decision, TrackerError> {
-        let (metres, turned) = travel(self.last_camera.as_ref(), odom_from_cameras);
-        if let Some(last) = odom_from_cameras.last() {
-            self.last_camera = Some(*last);
-        }
+        odom_from_poses: &[Rigid3],
+    ) -> Result<EvidenceQuery, LocalizationError> {
+        let last = *odom_from_poses.last().ok_or(LocalizationError::NoPoses)?;
+        let heading = |p: &Rigid3| yaw_of(&p.rotation);
+        let (metres, turned) = travel(self.last_pose.as_ref(), odom_from_poses, heading);
+        self.last_pose = Some(last);
         self.travelled_m += metres;
-        self.tracker.predict(metres, turned)?;
-        let candidates = Self::candidates(candidates, odom_from_cameras);
-        self.tracker.update(&candidates)?;
-        if !submap_candidates.is_empty() {
-            let verify = Self::candidates(submap_candidates, submap_cameras);
-            self.tracker.verify(&verify)?;
+        self.belief.predict(&Motion {
+            anchor_odom: last.translation.vector.xy(),
+            travelled_m: metres,
+            turned_rad: turned,
+        })?;
+        let g = *self.belief.grid();
+        let localized = self.state == Some(TrackerState::Localized);
+        let lead = if localized {
+            self.belief
+                .modes(self.mode_radius_cells(), self.mode_radius_bins(), 1)
+                .first()
+                .copied()
+        } else {
+            None
+        };
+        let (bins, window) = match lead {
+            Some(m) => {
+                let half = (self.params.window_deg.to_radians() / g.bin_rad()).ceil() as i64;
+                let centre = g.bin_of(m.yaw) as i64;
+                let k = g.yaw_bins as i64;
+                let bins: Vec<(usize, f64)> = (-half..=half)
+                    .map(|d| ((centre + d).rem_euclid(k)) as usize)
+                    .map(|b| (b, g.yaw_of(b)))
+                    .collect();
+                let radius = self.params.window_m / self.cell_m();
+                (bins, Some((Point2::new(m.i, m.j), radius)))
+            }
+            None => ((0..g.yaw_bins).map(|b| (b, g.yaw_of(b))).collect(), None),
+        };
+        let query = EvidenceQuery {
+            grid: g,
+            anchor_odom: self.belief.anchor_odom(),
+            bins,
+            window,
+        };
+        self.query = Some(query.clone());
+        Ok(query)
+    }
+
+    /// Metres per cell.
+    fn cell_m(&self) -> f64 {
+        self.belief.grid().cell_px * self.geometry.resolution_m_per_px
+    }
+
+    fn mode_radius_cells(&self) -> f64 {
+        (self.params.mode_radius_m / self.cell_m()).max(1.0)
+    }
+
+    fn mode_radius_bins(&self) -> usize {
+        let g = self.belief.grid();
+        ((self.params.mode_radius_deg.to_radians() / g.bin_rad()).round() as usize).max(1)
+    }
+
+    /// Step 2 (module doc): the chunk's evidence (`None`: none usable).
+    pub fn update(
+        &mut self,
+        evidence: Option<&LlrVolume>,
+    ) -> Result<Assessment, LocalizationError> {
+        if let Some(e) = evidence {
+            self.belief.update(e)?;
         }
-        let status = self.tracker.status();
-        self.last_state = Some(status.state);
-        let hypotheses = self
-            .tracker
-            .hypotheses()
-            .iter()
-            .map(|h| h.map_from_odom)
-            .collect();
-        let (publish, reason) = self.gate(&status);
-        let about = publish.or(status.leader.map(|l| l.map_from_odom));
-        let covariance = about
-            .and_then(|p| self.tracker.mixture_covariance(&p))
-            .unwrap_or_else(Matrix3::zeros);
-        Ok(Decision {
-            status,
-            publish,
-            reason,
-            covariance,
-            hypotheses,
+        self.chunks += 1;
+        let modes = self.belief.modes(
+            self.mode_radius_cells(),
+            self.mode_radius_bins(),
+            self.params.max_hypotheses,
+        );
+        let places: Vec<Place> = modes.iter().map(|m| self.place(m)).collect();
+        let chunk_llr_at_leader = match (evidence, places.first()) {
+            (Some(e), Some(p)) => Some(self.llr_near(e, p)),
+            _ => None,
+        };
+        // Support: chunks whose own evidence agrees with the (same) leading place.
+        if let Some(p) = places.first() {
+            let same = self
+                .support
+                .is_some_and(|(pose, _)| self.same_place(&pose, &p.map_from_odom));
+            let mut count = if same {
+                self.support.map_or(0, |s| s.1)
+            } else {
+                0
+            };
+            if chunk_llr_at_leader.is_some_and(|l| l >= SUPPORT_LLR) {
+                count += 1;
+            }
+            self.support = Some((p.map_from_odom, count));
+        }
+        Ok(Assessment {
+            places,
+            null: self.belief.null(),
+            chunk_llr_at_leader,
         })
     }
 
-    /// The publish gate (module doc).
-    fn gate(&mut self, status: &TrackerStatus) -> (Option<Pose2>, String) {
-        let Some(leader) = status.leader else {
-            self.challenger = None;
-            return (None, format!("{}: no hypothesis yet", status.state));
-        };
-        if status.state != TrackerState::Localized {
-            self.challenger = None;
-            if matches!(
-                status.state,
-                TrackerState::Lost | TrackerState::FloorplanMismatch
-            ) {
-                self.published_leader = None;
-            }
-            return (
-                None,
-                format!(
-                    "{}: leading hypothesis {:.2} probable ({} hypotheses, no hypothesis {:.2})",
-                    status.state, leader.probability, status.hypotheses, status.null_probability
-                ),
-            );
+    /// The place of a mode.
+    fn place(&self, m: &Mode) -> Place {
+        let cell = Point2::new(m.i, m.j);
+        let yaw = m.yaw;
+        Place {
+            map_from_odom: self.map_from_odom_at(&cell, yaw),
+            mass: m.mass,
+            cell,
+            bin: self.belief.grid().bin_of(yaw),
         }
-        if self.travelled_m < self.min_travel_m {
-            return (
-                None,
-                format!(
-                    "{}: waiting for motion ({:.2} m of {:.2} m travelled)",
-                    status.state, self.travelled_m, self.min_travel_m
-                ),
+    }
+
+    /// Whether two `map <- odom` put the anchor (the robot's newest position) within the mode
+    /// radius of each other.
+    fn same_place(&self, a: &Pose2, b: &Pose2) -> bool {
+        let anchor = self.belief.anchor_odom();
+        let d = a.apply(&anchor) - b.apply(&anchor);
+        let dyaw = a.minus(b).z.abs();
+        d.norm() <= self.params.mode_radius_m && dyaw <= self.params.mode_radius_deg.to_radians()
+    }
+
+    /// The best ratio of `e` near `p`.
+    fn llr_near(&self, e: &LlrVolume, p: &Place) -> f64 {
+        let g = self.belief.grid();
+        let r = self.mode_radius_cells();
+        let rb = self.mode_radius_bins() as i64;
+        let mut best = f64::NEG_INFINITY;
+        for db in -rb..=rb {
+            let k = (p.bin as i64 + db).rem_euclid(g.yaw_bins as i64) as usize;
+            let (i0, i1) = (
+                (p.cell.x - r).floor().max(0.0) as usize,
+                (p.cell.x + r).ceil() as usize,
             );
-        }
-        match self.published_leader {
-            Some(id) if id != leader.id => {
-                let count = match self.challenger {
-                    Some((c, n)) if c == leader.id => n + 1,
-                    _ => 1,
-                };
-                self.challenger = Some((leader.id, count));
-                if count < self.switch_chunks {
-                    return (
-                        None,
-                        format!(
-                            "{}: new leading hypothesis, {count} of {} chunks before switching",
-                            status.state, self.switch_chunks
-                        ),
-                    );
+            let (j0, j1) = (
+                (p.cell.y - r).floor().max(0.0) as usize,
+                (p.cell.y + r).ceil() as usize,
+            );
+            for j in j0..=j1.min(g.height.saturating_sub(1)) {
+                for i in i0..=i1.min(g.width.saturating_sub(1)) {
+                    best = best.max(f64::from(e.at(k, i, j)));
                 }
             }
-            _ => {}
         }
-        self.published_leader = Some(leader.id);
+        best
+    }
+
+    /// Step 3 (module doc): the decision, with the caller's refinement of the leading place.
+    pub fn decide(&mut self, a: &Assessment, refined: Option<Refined>) -> Decision {
+        let p = &self.params;
+        let state_before = self.state;
+        let leader = a.leader().copied();
+        let places_above = a
+            .places
+            .iter()
+            .filter(|q| q.mass >= AMBIGUOUS_PROBABILITY)
+            .count();
+        let leader_mass = leader.map_or(0.0, |l| l.mass);
+        let was_fix = matches!(
+            state_before,
+            Some(TrackerState::Localized | TrackerState::Lost)
+        );
+        let support = self.support.map_or(0, |s| s.1);
+        let (state, withheld) = if a.null >= MISMATCH_PROBABILITY {
+            (
+                TrackerState::FloorplanMismatch,
+                Some(Withheld::FloorplanMismatch { null: a.null }),
+            )
+        } else if leader_mass >= p.localized_probability && support >= p.min_support {
+            if self.travelled_m < p.min_travel_m {
+                (
+                    TrackerState::NotLocalized,
+                    Some(Withheld::WaitingForMotion {
+                        travelled_m: self.travelled_m,
+                        needed_m: p.min_travel_m,
+                    }),
+                )
+            } else {
+                (TrackerState::Localized, None)
+            }
+        } else if leader_mass >= p.localized_probability {
+            (
+                TrackerState::NotLocalized,
+                Some(Withheld::Unconfirmed {
+                    support,
+                    needed: p.min_support,
+                }),
+            )
+        } else if was_fix && leader_mass < LOST_PROBABILITY {
+            (
+                TrackerState::Lost,
+                Some(Withheld::Lost {
+                    leader: leader_mass,
+                }),
+            )
+        } else if places_above >= 2 {
+            (
+                TrackerState::Ambiguous,
+                Some(Withheld::Ambiguous {
+                    places: places_above,
+                    leader: leader_mass,
+                }),
+            )
+        } else {
+            (
+                TrackerState::NotLocalized,
+                Some(Withheld::NoPlaceYet {
+                    leader: leader_mass,
+                    needed: p.localized_probability,
+                }),
+            )
+        };
+        let mut withheld = withheld;
+        let mut publish = None;
+        if let (TrackerState::Localized, Some(l)) = (state, leader) {
+            // A refinement counts when it stays at the place.
+            let pose = refined
+                .map(|r| r.map_from_odom)
+                .filter(|r| self.same_place(r, &l.map_from_odom))
+                .unwrap_or(l.map_from_odom);
+            withheld = self.gate(&l, a.chunk_llr_at_leader);
+            if withheld.is_none() {
+                publish = Some(pose);
+                self.published = Some(pose);
+            }
+        } else {
+            self.challenger = None;
+            if matches!(state, TrackerState::Lost | TrackerState::FloorplanMismatch) {
+                self.published = None;
+            }
+        }
+        self.state = Some(state);
+        let about = publish.or(leader.map(|l| l.map_from_odom));
+        let covariance = about.map_or_else(Matrix3::zeros, |pose| self.covariance(&pose, a));
+        Decision {
+            state,
+            places: a.places.clone(),
+            null: a.null,
+            publish,
+            withheld,
+            covariance,
+        }
+    }
+
+    /// The publish gate of a LOCALIZED chunk: the chunk must not contradict the fix, and a new
+    /// place must lead `tracker.switch_chunks` chunks first.
+    fn gate(&mut self, leader: &Place, chunk_llr: Option<f64>) -> Option<Withheld> {
+        if let Some(llr) = chunk_llr.filter(|&l| l < CONTRADICTION_LLR) {
+            return Some(Withheld::ChunkContradicts { llr });
+        }
+        let moved = self
+            .published
+            .is_some_and(|p| !self.same_place(&p, &leader.map_from_odom));
+        if moved {
+            let led = match self.challenger {
+                Some((c, n)) if self.same_place(&c, &leader.map_from_odom) => n + 1,
+                _ => 1,
+            };
+            self.challenger = Some((leader.map_from_odom, led));
+            if led < self.params.switch_chunks {
+                return Some(Withheld::Switching {
+                    led,
+                    needed: self.params.switch_chunks,
+                });
+            }
+        }
         self.challenger = None;
-        (Some(leader.map_from_odom), String::new())
+        None
+    }
+
+    /// The covariance of `map <- odom` about `pose`: the spread of the belief's mass near it
+    /// (the cell and bin quantisation included), at least [`MIN_SIGMA_M`] / [`MIN_SIGMA_RAD`].
+    fn covariance(&self, pose: &Pose2, a: &Assessment) -> Matrix3<f64> {
+        let g = self.belief.grid();
+        let cell_m = self.cell_m();
+        // The leader's extent: its cells (a cell is uniform over its side: side^2 / 12) and the
+        // spread the mass has beyond one place.
+        let spread = a
+            .places
+            .iter()
+            .map(|q| {
+                let d = q.map_from_odom.minus(pose);
+                q.mass * d.component_mul(&d)
+            })
+            .fold(Vector3::zeros(), |s, v| s + v);
+        let quant_m = cell_m * cell_m / 12.0;
+        let quant_rad = g.bin_rad() * g.bin_rad() / 12.0;
+        let robot = self.belief.anchor_odom();
+        let cov_robot = Matrix3::from_diagonal(&Vector3::new(
+            (quant_m + spread.x).max(MIN_SIGMA_M * MIN_SIGMA_M),
+            (quant_m + spread.y).max(MIN_SIGMA_M * MIN_SIGMA_M),
+            (quant_rad + spread.z).max(MIN_SIGMA_RAD * MIN_SIGMA_RAD),
+        ));
+        map_from_odom_covariance(pose, &robot, &cov_robot)
     }
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use fpl_core::frames::Sim2;
-
-    fn camera(x: f64, y: f64, yaw: f64) -> Rigid3 {
-        // Optical frame looking along `yaw` in a z-up frame.
-        let optical = UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_matrix(
-            &Matrix3::new(0.0, 0.0, 1.0, -1.0, 0.0, 0.0, 0.0, -1.0, 0.0),
-        ));
-        Rigid3::from_parts(
-            Translation3::new(x, y, 1.0),
-            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw) * optical,
-        )
-    }
-
-    fn candidate(
-        rank: usize,
-        score: f64,
-        map_from_odom: &Rigid3,
-        odom: &[Rigid3],
-    ) -> SceneCandidate {
-        SceneCandidate {
-            rank,
-            score,
-            plan_from_density: Sim2::identity(),
-            map_from_cameras: odom.iter().map(|c| map_from_odom * c).collect(),
-        }
-    }
-
-    #[test]
-    fn heading_and_travel_follow_the_cameras() {
-        assert!((heading(&camera(0.0, 0.0, 0.4)) - 0.4).abs() < 1e-12);
-        let cams = [
-            camera(0.0, 0.0, 0.0),
-            camera(3.0, 4.0, 0.5),
-            camera(3.0, 4.0, -0.5),
-        ];
-        let (m, t) = travel(None, &cams);
-        assert!(
-            (m - 5.0).abs() < 1e-12 && (t - 1.5).abs() < 1e-12,
-            "{m} {t}"
-        );
-        let (m, _) = travel(Some(&camera(-1.0, 0.0, 0.0)), &cams[..1]);
-        assert!((m - 1.0).abs() < 1e-12);
-    }
-
-    #[test]
-    fn covariances_carry_the_yaw_lever_arm_both_ways() {
-        let p = Pose2::new(1.0, 2.0, 0.3);
-        let robot = Vector2::new(10.0, 0.0);
-        let cov = Matrix3::from_diagonal(&Vector3::new(0.01, 0.01, 0.0025));
-        let c = map_from_odom_covariance(&p, &robot, &cov);
-        // 10 m lever arm, 0.05 rad: 0.5 m of translation spread.
-        assert!((c[(0, 0)] + c[(1, 1)] - 0.02 - 0.25).abs() < 1e-9, "{c}");
-        let back = robot_covariance(&p, &robot, &c);
-        assert!((back - cov).abs().max() < 1e-12, "{back}");
-    }
-
-    #[test]
-    fn consistent_chunks_publish_after_motion_and_a_wrong_one_does_not_switch() {
-        let params = TrackingParams::default();
-        let mut loc = Localization::new(&params, 2500.0).unwrap();
-        let truth = rigid_of(&Pose2::new(4.0, -2.0, 0.6));
-        let wrong = rigid_of(&Pose2::new(-15.0, 9.0, 2.0));
-        let mut published = Vec::new();
-        for k in 0..6 {
-            let x = f64::from(k) * 2.0;
-            let odom: Vec<Rigid3> = (0..5)
-                .map(|i| {
-                    camera(
-                        x + 0.4 * f64::from(i),
-                        0.1 * f64::from(i),
-                        0.05 * f64::from(i),
-                    )
-                })
-                .collect();
-            let mut cands = vec![candidate(0, 0.9, &truth, &odom)];
-            if k == 4 {
-                // A confident wrong chunk: the leader must not jump to it.
-                cands = vec![candidate(0, 0.95, &wrong, &odom)];
-            }
-            let d = loc.on_chunk(&odom, &cands, &[], &[]).unwrap();
-            published.push(d.publish);
-            if let Some(p) = d.publish {
-                let t = pose2_of(&truth);
-                assert!(p.minus(&t).norm() < 0.05, "chunk {k}: {p:?}");
-                assert!(d.reason.is_empty());
-            } else {
-                assert!(!d.reason.is_empty());
-            }
-        }
-        assert!(published[0].is_none(), "one chunk is never enough");
-        assert!(published[5].is_some(), "{published:?}");
-        assert_eq!(loc.state(), Some(TrackerState::Localized));
-        loc.reset();
-        assert_eq!(loc.state(), None);
-    }
-
-    #[test]
-    fn an_initial_pose_then_one_agreeing_chunk_localizes() {
-        let params = TrackingParams::default();
-        let mut loc = Localization::new(&params, 2500.0).unwrap();
-        let truth = rigid_of(&Pose2::new(4.0, -2.0, 0.6));
-        let odom_robot = rigid_of(&Pose2::new(1.0, 0.0, 0.0));
-        let map_robot = truth * odom_robot;
-        let cov = Matrix3::from_diagonal(&Vector3::new(0.25, 0.25, 0.07));
-        loc.initial_pose(&map_robot, &cov, &odom_robot).unwrap();
-        let odom: Vec<Rigid3> = (0..5)
-            .map(|i| camera(1.0 + 0.4 * f64::from(i), 0.0, 0.0))
-            .collect();
-        let d = loc
-            .on_chunk(&odom, &[candidate(0, 0.8, &truth, &odom)], &[], &[])
-            .unwrap();
-        assert_eq!(d.status.state, TrackerState::Localized, "{d:?}");
-        assert!(d.publish.is_some());
-    }
-}
+mod tests;

@@ -217,6 +217,8 @@ param_group! {
     pub struct PublishParams {
         /// Publish ~/overlay (sensor_msgs/Image rgb8): each aligned chunk's density map and cameras drawn on the floorplan.
         overlay: bool = false,
+        /// Publish ~/belief (sensor_msgs/Image mono8): the belief of localization over time seen from above, one pixel per cell.
+        belief: bool = false,
     }
 }
 

@@ -71,6 +71,8 @@ pub const CLASSICAL_BACKEND: &str = "classical";
 
 /// Sigma of the wall-proximity map the free-space samples are checked against, finest-level px.
 const FREE_SPACE_SIGMA_PX: f64 = 1.5;
+/// Pyramid levels a refinement of a known place runs on (the finest ones).
+const REFINE_LEVELS: usize = 3;
 /// Narrowest wall-proximity sigma of a score volume, cells (a wall then still reaches the
 /// cells beside it).
 const VOLUME_MIN_SIGMA_CELLS: f64 = 0.75;
@@ -125,6 +127,61 @@ impl ClassicalMatcher {
             cache: Mutex::new(None),
             cell_maps: Mutex::new(None),
         })
+    }
+
+    /// `initial` (density px -> original plan px, the scale kept) refined on the two or three
+    /// finest levels of the wall pyramid by the pattern search of [`refine`]; the fit as the
+    /// score. For a place localization over time already knows to a cell of the belief.
+    pub fn refine_pose(
+        &self,
+        input: &MatchInput,
+        initial: &Sim2,
+    ) -> Result<Option<Hypothesis>, MatcherError> {
+        check_density(input.density)?;
+        if !initial.is_valid() {
+            return Ok(None);
+        }
+        let plan = self.plan_features(input.floorplan)?;
+        let size = input.density.size_px as usize;
+        let points = wall_points(&input.density.pixels, size, self.params.min_weight);
+        let Some(shape) = Footprint::of(&points) else {
+            return Ok(None);
+        };
+        let start = REFINE_LEVELS.min(plan.levels.len()).saturating_sub(1);
+        let sigma_d = self.params.sigma_density_px;
+        let maps: Vec<ScoreMap> = (0..=start)
+            .rev()
+            .filter_map(|i| {
+                let l = plan.levels.get(i)?;
+                let q = search::sigma_quarters(sigma_d, initial.scale, l.original_per_level);
+                Some(ScoreMap::new(
+                    l,
+                    f64::from(q) / 4.0,
+                    self.params.exterior_penalty,
+                ))
+            })
+            .collect();
+        let chain: Vec<&ScoreMap> = maps.iter().collect();
+        let Some(finest) = chain.last() else {
+            return Ok(None);
+        };
+        let refined = refine::refine(
+            &Candidate {
+                plan_from_density: *initial,
+                fit: f64::MIN,
+                level: start,
+            },
+            &chain,
+            &points,
+            &shape.centroid,
+            shape.extent_px / 2.0,
+            true,
+        );
+        let fit = corrected_fit(finest, &refined.plan_from_density, &points, &shape.centroid);
+        Ok(Some(Hypothesis {
+            plan_from_density: refined.plan_from_density,
+            score: score::fit_quality(fit),
+        }))
     }
 
     /// The score volume of `request` (see [`volume`]): the plan's walls on the request's
@@ -613,5 +670,13 @@ impl Matcher for ClassicalMatcher {
         request: &VolumeRequest,
     ) -> Result<ScoreVolume, MatcherError> {
         self.volume(input, request)
+    }
+
+    fn refine(
+        &self,
+        input: &MatchInput,
+        initial: &Sim2,
+    ) -> Result<Option<Hypothesis>, MatcherError> {
+        self.refine_pose(input, initial)
     }
 }

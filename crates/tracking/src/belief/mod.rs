@@ -335,6 +335,26 @@ impl Belief {
         Ok(())
     }
 
+    /// The belief seen from above: per cell the largest probability over yaw, as 8-bit gray
+    /// (`width x height`, row-major, 0 = none, 255 = the most probable cell; square-root
+    /// scaled so weak places stay visible).
+    pub fn top_view(&self) -> Vec<u8> {
+        let g = &self.grid;
+        let mut top = vec![0.0f32; g.slice_len()];
+        for slice in self.p.chunks_exact(g.slice_len().max(1)) {
+            for (t, &v) in top.iter_mut().zip(slice) {
+                *t = t.max(v);
+            }
+        }
+        let max = top.iter().copied().fold(0.0f32, f32::max);
+        if max <= 0.0 {
+            return vec![0; top.len()];
+        }
+        top.iter()
+            .map(|&v| ((v / max).sqrt() * 255.0).round().clamp(0.0, 255.0) as u8)
+            .collect()
+    }
+
     /// The places of the belief, most probable first (see [`modes::modes`]).
     pub fn modes(&self, radius_cells: f64, radius_bins: usize, max_modes: usize) -> Vec<Mode> {
         modes::modes(&self.p, &self.grid, radius_cells, radius_bins, max_modes)

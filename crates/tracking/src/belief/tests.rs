@@ -44,6 +44,10 @@ fn evidence_over(b: &Belief, k: usize, i: usize, j: usize, peak: f32, rest: f32)
 #[test]
 fn starts_uniform_and_sums_to_one() {
     let b = belief();
+    assert!(
+        b.top_view().iter().all(|&v| v == 255),
+        "uniform: every cell at the maximum"
+    );
     let total: f64 = b.probabilities().iter().map(|&v| f64::from(v)).sum::<f64>() + b.null();
     assert!((total - 1.0).abs() < 1e-4, "{total}");
     assert!((b.null() - 0.2).abs() < 1e-12);
@@ -72,6 +76,10 @@ fn consistent_evidence_makes_one_mode_that_follows_the_robot() {
         "{m:?}"
     );
     assert!((m[0].yaw - yaw).abs() < 0.1, "{m:?}");
+    let top = b.top_view();
+    let g = b.grid();
+    assert_eq!(top[(j0 - 10) * g.width + i0], 255);
+    assert!(top[0] < 10, "{}", top[0]);
 }
 
 #[test]

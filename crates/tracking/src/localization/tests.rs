@@ -1,0 +1,170 @@
+use super::*;
+use crate::pose2::rigid_of;
+use nalgebra::{Translation3, UnitQuaternion};
+
+/// A 30 m x 20 m drawing at 0.05 m / px with its origin at (0, 0).
+fn geometry() -> MapGeometry {
+    MapGeometry {
+        width_px: 600,
+        height_px: 400,
+        resolution_m_per_px: 0.05,
+        origin: [0.0, 0.0, 0.0],
+    }
+}
+
+fn base(x: f64, y: f64, yaw: f64) -> Rigid3 {
+    Rigid3::from_parts(
+        Translation3::new(x, y, 0.0),
+        UnitQuaternion::from_axis_angle(&nalgebra::Vector3::z_axis(), yaw),
+    )
+}
+
+/// Evidence that puts `peak` on the cells within one cell and one bin of where `truth` puts
+/// the query's anchor, and `rest` everywhere else it scores.
+fn evidence(
+    loc: &Localization,
+    q: &EvidenceQuery,
+    truth: &Pose2,
+    peak: f32,
+    rest: f32,
+) -> LlrVolume {
+    let g = q.grid;
+    let mut llr = vec![0.0f32; g.len()];
+    let cell = loc.cell_of(truth);
+    let bin = g.bin_of(truth.yaw) as i64;
+    for &(k, _) in &q.bins {
+        for j in 0..g.height {
+            for i in 0..g.width {
+                let dk = (k as i64 - bin).rem_euclid(g.yaw_bins as i64);
+                let dk = dk.min(g.yaw_bins as i64 - dk);
+                let near = (i as f64 - cell.x).abs() <= 1.0 && (j as f64 - cell.y).abs() <= 1.0;
+                llr[g.index(k, i, j)] = if near && dk <= 1 { peak } else { rest };
+            }
+        }
+    }
+    LlrVolume {
+        width: g.width,
+        height: g.height,
+        yaw_bins: g.yaw_bins,
+        llr,
+    }
+}
+
+/// Runs one chunk of bases along x from `x0`, with the evidence of `truth` (or none).
+fn chunk(loc: &mut Localization, x0: f64, truth: Option<&Pose2>, peak: f32) -> Decision {
+    let poses: Vec<Rigid3> = (0..5)
+        .map(|i| base(x0 + 0.4 * f64::from(i), 0.0, 0.0))
+        .collect();
+    let q = loc.predict(&poses).unwrap();
+    let e = truth.map(|t| evidence(loc, &q, t, peak, -1.0));
+    let a = loc.update(e.as_ref()).unwrap();
+    loc.decide(&a, None)
+}
+
+#[test]
+fn consistent_chunks_localize_after_motion_and_track() {
+    let mut loc = Localization::new(&TrackingParams::default(), &geometry()).unwrap();
+    let truth = Pose2::new(8.0, 6.0, 0.6);
+    let d = chunk(&mut loc, 0.0, Some(&truth), 9.0);
+    assert_ne!(
+        d.state,
+        TrackerState::Localized,
+        "one chunk is never enough: {d:?}"
+    );
+    assert!(d.withheld.is_some() && d.publish.is_none());
+    let mut published = None;
+    for k in 1..5 {
+        let d = chunk(&mut loc, 2.0 * f64::from(k), Some(&truth), 9.0);
+        if let Some(p) = d.publish {
+            published = Some(p);
+            // Cells of 0.2 m, bins of 5 deg: the place is right to a cell.
+            let e = p.minus(&truth);
+            assert!(e.xy().norm() < 0.3 && e.z.abs() < 0.06, "{p:?}");
+            assert_eq!(d.state, TrackerState::Localized);
+        }
+    }
+    assert!(published.is_some(), "never published");
+    // While LOCALIZED the query is a window, a few yaw bins.
+    let q = loc.predict(&[base(12.0, 0.0, 0.0)]).unwrap();
+    assert!(q.window.is_some() && q.bins.len() < 20, "{q:?}");
+    // A chunk without evidence keeps the fix.
+    let a = loc.update(None).unwrap();
+    let d = loc.decide(&a, None);
+    assert_eq!(d.state, TrackerState::Localized, "{d:?}");
+    loc.reset();
+    assert_eq!(loc.state(), None);
+}
+
+#[test]
+fn evidence_against_the_fix_withholds_then_loses_it() {
+    let mut loc = Localization::new(&TrackingParams::default(), &geometry()).unwrap();
+    let truth = Pose2::new(8.0, 6.0, 0.6);
+    for k in 0..4 {
+        chunk(&mut loc, 2.0 * f64::from(k), Some(&truth), 9.0);
+    }
+    assert_eq!(loc.state(), Some(TrackerState::Localized));
+    // Carried: chunks now fit somewhere else entirely (turned round, the robot on the drawing).
+    let elsewhere = Pose2::new(28.0, 10.0, std::f64::consts::PI);
+    let mut states = Vec::new();
+    for k in 4..9 {
+        let d = chunk(&mut loc, 2.0 * f64::from(k), Some(&elsewhere), 9.0);
+        if d.publish.is_some() {
+            let e = d.publish.unwrap().minus(&elsewhere);
+            assert!(
+                e.xy().norm() < 0.3,
+                "published the old place after the carry: {d:?}"
+            );
+        }
+        states.push(d.state);
+    }
+    assert!(
+        states.contains(&TrackerState::Lost) || states.contains(&TrackerState::NotLocalized),
+        "{states:?}"
+    );
+    assert_eq!(states.last(), Some(&TrackerState::Localized), "{states:?}");
+}
+
+#[test]
+fn a_wrong_drawing_ends_in_mismatch_and_publishes_nothing() {
+    let mut loc = Localization::new(&TrackingParams::default(), &geometry()).unwrap();
+    let g = *loc.belief().grid();
+    for k in 0..8 {
+        let poses = [base(2.0 * f64::from(k), 0.0, 0.0)];
+        let q = loc.predict(&poses).unwrap();
+        let llr = vec![-0.7f32; g.len()];
+        let e = LlrVolume {
+            width: g.width,
+            height: g.height,
+            yaw_bins: g.yaw_bins,
+            llr,
+        };
+        let _ = q;
+        let a = loc.update(Some(&e)).unwrap();
+        let d = loc.decide(&a, None);
+        assert!(d.publish.is_none());
+    }
+    assert_eq!(loc.state(), Some(TrackerState::FloorplanMismatch));
+}
+
+#[test]
+fn an_initial_pose_then_one_agreeing_chunk_localizes() {
+    let params = TrackingParams::default();
+    let mut loc = Localization::new(&params, &geometry()).unwrap();
+    let truth = Pose2::new(8.0, 6.0, 0.6);
+    let first = [base(0.0, 0.0, 0.0)];
+    loc.predict(&first).unwrap();
+    let odom_robot = base(0.0, 0.0, 0.0);
+    let map_robot = rigid_of(&truth) * odom_robot;
+    let cov = Matrix3::from_diagonal(&Vector3::new(0.25, 0.25, 0.07));
+    loc.initial_pose(&map_robot, &cov, &odom_robot).unwrap();
+    let d = chunk(&mut loc, 0.4, Some(&truth), 6.0);
+    let d = if d.publish.is_some() {
+        d
+    } else {
+        chunk(&mut loc, 1.6, Some(&truth), 6.0)
+    };
+    assert_eq!(d.state, TrackerState::Localized, "{d:?}");
+    let p = d.publish.unwrap();
+    assert!(p.minus(&truth).xy().norm() < 0.3, "{p:?}");
+    assert!(Localization::new(&params, &MapGeometry::unscaled(10, 10)).is_err());
+}
