@@ -39,10 +39,11 @@ RUST_FILE = REPO / "crates" / "tracking" / "src" / "evidence.rs"
 DOC_FILE = REPO / "docs" / "calibration.md"
 TRAIN_CSV = REPO / "data" / "calibration" / "volume_train.csv.gz"
 HELDOUT_CSV = REPO / "data" / "calibration" / "volume_heldout.csv.gz"
-LO, HI, POINTS = -0.5, 1.0, 16
+POINTS = 16
 # The raw score range of each backend's table (the classical score is a mean wall proximity
 # minus the exterior penalty; the learned one a share of votes).
 RANGES = {"classical": (-0.5, 1.0), "learned": (0.0, 1.0)}
+LO, HI = RANGES["classical"]
 ALPHA = 0.5
 BEGIN, END = "// BEGIN FITTED VOLUME CALIBRATION", "// END FITTED VOLUME CALIBRATION"
 DOC_BEGIN, DOC_END = "<!-- volume-calibration:begin -->", "<!-- volume-calibration:end -->"
@@ -208,6 +209,8 @@ def main(argv=None) -> int:
     p.add_argument("--doc", type=pathlib.Path)
     p.add_argument("--check", action="store_true", help="fail when the committed table differs")
     args = p.parse_args(argv)
+    global LO, HI
+    LO, HI = RANGES[args.backend]
     train = read_rows(args.train)
     if set(train["split"]) != {"train"}:
         raise SystemExit("the fit takes train rows only")

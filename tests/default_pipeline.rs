@@ -10,15 +10,19 @@ use fpl_sim::{SceneOptions, TrajectoryKind, WorldKind, make_scene, write_scene};
 use fpl_suite::run_scene;
 use std::path::{Path, PathBuf};
 
-/// The demo's scene: an office floor drawn in the architect style, a robot walk of 30 views
-/// in chunks of 10, 160 x 120 noisy depth.
+/// A robot walk of 30 views in chunks of 10 on a generated floor, 160 x 120 noisy depth.
 fn recipe(world: WorldKind, style: &str, seed: u64) -> Recipe {
+    walk(world, style, seed, 30)
+}
+
+/// The same walk with `views` views.
+fn walk(world: WorldKind, style: &str, seed: u64, views: usize) -> Recipe {
     Recipe {
         world: WorldChoice::Generated(world),
         style: style.into(),
         options: SceneOptions {
             trajectory: TrajectoryKind::Robot,
-            views: 30,
+            views,
             camera: PinholeCamera {
                 width_px: 160,
                 height_px: 120,
@@ -40,21 +44,25 @@ fn published_poses_of_the_default_pipeline_are_right() {
         (WorldKind::Rooms, "architect", 1),
         (WorldKind::Hall, "plain", 2),
     ] {
-        // Each chunk on its own, and the default robot mode (the tracker chains the chunks).
-        for (overrides, mode) in [
-            (vec!["tracker.enabled:=false".to_string()], "per chunk"),
-            (vec![], "tracker"),
+        // Each chunk of a 30-view walk on its own, and the default robot mode (the belief
+        // chains the chunks) on a 100-view walk.
+        for (overrides, mode, views) in [
+            (vec!["tracker.enabled:=false".to_string()], "per chunk", 30),
+            (vec![], "tracker", 100),
         ] {
             let dir = tempfile::tempdir().unwrap();
-            let run =
-                run_scene(&recipe(world, style, seed), dir.path(), &overrides, false).unwrap();
+            let recipe = walk(world, style, seed, views);
+            let run = run_scene(&recipe, dir.path(), &overrides, false).unwrap();
             let r = &run.report;
+            for b in fpl_suite::belief_eval::belief_records(&run.detail, 1.0) {
+                eprintln!("{world} seed {seed} {mode}: {b:?}");
+            }
             assert!(
                 r.notes.iter().any(|n| n == "matcher.backend: classical"),
                 "{:?}",
                 r.notes
             );
-            assert_eq!(r.chunks.num_chunks, 3, "{world}");
+            assert_eq!(r.chunks.num_chunks, views / 10, "{world}");
             for v in r.views.iter().filter(|v| v.posed) {
                 let ang = v.angular_error_deg.unwrap();
                 let pos = v.position_error_m.unwrap();
@@ -74,7 +82,11 @@ fn published_poses_of_the_default_pipeline_are_right() {
             } else {
                 tracked += posed;
                 // The first chunk alone never localizes the robot.
-                assert!(ok <= 2, "{world} seed {seed}: {ok} chunks published");
+                let first = r.chunks.rows.first().unwrap();
+                assert!(
+                    !first.chunk.is_ok(),
+                    "{world} seed {seed}: the first chunk published"
+                );
             }
         }
     }
@@ -82,7 +94,8 @@ fn published_poses_of_the_default_pipeline_are_right() {
         published >= 40,
         "{published} poses published chunk by chunk"
     );
-    assert!(tracked >= 10, "{tracked} poses published by the tracker");
+    eprintln!("published: {published} chunk by chunk, {tracked} by the belief");
+    assert!(tracked >= 30, "{tracked} poses published by the tracker");
 }
 
 /// Every file under `dir`, relative path and bytes, in a stable order.

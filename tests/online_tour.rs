@@ -93,7 +93,12 @@ fn online_metrics_of_a_replayed_tour_match_an_independent_count() {
     let run = run_scene(
         &recipe,
         dir.path(),
-        &["matcher.backend:=ground_truth".into()],
+        // The tour creeps (about 1 m of travel at the base in 40 views): the travel gate is
+        // lowered so that the metrics have published chunks to count.
+        &[
+            "matcher.backend:=ground_truth".into(),
+            "tracker.min_travel_m:=0.2".into(),
+        ],
         false,
     )
     .unwrap();

@@ -28,8 +28,8 @@ pub struct DemoArgs {
     /// Drawing style.
     #[arg(long, default_value = "architect")]
     pub style: String,
-    /// Number of depth images.
-    #[arg(long, default_value_t = 30)]
+    /// Number of depth images (10 per chunk: the belief needs a few chunks before it publishes).
+    #[arg(long, default_value_t = 80)]
     pub views: usize,
     /// Depth image size, WIDTHxHEIGHT.
     #[arg(long, default_value = "160x120")]
@@ -82,9 +82,36 @@ pub fn run(args: &DemoArgs) -> Result<()> {
         median(r.errors.position_error_m),
         ms.join(", ")
     );
+    // What a robot got, chunk by chunk: the state, the leading place's mass, and how far that
+    // place is from the truth (the simulator knows it).
+    let beliefs = fpl_suite::belief_eval::belief_records(&run.detail, 1.0);
+    for a in &run.detail.alignments {
+        let b = beliefs.iter().find(|b| b.chunk_id == a.chunk_id);
+        println!(
+            "demo: chunk {:>2}  {:<18} {}{}",
+            a.chunk_id,
+            a.state,
+            if a.status == fpl_msgs::floorplan_localizer::STATUS_OK {
+                "published".to_string()
+            } else {
+                a.status.clone()
+            },
+            b.map_or_else(String::new, |b| format!(
+                "  [leader {:.2}{}]",
+                b.leader_mass,
+                b.leader_error.map_or_else(String::new, |(m, deg)| format!(
+                    ", {m:.2} m / {deg:.1} deg from the truth"
+                ))
+            )),
+        );
+    }
     println!(
         "demo: trajectory    {}",
         run.report_dir.join("trajectory.png").display()
+    );
+    println!(
+        "demo: timeline      {}",
+        run.report_dir.join("timeline.png").display()
     );
     println!(
         "demo: report        {}",

@@ -10,7 +10,7 @@ use std::path::PathBuf;
 #[derive(Debug, clap::Args)]
 pub struct SuiteArgs {
     /// Suite: indoor, unknown-scale, single-view, exterior, real-drawings, ambiguous, tracking,
-    /// kidnap, wrong-floorplan, or all.
+    /// kidnap, wrong-floorplan, all (these nine), or tours-ci (the few tours CI runs).
     #[arg(long)]
     pub name: String,
     /// Output folder.

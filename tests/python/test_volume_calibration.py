@@ -58,10 +58,16 @@ def test_the_fit_recovers_a_known_ratio_and_is_monotone():
         "score": np.concatenate([right, wrong]),
         "right": np.concatenate([np.ones(right.size, bool), np.zeros(wrong.size, bool)]),
     }
-    table = fv.fit(rows)
+    saved = fv.LO, fv.HI
+    fv.LO, fv.HI = -0.5, 1.0
+    try:
+        table = fv.fit(rows)
+        llr = {s: fv.llr_of(table, np.array([s]))[0] for s in [0.2, 0.3, 0.4]}
+    finally:
+        fv.LO, fv.HI = saved
     assert np.all(np.diff(table) >= -1e-12), table
     # log N(s; 0.6, 0.12) - log N(s; 0, 0.12) = (0.6 s - 0.18) / 0.0144, where both have data.
     for s in [0.2, 0.3, 0.4]:
         want = (0.6 * s - 0.18) / 0.0144
-        got = fv.llr_of(table, np.array([s]))[0]
+        got = llr[s]
         assert abs(got - want) < 1.5, (s, got, want)

@@ -771,6 +771,16 @@ impl Engine {
                 odom_from_cameras: outcome.views.odom_from_cameras.clone(),
                 candidates: outcome.candidates.clone(),
                 volume: self.pending_volume.take(),
+                decision: decision.clone(),
+                belief_top: self.localization.as_ref().map(|l| {
+                    let g = l.belief().grid();
+                    super::outputs::BeliefTop {
+                        width: g.width,
+                        height: g.height,
+                        cell_px: g.cell_px,
+                        pixels: l.belief().top_view(),
+                    }
+                }),
             });
         }
         self.record(&outcome, decision.as_ref(), out);

@@ -55,7 +55,7 @@ pub use input_topics::{InputTopic, InputTopics};
 pub use inputs::{FloorplanFile, Input};
 pub use models::{GravityNet, Models};
 pub use outputs::{
-    ChunkDetail, ChunkVolume, LogLevel, NODE_NAME, Output, OutputTopic, OutputTopics,
+    BeliefTop, ChunkDetail, ChunkVolume, LogLevel, NODE_NAME, Output, OutputTopic, OutputTopics,
 };
 pub use rejection::ChunkRejection;
 pub use tf_buffer::{TfBuffer, TfBufferConfig, TfError, TfKind};

@@ -89,6 +89,25 @@ pub struct ChunkDetail {
     pub candidates: Vec<crate::alignment::SceneCandidate>,
     /// The score volume localization over time asked for (robot mode), with its query.
     pub volume: Option<ChunkVolume>,
+    /// Localization's decision on the chunk (robot mode): its places, null mass and state.
+    pub decision: Option<fpl_tracking::localization::Decision>,
+    /// The belief after the chunk seen from above (robot mode).
+    pub belief_top: Option<BeliefTop>,
+}
+
+/// The belief seen from above: where the robot is, one pixel per cell, 255 at the most
+/// probable cell (square-root scaled), cell `(i, j)` covering floorplan pixels
+/// `[i, i + 1) * cell_px` x `[j, j + 1) * cell_px`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BeliefTop {
+    /// Cells across.
+    pub width: usize,
+    /// Cells down.
+    pub height: usize,
+    /// Cell side, floorplan pixels.
+    pub cell_px: f64,
+    /// One value per cell, row-major.
+    pub pixels: Vec<u8>,
 }
 
 /// A chunk's score volume and the belief query it answered.

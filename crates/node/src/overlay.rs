@@ -120,6 +120,8 @@ mod tests {
             odom_from_cameras: vec![],
             candidates: vec![],
             volume: None,
+            decision: None,
+            belief_top: None,
         };
         let msg = overlay_image(&detail, &plan).unwrap();
         assert_eq!((msg.width, msg.height, msg.step), (200, 100, 600));

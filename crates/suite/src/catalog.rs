@@ -15,6 +15,9 @@
 //! - `tracking`: tours of 100-150 views, 10-view chunks, known scale.
 //! - `kidnap`: tours of 120-150 views, carried to another room half way.
 //! - `wrong-floorplan`: tours of 60-80 views over a building whose drawing is another's.
+//!
+//! [`GATE_SUITE`] (`tours-ci`, not in `all`): the first scenes of `tracking` (both sides, cut to
+//! [`GATE_TOUR_VIEWS`] views) and of `wrong-floorplan`, small enough for the test command.
 
 use super::SuiteError;
 use super::split::{HELD_OUT_REAL_FLOORS, HELD_OUT_WORLDS, Split, TRAIN_WORLDS};
@@ -41,6 +44,15 @@ pub const SUITE_NAMES: [&str; 9] = [
 
 /// The suites of localization over time (tours on the train / held-out split).
 pub const TOUR_SUITES: [&str; 3] = ["tracking", "kidnap", "wrong-floorplan"];
+
+/// The tour suite CI runs (`tests/tour_gate.rs`): a few scenes of the tour suites.
+pub const GATE_SUITE: &str = "tours-ci";
+/// Tracking tours of the gate: the first this many scenes of `tracking` ...
+pub const GATE_TRACKING_TOURS: usize = 4;
+/// ... cut to this many views.
+pub const GATE_TOUR_VIEWS: usize = 80;
+/// Wrong-floorplan tours of the gate: the first this many scenes of `wrong-floorplan`.
+pub const GATE_WRONG_FLOORPLAN_TOURS: usize = 2;
 
 /// Depth images at least this wide are read every [`WIDE_DEPTH_STRIDE_PX`] pixels.
 const WIDE_CAMERA_PX: u32 = 640;
@@ -88,6 +100,24 @@ fn base(
 
 /// The scenes of suite `name` (`data_dir`: the MLStructFP folder; `None` = default).
 pub fn suite_scenes(name: &str, data_dir: Option<&Path>) -> Result<Vec<SuiteScene>, SuiteError> {
+    if name == GATE_SUITE {
+        let mut scenes: Vec<SuiteScene> = suite_scenes("tracking", data_dir)?
+            .into_iter()
+            .take(GATE_TRACKING_TOURS)
+            .collect();
+        for s in &mut scenes {
+            s.recipe.options.views = s.recipe.options.views.min(GATE_TOUR_VIEWS);
+        }
+        scenes.extend(
+            suite_scenes("wrong-floorplan", data_dir)?
+                .into_iter()
+                .take(GATE_WRONG_FLOORPLAN_TOURS),
+        );
+        for s in &mut scenes {
+            s.name = format!("{GATE_SUITE}-{}", s.name);
+        }
+        return Ok(scenes);
+    }
     let data_dir = data_dir.map_or_else(default_data_dir, Path::to_path_buf);
     let suite_index =
         SUITE_NAMES
@@ -330,6 +360,26 @@ mod tests {
                 .collect();
             assert!(cameras.len() >= 3, "{name}: {cameras:?}");
         }
+    }
+
+    #[test]
+    fn the_gate_suite_is_the_first_tours_of_both_sides_cut_short() {
+        let gate = suite_scenes(GATE_SUITE, None).unwrap();
+        let tracking = suite_scenes("tracking", None).unwrap();
+        assert_eq!(gate.len(), GATE_TRACKING_TOURS + GATE_WRONG_FLOORPLAN_TOURS);
+        for (g, t) in gate.iter().zip(&tracking).take(GATE_TRACKING_TOURS) {
+            assert_eq!(g.recipe.world, t.recipe.world);
+            assert_eq!(g.recipe.options.seed, t.recipe.options.seed);
+            assert_eq!(g.recipe.options.views, GATE_TOUR_VIEWS);
+        }
+        let sides: std::collections::HashSet<_> = gate.iter().map(|s| s.split).collect();
+        assert_eq!(sides.len(), 2);
+        assert_eq!(
+            gate.iter()
+                .filter(|s| s.recipe.options.wrong_floorplan.is_some())
+                .count(),
+            GATE_WRONG_FLOORPLAN_TOURS
+        );
     }
 
     #[test]

@@ -8,6 +8,7 @@
 //! [`calibration_data`] makes the per-candidate data the score calibration is fitted on.
 #![deny(missing_docs)]
 
+pub mod belief_eval;
 pub mod calibration_data;
 pub mod catalog;
 pub mod run;
@@ -16,7 +17,7 @@ pub mod split;
 pub mod table;
 pub mod volume_calibration;
 
-pub use catalog::{SUITE_NAMES, SUITE_VERSION, SuiteScene, suite_scenes};
+pub use catalog::{GATE_SUITE, SUITE_NAMES, SUITE_VERSION, SuiteScene, suite_scenes};
 pub use run::{SceneRun, run_scene, write_chunk_images};
 pub use runner::{SuiteOptions, SuiteResult, run_suite};
 pub use table::{ChunkRecord, OnlineAggregate, SceneGroup, SceneRecord, SuiteTable};

@@ -4,6 +4,7 @@
 
 use super::SuiteError;
 use fpl_app::replay::{ReplayDetail, ReplayOptions, run_detailed};
+use fpl_engine::BeliefTop;
 use fpl_report::overlay::cameras_plan_px;
 use fpl_report::{REPORT_JSON, Report, draw_overlay_with_cameras};
 use fpl_sim::{Recipe, Scene, WrittenScene, make_scene, write_scene};
@@ -95,13 +96,43 @@ pub fn run_scene(
     })
 }
 
-/// Writes each kept chunk's density map (`chunk_NNN_density.png`) and, for aligned chunks,
-/// its overlay on the floorplan (`chunk_NNN_overlay.png`) into `dir/chunks`; returns the files.
+/// The belief over the drawing: the drawing in grey, the robot's probable positions in red
+/// (the top view's value as the opacity).
+pub fn belief_over_plan(plan: &image::RgbImage, top: &BeliefTop) -> image::RgbImage {
+    let (w, h) = plan.dimensions();
+    image::RgbImage::from_fn(w, h, |x, y| {
+        let p = plan.get_pixel(x, y).0;
+        let grey = (u16::from(p[0]) + u16::from(p[1]) + u16::from(p[2])) / 3;
+        let grey = f64::from(grey) * 0.8 + 51.0;
+        let i = (f64::from(x) / top.cell_px) as usize;
+        let j = (f64::from(y) / top.cell_px) as usize;
+        let v = if i < top.width && j < top.height {
+            f64::from(top.pixels[j * top.width + i]) / 255.0
+        } else {
+            0.0
+        };
+        let a = 0.85 * v;
+        let mix = |c: f64| (grey * (1.0 - a) + c * a).round().clamp(0.0, 255.0) as u8;
+        image::Rgb([mix(230.0), mix(20.0), mix(20.0)])
+    })
+}
+
+/// Writes each kept chunk's density map (`chunk_NNN_density.png`), for aligned chunks its
+/// overlay on the floorplan (`chunk_NNN_overlay.png`), and in robot mode the belief after it
+/// over the drawing (`chunk_NNN_belief.png`, [`belief_over_plan`]) into `dir/chunks`; returns
+/// the files.
 pub fn write_chunk_images(run: &SceneRun, dir: &Path) -> Result<Vec<PathBuf>, SuiteError> {
     let out = dir.join(CHUNKS_DIR);
     std::fs::create_dir_all(&out).map_err(|e| io_err(&out, e))?;
     let mut files = Vec::new();
     for d in &run.detail.chunk_details {
+        if let Some(top) = &d.belief_top {
+            let p = out.join(format!("chunk_{:03}_belief.png", d.chunk_id));
+            belief_over_plan(&run.scene.plan.image, top)
+                .save(&p)
+                .map_err(|e| image_err(&p, e))?;
+            files.push(p);
+        }
         let Some(density) = &d.density else { continue };
         let Some(gray) =
             GrayImage::from_raw(density.size_px, density.size_px, density.pixels.clone())

@@ -153,8 +153,10 @@ pub fn run_suite(
         let records = chunk_records(&options.name, &scene.name, scene.split, &run);
         let summary = run.report.metrics.overall.clone();
         let online = online_of(&run);
+        let belief =
+            crate::belief_eval::summarize(&crate::belief_eval::belief_records(&run.detail, 1.0));
         progress(&format!(
-            "{}: {} views, coverage {:.0} %, combined {:.0} %, {} of {} chunks ok{}",
+            "{}: {} views, coverage {:.0} %, combined {:.0} %, {} of {} chunks ok{}{}",
             scene.name,
             run.report.counts.evaluated,
             100.0 * summary.coverage,
@@ -165,6 +167,12 @@ pub fn run_suite(
                 ", online recall {:.0} %",
                 100.0 * o.recall
             )),
+            belief.map_or_else(String::new, |b| format!(
+                ", belief leader right {:.0} % (late {:.0} %), median mass on the truth {:.2}",
+                100.0 * b.leader_right,
+                100.0 * b.late_leader_right.unwrap_or(0.0),
+                b.truth_mass_median
+            )),
         ));
         table.scenes.push(SceneRecord {
             scene: scene.name.clone(),
@@ -174,6 +182,7 @@ pub fn run_suite(
             kidnapped: run.scene.kidnapped_at.is_some(),
             wrong_floorplan: run.scene.options.wrong_floorplan.is_some(),
             online,
+            belief,
         });
         table.chunks.extend(records);
         if !options.keep_bags {

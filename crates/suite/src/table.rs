@@ -72,6 +72,8 @@ pub struct SceneRecord {
     pub kidnapped: bool,
     /// The floorplan showed another building.
     pub wrong_floorplan: bool,
+    /// The belief against the truth (`None` without localization over time).
+    pub belief: Option<crate::belief_eval::BeliefSummary>,
 }
 
 /// A group of scenes the online numbers are aggregated over.
@@ -136,6 +138,12 @@ pub struct OnlineAggregate {
     pub published_any: usize,
     /// Scenes that reached `FLOORPLAN_MISMATCH`.
     pub mismatch_any: usize,
+    /// Mean share of chunks whose belief leader is the truth (scenes of the right drawing).
+    pub belief_leader_right: Option<f64>,
+    /// The same after the first third of each scene.
+    pub belief_late_leader_right: Option<f64>,
+    /// Mean of the scenes' median mass on the truth.
+    pub belief_truth_mass: Option<f64>,
 }
 
 /// Everything a suite table is made of.
@@ -248,6 +256,11 @@ impl SuiteTable {
             .iter()
             .filter_map(|k| k.chunks_to_recovery.map(|c| c as f64))
             .collect();
+        let beliefs: Vec<crate::belief_eval::BeliefSummary> = scenes
+            .iter()
+            .filter(|(s, _)| !s.wrong_floorplan)
+            .filter_map(|(s, _)| s.belief)
+            .collect();
         let wrong: Vec<&OnlineMetrics> = scenes
             .iter()
             .filter(|(s, _)| s.wrong_floorplan)
@@ -270,6 +283,9 @@ impl SuiteTable {
             mismatch_reached: wrong.iter().filter(|o| o.mismatch_reached).count(),
             published_any: scenes.iter().filter(|(_, o)| o.published_any).count(),
             mismatch_any: scenes.iter().filter(|(_, o)| o.mismatch_reached).count(),
+            belief_leader_right: mean(beliefs.iter().map(|b| b.leader_right)),
+            belief_late_leader_right: mean(beliefs.iter().filter_map(|b| b.late_leader_right)),
+            belief_truth_mass: mean(beliefs.iter().map(|b| b.truth_mass_median)),
         }
     }
 
@@ -404,6 +420,15 @@ impl SuiteTable {
                 |(v, t, m)| format!("{v:.0} / {t:.1} / {m:.1}"),
             )
         });
+        row("belief: leader is the truth (share of chunks)", &|a| {
+            pct(a.belief_leader_right)
+        });
+        row("belief: the same after the first third", &|a| {
+            pct(a.belief_late_leader_right)
+        });
+        row("belief: median mass on the truth", &|a| {
+            opt(a.belief_truth_mass, 2)
+        });
         row("wrong-fix episodes (scenes with any)", &|a| {
             format!("{} ({})", a.wrong_episodes, a.scenes_with_wrong)
         });
@@ -425,13 +450,13 @@ impl SuiteTable {
         }
         let _ = writeln!(
             s,
-            "\n| scene | split | recall | late | precision | fix views / s / m | wrong episodes | kidnap chunks | published any | final state |\n|---|---|---|---|---|---|---|---|---|---|"
+            "\n| scene | split | recall | late | precision | fix views / s / m | wrong episodes | kidnap chunks | published any | belief leader right (late) / mass on truth | final state |\n|---|---|---|---|---|---|---|---|---|---|---|"
         );
         for sc in &self.scenes {
             let Some(o) = &sc.online else { continue };
             let _ = writeln!(
                 s,
-                "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+                "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
                 sc.scene,
                 split_label(sc.split),
                 pct(Some(o.recall)),
@@ -449,6 +474,15 @@ impl SuiteTable {
                         .map_or_else(|| "never".into(), |c| c.to_string())
                 ),
                 yes_no(o.published_any),
+                sc.belief.map_or_else(
+                    || "-".into(),
+                    |b| format!(
+                        "{} ({}) / {:.2}",
+                        pct(Some(b.leader_right)),
+                        pct(b.late_leader_right),
+                        b.truth_mass_median
+                    )
+                ),
                 o.final_state
                     .as_deref()
                     .filter(|s| !s.is_empty())
@@ -672,6 +706,7 @@ mod tests {
             split: Some(split),
             kidnapped: o.kidnap.is_some(),
             wrong_floorplan: false,
+            belief: None,
             online: Some(o),
         }
     }

@@ -14,7 +14,18 @@ pub fn instrument_calibration() -> ScoreCalibration {
     ScoreCalibration {
         lo: 0.0,
         hi: 1.0,
-        llr: vec![-3.0, -1.0, 2.0, 6.0, 10.0],
+        // Far cells (score 0) barely argue against a place, as a calibrated ratio's wrong
+        // cells must on average; the true cell argues strongly for it.
+        llr: vec![-0.2, 0.5, 3.0, 7.0, 11.0],
+    }
+}
+
+/// The classical matcher's calibration (the fitted table below).
+pub fn classical_calibration() -> ScoreCalibration {
+    ScoreCalibration {
+        lo: CLASSICAL_LO,
+        hi: CLASSICAL_HI,
+        llr: CLASSICAL_LLR.to_vec(),
     }
 }
 
@@ -24,11 +35,7 @@ pub fn instrument_calibration() -> ScoreCalibration {
 pub fn calibration_for(backend: &str) -> Option<ScoreCalibration> {
     match backend {
         "ground_truth" => Some(instrument_calibration()),
-        "classical" => Some(ScoreCalibration {
-            lo: CLASSICAL_LO,
-            hi: CLASSICAL_HI,
-            llr: CLASSICAL_LLR.to_vec(),
-        }),
+        "classical" => Some(classical_calibration()),
         "learned" => Some(ScoreCalibration {
             lo: LEARNED_LO,
             hi: LEARNED_HI,

@@ -32,7 +32,8 @@ use fpl_core::poses::MapGeometry;
 use nalgebra::{Matrix2, Matrix3, Point2, Vector2, Vector3};
 use thiserror::Error;
 
-/// Mass below which a leader counts as lost once it was a fix.
+/// Mass below which a leader counts as lost once it was a fix (above it, a held fix whose place
+/// still leads stays LOCALIZED).
 pub const LOST_PROBABILITY: f64 = 0.5;
 /// Mass each of two places needs for AMBIGUOUS.
 pub const AMBIGUOUS_PROBABILITY: f64 = 0.15;
@@ -87,6 +88,9 @@ pub struct Place {
     pub cell: Point2<f64>,
     /// Its yaw bin.
     pub bin: usize,
+    /// The spread of its mass about its mean: covariance of the robot's position on the map
+    /// (x, y, metres squared) and the variance of the yaw (radians squared).
+    pub spread: Matrix3<f64>,
 }
 
 /// What a chunk's evidence left: the places, best first, and "no place".
@@ -163,6 +167,8 @@ pub struct Localization {
     /// The leading place and the chunks whose evidence supported it.
     support: Option<(Pose2, usize)>,
     chunks: usize,
+    /// The leading place's share of the places' mass after the latest chunk.
+    leader_share: f64,
     query: Option<EvidenceQuery>,
 }
 
@@ -208,6 +214,7 @@ impl Localization {
             challenger: None,
             support: None,
             chunks: 0,
+            leader_share: 0.0,
             query: None,
         })
     }
@@ -231,6 +238,7 @@ impl Localization {
         self.challenger = None;
         self.support = None;
         self.chunks = 0;
+        self.leader_share = 0.0;
         self.query = None;
     }
 
@@ -278,8 +286,10 @@ impl Localization {
             sigma_rad.max(g.bin_rad() / 2.0),
             INITIAL_POSE_WEIGHT,
         )?;
-        // The operator vouches for it: it needs no support of its own.
+        // The operator vouches for it: it needs no support of its own, and the belief now
+        // predicts what the next chunk sees.
         self.support = Some((map_from_odom, self.params.min_support));
+        self.leader_share = INITIAL_POSE_WEIGHT;
         self.published = None;
         self.challenger = None;
         Ok(())
@@ -355,7 +365,10 @@ impl Localization {
         evidence: Option<&LlrVolume>,
     ) -> Result<Assessment, LocalizationError> {
         if let Some(e) = evidence {
-            self.belief.update(e)?;
+            // How much the belief predicted: its leading place's share of the places' mass
+            // after the previous chunk (none before the first).
+            let kappa = self.leader_share;
+            self.belief.update_with(e, kappa)?;
         }
         self.chunks += 1;
         let modes = self.belief.modes(
@@ -364,6 +377,14 @@ impl Localization {
             self.params.max_hypotheses,
         );
         let places: Vec<Place> = modes.iter().map(|m| self.place(m)).collect();
+        let null = self.belief.null();
+        self.leader_share = places.first().map_or(0.0, |p| {
+            if null < 1.0 {
+                p.mass / (1.0 - null)
+            } else {
+                0.0
+            }
+        });
         let chunk_llr_at_leader = match (evidence, places.first()) {
             (Some(e), Some(p)) => Some(self.llr_near(e, p)),
             _ => None,
@@ -394,11 +415,23 @@ impl Localization {
     fn place(&self, m: &Mode) -> Place {
         let cell = Point2::new(m.i, m.j);
         let yaw = m.yaw;
+        let g = self.belief.grid();
+        // Cells -> floorplan px -> map metres.
+        let c = g.cell_px * g.cell_px;
+        let cov_px = Matrix2::new(m.cell_cov[0], m.cell_cov[2], m.cell_cov[2], m.cell_cov[1]) * c;
+        let map_from_px = px_from_map(&self.geometry)
+            .try_inverse()
+            .unwrap_or_else(Matrix2::zeros);
+        let cov_m = map_from_px * cov_px * map_from_px.transpose();
+        let mut spread = Matrix3::zeros();
+        spread.fixed_view_mut::<2, 2>(0, 0).copy_from(&cov_m);
+        spread[(2, 2)] = m.yaw_var.max(0.0);
         Place {
             map_from_odom: self.map_from_odom_at(&cell, yaw),
             mass: m.mass,
             cell,
-            bin: self.belief.grid().bin_of(yaw),
+            bin: g.bin_of(yaw),
+            spread,
         }
     }
 
@@ -452,6 +485,12 @@ impl Localization {
             Some(TrackerState::Localized | TrackerState::Lost)
         );
         let support = self.support.map_or(0, |s| s.1);
+        let holding = state_before == Some(TrackerState::Localized)
+            && leader_mass >= LOST_PROBABILITY
+            && leader.is_some_and(|l| {
+                self.published
+                    .is_some_and(|p| self.same_place(&p, &l.map_from_odom))
+            });
         let (state, withheld) = if a.null >= MISMATCH_PROBABILITY {
             (
                 TrackerState::FloorplanMismatch,
@@ -469,6 +508,9 @@ impl Localization {
             } else {
                 (TrackerState::Localized, None)
             }
+        } else if holding {
+            // A held fix survives chunks that weaken it without moving the lead elsewhere.
+            (TrackerState::Localized, None)
         } else if leader_mass >= p.localized_probability {
             (
                 TrackerState::NotLocalized,
@@ -577,11 +619,12 @@ impl Localization {
         let quant_m = cell_m * cell_m / 12.0;
         let quant_rad = g.bin_rad() * g.bin_rad() / 12.0;
         let robot = self.belief.anchor_odom();
-        let cov_robot = Matrix3::from_diagonal(&Vector3::new(
-            (quant_m + spread.x).max(MIN_SIGMA_M * MIN_SIGMA_M),
-            (quant_m + spread.y).max(MIN_SIGMA_M * MIN_SIGMA_M),
-            (quant_rad + spread.z).max(MIN_SIGMA_RAD * MIN_SIGMA_RAD),
-        ));
+        // The leading place's own extent (the drift diffusion widens it between evidence).
+        let own = a.leader().map_or_else(Matrix3::zeros, |l| l.spread);
+        let mut cov_robot = own;
+        cov_robot[(0, 0)] = (own[(0, 0)] + quant_m + spread.x).max(MIN_SIGMA_M * MIN_SIGMA_M);
+        cov_robot[(1, 1)] = (own[(1, 1)] + quant_m + spread.y).max(MIN_SIGMA_M * MIN_SIGMA_M);
+        cov_robot[(2, 2)] = (own[(2, 2)] + quant_rad + spread.z).max(MIN_SIGMA_RAD * MIN_SIGMA_RAD);
         map_from_odom_covariance(pose, &robot, &cov_robot)
     }
 }

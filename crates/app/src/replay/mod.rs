@@ -175,7 +175,9 @@ pub struct ChunkTiming {
 pub struct ReplayDetail {
     /// One per chunk, in order.
     pub chunk_timings: Vec<ChunkTiming>,
-    /// One per chunk when asked for (density map, `plan_from_density`; not published).
+    /// One per chunk (not published): with details asked for, density map,
+    /// `plan_from_density`, candidates and score volume too; always the views' stamps and odom
+    /// poses and localization's decision.
     pub chunk_details: Vec<ChunkDetail>,
     /// Every `~/alignment` in publication order (for the online metrics).
     pub alignments: Vec<OnlineChunk>,
@@ -211,6 +213,7 @@ struct Session {
     echo_logs: bool,
     skip_counts: BTreeMap<(String, &'static str), u64>,
     detail: ReplayDetail,
+    keep_details: bool,
 }
 
 impl Session {
@@ -246,7 +249,17 @@ impl Session {
                 self.detail.alignments.push(online_chunk(a));
             }
         }
-        let details = self.engine.take_chunk_details();
+        let light = !self.keep_details;
+        let details = self.engine.take_chunk_details().into_iter().map(|mut d| {
+            // Without details asked for, only what the belief's evaluation reads stays.
+            if light {
+                d.density = None;
+                d.volume = None;
+                d.belief_top = None;
+                d.candidates.clear();
+            }
+            d
+        });
         self.detail.chunk_details.extend(details);
     }
 
@@ -335,7 +348,8 @@ pub fn run_detailed(
     let router = Router::new(input_topics, floorplan.is_none());
     let reader = BagReader::open(&options.bag).map_err(ReplayError::BagOpen)?;
     let total: u64 = reader.topics().iter().filter_map(|t| t.message_count).sum();
-    engine.keep_chunk_details(keep_details);
+    // Kept always: the decisions let a report judge the belief against the truth.
+    engine.keep_chunk_details(true);
     let bag = OutputBag::create(&options.output, OutputTopics::resolve(&node, &[])?)
         .map_err(ReplayError::Output)?;
     let mut session = Session {
@@ -348,6 +362,7 @@ pub fn run_detailed(
         },
         echo_logs: options.echo_logs,
         skip_counts: BTreeMap::new(),
+        keep_details,
         detail: ReplayDetail::default(),
     };
     for note in model_notes {

@@ -14,7 +14,9 @@
 //!   mass that grows with travel is spread uniformly over the drawing (the robot may have been
 //!   carried), and a share moves to the null and back.
 //! - [`Belief::update`] multiplies in one chunk's evidence, a log-likelihood ratio per cell
-//!   ([`crate::evidence::LlrVolume`]: right vs wrong, calibrated); the null's ratio is 1.
+//!   ([`crate::evidence::LlrVolume`]: right vs wrong, calibrated); the null's odds move by
+//!   how badly the chunk fits where the belief expected it, in proportion to how much the
+//!   belief expected anything (a belief spread over the drawing expects nothing).
 //!   Chunks hold disjoint views, so every view is counted once.
 //!
 //! [`Belief::modes`] reads places (mass within a radius) off the grid.
@@ -107,6 +109,8 @@ pub struct Belief {
     px_from_map: Matrix2<f64>,
     /// Scratch space of one slice.
     scratch: Vec<f32>,
+    /// Nothing has been learnt since the start or the last reset.
+    uniform: bool,
 }
 
 /// Largest belief held, cells (about 200 MB with its scratch: a 100 m x 100 m floor at 0.2 m
@@ -142,6 +146,7 @@ impl Belief {
             anchor_odom,
             px_from_map,
             scratch: Vec::new(),
+            uniform: true,
         })
     }
 
@@ -170,6 +175,7 @@ impl Belief {
         self.null = self.rates.null_prior.clamp(0.0, 1.0);
         let each = ((1.0 - self.null) / self.grid.len().max(1) as f64) as f32;
         self.p.fill(each);
+        self.uniform = true;
     }
 
     /// The cell displacement of an odom displacement `d` in yaw slice `k`.
@@ -189,7 +195,12 @@ impl Belief {
         }
         let d = motion.anchor_odom - self.anchor_odom;
         self.anchor_odom = motion.anchor_odom;
+        if self.uniform {
+            // A uniform belief is uniform about any anchor: nothing moves.
+            return Ok(());
+        }
         let g = self.grid;
+        let places_before: f64 = self.p.iter().map(|&v| f64::from(v)).sum();
         let mut scratch = std::mem::take(&mut self.scratch);
         scratch.resize(g.slice_len(), 0.0);
         for k in 0..g.yaw_bins {
@@ -206,6 +217,15 @@ impl Belief {
         diffuse::blur_slices(&mut self.p, &mut scratch, &g, sigma_cells);
         diffuse::blur_yaw(&mut self.p, &mut scratch, &g, sigma_bins);
         self.scratch = scratch;
+        // Places whose anchor left the grid would put the robot off the drawing: they are
+        // impossible, not "no place", so the places keep their total mass.
+        let places_after: f64 = self.p.iter().map(|&v| f64::from(v)).sum();
+        if places_after > 0.0 && places_before > 0.0 {
+            let scale = (places_before / places_after) as f32;
+            for v in &mut self.p {
+                *v *= scale;
+            }
+        }
         let kidnap = (1.0 - (-r.kidnap_per_m * motion.travelled_m).exp()).clamp(0.0, 1.0);
         let to_null = (1.0 - (-r.null_per_m * motion.travelled_m).exp()).clamp(0.0, 1.0);
         self.mix(kidnap, to_null);
@@ -234,8 +254,26 @@ impl Belief {
         self.normalise();
     }
 
-    /// Multiplies in a chunk's evidence; the null's likelihood ratio is 1.
+    /// Multiplies in a chunk's evidence. The places keep their Bayes update given that the
+    /// drawing shows the robot (each cell times its ratio, renormalised among the places); the
+    /// null's odds move by the inverse of the chunk's predictive ratio `Z = E_belief[e^LLR]`,
+    /// counted in proportion to how much the belief predicted ([`Belief::concentration`]): a
+    /// belief spread over the whole drawing expects no particular walls, so a chunk that fits
+    /// no place well says nothing about the drawing yet, while a chunk that contradicts a held
+    /// place argues for "none".
     pub fn update(&mut self, evidence: &LlrVolume) -> Result<(), BeliefError> {
+        let kappa = self.concentration();
+        self.update_with(evidence, kappa)
+    }
+
+    /// [`Belief::update`] with the caller's measure of how much the belief predicted, in
+    /// [0, 1] (a tracker knows its leading place's share of the places' mass).
+    pub fn update_with(&mut self, evidence: &LlrVolume, kappa: f64) -> Result<(), BeliefError> {
+        let kappa = if kappa.is_finite() {
+            kappa.clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
         let g = &self.grid;
         if (evidence.width, evidence.height, evidence.yaw_bins) != (g.width, g.height, g.yaw_bins) {
             return Err(BeliefError::GridMismatch {
@@ -247,19 +285,57 @@ impl Belief {
                 k: g.yaw_bins,
             });
         }
+        self.uniform = false;
+        let before: f64 = self.p.iter().map(|&v| f64::from(v)).sum();
         let max = evidence
             .llr
             .iter()
             .copied()
             .filter(|v| v.is_finite())
-            .fold(0.0f32, f32::max);
+            .fold(f32::MIN, f32::max);
+        let mut after = 0.0f64;
         for (p, &l) in self.p.iter_mut().zip(&evidence.llr) {
             let l = if l.is_finite() { l } else { f32::MIN };
             *p *= (l - max).exp();
+            after += f64::from(*p);
         }
-        self.null *= f64::from(-max).exp();
+        if !(after.is_finite() && after > 0.0 && before > 0.0) {
+            self.reset();
+            return Ok(());
+        }
+        // log Z = max + ln(after / before); the null's odds times Z^-kappa.
+        let log_z = f64::from(max) + (after / before).ln();
+        let odds = (self.null / before) * (-kappa * log_z).exp();
+        let null = if odds.is_finite() {
+            odds / (1.0 + odds)
+        } else {
+            1.0 - f64::EPSILON
+        };
+        let scale = ((1.0 - null) / after) as f32;
+        for v in &mut self.p {
+            *v *= scale;
+        }
+        self.null = null;
         self.normalise();
         Ok(())
+    }
+
+    /// How much the belief predicts, in [0, 1]: one minus the entropy of the places' masses
+    /// (given some place is right) over the entropy of a uniform belief on the grid.
+    pub fn concentration(&self) -> f64 {
+        let total: f64 = self.p.iter().map(|&v| f64::from(v)).sum();
+        let n = self.p.len();
+        if !(total > 0.0) || n < 2 {
+            return 0.0;
+        }
+        let mut h = 0.0f64;
+        for &v in &self.p {
+            let q = f64::from(v) / total;
+            if q > 0.0 {
+                h -= q * q.ln();
+            }
+        }
+        (1.0 - h / (n as f64).ln()).clamp(0.0, 1.0)
     }
 
     /// Rescales so that the cells and the null sum to 1.
@@ -331,6 +407,7 @@ impl Belief {
             *p = (f64::from(*p) * keep + weight * q / sum) as f32;
         }
         self.null *= keep;
+        self.uniform = false;
         self.normalise();
         Ok(())
     }

@@ -19,6 +19,10 @@ pub struct Mode {
     pub j: f64,
     /// Mean yaw of `map <- odom`, radians in (-pi, pi].
     pub yaw: f64,
+    /// The spread of its mass: covariance of (i, j), cells squared, as `[ii, jj, ij]` ...
+    pub cell_cov: [f64; 3],
+    /// ... and the circular variance of its yaw, `-2 ln R` (radians squared for small spreads).
+    pub yaw_var: f64,
 }
 
 /// Sums of one block.
@@ -27,6 +31,9 @@ struct Block {
     mass: f64,
     si: f64,
     sj: f64,
+    sii: f64,
+    sjj: f64,
+    sij: f64,
     cos: f64,
     sin: f64,
 }
@@ -59,8 +66,12 @@ pub fn modes(
                 }
                 let b = &mut blocks[index(bk, bj, i / bs)];
                 b.mass += v;
-                b.si += v * i as f64;
-                b.sj += v * j as f64;
+                let (fi, fj) = (i as f64, j as f64);
+                b.si += v * fi;
+                b.sj += v * fj;
+                b.sii += v * fi * fi;
+                b.sjj += v * fj * fj;
+                b.sij += v * fi * fj;
                 b.cos += v * c;
                 b.sin += v * s;
             }
@@ -97,17 +108,29 @@ pub fn modes(
                     sum.mass += x.mass;
                     sum.si += x.si;
                     sum.sj += x.sj;
+                    sum.sii += x.sii;
+                    sum.sjj += x.sjj;
+                    sum.sij += x.sij;
                     sum.cos += x.cos;
                     sum.sin += x.sin;
                 }
             }
         }
         if sum.mass > 0.0 {
+            let m = sum.mass;
+            let (mi, mj) = (sum.si / m, sum.sj / m);
+            let r = (sum.cos.hypot(sum.sin) / m).clamp(1e-12, 1.0);
             out.push(Mode {
-                mass: sum.mass,
-                i: sum.si / sum.mass,
-                j: sum.sj / sum.mass,
+                mass: m,
+                i: mi,
+                j: mj,
                 yaw: sum.sin.atan2(sum.cos),
+                cell_cov: [
+                    (sum.sii / m - mi * mi).max(0.0),
+                    (sum.sjj / m - mj * mj).max(0.0),
+                    sum.sij / m - mi * mj,
+                ],
+                yaw_var: -2.0 * r.ln(),
             });
         }
     }
@@ -173,6 +196,13 @@ mod tests {
             (m[1].yaw - g.yaw_of(20)).abs() < 1e-6
                 || (m[1].yaw + std::f64::consts::TAU - g.yaw_of(20)).abs() < 1e-6
         );
+        // Spread: i over {10, 11, 10} with weights {3, 3, 1} / 7.
+        let (w, mi): ([f64; 3], f64) = ([0.3, 0.3, 0.1], 10.0 + 0.3 / 0.7);
+        let var_i =
+            (w[0] * (10.0 - mi).powi(2) + w[1] * (11.0 - mi).powi(2) + w[2] * (10.0 - mi).powi(2))
+                / 0.7;
+        assert!((m[0].cell_cov[0] - var_i).abs() < 1e-6, "{m:?}");
+        assert!(m[1].cell_cov[0].abs() < 1e-9 && m[1].yaw_var.abs() < 1e-9);
         let near = mass_near(&p, &g, 3, 10.0, 10.0, 1.5, 1);
         assert!((near - 0.7).abs() < 1e-6, "{near}");
         // Across yaw 0: bin 35 and bin 0 are neighbours.

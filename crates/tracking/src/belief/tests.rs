@@ -70,7 +70,13 @@ fn consistent_evidence_makes_one_mode_that_follows_the_robot() {
     .unwrap();
     b.update(&evidence(&b, k, i0, j0 - 10, 8.0)).unwrap();
     let m = b.modes(5.0, 1, 3);
-    assert!(m[0].mass > 0.95, "{m:?} null {}", b.null());
+    // Given some place is right, it is this one (the null shrinks as the belief concentrates).
+    assert!(
+        m[0].mass / (1.0 - b.null()) > 0.99,
+        "{m:?} null {}",
+        b.null()
+    );
+    assert!(b.null() < 0.2, "null {}", b.null());
     assert!(
         (m[0].i - i0 as f64).abs() < 0.5 && (m[0].j - (j0 - 10) as f64).abs() < 0.5,
         "{m:?}"
@@ -84,7 +90,25 @@ fn consistent_evidence_makes_one_mode_that_follows_the_robot() {
 
 #[test]
 fn a_wrong_drawing_grows_the_null_and_a_carried_robot_is_found_again() {
+    // A spread belief expects nothing: chunks that fit nowhere leave the null where it was.
     let mut b = belief();
+    let g = *b.grid();
+    let nowhere = LlrVolume {
+        width: g.width,
+        height: g.height,
+        yaw_bins: g.yaw_bins,
+        llr: vec![-2.0; g.len()],
+    };
+    b.update(&nowhere).unwrap();
+    assert!((b.null() - 0.2).abs() < 1e-3, "null {}", b.null());
+    assert!(b.concentration() < 1e-3);
+
+    // A drawing whose best fits agree for a while (a place is held), then fit nowhere: the
+    // null takes over as the contradictions pile up.
+    for _ in 0..3 {
+        b.update(&evidence(&b, 4, 30, 30, 6.0)).unwrap();
+    }
+    assert!(b.concentration() > 0.5, "{}", b.concentration());
     for step in 0..6 {
         b.predict(&Motion {
             anchor_odom: Vector2::new(f64::from(step), 0.0),
@@ -92,23 +116,25 @@ fn a_wrong_drawing_grows_the_null_and_a_carried_robot_is_found_again() {
             turned_rad: 0.0,
         })
         .unwrap();
-        let g = *b.grid();
-        b.update(&LlrVolume {
-            width: g.width,
-            height: g.height,
-            yaw_bins: g.yaw_bins,
-            llr: vec![-0.6; g.len()],
-        })
-        .unwrap();
+        b.update(&nowhere).unwrap();
     }
     assert!(b.null() > 0.9, "null {}", b.null());
+
+    // Chunks whose best fits land somewhere else each time never make a place.
+    let mut b = belief();
+    for step in 0..8usize {
+        b.update(&evidence(&b, step % 36, 10 + 10 * step, 20 + 7 * step, 5.0))
+            .unwrap();
+        assert!(b.modes(5.0, 1, 1)[0].mass < 0.5, "step {step}");
+    }
 
     // Localized at A, then carried to B: B's evidence wins within a few chunks.
     let mut b = belief();
     for _ in 0..3 {
         b.update(&evidence(&b, 4, 30, 30, 5.0)).unwrap();
     }
-    assert!(b.modes(5.0, 1, 1)[0].mass > 0.99);
+    let held = b.modes(5.0, 1, 1)[0].mass;
+    assert!(held > 0.9, "{held} null {}", b.null());
     let mut chunks = 0;
     for step in 1..=6 {
         b.predict(&Motion {

@@ -52,11 +52,22 @@ fn evidence(
 
 /// Runs one chunk of bases along x from `x0`, with the evidence of `truth` (or none).
 fn chunk(loc: &mut Localization, x0: f64, truth: Option<&Pose2>, peak: f32) -> Decision {
+    chunk_with_rest(loc, x0, truth, peak, -1.0)
+}
+
+/// [`chunk`] with every cell away from `truth` at `rest`.
+fn chunk_with_rest(
+    loc: &mut Localization,
+    x0: f64,
+    truth: Option<&Pose2>,
+    peak: f32,
+    rest: f32,
+) -> Decision {
     let poses: Vec<Rigid3> = (0..5)
         .map(|i| base(x0 + 0.4 * f64::from(i), 0.0, 0.0))
         .collect();
     let q = loc.predict(&poses).unwrap();
-    let e = truth.map(|t| evidence(loc, &q, t, peak, -1.0));
+    let e = truth.map(|t| evidence(loc, &q, t, peak, rest));
     let a = loc.update(e.as_ref()).unwrap();
     loc.decide(&a, None)
 }
@@ -87,10 +98,26 @@ fn consistent_chunks_localize_after_motion_and_track() {
     // While LOCALIZED the query is a window, a few yaw bins.
     let q = loc.predict(&[base(12.0, 0.0, 0.0)]).unwrap();
     assert!(q.window.is_some() && q.bins.len() < 20, "{q:?}");
-    // A chunk without evidence keeps the fix.
+    // Chunks without evidence (odometry only) keep the fix, its covariance growing.
     let a = loc.update(None).unwrap();
     let d = loc.decide(&a, None);
     assert_eq!(d.state, TrackerState::Localized, "{d:?}");
+    let held = d.covariance[(0, 0)] + d.covariance[(1, 1)];
+    let mut last = held;
+    for k in 0..6 {
+        let poses = [base(14.0 + 2.0 * f64::from(k), 0.0, 0.0)];
+        loc.predict(&poses).unwrap();
+        let a = loc.update(None).unwrap();
+        let d = loc.decide(&a, None);
+        assert_eq!(
+            d.state,
+            TrackerState::Localized,
+            "chunk {k} without evidence: {d:?}"
+        );
+        assert!(d.publish.is_some());
+        last = d.covariance[(0, 0)] + d.covariance[(1, 1)];
+    }
+    assert!(last > held, "the covariance did not grow: {held} -> {last}");
     loc.reset();
     assert_eq!(loc.state(), None);
 }
@@ -103,11 +130,12 @@ fn evidence_against_the_fix_withholds_then_loses_it() {
         chunk(&mut loc, 2.0 * f64::from(k), Some(&truth), 9.0);
     }
     assert_eq!(loc.state(), Some(TrackerState::Localized));
-    // Carried: chunks now fit somewhere else entirely (turned round, the robot on the drawing).
+    // Carried: chunks now fit somewhere else entirely (turned round, the robot on the drawing),
+    // and the walls around the held place fit nothing.
     let elsewhere = Pose2::new(28.0, 10.0, std::f64::consts::PI);
     let mut states = Vec::new();
     for k in 4..9 {
-        let d = chunk(&mut loc, 2.0 * f64::from(k), Some(&elsewhere), 9.0);
+        let d = chunk_with_rest(&mut loc, 2.0 * f64::from(k), Some(&elsewhere), 9.0, -3.0);
         if d.publish.is_some() {
             let e = d.publish.unwrap().minus(&elsewhere);
             assert!(
@@ -125,25 +153,48 @@ fn evidence_against_the_fix_withholds_then_loses_it() {
 }
 
 #[test]
-fn a_wrong_drawing_ends_in_mismatch_and_publishes_nothing() {
+fn a_wrong_drawing_publishes_nothing_and_a_contradicted_place_ends_in_mismatch() {
+    // A drawing of another building: each chunk fits best somewhere else.
     let mut loc = Localization::new(&TrackingParams::default(), &geometry()).unwrap();
-    let g = *loc.belief().grid();
     for k in 0..8 {
+        let x0 = 2.0 * f64::from(k);
+        let stray = Pose2::new(
+            3.0 + 2.5 * f64::from(k),
+            4.0 + 1.5 * f64::from(k),
+            0.8 * f64::from(k),
+        );
+        let d = chunk(&mut loc, x0, Some(&stray), 6.0);
+        assert!(d.publish.is_none(), "chunk {k}: {d:?}");
+        assert_ne!(d.state, TrackerState::Localized, "chunk {k}");
+    }
+    // A place the chunks agreed on, then chunks that fit nowhere (nor does any other place):
+    // "no place on this drawing" takes over.
+    let mut loc = Localization::new(&TrackingParams::default(), &geometry()).unwrap();
+    let place = Pose2::new(8.0, 6.0, 0.6);
+    for k in 0..3 {
+        chunk(&mut loc, 2.0 * f64::from(k), Some(&place), 9.0);
+    }
+    let g = *loc.belief().grid();
+    let mut states = Vec::new();
+    for k in 3..12 {
         let poses = [base(2.0 * f64::from(k), 0.0, 0.0)];
-        let q = loc.predict(&poses).unwrap();
-        let llr = vec![-0.7f32; g.len()];
+        loc.predict(&poses).unwrap();
         let e = LlrVolume {
             width: g.width,
             height: g.height,
             yaw_bins: g.yaw_bins,
-            llr,
+            llr: vec![-2.5f32; g.len()],
         };
-        let _ = q;
         let a = loc.update(Some(&e)).unwrap();
         let d = loc.decide(&a, None);
-        assert!(d.publish.is_none());
+        assert!(d.publish.is_none(), "chunk {k}: {d:?}");
+        states.push(d.state);
     }
-    assert_eq!(loc.state(), Some(TrackerState::FloorplanMismatch));
+    assert_eq!(
+        states.last(),
+        Some(&TrackerState::FloorplanMismatch),
+        "{states:?}"
+    );
 }
 
 #[test]

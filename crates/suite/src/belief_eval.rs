@@ -1,0 +1,181 @@
+//! The belief judged against the truth, chunk by chunk: where the true `map <- odom` stands
+//! among the belief's places (its mass, the leader's error), independently of what was
+//! published. The truth of a chunk is `map <- camera` (the bag's ground truth) times
+//! `(odom <- camera)^-1` of its newest view; errors are measured at that view's position,
+//! where the belief's anchor is.
+
+use fpl_app::replay::ReplayDetail;
+use fpl_core::frames::rigid::Rigid3;
+use fpl_tracking::pose2::{Pose2, pose2_of};
+use std::collections::HashMap;
+
+/// A place counts as the truth within this distance at the anchor, metres ...
+pub const TRUTH_RADIUS_M: f64 = 1.0;
+/// ... and this yaw, degrees.
+pub const TRUTH_RADIUS_DEG: f64 = 15.0;
+
+/// One chunk's belief against the truth.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BeliefRecord {
+    /// The chunk.
+    pub chunk_id: u32,
+    /// The state after it.
+    pub state: String,
+    /// The mass of the places within ([`TRUTH_RADIUS_M`], [`TRUTH_RADIUS_DEG`]) of the truth.
+    pub truth_mass: f64,
+    /// The rank (0 = leader) of the first such place, if any is among the reported places.
+    pub truth_rank: Option<usize>,
+    /// The leader's mass.
+    pub leader_mass: f64,
+    /// The leader's error at the anchor: metres, degrees.
+    pub leader_error: Option<(f64, f64)>,
+    /// The mass of "no place".
+    pub null: f64,
+}
+
+impl BeliefRecord {
+    /// Whether the leader is the truth.
+    pub fn leader_right(&self) -> bool {
+        self.truth_rank == Some(0)
+    }
+}
+
+/// The error of `estimate` against `truth`, both `map <- odom`, at `anchor` (odom): metres,
+/// degrees.
+pub fn error_at(estimate: &Pose2, truth: &Pose2, anchor: &nalgebra::Vector2<f64>) -> (f64, f64) {
+    let d = (estimate.apply(anchor) - truth.apply(anchor)).norm();
+    (d, estimate.minus(truth).z.abs().to_degrees())
+}
+
+/// The belief records of a replay (chunks with a decision and ground truth at their newest
+/// view; `scale`: metres per map unit).
+pub fn belief_records(detail: &ReplayDetail, metres_per_unit: f64) -> Vec<BeliefRecord> {
+    let truth: HashMap<i64, &Rigid3> = detail.ground_truth.iter().map(|(s, p)| (*s, p)).collect();
+    let mut out = Vec::new();
+    for d in &detail.chunk_details {
+        let Some(decision) = &d.decision else {
+            continue;
+        };
+        let (Some(stamp), Some(odom_from_camera)) =
+            (d.stamps_ns.last(), d.odom_from_cameras.last())
+        else {
+            continue;
+        };
+        let Some(map_from_camera) = truth.get(stamp) else {
+            continue;
+        };
+        let true_map_from_odom = pose2_of(&(*map_from_camera * odom_from_camera.inverse()));
+        let anchor = odom_from_camera.translation.vector.xy();
+        let near = |p: &Pose2| {
+            let (m, deg) = error_at(p, &true_map_from_odom, &anchor);
+            m * metres_per_unit <= TRUTH_RADIUS_M && deg <= TRUTH_RADIUS_DEG
+        };
+        let places = &decision.places;
+        out.push(BeliefRecord {
+            chunk_id: d.chunk_id,
+            state: decision.state.as_str().to_string(),
+            truth_mass: places
+                .iter()
+                .filter(|p| near(&p.map_from_odom))
+                .map(|p| p.mass)
+                .sum(),
+            truth_rank: places.iter().position(|p| near(&p.map_from_odom)),
+            leader_mass: decision.leader_probability(),
+            leader_error: places.first().map(|p| {
+                let (m, deg) = error_at(&p.map_from_odom, &true_map_from_odom, &anchor);
+                (m * metres_per_unit, deg)
+            }),
+            null: decision.null,
+        });
+    }
+    out
+}
+
+/// The belief's numbers over a run: the share of chunks whose leader is the truth, the median
+/// mass on the truth, and the same over the chunks after the first third.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BeliefSummary {
+    /// Chunks judged.
+    pub chunks: usize,
+    /// Share of chunks whose leader is the truth.
+    pub leader_right: f64,
+    /// Median mass on the truth.
+    pub truth_mass_median: f64,
+    /// Share of chunks after the first third whose leader is the truth.
+    pub late_leader_right: Option<f64>,
+    /// The final null mass.
+    pub final_null: f64,
+}
+
+/// The summary of `records` (`None` when empty).
+pub fn summarize(records: &[BeliefRecord]) -> Option<BeliefSummary> {
+    let n = records.len();
+    if n == 0 {
+        return None;
+    }
+    let share = |r: &[BeliefRecord]| {
+        (!r.is_empty())
+            .then(|| r.iter().filter(|b| b.leader_right()).count() as f64 / r.len() as f64)
+    };
+    let mut masses: Vec<f64> = records.iter().map(|r| r.truth_mass).collect();
+    masses.sort_by(f64::total_cmp);
+    let median = if n % 2 == 1 {
+        masses[n / 2]
+    } else {
+        (masses[n / 2 - 1] + masses[n / 2]) / 2.0
+    };
+    Some(BeliefSummary {
+        chunks: n,
+        leader_right: share(records).unwrap_or(0.0),
+        truth_mass_median: median,
+        late_leader_right: share(&records[n / 3..]),
+        final_null: records.last().map_or(0.0, |r| r.null),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Vector2;
+
+    #[test]
+    fn the_error_is_measured_at_the_anchor() {
+        let truth = Pose2::new(1.0, 2.0, 0.0);
+        // A yaw error of 0.1 rad about the origin moves a point 10 m away by ~1 m.
+        let est = Pose2::new(1.0, 2.0, 0.1);
+        let (m, deg) = error_at(&est, &truth, &Vector2::new(10.0, 0.0));
+        assert!((m - 2.0 * 10.0 * (0.05f64).sin()).abs() < 1e-9, "{m}");
+        assert!((deg - 0.1f64.to_degrees()).abs() < 1e-9);
+        let (m0, _) = error_at(&est, &truth, &Vector2::zeros());
+        assert!(m0 < 1e-12);
+    }
+
+    fn record(rank: Option<usize>, mass: f64) -> BeliefRecord {
+        BeliefRecord {
+            chunk_id: 0,
+            state: "NOT_LOCALIZED".into(),
+            truth_mass: mass,
+            truth_rank: rank,
+            leader_mass: 0.5,
+            leader_error: None,
+            null: 0.1,
+        }
+    }
+
+    #[test]
+    fn the_summary_counts_right_leaders_and_takes_the_median_mass() {
+        let r = [
+            record(None, 0.0),
+            record(Some(1), 0.2),
+            record(Some(0), 0.9),
+            record(Some(0), 0.99),
+        ];
+        let s = summarize(&r).unwrap();
+        assert_eq!(s.chunks, 4);
+        assert!((s.leader_right - 0.5).abs() < 1e-12);
+        assert!((s.truth_mass_median - 0.55).abs() < 1e-12);
+        // After the first third (4 / 3 = 1 chunk): 2 of 3.
+        assert!((s.late_leader_right.unwrap() - 2.0 / 3.0).abs() < 1e-12);
+        assert!(summarize(&[]).is_none());
+    }
+}
