@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 """Bounded load benchmark of the live node: a real ROS 2 Jazzy rclpy peer publishes
 640 x 480 16UC1 depth + CameraInfo + ground truth at 30 Hz for `--seconds` (60 by default),
-a Cyclone DDS peer publishes the matching /tf, and the node (ground-truth matcher, every view
-kept, chunks of `--max-views`) localizes. Reported:
+a Cyclone DDS peer publishes the matching /tf, and the node (the default pipeline: classical
+matcher and the belief, `--matcher ground_truth` for the instrument; every view kept, chunks of
+`--max-views`) localizes. Reported:
 - dropped views: published views that are in no chunk (the last, unfinished chunk excluded);
 - end-to-end latency: from the publication of a chunk's last view to the reception of its
   `floorplan_pose` (p50 / p95 / max);
@@ -41,6 +42,8 @@ def parse_args() -> argparse.Namespace:
     p.add_argument("--width", type=int, default=640, help="depth image width (px)")
     p.add_argument("--height", type=int, default=480, help="depth image height (px)")
     p.add_argument("--max-views", type=int, default=10, help="chunk.max_views of the node")
+    p.add_argument("--matcher", default="classical", choices=["classical", "ground_truth"],
+                   help="matcher.backend of the node (default: the default pipeline's)")
     p.add_argument("--distinct-views", type=int, default=12,
                    help="ray-cast views cycled along the path (rendering all is too slow)")
     p.add_argument("--drain-seconds", type=float, default=20.0,
@@ -165,7 +168,7 @@ def run(args) -> dict:
     log = open(log_path, "w")
     node = subprocess.Popen(
         [str(args.binary), "--ros-args", "--params-file", str(params),
-         "-p", "matcher.backend:=ground_truth", "-p", f"chunk.max_views:={args.max_views}",
+         "-p", f"matcher.backend:={args.matcher}", "-p", f"chunk.max_views:={args.max_views}",
          "-p", "chunk.max_time_span_s:=0.0"],
         stdout=log, stderr=subprocess.STDOUT)
     sampler = ProcSampler(node.pid)
@@ -263,7 +266,8 @@ def summarize(args, published, publish_s, ros, cyc, sampler, node) -> dict:
     return {
         "config": {"seconds": args.seconds, "rate_hz": args.rate,
                    "image": f"{args.width}x{args.height} 16UC1",
-                   "max_views": args.max_views, "binary": str(args.binary)},
+                   "max_views": args.max_views, "matcher": args.matcher,
+                   "binary": str(args.binary)},
         "published_views": len(published),
         "publish_rate_hz": len(published) / publish_s if publish_s > 0 else None,
         "alignments": len(cyc.alignments),

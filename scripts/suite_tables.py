@@ -20,7 +20,7 @@ import sys
 REPO = pathlib.Path(__file__).resolve().parents[1]
 SUITES = REPO / "docs" / "suites"
 CHUNK_SUITES = ["indoor", "unknown-scale", "single-view", "exterior", "real-drawings", "ambiguous"]
-TRACKING_SUITES = ["tracking", "kidnap", "wrong-floorplan"]
+TRACKING_SUITES = ["tracking", "kidnap", "wrong-floorplan", "tours-ci"]
 
 
 def header(text: str) -> tuple[str, str]:
@@ -77,8 +77,9 @@ def chunk_table() -> str:
 def tracking_table() -> str:
     out = ["| suite | version, stamp | split | online recall (10 deg, 0.5 m) | after the first third | "
            "online precision (20 deg, 1 m) | scenes with a correct fix | wrong-fix episodes (scenes) | "
-           "kidnap: back within 3 chunks | wrong floorplan: nothing published |",
-           "|---|---|---|---|---|---|---|---|---|---|"]
+           "kidnap: back within 3 chunks | wrong floorplan: nothing published | "
+           "belief: leader is the truth (after the first third) |",
+           "|---|---|---|---|---|---|---|---|---|---|---|"]
     for name in TRACKING_SUITES:
         path = SUITES / f"{name}.md"
         if not path.is_file():
@@ -98,7 +99,9 @@ def tracking_table() -> str:
                 get("online precision (20 deg, 1 m)"), get("scenes with a correct fix"),
                 get("wrong-fix episodes (scenes with any)"),
                 get("kidnap recovered within 3 chunks"),
-                get("wrong floorplan: nothing published")]) + " |")
+                get("wrong floorplan: nothing published"),
+                f'{get("belief: leader is the truth (share of chunks)")} '
+                f'({get("belief: the same after the first third")})']) + " |")
     return "\n".join(out) + "\n"
 
 

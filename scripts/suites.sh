@@ -10,7 +10,7 @@ cd "$(dirname "$0")/.."
 suites=()
 while [[ $# -gt 0 && "$1" != "--" ]]; do suites+=("$1"); shift; done
 [[ "${1:-}" == "--" ]] && shift
-[[ ${#suites[@]} -eq 0 ]] && suites=(indoor unknown-scale single-view exterior real-drawings ambiguous tracking kidnap wrong-floorplan)
+[[ ${#suites[@]} -eq 0 ]] && suites=(indoor unknown-scale single-view exterior real-drawings ambiguous tracking kidnap wrong-floorplan tours-ci)
 out="${SUITES_OUT:-target/suites}"
 limit=()
 [[ -n "${SUITES_LIMIT:-}" ]] && limit=(--limit "$SUITES_LIMIT")

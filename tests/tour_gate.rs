@@ -8,12 +8,17 @@
 
 use fpl_suite::{GATE_SUITE, SceneGroup, SuiteOptions, run_suite};
 
-/// Floors below the values measured on this suite (docs/suites/tours-ci.md), so that a
-/// regression, not noise, fails the test.
-const MIN_PRECISION: f64 = 0.9;
-const MAX_WRONG_EPISODES: usize = 2;
+// Floors at or below what this suite measured (docs/suites/tours-ci.md: precision 100 %, no
+// wrong-fix episode, 3 of 4 tours fixed, the leader the truth in 79 % of the late chunks): the
+// run is deterministic, so a change of the pipeline, not noise, fails the test.
+/// Online precision (20 deg, 1 m) over the tours that published.
+const MIN_PRECISION: f64 = 0.95;
+/// Wrong-fix episodes, all tours.
+const MAX_WRONG_EPISODES: usize = 0;
+/// Tracking tours with a correct fix (of 4).
 const MIN_TOURS_FIXED: usize = 2;
-const MIN_LEADER_RIGHT_LATE: f64 = 0.5;
+/// Share of the late chunks whose belief leader is the truth (mean over the tracking tours).
+const MIN_LEADER_RIGHT_LATE: f64 = 0.6;
 
 #[test]
 fn the_gate_tours_localize_with_the_classical_matcher_and_publish_nothing_wrong() {

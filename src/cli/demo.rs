@@ -97,11 +97,17 @@ pub fn run(args: &DemoArgs) -> Result<()> {
                 a.status.clone()
             },
             b.map_or_else(String::new, |b| format!(
-                "  [leader {:.2}{}]",
+                "  [leader {:.2}{}{}; none {:.2}; chunk LLR at the leader {}]",
                 b.leader_mass,
                 b.leader_error.map_or_else(String::new, |(m, deg)| format!(
                     ", {m:.2} m / {deg:.1} deg from the truth"
-                ))
+                )),
+                b.second.map_or_else(String::new, |(mass, m, deg)| format!(
+                    "; runner-up {mass:.2}, {m:.2} m / {deg:.1} deg"
+                )),
+                b.null,
+                b.chunk_llr
+                    .map_or_else(|| "-".into(), |l| format!("{l:.1}"))
             )),
         );
     }

@@ -31,6 +31,10 @@ pub struct BeliefRecord {
     pub leader_error: Option<(f64, f64)>,
     /// The mass of "no place".
     pub null: f64,
+    /// The runner-up place's mass and error at the anchor (metres, degrees).
+    pub second: Option<(f64, f64, f64)>,
+    /// The chunk's own best log-likelihood ratio near the leader.
+    pub chunk_llr: Option<f64>,
 }
 
 impl BeliefRecord {
@@ -86,6 +90,11 @@ pub fn belief_records(detail: &ReplayDetail, metres_per_unit: f64) -> Vec<Belief
                 (m * metres_per_unit, deg)
             }),
             null: decision.null,
+            second: places.get(1).map(|p| {
+                let (m, deg) = error_at(&p.map_from_odom, &true_map_from_odom, &anchor);
+                (p.mass, m * metres_per_unit, deg)
+            }),
+            chunk_llr: decision.chunk_llr_at_leader,
         });
     }
     out
@@ -159,6 +168,8 @@ mod tests {
             leader_mass: 0.5,
             leader_error: None,
             null: 0.1,
+            second: None,
+            chunk_llr: None,
         }
     }
 

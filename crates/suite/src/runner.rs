@@ -56,6 +56,7 @@ pub fn chunk_records(
     split: Option<Split>,
     run: &SceneRun,
 ) -> Vec<ChunkRecord> {
+    let beliefs = crate::belief_eval::belief_records(&run.detail, 1.0);
     run.report
         .chunks
         .rows
@@ -94,6 +95,7 @@ pub fn chunk_records(
                     .find(|a| a.chunk_id == c.chunk_id)
                     .map(|a| a.state.clone())
                     .unwrap_or_default(),
+                belief: beliefs.iter().find(|b| b.chunk_id == c.chunk_id).cloned(),
             }
         })
         .collect()
@@ -153,8 +155,12 @@ pub fn run_suite(
         let records = chunk_records(&options.name, &scene.name, scene.split, &run);
         let summary = run.report.metrics.overall.clone();
         let online = online_of(&run);
-        let belief =
-            crate::belief_eval::summarize(&crate::belief_eval::belief_records(&run.detail, 1.0));
+        // On another building's drawing the truth is not on it: nothing to judge.
+        let belief = if run.scene.options.wrong_floorplan.is_some() {
+            None
+        } else {
+            crate::belief_eval::summarize(&crate::belief_eval::belief_records(&run.detail, 1.0))
+        };
         progress(&format!(
             "{}: {} views, coverage {:.0} %, combined {:.0} %, {} of {} chunks ok{}{}",
             scene.name,

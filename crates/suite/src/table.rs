@@ -46,6 +46,8 @@ pub struct ChunkRecord {
     pub split: Option<Split>,
     /// `ChunkAlignment.state`.
     pub state: String,
+    /// The belief after the chunk against the truth (robot mode).
+    pub belief: Option<crate::belief_eval::BeliefRecord>,
 }
 
 impl ChunkRecord {
@@ -193,12 +195,13 @@ impl SuiteTable {
     /// The per-chunk CSV (header + one row per chunk).
     pub fn csv(&self) -> String {
         let mut s = String::from(
-            "suite,scene,chunk_id,status,score,inliers,correct,median_angular_deg,median_positional,processing_ms,split,state\n",
+            "suite,scene,chunk_id,status,score,inliers,correct,median_angular_deg,median_positional,processing_ms,split,state,\
+             leader_mass,truth_mass,null,leader_error_m,leader_error_deg,chunk_llr_at_leader\n",
         );
         for c in &self.chunks {
             let _ = writeln!(
                 s,
-                "{},{},{},\"{}\",{:.4},{},{},{},{},{},{},{}",
+                "{},{},{},\"{}\",{:.4},{},{},{},{},{},{},{},{},{},{},{},{},{}",
                 c.suite,
                 c.scene,
                 c.chunk_id,
@@ -211,6 +214,18 @@ impl SuiteTable {
                 opt(c.processing_ms, 2),
                 split_label(c.split),
                 c.state.replace(',', ";"),
+                opt(c.belief.as_ref().map(|b| b.leader_mass), 4),
+                opt(c.belief.as_ref().map(|b| b.truth_mass), 4),
+                opt(c.belief.as_ref().map(|b| b.null), 4),
+                opt(
+                    c.belief.as_ref().and_then(|b| b.leader_error).map(|e| e.0),
+                    3
+                ),
+                opt(
+                    c.belief.as_ref().and_then(|b| b.leader_error).map(|e| e.1),
+                    2
+                ),
+                opt(c.belief.as_ref().and_then(|b| b.chunk_llr), 2),
             );
         }
         s

@@ -52,8 +52,8 @@ pub const CLASSICAL_LO: f32 = -0.5;
 pub const CLASSICAL_HI: f32 = 1.0;
 /// Log-likelihood ratios of the classical matcher's scores.
 pub const CLASSICAL_LLR: [f32; 16] = [
-    -4.4743, -4.4743, -4.4743, -4.4743, -4.4743, -4.4743, -3.2292, -1.3074, -0.7858, 0.1858,
-    1.1947, 2.5906, 4.3318, 5.8075, 6.8626, 7.1427,
+    -6.0704, -4.6742, -3.9243, -3.0994, -2.9156, -2.5213, -0.6075, 1.5715, 3.1444, 4.7305, 5.9952,
+    7.1652, 8.5738, 8.5738, 8.5738, 8.5738,
 ];
 /// Raw score of the learned table's first entry.
 pub const LEARNED_LO: f32 = 0.0;

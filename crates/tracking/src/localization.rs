@@ -126,6 +126,8 @@ pub struct Decision {
     pub withheld: Option<Withheld>,
     /// Covariance (x, y, yaw) of the published (or leading) `map <- odom`.
     pub covariance: Matrix3<f64>,
+    /// The chunk's own best log-likelihood ratio near the leading place (`None`: no evidence).
+    pub chunk_llr_at_leader: Option<f64>,
 }
 
 impl Decision {
@@ -167,8 +169,10 @@ pub struct Localization {
     /// The leading place and the chunks whose evidence supported it.
     support: Option<(Pose2, usize)>,
     chunks: usize,
-    /// The leading place's share of the places' mass after the latest chunk.
+    /// The leading place's share of the places' mass after the latest chunk ...
     leader_share: f64,
+    /// ... and its `map <- odom`.
+    leader: Option<Pose2>,
     query: Option<EvidenceQuery>,
 }
 
@@ -215,6 +219,7 @@ impl Localization {
             support: None,
             chunks: 0,
             leader_share: 0.0,
+            leader: None,
             query: None,
         })
     }
@@ -239,6 +244,7 @@ impl Localization {
         self.support = None;
         self.chunks = 0;
         self.leader_share = 0.0;
+        self.leader = None;
         self.query = None;
     }
 
@@ -290,6 +296,7 @@ impl Localization {
         // predicts what the next chunk sees.
         self.support = Some((map_from_odom, self.params.min_support));
         self.leader_share = INITIAL_POSE_WEIGHT;
+        self.leader = Some(map_from_odom);
         self.published = None;
         self.challenger = None;
         Ok(())
@@ -365,10 +372,8 @@ impl Localization {
         evidence: Option<&LlrVolume>,
     ) -> Result<Assessment, LocalizationError> {
         if let Some(e) = evidence {
-            // How much the belief predicted: its leading place's share of the places' mass
-            // after the previous chunk (none before the first).
-            let kappa = self.leader_share;
-            self.belief.update_with(e, kappa)?;
+            let ratio = self.null_log_ratio(e);
+            self.belief.update(e, ratio)?;
         }
         self.chunks += 1;
         let modes = self.belief.modes(
@@ -385,6 +390,7 @@ impl Localization {
                 0.0
             }
         });
+        self.leader = places.first().map(|p| p.map_from_odom);
         let chunk_llr_at_leader = match (evidence, places.first()) {
             (Some(e), Some(p)) => Some(self.llr_near(e, p)),
             _ => None,
@@ -409,6 +415,38 @@ impl Localization {
             null: self.belief.null(),
             chunk_llr_at_leader,
         })
+    }
+
+    /// The null's log odds ratio for a chunk's evidence: minus the chunk's best ratio near the
+    /// place that led before it (where the robot was expected; `map <- odom` is static, so its
+    /// cell follows the anchor), counted in proportion to that place's share of the places'
+    /// mass. A belief spread over the drawing expects nothing, so its chunks say nothing about
+    /// the drawing; a held place that the chunk fits argues against "none", one it does not
+    /// fit argues for it.
+    fn null_log_ratio(&self, e: &LlrVolume) -> f64 {
+        let Some(prev) = self.leader else {
+            return 0.0;
+        };
+        let g = self.belief.grid();
+        let place = Place {
+            map_from_odom: prev,
+            mass: self.leader_share,
+            cell: self.cell_of(&prev),
+            bin: g.bin_of(prev.yaw),
+            spread: Matrix3::zeros(),
+        };
+        let inside = place.cell.x >= 0.0
+            && place.cell.y >= 0.0
+            && place.cell.x < g.width as f64
+            && place.cell.y < g.height as f64;
+        if !inside {
+            return 0.0;
+        }
+        let llr = self.llr_near(e, &place);
+        if !llr.is_finite() {
+            return 0.0;
+        }
+        -self.leader_share * llr
     }
 
     /// The place of a mode.
@@ -572,6 +610,7 @@ impl Localization {
             publish,
             withheld,
             covariance,
+            chunk_llr_at_leader: a.chunk_llr_at_leader,
         }
     }
 

@@ -106,6 +106,20 @@ impl Spectrum {
         self.values.get(u * self.height + v).copied()
     }
 
+    /// Adds `k` times `other` (the spectrum of a raster of the same size).
+    pub fn add_scaled(&mut self, other: &Spectrum, k: f32) -> Result<(), FftError> {
+        if (other.width, other.height) != (self.width, self.height) {
+            return Err(FftError::Length {
+                expected: self.values.len(),
+                got: other.values.len(),
+            });
+        }
+        for (a, b) in self.values.iter_mut().zip(&other.values) {
+            *a += b * k;
+        }
+        Ok(())
+    }
+
     /// Replaces `self`, the spectrum of `a`, by that of the circular cross-correlation
     /// `c(t) = sum_x a(x) b(x + t)` with `b`, the raster of `other`:
     /// `conj(A) B / (width * height)`, the normalisation of the inverse folded in.

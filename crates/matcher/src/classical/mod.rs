@@ -76,6 +76,9 @@ const REFINE_LEVELS: usize = 3;
 /// Narrowest wall-proximity sigma of a score volume, cells (a wall then still reaches the
 /// cells beside it).
 const VOLUME_MIN_SIGMA_CELLS: f64 = 0.75;
+/// Narrowest sigma of the wall map a volume charges free space on, cells (narrower than the
+/// fit's: a sample near a wall at the true place must cost little).
+const VOLUME_MIN_FREE_SIGMA_CELLS: f64 = 0.5;
 /// The longest level side the coarse search correlates at, px.
 const MAX_SEARCH_SIDE_PX: usize = 512;
 /// The longest density footprint the coarse search correlates, level px.
@@ -228,10 +231,14 @@ impl ClassicalMatcher {
                     2 * (reach.ceil() as usize).max(request.width.max(request.height) / 4) + 2;
                 let sigma_cells = (self.params.sigma_density_px * request.scale / request.cell_px)
                     .max(VOLUME_MIN_SIGMA_CELLS);
+                let per = plan.levels.first().map_or(1.0, |l| l.original_per_level);
+                let free_sigma_cells =
+                    (FREE_SPACE_SIGMA_PX * per / request.cell_px).max(VOLUME_MIN_FREE_SIGMA_CELLS);
                 let m = Arc::new(volume::CellMap::new(
                     &plan,
                     request,
                     sigma_cells,
+                    free_sigma_cells,
                     self.params.exterior_penalty,
                     pad,
                 )?);
@@ -241,7 +248,18 @@ impl ClassicalMatcher {
                 m
             }
         };
-        volume::score_volume(&map, &points, request, self.params.threads)
+        let free = FreeSpace::carve(
+            &input.density.pixels,
+            size,
+            input.view_positions_px,
+            &points,
+            self.params.min_weight,
+        );
+        let charge = volume::FreeSamples {
+            samples: &free.samples,
+            weight: self.params.free_space_weight,
+        };
+        volume::score_volume(&map, &points, charge, request, self.params.threads)
     }
 
     /// The parameters.

@@ -8,6 +8,11 @@
 //! the map by FFT ([`super::fft`]): one transform pair per rotation gives the score of every
 //! cell at once, the weight-normalised mean of the map under the points. The padding around
 //! the map holds the exterior penalty, so points that leave the drawing count as outside.
+//!
+//! The space the cameras saw through (the chunk's free-space samples, [`super::free_space`])
+//! is charged the same way: its samples are splatted into a second raster correlated with a
+//! narrow wall map, and `free_space_weight` times their mean is subtracted, in the frequency
+//! domain, so one inverse transform per rotation still gives every cell.
 
 use super::density_points::WallPoint;
 use super::fft::{self, Fft2, Spectrum};
@@ -32,6 +37,11 @@ pub struct CellMap {
     fft: Fft2,
     /// Padding value (outside the drawing).
     outside: f32,
+    /// The narrow wall map free-space samples are charged on (no exterior penalty, 0 in the
+    /// padding), row-major ...
+    pub free_map: Vec<f32>,
+    /// ... and its spectrum.
+    free_spectrum: Spectrum,
 }
 
 /// The walls of `plan`'s finest level pooled onto cells of `cell_px` floorplan pixels.
@@ -72,6 +82,7 @@ impl CellMap {
         plan: &PlanFeatures,
         request: &VolumeRequest,
         sigma_cells: f64,
+        free_sigma_cells: f64,
         exterior_penalty: f64,
         pad: usize,
     ) -> Result<Self, MatcherError> {
@@ -95,6 +106,16 @@ impl CellMap {
             .map_err(|e| MatcherError::BadVolumeRequest {
                 reason: e.to_string(),
             })?;
+        let free_map = level.score_map(free_sigma_cells, 0.0);
+        let mut buf = vec![0.0f32; size.0 * size.1];
+        for (dst, src) in buf.chunks_exact_mut(size.0).zip(free_map.chunks_exact(w)) {
+            dst[..w].copy_from_slice(src);
+        }
+        let free_spectrum = fft
+            .forward(&mut buf)
+            .map_err(|e| MatcherError::BadVolumeRequest {
+                reason: e.to_string(),
+            })?;
         Ok(Self {
             cell_px: request.cell_px,
             width: w,
@@ -104,6 +125,8 @@ impl CellMap {
             spectrum,
             fft,
             outside,
+            free_map,
+            free_spectrum,
         })
     }
 
@@ -121,6 +144,14 @@ impl CellMap {
             return self.outside;
         }
         self.map[j as usize * self.width + i as usize]
+    }
+
+    /// The free-space map's value at cell `(i, j)` (0 outside).
+    pub fn free_value(&self, i: i64, j: i64) -> f32 {
+        if i < 0 || j < 0 || i >= self.width as i64 || j >= self.height as i64 {
+            return 0.0;
+        }
+        self.free_map[j as usize * self.width + i as usize]
     }
 }
 
@@ -154,21 +185,11 @@ pub fn reach(points: &[WallPoint], request: &VolumeRequest) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// The score of every cell for one rotation, row-major `width x height`.
-fn score_rotation(
-    map: &CellMap,
-    points: &[WallPoint],
-    request: &VolumeRequest,
-    rotation: f64,
-    total_weight: f64,
-) -> Option<Vec<f32>> {
-    let (nx, ny) = map.fft_size;
-    let q = rotated(points, request, rotation);
-    let reach = q.iter().map(|(v, _)| v.abs().max()).fold(0.0, f64::max);
-    // Raster position of a point: q + o, with o keeping every point inside the raster.
-    let o = reach.ceil() + 1.0;
+/// Splats weighted points (cells, relative to the anchor) bilinearly into an `nx x ny`
+/// raster at offset `o`.
+fn splat(q: &[(Vector2<f64>, f64)], o: f64, nx: usize, ny: usize) -> Vec<f32> {
     let mut buf = vec![0.0f32; nx * ny];
-    for (v, w) in &q {
+    for (v, w) in q {
         let (x, y) = (v.x + o, v.y + o);
         let (c0, r0) = (x.floor(), y.floor());
         let (fx, fy) = (x - c0, y - r0);
@@ -184,8 +205,63 @@ fn score_rotation(
             }
         }
     }
+    buf
+}
+
+/// Free-space samples and the weight each carries in the score.
+#[derive(Debug, Clone, Copy)]
+pub struct FreeSamples<'a> {
+    /// The samples, density px.
+    pub samples: &'a [nalgebra::Point2<f64>],
+    /// `free_space_weight`: the mean wall proximity at the samples is subtracted this many
+    /// times.
+    pub weight: f64,
+}
+
+/// The score of every cell for one rotation, row-major `width x height`.
+fn score_rotation(
+    map: &CellMap,
+    points: &[WallPoint],
+    free: FreeSamples<'_>,
+    request: &VolumeRequest,
+    rotation: f64,
+    total_weight: f64,
+) -> Option<Vec<f32>> {
+    let (nx, ny) = map.fft_size;
+    let q = rotated(points, request, rotation);
+    // Free-space samples carry total_weight * weight / n each: after the final 1 / total
+    // weight, their sum is `weight` times their mean.
+    let n_free = free.samples.len();
+    let per_free = if n_free > 0 {
+        total_weight * free.weight / n_free as f64
+    } else {
+        0.0
+    };
+    let f: Vec<WallPoint> = free
+        .samples
+        .iter()
+        .map(|&position| WallPoint {
+            position,
+            weight: per_free,
+        })
+        .collect();
+    let qf = rotated(&f, request, rotation);
+    let reach = q
+        .iter()
+        .chain(&qf)
+        .map(|(v, _)| v.abs().max())
+        .fold(0.0, f64::max);
+    // Raster position of a point: q + o, with o keeping every point inside the raster.
+    let o = reach.ceil() + 1.0;
+    let mut buf = splat(&q, o, nx, ny);
     let mut corr = map.fft.forward(&mut buf).ok()?;
     corr.correlate_with(&map.spectrum).ok()?;
+    if per_free > 0.0 {
+        let mut fbuf = splat(&qf, o, nx, ny);
+        let mut fcorr = map.fft.forward(&mut fbuf).ok()?;
+        fcorr.correlate_with(&map.free_spectrum).ok()?;
+        corr.add_scaled(&fcorr, -1.0).ok()?;
+    }
     // S(A) = c(A - o), circularly: the rows of A - o for A in the grid.
     let oi = o as i64;
     let (w, h) = (map.width as i64, map.height as i64);
@@ -218,6 +294,7 @@ fn score_rotation(
 pub fn score_volume(
     map: &CellMap,
     points: &[WallPoint],
+    free: FreeSamples<'_>,
     request: &VolumeRequest,
     threads: usize,
 ) -> Result<ScoreVolume, MatcherError> {
@@ -230,7 +307,7 @@ pub fn score_volume(
     let n = request.rotations_rad.len();
     let slices = super::search::in_parallel(n, threads, |k| {
         let rotation = *request.rotations_rad.get(k)?;
-        score_rotation(map, points, request, rotation, total)
+        score_rotation(map, points, free, request, rotation, total)
     });
     let cells = map.width * map.height;
     let mut scores = Vec::with_capacity(cells * n);
@@ -324,9 +401,13 @@ mod tests {
             window: None,
         };
         let r = reach(&points, &request);
-        let map = CellMap::new(&plan, &request, 1.0, 0.5, 2 * r.ceil() as usize + 2).unwrap();
+        let map = CellMap::new(&plan, &request, 1.0, 0.5, 0.5, 2 * r.ceil() as usize + 2).unwrap();
         assert!(map.fits(&request, r));
-        let v = score_volume(&map, &points, &request, 2).unwrap();
+        let none = FreeSamples {
+            samples: &[],
+            weight: 3.0,
+        };
+        let v = score_volume(&map, &points, none, &request, 2).unwrap();
         let (best, _) = v
             .scores
             .iter()
@@ -371,6 +452,84 @@ mod tests {
             (direct - f64::from(v.scores[best])).abs() < 1e-3,
             "{direct} {}",
             v.scores[best]
+        );
+    }
+
+    #[test]
+    fn free_space_samples_are_charged_where_the_drawing_has_walls() {
+        let plan = plan();
+        let anchor_density = Point2::new(200.0, 200.0);
+        // The density "map": the plan's walls, seen from plan (40, 30), unrotated.
+        let anchor_plan = Vector2::new(40.0, 30.0);
+        let level = &plan.levels[0];
+        let to_density = |x: f64, y: f64| anchor_density + (Vector2::new(x, y) - anchor_plan);
+        let points: Vec<WallPoint> = (0..level.height)
+            .flat_map(|y| (0..level.width).map(move |x| (x, y)))
+            .filter(|&(x, y)| level.wall[y * level.width + x])
+            .map(|(x, y)| WallPoint {
+                position: to_density(x as f64 + 0.5, y as f64 + 0.5),
+                weight: 1.0,
+            })
+            .collect();
+        // Free space inside the rectangle (plan 25..75 x 25..55), where no wall is drawn.
+        let samples: Vec<Point2<f64>> = (0..10)
+            .flat_map(|a| (0..6).map(move |b| (a, b)))
+            .map(|(a, b)| to_density(26.0 + 5.0 * f64::from(a), 26.0 + 5.0 * f64::from(b)))
+            .collect();
+        let request = VolumeRequest {
+            scale: 1.0,
+            rotations_rad: vec![0.0],
+            anchor_density_px: anchor_density,
+            cell_px: 2.0,
+            width: 50,
+            height: 40,
+            window: None,
+        };
+        let r = reach(&points, &request);
+        let map = CellMap::new(&plan, &request, 1.0, 0.5, 0.5, 2 * r.ceil() as usize + 2).unwrap();
+        let none = FreeSamples {
+            samples: &[],
+            weight: 3.0,
+        };
+        let free = FreeSamples {
+            samples: &samples,
+            weight: 3.0,
+        };
+        let walls = score_volume(&map, &points, none, &request, 1).unwrap();
+        let both = score_volume(&map, &points, free, &request, 1).unwrap();
+        // At the true cell (plan (40, 30) -> cell (20, 15)) the free space is empty: no charge.
+        let (i, j) = (20, 15);
+        assert!(
+            (walls.at(0, i, j) - both.at(0, i, j)).abs() < 0.02,
+            "{} {}",
+            walls.at(0, i, j),
+            both.at(0, i, j)
+        );
+        // Shifted so that the samples cross the left wall: charged, as the direct sum says.
+        let (i, j) = (14, 15);
+        let direct: f64 = samples
+            .iter()
+            .map(|p| {
+                let q = (p - anchor_density) / request.cell_px;
+                let (x, y) = (q.x + i as f64, q.y + j as f64);
+                let (x0, y0) = (x.floor(), y.floor());
+                let (fx, fy) = ((x - x0) as f32, (y - y0) as f32);
+                let at = |a: f64, b: f64| map.free_value(a as i64, b as i64);
+                f64::from(
+                    at(x0, y0) * (1.0 - fx) * (1.0 - fy)
+                        + at(x0 + 1.0, y0) * fx * (1.0 - fy)
+                        + at(x0, y0 + 1.0) * (1.0 - fx) * fy
+                        + at(x0 + 1.0, y0 + 1.0) * fx * fy,
+                )
+            })
+            .sum::<f64>()
+            / samples.len() as f64;
+        let charged = f64::from(walls.at(0, i, j) - both.at(0, i, j));
+        assert!(direct > 0.01, "{direct}");
+        assert!(
+            (charged - 3.0 * direct).abs() < 1e-3,
+            "{charged} vs {}",
+            3.0 * direct
         );
     }
 }

@@ -14,9 +14,8 @@
 //!   mass that grows with travel is spread uniformly over the drawing (the robot may have been
 //!   carried), and a share moves to the null and back.
 //! - [`Belief::update`] multiplies in one chunk's evidence, a log-likelihood ratio per cell
-//!   ([`crate::evidence::LlrVolume`]: right vs wrong, calibrated); the null's odds move by
-//!   how badly the chunk fits where the belief expected it, in proportion to how much the
-//!   belief expected anything (a belief spread over the drawing expects nothing).
+//!   ([`crate::evidence::LlrVolume`]: right vs wrong, calibrated) on the places; the null's
+//!   odds move by the caller's ratio (how well the chunk fits where the robot was expected).
 //!   Chunks hold disjoint views, so every view is counted once.
 //!
 //! [`Belief::modes`] reads places (mass within a radius) off the grid.
@@ -254,26 +253,12 @@ impl Belief {
         self.normalise();
     }
 
-    /// Multiplies in a chunk's evidence. The places keep their Bayes update given that the
-    /// drawing shows the robot (each cell times its ratio, renormalised among the places); the
-    /// null's odds move by the inverse of the chunk's predictive ratio `Z = E_belief[e^LLR]`,
-    /// counted in proportion to how much the belief predicted ([`Belief::concentration`]): a
-    /// belief spread over the whole drawing expects no particular walls, so a chunk that fits
-    /// no place well says nothing about the drawing yet, while a chunk that contradicts a held
-    /// place argues for "none".
-    pub fn update(&mut self, evidence: &LlrVolume) -> Result<(), BeliefError> {
-        let kappa = self.concentration();
-        self.update_with(evidence, kappa)
-    }
-
-    /// [`Belief::update`] with the caller's measure of how much the belief predicted, in
-    /// [0, 1] (a tracker knows its leading place's share of the places' mass).
-    pub fn update_with(&mut self, evidence: &LlrVolume, kappa: f64) -> Result<(), BeliefError> {
-        let kappa = if kappa.is_finite() {
-            kappa.clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
+    /// Multiplies in a chunk's evidence on the places: each cell times its ratio, the places
+    /// renormalised to the mass they held (the Bayes update given that the drawing shows the
+    /// robot). The null's odds against the places then move by `null_log_ratio` (the caller's
+    /// judgement of how well the drawing explains the chunk where the robot was expected:
+    /// [`crate::localization`]).
+    pub fn update(&mut self, evidence: &LlrVolume, null_log_ratio: f64) -> Result<(), BeliefError> {
         let g = &self.grid;
         if (evidence.width, evidence.height, evidence.yaw_bins) != (g.width, g.height, g.yaw_bins) {
             return Err(BeliefError::GridMismatch {
@@ -283,6 +268,11 @@ impl Belief {
                 w: g.width,
                 h: g.height,
                 k: g.yaw_bins,
+            });
+        }
+        if !null_log_ratio.is_finite() {
+            return Err(BeliefError::NotFinite {
+                what: "the null's ratio",
             });
         }
         self.uniform = false;
@@ -303,9 +293,7 @@ impl Belief {
             self.reset();
             return Ok(());
         }
-        // log Z = max + ln(after / before); the null's odds times Z^-kappa.
-        let log_z = f64::from(max) + (after / before).ln();
-        let odds = (self.null / before) * (-kappa * log_z).exp();
+        let odds = (self.null / before) * null_log_ratio.exp();
         let null = if odds.is_finite() {
             odds / (1.0 + odds)
         } else {
@@ -318,24 +306,6 @@ impl Belief {
         self.null = null;
         self.normalise();
         Ok(())
-    }
-
-    /// How much the belief predicts, in [0, 1]: one minus the entropy of the places' masses
-    /// (given some place is right) over the entropy of a uniform belief on the grid.
-    pub fn concentration(&self) -> f64 {
-        let total: f64 = self.p.iter().map(|&v| f64::from(v)).sum();
-        let n = self.p.len();
-        if !(total > 0.0) || n < 2 {
-            return 0.0;
-        }
-        let mut h = 0.0f64;
-        for &v in &self.p {
-            let q = f64::from(v) / total;
-            if q > 0.0 {
-                h -= q * q.ln();
-            }
-        }
-        (1.0 - h / (n as f64).ln()).clamp(0.0, 1.0)
     }
 
     /// Rescales so that the cells and the null sum to 1.

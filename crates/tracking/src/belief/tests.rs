@@ -60,7 +60,7 @@ fn consistent_evidence_makes_one_mode_that_follows_the_robot() {
     let (k, i0, j0) = (9, 50usize, 40usize);
     let yaw = b.grid().yaw_of(k);
     assert!((yaw - FRAC_PI_2).abs() < 1e-12);
-    b.update(&evidence(&b, k, i0, j0, 8.0)).unwrap();
+    b.update(&evidence(&b, k, i0, j0, 8.0), 0.0).unwrap();
     // The robot drives 2 m along odom x: the map direction 90 deg (up), i.e. -v: 40 px = 10 cells.
     b.predict(&Motion {
         anchor_odom: Vector2::new(2.0, 0.0),
@@ -68,15 +68,14 @@ fn consistent_evidence_makes_one_mode_that_follows_the_robot() {
         turned_rad: 0.0,
     })
     .unwrap();
-    b.update(&evidence(&b, k, i0, j0 - 10, 8.0)).unwrap();
+    b.update(&evidence(&b, k, i0, j0 - 10, 8.0), 0.0).unwrap();
     let m = b.modes(5.0, 1, 3);
-    // Given some place is right, it is this one (the null shrinks as the belief concentrates).
+    // Given some place is right, it is this one (the null is the caller's business).
     assert!(
         m[0].mass / (1.0 - b.null()) > 0.99,
         "{m:?} null {}",
         b.null()
     );
-    assert!(b.null() < 0.2, "null {}", b.null());
     assert!(
         (m[0].i - i0 as f64).abs() < 0.5 && (m[0].j - (j0 - 10) as f64).abs() < 0.5,
         "{m:?}"
@@ -89,8 +88,8 @@ fn consistent_evidence_makes_one_mode_that_follows_the_robot() {
 }
 
 #[test]
-fn a_wrong_drawing_grows_the_null_and_a_carried_robot_is_found_again() {
-    // A spread belief expects nothing: chunks that fit nowhere leave the null where it was.
+fn the_null_moves_by_the_given_ratio_and_a_carried_robot_is_found_again() {
+    // The places' Bayes update leaves the null alone; the caller's ratio moves its odds.
     let mut b = belief();
     let g = *b.grid();
     let nowhere = LlrVolume {
@@ -99,42 +98,31 @@ fn a_wrong_drawing_grows_the_null_and_a_carried_robot_is_found_again() {
         yaw_bins: g.yaw_bins,
         llr: vec![-2.0; g.len()],
     };
-    b.update(&nowhere).unwrap();
-    assert!((b.null() - 0.2).abs() < 1e-3, "null {}", b.null());
-    assert!(b.concentration() < 1e-3);
-
-    // A drawing whose best fits agree for a while (a place is held), then fit nowhere: the
-    // null takes over as the contradictions pile up.
-    for _ in 0..3 {
-        b.update(&evidence(&b, 4, 30, 30, 6.0)).unwrap();
-    }
-    assert!(b.concentration() > 0.5, "{}", b.concentration());
-    for step in 0..6 {
-        b.predict(&Motion {
-            anchor_odom: Vector2::new(f64::from(step), 0.0),
-            travelled_m: 1.0,
-            turned_rad: 0.0,
-        })
-        .unwrap();
-        b.update(&nowhere).unwrap();
-    }
-    assert!(b.null() > 0.9, "null {}", b.null());
+    b.update(&nowhere, 0.0).unwrap();
+    assert!((b.null() - 0.2).abs() < 1e-6, "null {}", b.null());
+    b.update(&nowhere, 4f64.ln()).unwrap();
+    // Odds 0.25 -> 1.
+    assert!((b.null() - 0.5).abs() < 1e-6, "null {}", b.null());
+    assert!(b.update(&nowhere, f64::NAN).is_err());
 
     // Chunks whose best fits land somewhere else each time never make a place.
     let mut b = belief();
     for step in 0..8usize {
-        b.update(&evidence(&b, step % 36, 10 + 10 * step, 20 + 7 * step, 5.0))
-            .unwrap();
+        b.update(
+            &evidence(&b, step % 36, 10 + 10 * step, 20 + 7 * step, 5.0),
+            0.0,
+        )
+        .unwrap();
         assert!(b.modes(5.0, 1, 1)[0].mass < 0.5, "step {step}");
     }
 
     // Localized at A, then carried to B: B's evidence wins within a few chunks.
     let mut b = belief();
     for _ in 0..3 {
-        b.update(&evidence(&b, 4, 30, 30, 5.0)).unwrap();
+        b.update(&evidence(&b, 4, 30, 30, 5.0), 0.0).unwrap();
     }
-    let held = b.modes(5.0, 1, 1)[0].mass;
-    assert!(held > 0.9, "{held} null {}", b.null());
+    let held = b.modes(5.0, 1, 1)[0].mass / (1.0 - b.null());
+    assert!(held > 0.99, "{held} null {}", b.null());
     let mut chunks = 0;
     for step in 1..=6 {
         b.predict(&Motion {
@@ -144,10 +132,11 @@ fn a_wrong_drawing_grows_the_null_and_a_carried_robot_is_found_again() {
         })
         .unwrap();
         // The chunks after the carry contradict the old place: they fit walls elsewhere.
-        b.update(&evidence_over(&b, 20, 80, 60, 6.0, -1.0)).unwrap();
+        b.update(&evidence_over(&b, 20, 80, 60, 6.0, -1.0), 0.0)
+            .unwrap();
         chunks = step;
         let m = b.modes(5.0, 1, 1);
-        if (m[0].i - 80.0).abs() < 2.0 && m[0].mass > 0.9 {
+        if (m[0].i - 80.0).abs() < 2.0 && m[0].mass / (1.0 - b.null()) > 0.9 {
             break;
         }
     }
@@ -185,7 +174,7 @@ fn a_prior_localizes_and_bad_inputs_are_refused() {
         llr: vec![],
     };
     assert!(matches!(
-        b.update(&wrong),
+        b.update(&wrong, 0.0),
         Err(BeliefError::GridMismatch { .. })
     ));
     let huge = BeliefGrid::new(100_000, 100_000, 1.0, 72).unwrap();
