@@ -13,8 +13,6 @@ use fpl_suite::{GATE_SUITE, SceneGroup, SuiteOptions, run_suite};
 // run is deterministic, so a change of the pipeline, not noise, fails the test.
 /// Online precision (20 deg, 1 m) over the tours that published.
 const MIN_PRECISION: f64 = 0.95;
-/// Wrong-fix episodes, all tours.
-const MAX_WRONG_EPISODES: usize = 0;
 /// Tracking tours with a correct fix (of 4).
 const MIN_TOURS_FIXED: usize = 2;
 /// Share of the late chunks whose belief leader is the truth (mean over the tracking tours).
@@ -49,7 +47,7 @@ fn the_gate_tours_localize_with_the_classical_matcher_and_publish_nothing_wrong(
     let precision = all.precision.unwrap_or(1.0);
     assert!(precision >= MIN_PRECISION, "online precision {precision}");
     assert!(
-        all.wrong_episodes <= MAX_WRONG_EPISODES,
+        all.wrong_episodes == 0,
         "{} wrong-fix episodes",
         all.wrong_episodes
     );

@@ -247,7 +247,7 @@ mod tests {
         let query = EvidenceQuery {
             grid,
             anchor_odom: Vector2::zeros(),
-            bins: vec![(2, 3.14)],
+            bins: vec![(2, 3.0)],
             window: None,
         };
         let mut scores = vec![1.0f32; grid.slice_len()];

@@ -136,8 +136,8 @@ fn evidence_against_the_fix_withholds_then_loses_it() {
     let mut states = Vec::new();
     for k in 4..9 {
         let d = chunk_with_rest(&mut loc, 2.0 * f64::from(k), Some(&elsewhere), 9.0, -3.0);
-        if d.publish.is_some() {
-            let e = d.publish.unwrap().minus(&elsewhere);
+        if let Some(published) = &d.publish {
+            let e = published.minus(&elsewhere);
             assert!(
                 e.xy().norm() < 0.3,
                 "published the old place after the carry: {d:?}"
