@@ -30,6 +30,7 @@ import io
 import math
 import pathlib
 import re
+import subprocess
 import sys
 
 import numpy as np
@@ -164,6 +165,8 @@ def write_rust(path: pathlib.Path, backend: str, table: np.ndarray) -> None:
     for name in RANGES:
         block += rust_constants(name, table if name == backend else read_table(path, name))
     path.write_text(text[:a] + block + text[b:])
+    # The committed file is rustfmt's layout (CI checks it).
+    subprocess.run(["rustfmt", "--edition", "2024", str(path)], check=False)
 
 
 def read_table(path: pathlib.Path, backend: str) -> np.ndarray:
@@ -171,7 +174,7 @@ def read_table(path: pathlib.Path, backend: str) -> np.ndarray:
     m = re.search(rf"pub const {backend.upper()}_LLR: \[f32; \d+\] = \[([^\]]*)\];", text)
     if not m:
         raise SystemExit(f"no {backend.upper()}_LLR in {path}")
-    return np.array([float(v) for v in m.group(1).split(",")])
+    return np.array([float(v) for v in m.group(1).split(",") if v.strip()])
 
 
 def doc_block(backend: str, table: np.ndarray, train: dict, heldout: dict | None) -> str:
