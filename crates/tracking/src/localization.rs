@@ -276,17 +276,29 @@ impl Localization {
         odom_from_robot: &Rigid3,
     ) -> Result<(), LocalizationError> {
         let map_from_odom = crate::pose2::pose2_of(&(map_from_robot * odom_from_robot.inverse()));
-        let robot = odom_from_robot.translation.vector.xy();
-        // The prior is on the anchor: its spread adds the yaw lever arm from the robot.
-        let lever = (self.belief.anchor_odom() - robot).norm();
-        let sigma_m = (cov_robot[(0, 0)].max(cov_robot[(1, 1)]).max(0.0)).sqrt()
-            + lever * cov_robot[(2, 2)].max(0.0).sqrt();
+        let robot_map = map_from_robot.translation.vector.xy();
+        let robot_odom = odom_from_robot.translation.vector.xy();
+        let sigma_m = (cov_robot[(0, 0)].max(cov_robot[(1, 1)]).max(0.0)).sqrt();
         let sigma_rad = cov_robot[(2, 2)].max(0.0).sqrt();
         let g = *self.belief.grid();
         let sigma_cells = (sigma_m / (g.cell_px * self.geometry.resolution_m_per_px)).max(0.5);
-        let cell = self.cell_of(&map_from_odom);
+        let anchor = self.belief.anchor_odom();
+        let geometry = &self.geometry;
+        // For a yaw of map <- odom, the translation that puts the robot where the operator said.
+        let at_yaw = |yaw: f64| {
+            let (s, c) = yaw.sin_cos();
+            let t = robot_map
+                - Vector2::new(
+                    c * robot_odom.x - s * robot_odom.y,
+                    s * robot_odom.x + c * robot_odom.y,
+                );
+            let x = Pose2::new(t.x, t.y, yaw).apply(&anchor);
+            let px = geometry.map_to_plan_px(&Point2::new(x.x, x.y));
+            let (i, j) = g.cell_of_px(px.x, px.y);
+            Vector2::new(i, j)
+        };
         self.belief.apply_prior(
-            Vector2::new(cell.x, cell.y),
+            at_yaw,
             map_from_odom.yaw,
             sigma_cells,
             sigma_rad.max(g.bin_rad() / 2.0),

@@ -323,18 +323,20 @@ impl Belief {
         self.null /= total;
     }
 
-    /// Multiplies in a Gaussian prior on the anchor's cell and yaw (an operator's initial pose)
-    /// with weight `weight` against the current belief: `p <- (1 - w) p + w N`.
+    /// Multiplies in a Gaussian prior on the anchor's yaw and, per yaw, its cell (an operator's
+    /// initial pose) with weight `weight` against the current belief: `p <- (1 - w) p + w N`.
+    /// `centre_cell(yaw)` is where the anchor lies if `map <- odom` has that yaw: a pose given
+    /// at another place than the anchor swings the anchor's cell with the yaw, so the prior is
+    /// a curved ridge, not a blob widened by the lever arm.
     pub fn apply_prior(
         &mut self,
-        centre_cell: Vector2<f64>,
+        centre_cell: impl Fn(f64) -> Vector2<f64>,
         yaw: f64,
         sigma_cells: f64,
         sigma_rad: f64,
         weight: f64,
     ) -> Result<(), BeliefError> {
-        let ok = centre_cell.iter().all(|v| v.is_finite())
-            && yaw.is_finite()
+        let ok = yaw.is_finite()
             && sigma_cells.is_finite()
             && sigma_cells > 0.0
             && sigma_rad.is_finite()
@@ -347,17 +349,21 @@ impl Belief {
         let mut prior = vec![0.0f64; g.len()];
         let mut sum = 0.0;
         let radius = (4.0 * sigma_cells).ceil() as i64 + 1;
-        let (ci, cj) = (centre_cell.x.round() as i64, centre_cell.y.round() as i64);
         for k in 0..g.yaw_bins {
             let dyaw = (g.yaw_of(k) - yaw).sin().atan2((g.yaw_of(k) - yaw).cos());
             let wy = (-0.5 * (dyaw / sigma_rad).powi(2)).exp();
             if wy < 1e-6 {
                 continue;
             }
+            let centre = centre_cell(g.yaw_of(k));
+            if !centre.iter().all(|v| v.is_finite()) {
+                return Err(BeliefError::NotFinite { what: "the prior" });
+            }
+            let (ci, cj) = (centre.x.round() as i64, centre.y.round() as i64);
             for j in (cj - radius).max(0)..=(cj + radius).min(g.height as i64 - 1) {
                 for i in (ci - radius).max(0)..=(ci + radius).min(g.width as i64 - 1) {
-                    let dx = i as f64 - centre_cell.x;
-                    let dy = j as f64 - centre_cell.y;
+                    let dx = i as f64 - centre.x;
+                    let dy = j as f64 - centre.y;
                     let w = wy * (-0.5 * (dx * dx + dy * dy) / (sigma_cells * sigma_cells)).exp();
                     let idx = g.index(k, i as usize, j as usize);
                     if let Some(slot) = prior.get_mut(idx) {

@@ -146,7 +146,7 @@ fn the_null_moves_by_the_given_ratio_and_a_carried_robot_is_found_again() {
 #[test]
 fn a_prior_localizes_and_bad_inputs_are_refused() {
     let mut b = belief();
-    b.apply_prior(Vector2::new(20.0, 30.0), 1.0, 2.0, 0.1, 0.9)
+    b.apply_prior(|_| Vector2::new(20.0, 30.0), 1.0, 2.0, 0.1, 0.9)
         .unwrap();
     let m = b.modes(6.0, 2, 2);
     assert!(m[0].mass > 0.85, "{m:?}");
@@ -155,7 +155,7 @@ fn a_prior_localizes_and_bad_inputs_are_refused() {
         "{m:?}"
     );
     assert!(
-        b.apply_prior(Vector2::new(f64::NAN, 0.0), 0.0, 1.0, 0.1, 0.5)
+        b.apply_prior(|_| Vector2::new(f64::NAN, 0.0), 0.0, 1.0, 0.1, 0.5)
             .is_err()
     );
     assert!(
