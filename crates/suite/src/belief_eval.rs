@@ -81,8 +81,7 @@ pub fn belief_records(detail: &ReplayDetail, metres_per_unit: f64) -> Vec<Belief
             truth_mass: places
                 .iter()
                 .filter(|p| near(&p.map_from_odom))
-                .map(|p| p.mass)
-                .sum(),
+                .fold(0.0, |sum, p| sum + p.mass),
             truth_rank: places.iter().position(|p| near(&p.map_from_odom)),
             leader_mass: decision.leader_probability(),
             leader_error: places.first().map(|p| {
