@@ -817,7 +817,13 @@ impl Engine {
             // Odometry has arrived with the chunk's views: a second miss is a warning.
             self.apply_initial_pose(&map_from_base, &cov, stamp, false, out);
         }
-        let evidence = self.chunk_evidence(outcome, &query, out);
+        let mut evidence = self.chunk_evidence(outcome, &query, out);
+        let rescore = evidence
+            .as_ref()
+            .and_then(|e| self.localization.as_ref()?.rescore_query(e));
+        if let Some(global) = rescore {
+            evidence = self.chunk_evidence(outcome, &global, out);
+        }
         let assessment = match self.localization.as_mut()?.update(evidence.as_ref()) {
             Ok(a) => a,
             Err(e) => {

@@ -43,6 +43,16 @@ pub const MISMATCH_PROBABILITY: f64 = 0.9;
 pub const CONTRADICTION_LLR: f64 = -1.0;
 /// A chunk supports a place when its ratio near the place is at least this.
 pub const SUPPORT_LLR: f64 = 1.0;
+/// A held fix's chunk whose windowed evidence fits it less than this (best ratio near it) is
+/// scored again on the whole drawing: a right chunk fits its place with 2.7 or more in 95 %
+/// of the training split's chunks (docs/suites/tracking_chunks.csv, `chunk_llr_at_leader`).
+pub const RESCORE_BELOW_LLR: f64 = 2.5;
+/// How far from a place a chunk's own evidence is read when it is asked whether it fits the
+/// place, metres and degrees: the cell and bin quantisation, not the mode's radius (the best
+/// of hundreds of cells fits by chance).
+pub const CHUNK_FIT_RADIUS_M: f64 = 0.4;
+/// ... and degrees.
+pub const CHUNK_FIT_RADIUS_DEG: f64 = 5.0;
 /// Share of the mass an operator's initial pose takes.
 pub const INITIAL_POSE_WEIGHT: f64 = 0.9;
 /// Standard deviation of a published position that a refinement gives at least, metres.
@@ -436,9 +446,16 @@ impl Localization {
     /// the drawing; a held place that the chunk fits argues against "none", one it does not
     /// fit argues for it.
     fn null_log_ratio(&self, e: &LlrVolume) -> f64 {
-        let Some(prev) = self.leader else {
-            return 0.0;
-        };
+        match self.fit_at_leader(e) {
+            Some(llr) => -self.leader_share * llr,
+            None => 0.0,
+        }
+    }
+
+    /// The chunk's best ratio near the place that led before it (`None`: no leader, or its
+    /// cell is off the drawing or unscored).
+    fn fit_at_leader(&self, e: &LlrVolume) -> Option<f64> {
+        let prev = self.leader?;
         let g = self.belief.grid();
         let place = Place {
             map_from_odom: prev,
@@ -452,13 +469,31 @@ impl Localization {
             && place.cell.x < g.width as f64
             && place.cell.y < g.height as f64;
         if !inside {
-            return 0.0;
+            return None;
         }
-        let llr = self.llr_near(e, &place);
-        if !llr.is_finite() {
-            return 0.0;
+        Some(self.llr_near(e, &place)).filter(|l| l.is_finite())
+    }
+
+    /// The query of the whole drawing (every cell and yaw bin) for the current anchor, when
+    /// the windowed evidence of `e` (scored for the query [`Self::predict`] returned) does not
+    /// fit the held fix: a robot carried elsewhere is looked for at once, not only after its
+    /// fix is lost. `None` when `e` fits, or was scored on the whole drawing already.
+    pub fn rescore_query(&self, e: &LlrVolume) -> Option<EvidenceQuery> {
+        let q = self.query.as_ref()?;
+        q.window?;
+        if self
+            .fit_at_leader(e)
+            .is_some_and(|l| l >= RESCORE_BELOW_LLR)
+        {
+            return None;
         }
-        -self.leader_share * llr
+        let g = q.grid;
+        Some(EvidenceQuery {
+            grid: g,
+            anchor_odom: q.anchor_odom,
+            bins: (0..g.yaw_bins).map(|b| (b, g.yaw_of(b))).collect(),
+            window: None,
+        })
     }
 
     /// The place of a mode.
@@ -497,8 +532,8 @@ impl Localization {
     /// The best ratio of `e` near `p`.
     fn llr_near(&self, e: &LlrVolume, p: &Place) -> f64 {
         let g = self.belief.grid();
-        let r = self.mode_radius_cells();
-        let rb = self.mode_radius_bins() as i64;
+        let r = (CHUNK_FIT_RADIUS_M / self.cell_m()).max(1.0);
+        let rb = ((CHUNK_FIT_RADIUS_DEG.to_radians() / g.bin_rad()).round() as i64).max(1);
         let mut best = f64::NEG_INFINITY;
         for db in -rb..=rb {
             let k = (p.bin as i64 + db).rem_euclid(g.yaw_bins as i64) as usize;

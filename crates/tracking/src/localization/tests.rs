@@ -219,3 +219,30 @@ fn an_initial_pose_then_one_agreeing_chunk_localizes() {
     assert!(p.minus(&truth).xy().norm() < 0.3, "{p:?}");
     assert!(Localization::new(&params, &MapGeometry::unscaled(10, 10)).is_err());
 }
+
+#[test]
+fn a_held_fix_whose_window_does_not_fit_asks_for_the_whole_drawing() {
+    let mut loc = Localization::new(&TrackingParams::default(), &geometry()).unwrap();
+    let truth = Pose2::new(8.0, 6.0, 0.6);
+    let mut x = 0.0;
+    while loc.state() != Some(TrackerState::Localized) {
+        chunk(&mut loc, x, Some(&truth), 9.0);
+        x += 2.0;
+        assert!(x < 40.0, "never localized");
+    }
+    let poses: Vec<Rigid3> = (0..5)
+        .map(|i| base(x + 0.4 * f64::from(i), 0.0, 0.0))
+        .collect();
+    let q = loc.predict(&poses).unwrap();
+    assert!(q.window.is_some(), "a held fix scores a window");
+    // The chunk fits the fix: no second volume.
+    let fits = evidence(&loc, &q, &truth, 6.0, -1.0);
+    assert!(loc.rescore_query(&fits).is_none());
+    // It fits nothing near the fix (carried elsewhere): the whole drawing, every bin.
+    let elsewhere = Pose2::new(20.0, 12.0, -2.0);
+    let misfit = evidence(&loc, &q, &elsewhere, 6.0, 1.0);
+    let global = loc.rescore_query(&misfit).expect("a whole-drawing query");
+    assert!(global.window.is_none());
+    assert_eq!(global.bins.len(), q.grid.yaw_bins);
+    assert_eq!(global.anchor_odom, q.anchor_odom);
+}
