@@ -127,11 +127,16 @@ impl CandidateRow {
 
 /// The CSV of `rows` (header first).
 pub fn csv(rows: &[CandidateRow]) -> String {
-    let mut s = String::with_capacity(160 * (rows.len() + 1));
-    s.push_str(CSV_HEADER);
+    csv_of(CSV_HEADER, rows.iter().map(CandidateRow::csv_line))
+}
+
+/// A CSV: `header`, then one line per row.
+pub fn csv_of(header: &str, lines: impl ExactSizeIterator<Item = String>) -> String {
+    let mut s = String::with_capacity(128 * (lines.len() + 1));
+    s.push_str(header);
     s.push('\n');
-    for r in rows {
-        let _ = writeln!(s, "{}", r.csv_line());
+    for line in lines {
+        let _ = writeln!(s, "{line}");
     }
     s
 }

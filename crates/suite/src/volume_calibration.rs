@@ -25,7 +25,6 @@ use fpl_tracking::{Pose2, implied_map_from_odom};
 use nalgebra::Point2;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use std::fmt::Write as _;
 use std::path::PathBuf;
 
 /// The suite number of the volume calibration scenes' seeds.
@@ -88,13 +87,7 @@ impl VolumeRow {
 
 /// The CSV of `rows` (header first).
 pub fn csv(rows: &[VolumeRow]) -> String {
-    let mut s = String::with_capacity(64 * (rows.len() + 1));
-    s.push_str(CSV_HEADER);
-    s.push('\n');
-    for r in rows {
-        let _ = writeln!(s, "{}", r.csv_line());
-    }
-    s
+    crate::calibration_data::csv_of(CSV_HEADER, rows.iter().map(VolumeRow::csv_line))
 }
 
 /// The recipe of scene `index` of `split`.

@@ -414,7 +414,7 @@ impl Localization {
         });
         self.leader = places.first().map(|p| p.map_from_odom);
         let chunk_llr_at_leader = match (evidence, places.first()) {
-            (Some(e), Some(p)) => Some(self.llr_near(e, p)),
+            (Some(e), Some(p)) => Some(self.llr_near(e, &p.cell, p.bin)),
             _ => None,
         };
         // Support: chunks whose own evidence agrees with the (same) leading place.
@@ -457,21 +457,13 @@ impl Localization {
     fn fit_at_leader(&self, e: &LlrVolume) -> Option<f64> {
         let prev = self.leader?;
         let g = self.belief.grid();
-        let place = Place {
-            map_from_odom: prev,
-            mass: self.leader_share,
-            cell: self.cell_of(&prev),
-            bin: g.bin_of(prev.yaw),
-            spread: Matrix3::zeros(),
-        };
-        let inside = place.cell.x >= 0.0
-            && place.cell.y >= 0.0
-            && place.cell.x < g.width as f64
-            && place.cell.y < g.height as f64;
+        let cell = self.cell_of(&prev);
+        let inside =
+            cell.x >= 0.0 && cell.y >= 0.0 && cell.x < g.width as f64 && cell.y < g.height as f64;
         if !inside {
             return None;
         }
-        Some(self.llr_near(e, &place)).filter(|l| l.is_finite())
+        Some(self.llr_near(e, &cell, g.bin_of(prev.yaw))).filter(|l| l.is_finite())
     }
 
     /// The query of the whole drawing (every cell and yaw bin) for the current anchor, when
@@ -529,22 +521,22 @@ impl Localization {
         d.norm() <= self.params.mode_radius_m && dyaw <= self.params.mode_radius_deg.to_radians()
     }
 
-    /// The best ratio of `e` near `p`.
-    fn llr_near(&self, e: &LlrVolume, p: &Place) -> f64 {
+    /// The best ratio of `e` within the cell and bin quantisation of `cell` in `bin`.
+    fn llr_near(&self, e: &LlrVolume, cell: &Point2<f64>, bin: usize) -> f64 {
         let g = self.belief.grid();
         let r = (CHUNK_FIT_RADIUS_M / self.cell_m()).max(1.0);
         let rb = ((CHUNK_FIT_RADIUS_DEG.to_radians() / g.bin_rad()).round() as i64).max(1);
+        let (i0, i1) = (
+            (cell.x - r).floor().max(0.0) as usize,
+            (cell.x + r).ceil() as usize,
+        );
+        let (j0, j1) = (
+            (cell.y - r).floor().max(0.0) as usize,
+            (cell.y + r).ceil() as usize,
+        );
         let mut best = f64::NEG_INFINITY;
         for db in -rb..=rb {
-            let k = (p.bin as i64 + db).rem_euclid(g.yaw_bins as i64) as usize;
-            let (i0, i1) = (
-                (p.cell.x - r).floor().max(0.0) as usize,
-                (p.cell.x + r).ceil() as usize,
-            );
-            let (j0, j1) = (
-                (p.cell.y - r).floor().max(0.0) as usize,
-                (p.cell.y + r).ceil() as usize,
-            );
+            let k = (bin as i64 + db).rem_euclid(g.yaw_bins as i64) as usize;
             for j in j0..=j1.min(g.height.saturating_sub(1)) {
                 for i in i0..=i1.min(g.width.saturating_sub(1)) {
                     best = best.max(f64::from(e.at(k, i, j)));

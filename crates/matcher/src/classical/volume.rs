@@ -97,25 +97,9 @@ impl CellMap {
             reason: e.to_string(),
         })?;
         let outside = -exterior_penalty as f32;
-        let mut buf = vec![outside; size.0 * size.1];
-        for (dst, src) in buf.chunks_exact_mut(size.0).zip(map.chunks_exact(w)) {
-            dst[..w].copy_from_slice(src);
-        }
-        let spectrum = fft
-            .forward(&mut buf)
-            .map_err(|e| MatcherError::BadVolumeRequest {
-                reason: e.to_string(),
-            })?;
+        let spectrum = padded_spectrum(&fft, &map, w, size, outside)?;
         let free_map = level.score_map(free_sigma_cells, 0.0);
-        let mut buf = vec![0.0f32; size.0 * size.1];
-        for (dst, src) in buf.chunks_exact_mut(size.0).zip(free_map.chunks_exact(w)) {
-            dst[..w].copy_from_slice(src);
-        }
-        let free_spectrum = fft
-            .forward(&mut buf)
-            .map_err(|e| MatcherError::BadVolumeRequest {
-                reason: e.to_string(),
-            })?;
+        let free_spectrum = padded_spectrum(&fft, &free_map, w, size, 0.0)?;
         Ok(Self {
             cell_px: request.cell_px,
             width: w,
@@ -183,6 +167,25 @@ pub fn reach(points: &[WallPoint], request: &VolumeRequest) -> f64 {
         .iter()
         .map(|p| (p.position - request.anchor_density_px).norm() * s)
         .fold(0.0, f64::max)
+}
+
+/// The transform of `map` (`w` wide) placed at the origin of a `size` raster filled with
+/// `fill`.
+fn padded_spectrum(
+    fft: &Fft2,
+    map: &[f32],
+    w: usize,
+    size: (usize, usize),
+    fill: f32,
+) -> Result<Spectrum, MatcherError> {
+    let mut buf = vec![fill; size.0 * size.1];
+    for (dst, src) in buf.chunks_exact_mut(size.0).zip(map.chunks_exact(w)) {
+        dst[..w].copy_from_slice(src);
+    }
+    fft.forward(&mut buf)
+        .map_err(|e| MatcherError::BadVolumeRequest {
+            reason: e.to_string(),
+        })
 }
 
 /// Splats weighted points (cells, relative to the anchor) bilinearly into an `nx x ny`
