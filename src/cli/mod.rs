@@ -13,6 +13,7 @@ mod replay;
 mod simulate;
 mod suite;
 mod timing;
+mod walls;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -59,6 +60,8 @@ enum Command {
     Suite(suite::SuiteArgs),
     /// Write per-candidate calibration data (score and truth) of simulated split scenes.
     CalibrationData(calibration_data::CalibrationDataArgs),
+    /// Write the wall mask the localizer reads from a drawing, and an overlay on the drawing.
+    Walls(walls::WallsArgs),
 }
 
 /// Parses the arguments, runs the subcommand and turns an error into one line on stderr.
@@ -87,6 +90,7 @@ pub fn main() -> ExitCode {
         Command::Demo(args) => demo::run(args),
         Command::Suite(args) => suite::run(args),
         Command::CalibrationData(args) => calibration_data::run(args),
+        Command::Walls(args) => walls::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

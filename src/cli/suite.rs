@@ -10,7 +10,8 @@ use std::path::PathBuf;
 #[derive(Debug, clap::Args)]
 pub struct SuiteArgs {
     /// Suite: indoor, unknown-scale, single-view, exterior, real-drawings, ambiguous, tracking,
-    /// kidnap, wrong-floorplan, all (these nine), or tours-ci (the few tours CI runs).
+    /// kidnap, wrong-floorplan, all (these nine), tours-ci (the few tours CI runs), or walls
+    /// (the drawings' wall masks against their true walls).
     #[arg(long)]
     pub name: String,
     /// Output folder.
@@ -38,6 +39,19 @@ pub fn run(args: &SuiteArgs) -> Result<()> {
         vec![args.name.clone()]
     };
     for name in names {
+        if name == "walls" {
+            std::fs::create_dir_all(&args.out)?;
+            let data_dir = args
+                .data_dir
+                .clone()
+                .unwrap_or_else(fpl_sim::recipe::default_data_dir);
+            let (md, csv) = fpl_suite::walls::run_walls_suite(&data_dir, &args.out, |line| {
+                eprintln!("{line}")
+            })?;
+            println!("suite walls: {}", md.display());
+            println!("suite walls: {}", csv.display());
+            continue;
+        }
         let options = SuiteOptions {
             name: name.clone(),
             out: args.out.clone(),

@@ -336,3 +336,58 @@ pub fn mlstructfp_geometry(
 pub fn luminance(img: &RgbImage) -> GrayImage {
     image::DynamicImage::ImageRgb8(img.clone()).to_luma8()
 }
+
+/// The true walls (wall and column blocks) of `world` on a raster of `width x height` pixels
+/// that each cover `original_per_px` pixels of the drawing whose geometry is `geometry`:
+/// pixel `(c, r)` is wall when its centre, `((c + 0.5) k, (r + 0.5) k)` in drawing pixels, is
+/// inside a wall or column grown by half a pixel (so a wall thinner than a pixel still marks
+/// the pixels it crosses). Row-major. The wall-mask benchmark scores masks against it.
+pub fn wall_truth(
+    world: &World,
+    geometry: &MapGeometry,
+    width: usize,
+    height: usize,
+    original_per_px: f64,
+) -> Vec<bool> {
+    let mut out = vec![false; width * height];
+    let k = original_per_px.max(f64::MIN_POSITIVE);
+    let grow_m = 0.5 * k * geometry.effective_resolution_m_per_px();
+    for block in world
+        .blocks
+        .iter()
+        .filter(|b| matches!(b.kind, BlockKind::Wall | BlockKind::Column))
+    {
+        let px: Vec<Point2<f64>> = block
+            .corners()
+            .iter()
+            .map(|c| geometry.map_to_plan_px(c) / k)
+            .collect();
+        let (u0, u1) = px
+            .iter()
+            .fold((f64::MAX, f64::MIN), |a, p| (a.0.min(p.x), a.1.max(p.x)));
+        let (v0, v1) = px
+            .iter()
+            .fold((f64::MAX, f64::MIN), |a, p| (a.0.min(p.y), a.1.max(p.y)));
+        let clamp = |x: f64, n: usize| (x.max(0.0) as usize).min(n.saturating_sub(1));
+        let (c0, c1) = (
+            clamp(u0.floor() - 1.0, width),
+            clamp(u1.ceil() + 1.0, width),
+        );
+        let (r0, r1) = (
+            clamp(v0.floor() - 1.0, height),
+            clamp(v1.ceil() + 1.0, height),
+        );
+        for r in r0..=r1 {
+            for c in c0..=c1 {
+                let p = geometry.plan_px_to_map((c as f64 + 0.5) * k, (r as f64 + 0.5) * k);
+                let l = block.to_local(&p);
+                if l.x.abs() <= block.half_m.x + grow_m && l.y.abs() <= block.half_m.y + grow_m {
+                    if let Some(o) = out.get_mut(r * width + c) {
+                        *o = true;
+                    }
+                }
+            }
+        }
+    }
+    out
+}

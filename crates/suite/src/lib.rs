@@ -16,6 +16,7 @@ pub mod runner;
 pub mod split;
 pub mod table;
 pub mod volume_calibration;
+pub mod walls;
 
 pub use catalog::{GATE_SUITE, SUITE_NAMES, SUITE_VERSION, SuiteScene, suite_scenes};
 pub use run::{SceneRun, run_scene, write_chunk_images};

@@ -13,6 +13,7 @@ pub mod letterbox;
 pub mod raw;
 #[cfg(test)]
 mod test_png;
+pub mod walls;
 
 pub use decode::{
     MAX_DECODED_BYTES, MAX_SIDE_PX, composite_on_white, decode_bounded, decode_floorplan,

@@ -24,6 +24,7 @@ mod input;
 mod params;
 mod per_view;
 mod summary;
+pub mod wall_mask;
 
 pub use error::MetricsError;
 
@@ -42,3 +43,4 @@ pub use input::{MatchedPoint, MetricsInput, PlanPose, PositionUnits, SceneInput,
 pub use params::MetricParams;
 pub use per_view::{ViewErrors, angle_between_deg};
 pub use summary::{MetricSummary, RecallAt};
+pub use wall_mask::{WallMaskScore, score_wall_mask};

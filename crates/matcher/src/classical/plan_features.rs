@@ -1,36 +1,18 @@
 //! Floorplan -> wall-likelihood pyramid: what "wall" means in a drawing of any style.
 //!
-//! A drawing's background is its dominant colour (white paper, black CAD screen); everything
-//! that differs from it enough is ink. Ink is measured on the ORIGINAL raster and
-//! area-averaged into a base level whose long side is at most [`BASE_LONG_SIDE_PX`] (a thin
-//! line averaged over a `b x b` block keeps `~1/b` of its ink, so the average is multiplied by
-//! `b / 2` before thresholding: thin and filled walls both become wall pixels). Small connected
-//! components (text, symbols, dimension numbers) are dropped (cf. the text/graphics separation
-//! of Fletcher & Kasturi 1988, which filters components by size). Coarser levels halve the side
+//! The base level is the drawing's wall mask ([`WallMask`], one owner for what a wall is in a
+//! drawing, shared with the belief's volume). Coarser levels halve the side
 //! with a max-pool, so thin walls survive. Each level carries the exact Euclidean distance to the
 //! nearest wall pixel (Felzenszwalb & Huttenlocher 2012, "Distance transforms of sampled
 //! functions") and an interior mask (walls on all four sides along the row and column), from
 //! which [`WallLevel::score_map`] builds the map the density is correlated with.
 
+pub use fpl_core::floorplan::walls::BASE_LONG_SIDE_PX;
+use fpl_core::floorplan::walls::WallMask;
 use image::RgbImage;
-
-/// The long side of the finest level, pixels.
-pub const BASE_LONG_SIDE_PX: u32 = 1024;
 
 /// Coarser levels stop below this long side, pixels.
 const MIN_LEVEL_LONG_SIDE_PX: usize = 48;
-
-/// Ink strength 0 below this colour difference from the background (max over channels).
-const INK_DIFF_LOW: f32 = 40.0;
-
-/// Ink strength 1 at this colour difference from the background.
-const INK_DIFF_HIGH: f32 = 110.0;
-
-/// A base pixel with at least this much (scaled) ink is a wall pixel.
-const WALL_EVIDENCE: f32 = 0.25;
-
-/// Components whose bounding box is shorter than this fraction of the base long side go.
-const MIN_COMPONENT_FRACTION: f64 = 0.025;
 
 /// One level of the wall pyramid.
 #[derive(Debug, Clone, PartialEq)]
@@ -66,20 +48,14 @@ impl PlanFeatures {
     /// Builds the pyramid; `None` when the image is empty or has no wall at all.
     pub fn from_image(plan: &RgbImage) -> Option<Self> {
         let (w, h) = plan.dimensions();
-        if w == 0 || h == 0 {
-            return None;
-        }
-        let background = dominant_colour(plan);
-        let block = w.max(h).div_ceil(BASE_LONG_SIDE_PX).max(1);
-        let (bw, bh) = (w.div_ceil(block) as usize, h.div_ceil(block) as usize);
-        let evidence = block_ink(plan, background, block, bw, bh);
-        let mut wall: Vec<bool> = evidence.iter().map(|&e| e >= WALL_EVIDENCE).collect();
-        let min_len = ((bw.max(bh) as f64 * MIN_COMPONENT_FRACTION).round() as usize).max(4);
-        drop_small_components(&mut wall, bw, bh, min_len);
-        if !wall.iter().any(|&b| b) {
-            return None;
-        }
-        let mut levels = vec![WallLevel::new(bw, bh, f64::from(block), wall)];
+        let mask = WallMask::from_image(plan)?;
+        let background = mask.background;
+        let mut levels = vec![WallLevel::new(
+            mask.width,
+            mask.height,
+            mask.original_per_px,
+            mask.wall,
+        )];
         while let Some(last) = levels.last() {
             if last.width.max(last.height) / 2 < MIN_LEVEL_LONG_SIDE_PX {
                 break;
@@ -141,109 +117,6 @@ impl WallLevel {
                 v
             })
             .collect()
-    }
-}
-
-/// Samples per side of the grid the dominant colour is counted on.
-const COLOUR_SAMPLES_PER_SIDE: u32 = 512;
-
-/// The most frequent colour (5 bits per channel), sampled on a grid of about
-/// [`COLOUR_SAMPLES_PER_SIDE`] squared.
-fn dominant_colour(plan: &RgbImage) -> [u8; 3] {
-    let (w, h) = plan.dimensions();
-    let step = (w.max(h) / COLOUR_SAMPLES_PER_SIDE).max(1);
-    let mut hist = vec![0u32; 1 << 15];
-    for y in (0..h).step_by(step as usize) {
-        for x in (0..w).step_by(step as usize) {
-            let p = plan.get_pixel(x, y).0;
-            let bin = (usize::from(p[0] >> 3) << 10)
-                | (usize::from(p[1] >> 3) << 5)
-                | usize::from(p[2] >> 3);
-            if let Some(v) = hist.get_mut(bin) {
-                *v += 1;
-            }
-        }
-    }
-    let best = (0..hist.len())
-        .max_by_key(|&i| hist.get(i).copied().unwrap_or(0))
-        .unwrap_or(0);
-    let chan = |shift: usize| (((best >> shift) & 31) as u8) * 8 + 4;
-    [chan(10), chan(5), chan(0)]
-}
-
-/// The ink of each `block x block` cell, scaled by `block / 2` for thin lines, in [0, 1].
-fn block_ink(plan: &RgbImage, bg: [u8; 3], block: u32, bw: usize, bh: usize) -> Vec<f32> {
-    let (w, h) = plan.dimensions();
-    let mut sum = vec![0f32; bw * bh];
-    let mut count = vec![0u32; bw * bh];
-    let span = INK_DIFF_HIGH - INK_DIFF_LOW;
-    for (y, row) in plan.rows().enumerate() {
-        let cell_row = (y as u32 / block) as usize * bw;
-        for (x, p) in row.enumerate() {
-            let d =
-                p.0.iter()
-                    .zip(bg)
-                    .map(|(&a, b)| (i16::from(a) - i16::from(b)).unsigned_abs())
-                    .max()
-                    .unwrap_or(0);
-            let ink = ((f32::from(d) - INK_DIFF_LOW) / span).clamp(0.0, 1.0);
-            let i = cell_row + (x as u32 / block) as usize;
-            if let (Some(s), Some(c)) = (sum.get_mut(i), count.get_mut(i)) {
-                *s += ink;
-                *c += 1;
-            }
-        }
-    }
-    let _ = (w, h);
-    let gain = if block > 1 { block as f32 / 2.0 } else { 1.0 };
-    sum.iter()
-        .zip(&count)
-        .map(|(&s, &c)| {
-            if c == 0 {
-                0.0
-            } else {
-                (s / c as f32 * gain).min(1.0)
-            }
-        })
-        .collect()
-}
-
-/// Clears 8-connected components whose bounding box's long side is below `min_len`.
-fn drop_small_components(wall: &mut [bool], w: usize, h: usize, min_len: usize) {
-    let mut seen = vec![false; wall.len()];
-    let mut stack = Vec::new();
-    let mut members = Vec::new();
-    for start in 0..wall.len() {
-        if !wall[start] || seen[start] {
-            continue;
-        }
-        seen[start] = true;
-        stack.push(start);
-        members.clear();
-        let (mut c0, mut c1, mut r0, mut r1) = (usize::MAX, 0, usize::MAX, 0);
-        while let Some(i) = stack.pop() {
-            members.push(i);
-            let (r, c) = (i / w, i % w);
-            (c0, c1, r0, r1) = (c0.min(c), c1.max(c), r0.min(r), r1.max(r));
-            for dr in [-1i64, 0, 1] {
-                for dc in [-1i64, 0, 1] {
-                    let (nr, nc) = (r as i64 + dr, c as i64 + dc);
-                    if nr < 0 || nc < 0 || nr >= h as i64 || nc >= w as i64 {
-                        continue;
-                    }
-                    let j = nr as usize * w + nc as usize;
-                    if wall[j] && !seen[j] {
-                        seen[j] = true;
-                        stack.push(j);
-                    }
-                }
-            }
-        }
-        if (c1 - c0 + 1).max(r1 - r0 + 1) < min_len {
-            for &i in &members {
-                wall[i] = false;
-            }
-        }
     }
 }
 

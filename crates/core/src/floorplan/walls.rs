@@ -1,0 +1,310 @@
+//! What "wall" means in a drawing of any style: the wall mask the matcher and the belief score
+//! chunks against (method.md §1.4).
+//!
+//! A drawing's background is its dominant colour (white paper, black CAD screen); everything
+//! that differs from it enough is ink. Ink is measured on the ORIGINAL raster and
+//! area-averaged into a mask whose long side is at most [`BASE_LONG_SIDE_PX`] (a thin line
+//! averaged over a `b x b` block keeps `~1/b` of its ink, so the average is multiplied by
+//! `b / 2` before thresholding: thin and filled walls both become wall pixels). Small connected
+//! components (text, symbols, dimension numbers) are dropped (cf. the text/graphics separation
+//! of Fletcher & Kasturi 1988, which filters components by size).
+
+use image::RgbImage;
+
+/// The long side of the wall mask, pixels (the matcher's finest level).
+pub const BASE_LONG_SIDE_PX: u32 = 1024;
+
+/// Ink strength 0 below this colour difference from the background (max over channels), for
+/// a drawing whose lines reach full contrast.
+const INK_DIFF_LOW: f32 = 40.0;
+
+/// Ink strength 1 at this colour difference from the background, for a drawing whose lines
+/// reach full contrast.
+const INK_DIFF_HIGH: f32 = 110.0;
+
+/// Colour differences below this are paper texture, scanner noise or compression artefacts:
+/// never ink, and not counted when the drawing's contrast is measured.
+const NOISE_DIFF: u8 = 12;
+
+/// The percentile of the ink pixels' colour differences taken as the drawing's line contrast
+/// (chosen on the training floors and styles: 0.25 reads their walls as well at 960 px as at
+/// full size; 0.5 and above miss the fainter half of the lines of a reduced drawing).
+const CONTRAST_PERCENTILE: f64 = 0.25;
+
+/// A mask pixel with at least this much (scaled) ink is a wall pixel.
+const WALL_EVIDENCE: f32 = 0.25;
+
+/// Components whose bounding box is shorter than this fraction of the mask's long side go.
+const MIN_COMPONENT_FRACTION: f64 = 0.025;
+
+/// The walls of a drawing on a raster of at most [`BASE_LONG_SIDE_PX`] on its long side.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WallMask {
+    /// Columns.
+    pub width: usize,
+    /// Rows.
+    pub height: usize,
+    /// Drawing pixels per mask pixel (an integer block side).
+    pub original_per_px: f64,
+    /// Wall pixels, row-major.
+    pub wall: Vec<bool>,
+    /// The drawing's background colour.
+    pub background: [u8; 3],
+    /// The colour differences from the background that read as no ink and as full ink (lower
+    /// than the defaults on a drawing whose lines are faint).
+    pub ink_range: (f32, f32),
+}
+
+impl WallMask {
+    /// The wall mask of `plan`; `None` when the image is empty or has no wall at all.
+    pub fn from_image(plan: &RgbImage) -> Option<Self> {
+        let (w, h) = plan.dimensions();
+        if w == 0 || h == 0 {
+            return None;
+        }
+        let background = dominant_colour(plan);
+        let block = w.max(h).div_ceil(BASE_LONG_SIDE_PX).max(1);
+        let (bw, bh) = (w.div_ceil(block) as usize, h.div_ceil(block) as usize);
+        let range = ink_range(plan, background);
+        let evidence = block_ink(plan, background, range, block, bw, bh);
+        let mut wall: Vec<bool> = evidence.iter().map(|&e| e >= WALL_EVIDENCE).collect();
+        let min_len = ((bw.max(bh) as f64 * MIN_COMPONENT_FRACTION).round() as usize).max(4);
+        drop_small_components(&mut wall, bw, bh, min_len);
+        if !wall.iter().any(|&b| b) {
+            return None;
+        }
+        Some(Self {
+            width: bw,
+            height: bh,
+            original_per_px: f64::from(block),
+            wall,
+            background,
+            ink_range: range,
+        })
+    }
+
+    /// The fraction of mask pixels that are wall.
+    pub fn wall_fraction(&self) -> f64 {
+        let n = self.wall.len().max(1);
+        self.wall.iter().filter(|&&b| b).count() as f64 / n as f64
+    }
+}
+
+/// Samples per side of the grid the dominant colour is counted on.
+const COLOUR_SAMPLES_PER_SIDE: u32 = 512;
+
+/// The most frequent colour (5 bits per channel), sampled on a grid of about
+/// [`COLOUR_SAMPLES_PER_SIDE`] squared.
+fn dominant_colour(plan: &RgbImage) -> [u8; 3] {
+    let (w, h) = plan.dimensions();
+    let step = (w.max(h) / COLOUR_SAMPLES_PER_SIDE).max(1);
+    let mut hist = vec![0u32; 1 << 15];
+    for y in (0..h).step_by(step as usize) {
+        for x in (0..w).step_by(step as usize) {
+            let p = plan.get_pixel(x, y).0;
+            let bin = (usize::from(p[0] >> 3) << 10)
+                | (usize::from(p[1] >> 3) << 5)
+                | usize::from(p[2] >> 3);
+            if let Some(v) = hist.get_mut(bin) {
+                *v += 1;
+            }
+        }
+    }
+    let best = (0..hist.len())
+        .max_by_key(|&i| hist.get(i).copied().unwrap_or(0))
+        .unwrap_or(0);
+    let chan = |shift: usize| (((best >> shift) & 31) as u8) * 8 + 4;
+    [chan(10), chan(5), chan(0)]
+}
+
+/// The largest colour difference from `bg` over the channels.
+fn colour_diff(p: [u8; 3], bg: [u8; 3]) -> u8 {
+    p.iter()
+        .zip(bg)
+        .map(|(&a, b)| a.abs_diff(b))
+        .max()
+        .unwrap_or(0)
+}
+
+/// The colour differences that map to ink 0 and 1: `(INK_DIFF_LOW, INK_DIFF_HIGH)` for a
+/// drawing whose lines reach full contrast, scaled down with the drawing's own line contrast
+/// (the [`CONTRAST_PERCENTILE`] of its ink pixels' differences) when they do not: a drawing
+/// reduced by a user averages its one-pixel lines into faint ones, which are still its walls.
+fn ink_range(plan: &RgbImage, bg: [u8; 3]) -> (f32, f32) {
+    let (w, h) = plan.dimensions();
+    let step = (w.max(h) / (2 * BASE_LONG_SIDE_PX)).max(1) as usize;
+    let mut hist = [0u64; 256];
+    for y in (0..h).step_by(step) {
+        for x in (0..w).step_by(step) {
+            let d = colour_diff(plan.get_pixel(x, y).0, bg);
+            if d >= NOISE_DIFF {
+                if let Some(c) = hist.get_mut(usize::from(d)) {
+                    *c += 1;
+                }
+            }
+        }
+    }
+    let total: u64 = hist.iter().sum();
+    if total == 0 {
+        return (INK_DIFF_LOW, INK_DIFF_HIGH);
+    }
+    let want = (total as f64 * CONTRAST_PERCENTILE).ceil() as u64;
+    let mut seen = 0u64;
+    let mut contrast = 255u8;
+    for (d, &c) in hist.iter().enumerate() {
+        seen += c;
+        if seen >= want {
+            contrast = d as u8;
+            break;
+        }
+    }
+    let high = f32::from(contrast).min(INK_DIFF_HIGH);
+    let low = (high * INK_DIFF_LOW / INK_DIFF_HIGH).max(f32::from(NOISE_DIFF));
+    (low, high.max(low + 1.0))
+}
+
+/// The ink of each `block x block` cell, scaled by `block / 2` for thin lines, in [0, 1].
+fn block_ink(
+    plan: &RgbImage,
+    bg: [u8; 3],
+    (low, high): (f32, f32),
+    block: u32,
+    bw: usize,
+    bh: usize,
+) -> Vec<f32> {
+    let (w, h) = plan.dimensions();
+    let mut sum = vec![0f32; bw * bh];
+    let mut count = vec![0u32; bw * bh];
+    let span = high - low;
+    for (y, row) in plan.rows().enumerate() {
+        let cell_row = (y as u32 / block) as usize * bw;
+        for (x, p) in row.enumerate() {
+            let d = colour_diff(p.0, bg);
+            let ink = ((f32::from(d) - low) / span).clamp(0.0, 1.0);
+            let i = cell_row + (x as u32 / block) as usize;
+            if let (Some(s), Some(c)) = (sum.get_mut(i), count.get_mut(i)) {
+                *s += ink;
+                *c += 1;
+            }
+        }
+    }
+    let _ = (w, h);
+    let gain = if block > 1 { block as f32 / 2.0 } else { 1.0 };
+    sum.iter()
+        .zip(&count)
+        .map(|(&s, &c)| {
+            if c == 0 {
+                0.0
+            } else {
+                (s / c as f32 * gain).min(1.0)
+            }
+        })
+        .collect()
+}
+
+/// Clears 8-connected components whose bounding box's long side is below `min_len`.
+fn drop_small_components(wall: &mut [bool], w: usize, h: usize, min_len: usize) {
+    let mut seen = vec![false; wall.len()];
+    let mut stack = Vec::new();
+    let mut members = Vec::new();
+    for start in 0..wall.len() {
+        if !wall[start] || seen[start] {
+            continue;
+        }
+        seen[start] = true;
+        stack.push(start);
+        members.clear();
+        let (mut c0, mut c1, mut r0, mut r1) = (usize::MAX, 0, usize::MAX, 0);
+        while let Some(i) = stack.pop() {
+            members.push(i);
+            let (r, c) = (i / w, i % w);
+            (c0, c1, r0, r1) = (c0.min(c), c1.max(c), r0.min(r), r1.max(r));
+            for dr in [-1i64, 0, 1] {
+                for dc in [-1i64, 0, 1] {
+                    let (nr, nc) = (r as i64 + dr, c as i64 + dc);
+                    if nr < 0 || nc < 0 || nr >= h as i64 || nc >= w as i64 {
+                        continue;
+                    }
+                    let j = nr as usize * w + nc as usize;
+                    if wall[j] && !seen[j] {
+                        seen[j] = true;
+                        stack.push(j);
+                    }
+                }
+            }
+        }
+        if (c1 - c0 + 1).max(r1 - r0 + 1) < min_len {
+            for &i in &members {
+                wall[i] = false;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use image::Rgb;
+
+    /// A 400 x 300 drawing of a rectangle of one-pixel lines in `ink` on black, with a bright
+    /// cross in one corner.
+    fn thin_lines(ink: [u8; 3]) -> RgbImage {
+        let mut img = RgbImage::from_pixel(400, 300, Rgb([0, 0, 0]));
+        for x in 40..360 {
+            img.put_pixel(x, 40, Rgb(ink));
+            img.put_pixel(x, 260, Rgb(ink));
+        }
+        for y in 40..=260 {
+            img.put_pixel(40, y, Rgb(ink));
+            img.put_pixel(360, y, Rgb(ink));
+        }
+        img
+    }
+
+    /// Area-averages `img` by `f` (what a user's image editor does when a drawing is reduced).
+    fn reduce(img: &RgbImage, f: u32) -> RgbImage {
+        let (w, h) = (img.width() / f, img.height() / f);
+        RgbImage::from_fn(w, h, |x, y| {
+            let mut s = [0u32; 3];
+            for yy in y * f..(y + 1) * f {
+                for xx in x * f..(x + 1) * f {
+                    for (c, v) in s.iter_mut().zip(img.get_pixel(xx, yy).0) {
+                        *c += u32::from(v);
+                    }
+                }
+            }
+            Rgb(s.map(|v| (v / (f * f)) as u8))
+        })
+    }
+
+    #[test]
+    fn one_pixel_lines_reduced_five_times_are_still_walls() {
+        let full = thin_lines([255, 255, 0]);
+        let small = reduce(&full, 5);
+        // Each line is now a run of pixels at a fifth of its contrast (51 of 255).
+        let mask = WallMask::from_image(&small).unwrap();
+        assert!(mask.ink_range.1 < INK_DIFF_HIGH, "{:?}", mask.ink_range);
+        let row = |r: usize| {
+            (0..mask.width)
+                .filter(|&c| mask.wall[r * mask.width + c])
+                .count()
+        };
+        assert!(row(8) >= 60, "top wall: {} of 65 px", row(8));
+        assert_eq!(row(30), 2, "inside the room only the two side walls");
+    }
+
+    #[test]
+    fn full_contrast_drawings_keep_the_default_ink_range() {
+        let mask = WallMask::from_image(&thin_lines([255, 255, 255])).unwrap();
+        assert_eq!(mask.ink_range, (INK_DIFF_LOW, INK_DIFF_HIGH));
+    }
+
+    #[test]
+    fn noise_below_the_floor_is_never_a_wall() {
+        let img = RgbImage::from_fn(300, 200, |x, y| {
+            let n = ((x * 7 + y * 13) % 11) as u8;
+            Rgb([240 + n, 240 + n, 240 + n])
+        });
+        assert!(WallMask::from_image(&img).is_none());
+    }
+}
