@@ -94,6 +94,7 @@ floorplan_localizer:
     publish:
       overlay: false        # live node: ~/overlay (rgb8), density and cameras drawn on the floorplan
       belief: false         # live node: ~/belief (mono8), the belief of localization seen from above
+      walls: false          # live node: ~/walls (mono8, latched), the wall mask read from the floorplan
     dds:
       only_loopback: false  # 127.0.0.1 only (also with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST)
     random_seed: 0

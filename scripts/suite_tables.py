@@ -105,6 +105,18 @@ def tracking_table() -> str:
     return "\n".join(out) + "\n"
 
 
+def walls_table() -> str:
+    """The summary table of the walls page (per split: min and mean F1), with its stamp."""
+    path = SUITES / "walls.md"
+    if not path.is_file():
+        return "(docs/suites/walls.md not generated yet: scripts/suites.sh walls)\n"
+    text = path.read_text()
+    _, stamp = header(text)
+    start = text.index("| split | drawings |")
+    block = text[start:].split("\n\n", 1)[0].rstrip("\n")
+    return f"[`walls`](docs/suites/walls.md), {stamp}:\n\n{block}\n"
+
+
 def replace_block(readme: str, name: str, body: str) -> str:
     begin, end = f"<!-- {name}:begin -->\n", f"<!-- {name}:end -->"
     a = readme.index(begin) + len(begin)
@@ -120,6 +132,7 @@ def main(argv=None) -> int:
     readme = path.read_text()
     new = replace_block(readme, "suites", chunk_table())
     new = replace_block(new, "tracking-suites", tracking_table())
+    new = replace_block(new, "walls-suite", walls_table())
     if args.check:
         if new != readme:
             print("README.md's suite tables are stale: run scripts/suite_tables.py", file=sys.stderr)

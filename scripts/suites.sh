@@ -10,7 +10,7 @@ cd "$(dirname "$0")/.."
 suites=()
 while [[ $# -gt 0 && "$1" != "--" ]]; do suites+=("$1"); shift; done
 [[ "${1:-}" == "--" ]] && shift
-[[ ${#suites[@]} -eq 0 ]] && suites=(indoor unknown-scale single-view exterior real-drawings ambiguous tracking kidnap wrong-floorplan tours-ci)
+[[ ${#suites[@]} -eq 0 ]] && suites=(indoor unknown-scale single-view exterior real-drawings ambiguous tracking kidnap wrong-floorplan tours-ci walls)
 out="${SUITES_OUT:-target/suites}"
 limit=()
 [[ -n "${SUITES_LIMIT:-}" ]] && limit=(--limit "$SUITES_LIMIT")
@@ -24,8 +24,10 @@ for s in "${suites[@]}"; do
   ./target/release/floorplan_localizer suite --name "$s" --out "$out" "${limit[@]}" "$@"
   # The page's second line says where its numbers came from (scripts/suite_tables.py reads it).
   { head -n 1 "$out/$s.md"; echo; echo "- generated: $stamp"; tail -n +2 "$out/$s.md"; } > "docs/suites/$s.md"
-  cp "$out/${s}_chunks.csv" "docs/suites/${s}_chunks.csv"
-  cp "$out/${s}_scenes.csv" "docs/suites/${s}_scenes.csv"
+  # walls scores drawings, not chunks: it has no _chunks.csv.
+  for csv in chunks scenes; do
+    [[ -f "$out/${s}_${csv}.csv" ]] && cp "$out/${s}_${csv}.csv" "docs/suites/${s}_${csv}.csv"
+  done
   echo "suite $s: $(( $(date +%s) - start )) s -> docs/suites/$s.md"
 done
 python3 scripts/suite_tables.py   # the README's tables from the pages

@@ -66,6 +66,7 @@ pub struct Engine {
     chunker: Chunker<ViewPayload>,
     intake: ViewIntake,
     floorplan: Option<StoredFloorplan>,
+    floorplan_generation: u64,
     floorplan_from_file: bool,
     imu: StampedBuffer<ImuSample>,
     truth: Option<TruthPoses>,
@@ -233,6 +234,7 @@ impl Engine {
             tf,
             chunker,
             floorplan: None,
+            floorplan_generation: 0,
             floorplan_from_file: false,
             imu: StampedBuffer::new(window_ns, MAX_IMU_SAMPLES),
             truth: setup.truth,
@@ -278,6 +280,12 @@ impl Engine {
     /// The floorplan in use, if any.
     pub fn floorplan(&self) -> Option<&StoredFloorplan> {
         self.floorplan.as_ref()
+    }
+
+    /// Counts the drawings stored so far (0 before the first; a repeated identical drawing does
+    /// not count): what a consumer compares to notice a new floorplan.
+    pub fn floorplan_generation(&self) -> u64 {
+        self.floorplan_generation
     }
 
     /// The latest `/clock` time, if any arrived.
@@ -609,6 +617,7 @@ impl Engine {
                 self.floorplan = Some(stored);
                 self.floorplan_from_file |= from_file;
                 if first || replaced {
+                    self.floorplan_generation += 1;
                     self.restart_localization(out);
                 }
             }

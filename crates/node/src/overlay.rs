@@ -2,6 +2,7 @@
 //! on the floorplan ([`fpl_report::overlay`], the picture `align` and the suites write), as
 //! a sensor_msgs/Image rgb8 for RViz and Foxglove, stamped with the chunk's newest view.
 
+use fpl_core::floorplan::walls::WallMask;
 use fpl_engine::convert::header;
 use fpl_engine::floorplan_store::StoredFloorplan;
 use fpl_engine::outputs::ChunkDetail;
@@ -13,6 +14,26 @@ use image::GrayImage;
 pub const OVERLAY_TOPIC: &str = "~/overlay";
 /// The unresolved name of the belief topic.
 pub const BELIEF_TOPIC: &str = "~/belief";
+/// The unresolved name of the wall-mask topic.
+pub const WALLS_TOPIC: &str = "~/walls";
+
+/// `~/walls` (`publish.walls: true`): the wall mask the matcher and the belief read from the
+/// drawing ([`WallMask`]), mono8, 255 = wall, one pixel per `original_per_px` drawing pixels;
+/// `None` when the drawing has no wall at all.
+pub fn walls_image(plan: &StoredFloorplan, stamp_ns: i64, frame: &str) -> Option<Image> {
+    let mask = WallMask::from_image(&plan.image)?;
+    let width = u32::try_from(mask.width).ok()?;
+    let height = u32::try_from(mask.height).ok()?;
+    Some(Image {
+        header: header(stamp_ns, frame),
+        height,
+        width,
+        encoding: "mono8".into(),
+        is_bigendian: 0,
+        step: width,
+        data: mask.wall.iter().map(|&w| if w { 255 } else { 0 }).collect(),
+    })
+}
 
 /// `~/belief` (`publish.belief: true`): the belief of localization over time seen from above,
 /// mono8, one pixel per cell (the drawing's pixels divided by `tracker.cell_m`), 255 at the most

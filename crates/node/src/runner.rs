@@ -9,7 +9,8 @@ use super::clock::NodeClock;
 use super::dds::{self, DISCOVERY_RANGE_ENV};
 use super::error::NodeError;
 use super::logger::{NodeLogger, output_enabled};
-use super::overlay::{BELIEF_TOPIC, OVERLAY_TOPIC};
+use super::overlay::{BELIEF_TOPIC, OVERLAY_TOPIC, WALLS_TOPIC};
+use fpl_msgs::qos::TopicQos;
 use super::parameters::{ParamGate, declarations};
 use super::qos::{input_qos, output_qos};
 use super::queue::InputQueue;
@@ -86,6 +87,8 @@ pub struct NodeSetup {
     pub overlay: Option<String>,
     /// The resolved `~/belief`, when `publish.belief` is on.
     pub belief: Option<String>,
+    /// The resolved `~/walls`, when `publish.walls` is on.
+    pub walls: Option<String>,
     /// Resolved service names.
     pub services: ServiceNames,
 }
@@ -132,6 +135,16 @@ impl NodeSetup {
         } else {
             None
         };
+        let walls = if params.publish.walls {
+            Some(resolve_name(
+                WALLS_TOPIC,
+                &identity,
+                &ros_args.remaps,
+                RemapKind::Topic,
+            )?)
+        } else {
+            None
+        };
         let services = ServiceNames::resolve(&identity, &ros_args.remaps)?;
         Ok(Self {
             ros_args,
@@ -143,6 +156,7 @@ impl NodeSetup {
             outputs,
             overlay,
             belief,
+            walls,
             services,
         })
     }
@@ -197,6 +211,7 @@ pub fn run<S: AsRef<str>>(args: &[S]) -> Result<(), NodeError> {
         &setup.outputs,
         setup.overlay.as_deref(),
         setup.belief.as_deref(),
+        setup.walls.as_deref(),
     )?;
     let queue = Arc::new(InputQueue::new(&lanes(setup.params.queue.depth)));
     let readers = Readers {
@@ -332,6 +347,7 @@ fn make_publishers(
     outputs: &OutputTopics,
     overlay: Option<&str>,
     belief: Option<&str>,
+    walls: Option<&str>,
 ) -> Result<Publishers, NodeError> {
     let qos = |t: OutputTopic| output_qos(t);
     Ok(Publishers {
@@ -372,6 +388,10 @@ fn make_publishers(
             .transpose()?,
         belief: belief
             .map(|name| dds::publisher(context, node, name, &qos(OutputTopic::DensityMap)))
+            .transpose()?,
+        // Latched, as a map: a late subscriber gets the drawing's mask.
+        walls: walls
+            .map(|name| dds::publisher(context, node, name, &TopicQos::latched()))
             .transpose()?,
     })
 }

@@ -69,6 +69,8 @@ pub struct Publishers {
     pub overlay: Option<Publisher<Image>>,
     /// `~/belief`, when `publish.belief` is on.
     pub belief: Option<Publisher<Image>>,
+    /// `~/walls`, when `publish.walls` is on.
+    pub walls: Option<Publisher<Image>>,
 }
 
 /// Period of a rate in Hz; `None` for 0.
@@ -94,6 +96,8 @@ pub struct Worker {
     pub stop: Arc<AtomicBool>,
     tf: TfRepublisher,
     jump: JumpDetector,
+    /// The engine's floorplan generation whose `~/walls` was published (0: none yet).
+    walls_generation: u64,
     newest_sensor_ns: i64,
     malformed: u64,
     last_error: String,
@@ -128,6 +132,7 @@ impl Worker {
             clock,
             stop,
             jump: JumpDetector::default(),
+            walls_generation: 0,
             newest_sensor_ns: 0,
             malformed: 0,
             last_error: String::new(),
@@ -140,6 +145,7 @@ impl Worker {
 
     /// Runs until stopped or the queue closes.
     pub fn run(mut self) {
+        self.publish_walls();
         while !self.stop.load(Ordering::SeqCst) {
             let deadline = self
                 .next_tf
@@ -192,9 +198,36 @@ impl Worker {
             _ => None,
         });
         self.publish_all(outputs);
+        self.publish_walls();
         self.publish_overlays();
         if let Some(stamp_ns) = chunk_stamp {
             self.publish_belief(stamp_ns);
+        }
+    }
+
+    /// `~/walls` once per new floorplan.
+    fn publish_walls(&mut self) {
+        let Some(publisher) = &self.publishers.walls else {
+            return;
+        };
+        let generation = self.engine.floorplan_generation();
+        if generation == self.walls_generation {
+            return;
+        }
+        self.walls_generation = generation;
+        let Some(plan) = self.engine.floorplan() else {
+            return;
+        };
+        let frame = self.engine.params().frames.map.clone();
+        match super::overlay::walls_image(plan, self.newest_sensor_ns, &frame) {
+            Some(msg) => {
+                let e = publisher.publish(msg).err();
+                self.report("~/walls", e);
+            }
+            None => self.logger.warn(&format!(
+                "~/walls: no wall found in the floorplan ({}): chunks cannot be aligned to it",
+                plan.source
+            )),
         }
     }
 

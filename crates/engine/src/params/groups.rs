@@ -219,6 +219,8 @@ param_group! {
         overlay: bool = false,
         /// Publish ~/belief (sensor_msgs/Image mono8): the belief of localization over time seen from above, one pixel per cell.
         belief: bool = false,
+        /// Publish ~/walls (sensor_msgs/Image mono8, latched): the wall mask read from the floorplan (255 = wall, long side <= 1024 px), what the matcher and the belief score against.
+        walls: bool = false,
     }
 }
 
