@@ -159,7 +159,7 @@ def installed_run(loopback_only, tmp_path_factory):
     env = {**os.environ, **DDS_ENV, "RUST_BACKTRACE": "1"}
     node = NodeProcess([str(executable()), "--ros-args", "--params-file", str(params_file),
                         "-p", "use_sim_time:=true", "-p", "matcher.backend:=ground_truth",
-                        "-p", "publish.overlay:=true"],
+                        "-p", "publish.overlay:=true", "-p", "publish.walls:=true"],
                        tmp / "node.log", env)
     run = LiveRun(scene, ros, cyc, node, params_file)
     try:
@@ -190,6 +190,14 @@ def installed_run(loopback_only, tmp_path_factory):
                       f"{len(cyc.alignments)}, poses {len(ros.poses.items)}, overlays "
                       f"{len(overlays.items)}\n{node.log()}")
         run.overlays = overlays.snapshot()  # type: ignore[attr-defined]
+        # ~/walls is latched: a subscriber that joins after the drive still gets the mask.
+        walls = peers.Collector()
+        ros.subscriptions.append(ros.node.create_subscription(
+            Image, f"{NODE}/walls", walls, peers.LATCHED))
+        assert wait_until(lambda: len(walls.items) >= 1, DISCOVERY_TIMEOUT_S, spin=run.spin), (
+            f"no ~/walls for a late subscriber\n{node.log()}")
+        wait_until(lambda: False, 1.0, spin=run.spin)
+        run.walls = walls.snapshot()  # type: ignore[attr-defined]
         yield run, alignments.snapshot()
         code = node.stop()
         assert code == 0, f"SIGINT should end the node cleanly, exit {code}\n{node.log()}"
@@ -276,6 +284,26 @@ def test_overlay_reaches_rclpy_with_the_stock_image_type(installed_run):
             u, v = plan_pixel(plan, view.map_from_optical[:2, 3])
             rows, cols = slice(int(v) - 3, int(v) + 4), slice(int(u) - 3, int(u) + 4)
             assert blue[rows, cols].any(), (u, v)
+
+
+def test_walls_reach_a_late_subscriber_once_and_mark_the_drawings_walls(installed_run):
+    run, _ = installed_run
+    assert len(run.walls) == 1, "one ~/walls per drawing"
+    walls = run.walls[0]
+    plan = run.scene.plan.image
+    height, width = plan.shape[:2]
+    assert walls.encoding == "mono8" and walls.header.frame_id == "map"
+    assert max(walls.width, walls.height) <= 1024 and walls.step == walls.width
+    k = int(np.ceil(max(width, height) / 1024))
+    assert (walls.width, walls.height) == (-(-width // k), -(-height // k))
+    mask = np.frombuffer(bytes(walls.data), np.uint8).reshape(walls.height, walls.width) == 255
+    # The drawing's ink (dark pixels on its white paper), per mask pixel.
+    dark = np.zeros((walls.height * k, walls.width * k), bool)
+    dark[:height, :width] = plan.astype(int).max(axis=-1) < 128
+    inked = dark.reshape(walls.height, k, walls.width, k).any(axis=(1, 3))
+    assert mask.sum() > 100
+    assert (mask & inked).sum() >= 0.95 * mask.sum()
+    assert (mask & inked).sum() >= 0.8 * inked.sum()
 
 
 def plan_pixel(plan, xy) -> tuple[float, float]:

@@ -115,6 +115,24 @@ mod tests {
     }
 
     #[test]
+    fn the_walls_image_is_the_drawings_wall_mask_and_a_blank_drawing_has_none() {
+        let mut plan = plan();
+        assert!(walls_image(&plan, 3, "map").is_none());
+        for x in 20..180 {
+            plan.image.put_pixel(x, 50, Rgb([0, 0, 0]));
+        }
+        let msg = walls_image(&plan, 3, "map").unwrap();
+        assert_eq!((msg.width, msg.height, msg.step), (200, 100, 200));
+        assert_eq!(
+            (msg.encoding.as_str(), msg.header.frame_id.as_str()),
+            ("mono8", "map")
+        );
+        let row: Vec<u8> = msg.data[50 * 200..51 * 200].to_vec();
+        assert!(row[20..180].iter().all(|&v| v == 255));
+        assert_eq!(msg.data.iter().filter(|&&v| v == 255).count(), 160);
+    }
+
+    #[test]
     fn cameras_go_to_plan_pixels_by_the_map_geometry() {
         let plan = plan();
         // Map (3, 4) -> local (2, 2) m -> (40, 100 - 40) px.

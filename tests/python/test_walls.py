@@ -1,0 +1,91 @@
+"""`floorplan_localizer walls` on real MLStructFP drawings, scored here with OpenCV.
+
+A floor's drawing is reduced with OpenCV (INTER_AREA, as an image editor does) to 1920 px, the
+binary writes its wall mask, and this test rasterises the floor's walls from `fp.json` on the
+mask's raster (cv2.fillPoly of each wall rectangle) and scores the mask: precision = mask pixels
+within 2 px of a wall, recall = wall outline pixels within 2 px of the mask. One floor of each
+side of the split (748 train, 966 held-out); the same measure as `suite --name walls`, computed
+independently of the Rust code.
+"""
+
+import json
+
+import cv2
+import numpy as np
+import pytest
+
+from conftest import REPO
+
+DATA = REPO / "data" / "mlstructfp"
+TOLERANCE_PX = 2
+
+
+def floor(fid):
+    fp = json.loads((DATA / "fp.json").read_text())
+    meta = fp["floor"][str(fid)]
+    rects = [r for r in fp["rect"].values() if r["floorID"] == fid]
+    return meta, rects
+
+
+def truth_mask(rects, px_per_m, shape):
+    fill = np.zeros(shape, np.uint8)
+    for r in rects:
+        pts = np.array([[x * px_per_m, -y * px_per_m] for x, y in zip(r["x"], r["y"])])
+        cv2.fillPoly(fill, [np.round(pts * 16).astype(np.int32)], 1, shift=4)
+    return fill
+
+
+def score(pred, fill):
+    disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * TOLERANCE_PX + 1,) * 2)
+    cross = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
+    outline = (fill > 0) & (cv2.erode(fill, cross, borderValue=0) == 0)
+    near_truth = cv2.dilate(fill, disc) > 0
+    near_pred = cv2.dilate(pred.astype(np.uint8), disc) > 0
+    precision = (pred & near_truth).sum() / max(pred.sum(), 1)
+    recall = (outline & near_pred).sum() / max(outline.sum(), 1)
+    return precision, recall, 2 * precision * recall / max(precision + recall, 1e-9)
+
+
+@pytest.mark.parametrize("fid", [748, 966])
+def test_the_mask_of_a_reduced_real_drawing_finds_its_walls(run_fpl, tmp_path, fid):
+    meta, rects = floor(fid)
+    full = cv2.imread(str(DATA / meta["image"]))
+    factor = full.shape[1] / 1920
+    small = cv2.resize(full, (1920, round(full.shape[0] / factor)), interpolation=cv2.INTER_AREA)
+    plan = tmp_path / "plan.png"
+    cv2.imwrite(str(plan), small)
+    out = tmp_path / "walls"
+    run_fpl("walls", "--floorplan", plan, "--out", out)
+    summary = json.loads((out / "walls.json").read_text())
+    mask = cv2.imread(str(out / "walls.png"), cv2.IMREAD_GRAYSCALE) > 127
+    assert list(mask.shape[::-1]) == summary["mask_px"]
+    px_per_m = meta["scale"] / factor / summary["drawing_px_per_mask_px"]
+    precision, recall, f1 = score(mask, truth_mask(rects, px_per_m, mask.shape))
+    assert f1 >= 0.9, (precision, recall, f1)
+    assert summary["warnings"] == []
+    # The overlay is red exactly where the mask is wall.
+    overlay = cv2.imread(str(out / "overlay.png"))
+    red = (overlay[..., 2] == 255) & (overlay[..., 1] == 0) & (overlay[..., 0] == 0)
+    assert (red == mask).all()
+
+
+def test_a_drawing_without_walls_is_refused_with_the_reason(run_fpl, tmp_path):
+    plan = tmp_path / "blank.png"
+    rng = np.random.default_rng(0)
+    cv2.imwrite(str(plan), (245 + rng.integers(0, 8, (300, 400, 3))).astype(np.uint8))
+    proc = run_fpl("walls", "--floorplan", plan, "--out", tmp_path / "out", check=False)
+    assert proc.returncode != 0
+    assert "no walls found" in proc.stderr
+
+
+def test_a_cluttered_drawing_is_warned_about(run_fpl, tmp_path):
+    # Dense crosshatching over the whole sheet: most of it reads as ink.
+    img = np.full((400, 400, 3), 255, np.uint8)
+    for k in range(-400, 400, 3):
+        cv2.line(img, (k, 0), (k + 400, 400), (0, 0, 0), 1)
+    plan = tmp_path / "hatch.png"
+    cv2.imwrite(str(plan), img)
+    proc = run_fpl("walls", "--floorplan", plan, "--out", tmp_path / "out")
+    summary = json.loads((tmp_path / "out" / "walls.json").read_text())
+    assert summary["wall_fraction"] > 0.25
+    assert "read as walls" in proc.stderr
