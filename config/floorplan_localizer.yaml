@@ -16,7 +16,8 @@ floorplan_localizer:
       ground_truth: ground_truth/camera_pose
       initial_pose: /initialpose
     floorplan:
-      path: ""              # PNG/JPG or map_server YAML; empty = use the floorplan topic
+      path: ""              # PNG/JPG, map_server YAML or DXF; empty = use the floorplan topic
+      wall_layers: ""       # DXF: layers holding walls, comma separated; empty = every layer
       resolution: 0.0       # metres per floorplan pixel; 0 = unknown (poses in plan pixels)
       origin: [0.0, 0.0, 0.0]  # [x, y, yaw] of the image's bottom-left corner in frames.map
     reconstruction:

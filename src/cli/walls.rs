@@ -2,7 +2,9 @@
 //! belief read from a drawing, so a user sees what the localizer sees before driving:
 //! `DIR/walls.png` (the mask, white walls on black, at the mask's own size),
 //! `DIR/overlay.png` (the drawing reduced to that size, dimmed, with the walls in red) and
-//! `DIR/walls.json` (sizes, background, ink range, wall fraction, warnings).
+//! `DIR/walls.json` (sizes, background, ink range, wall fraction, warnings). A DXF drawing is
+//! first drawn as `floorplan.path` draws it (`--resolution`, `--wall-layers`); its raster is
+//! `DIR/plan.png`.
 
 use anyhow::{Context, Result, bail};
 use fpl_core::floorplan::walls::WallMask;
@@ -26,6 +28,13 @@ pub struct WallsArgs {
     /// Output folder (created): walls.png, overlay.png, walls.json.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
+    /// DXF only: metres per pixel of the raster (`floorplan.resolution`; 0 = 0.05).
+    #[arg(long, default_value_t = 0.0)]
+    pub resolution: f64,
+    /// DXF only: the layers that hold walls, comma separated (`floorplan.wall_layers`; empty =
+    /// every layer).
+    #[arg(long, default_value = "")]
+    pub wall_layers: String,
 }
 
 /// What `walls.json` holds.
@@ -43,7 +52,8 @@ struct Summary {
 
 /// Writes the mask, the overlay and the summary, and prints the summary.
 pub fn run(args: &WallsArgs) -> Result<()> {
-    let file = fpl_io::drawing::load_floorplan(&args.floorplan)?;
+    let vector = fpl_io::vector::VectorOptions::from_params(args.resolution, &args.wall_layers);
+    let file = fpl_io::drawing::load_floorplan_with(&args.floorplan, &vector)?;
     let plan = &file.image;
     let Some(mask) = WallMask::from_image(plan) else {
         bail!(
@@ -64,6 +74,13 @@ pub fn run(args: &WallsArgs) -> Result<()> {
         }
     }
     let overlay = overlay(plan, &mask);
+    if file.source.contains("(DXF") {
+        let plan_png = args.out.join("plan.png");
+        plan.save(&plan_png)
+            .with_context(|| format!("cannot write {}", plan_png.display()))?;
+        println!("{}", file.source);
+        println!("wrote {}", plan_png.display());
+    }
     let walls_png = args.out.join("walls.png");
     let overlay_png = args.out.join("overlay.png");
     walls

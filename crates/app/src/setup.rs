@@ -10,7 +10,8 @@
 use fpl_core::floorplan::FloorplanFile;
 use fpl_engine::params::{Params, ParamsError};
 use fpl_engine::{Engine, EngineError};
-use fpl_io::drawing::{FloorplanFileError, load_floorplan};
+use fpl_io::drawing::{FloorplanFileError, load_floorplan_with};
+use fpl_io::vector::VectorOptions;
 use fpl_onnx::OnnxError;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -141,7 +142,10 @@ pub struct Setup {
 pub fn build(params: Params) -> Result<Setup, SetupError> {
     let floorplan = match params.floorplan.path.as_str() {
         "" => None,
-        path => Some(load_floorplan(Path::new(path))?),
+        path => Some(load_floorplan_with(
+            Path::new(path),
+            &VectorOptions::from_params(params.floorplan.resolution, &params.floorplan.wall_layers),
+        )?),
     };
     let (engine, notes) = fpl_onnx::engine_with_models(params)?;
     Ok(Setup {

@@ -1,9 +1,11 @@
-//! Loading `floorplan.path` (method.md §3.3): a PNG/JPG/GIF drawing, or a map_server YAML
+//! Loading `floorplan.path` (method.md §3.3): a PNG/JPG/GIF drawing, a DXF vector drawing
+//! ([`crate::vector`]), or a map_server YAML
 //! (`image`, `resolution`, `origin`, `negate`; nav2 map_server's format) whose image path is
 //! relative to the YAML file. The YAML's resolution and origin override the parameters. This
 //! is the file I/O the engine does not do; the engine is fed the result as a
 //! [`FloorplanFile`].
 
+use crate::vector::{VectorOptions, load_dxf};
 use fpl_core::floorplan::FloorplanFile;
 use fpl_core::floorplan::decode_floorplan;
 use serde::Deserialize;
@@ -32,19 +34,29 @@ struct MapServerYaml {
     negate: Option<i64>,
 }
 
-/// Loads the floorplan at `path`.
+/// Loads the floorplan at `path` (a `.dxf` with every layer drawn at the default resolution).
 pub fn load_floorplan(path: &Path) -> Result<FloorplanFile, FloorplanFileError> {
+    load_floorplan_with(path, &VectorOptions::default())
+}
+
+/// Loads the floorplan at `path`: a raster drawing, a map_server YAML, or a `.dxf` drawn by
+/// `vector` (its resolution and origin then come from the file's coordinates).
+pub fn load_floorplan_with(
+    path: &Path,
+    vector: &VectorOptions,
+) -> Result<FloorplanFile, FloorplanFileError> {
     let error = |reason: String| FloorplanFileError {
         path: path.to_path_buf(),
         reason,
     };
-    let is_yaml = matches!(
-        path.extension()
-            .and_then(|e| e.to_str())
-            .map(str::to_ascii_lowercase)
-            .as_deref(),
-        Some("yaml" | "yml")
-    );
+    let extension = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    if extension.as_deref() == Some("dxf") {
+        return load_dxf(path, vector).map(|plan| plan.file).map_err(error);
+    }
+    let is_yaml = matches!(extension.as_deref(), Some("yaml" | "yml"));
     if !is_yaml {
         let image = read_image(path).map_err(error)?;
         return Ok(FloorplanFile {

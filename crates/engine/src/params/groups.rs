@@ -105,8 +105,10 @@ fn topic_rules(t: &TopicParams) -> Result<(), ParamError> {
 param_group! {
     /// The floorplan drawing (`floorplan.*`, method.md §3.3).
     pub struct FloorplanParams {
-        /// PNG/JPG or map_server YAML used instead of the topic (relative: to the params file that sets it); empty = use the topic.
+        /// PNG/JPG, map_server YAML or DXF used instead of the topic (relative: to the params file that sets it); empty = use the topic.
         path: String = String::new(),
+        /// DXF floorplans: the layers that hold walls, comma separated (case ignored); empty = every layer.
+        wall_layers: String = String::new(),
         /// Metres per floorplan pixel; 0 = unknown (poses are then in floorplan pixels).
         resolution: f64 = 0.0 => Range::closed(0.0, 1e3),
         /// [x, y, yaw] of the image's bottom-left corner in frames.map (map_server convention).

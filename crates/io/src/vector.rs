@@ -1,0 +1,439 @@
+//! Vector floorplans (`floorplan.path` ending in `.dxf`): the entities on the wall layers
+//! (`floorplan.wall_layers`, every layer when empty) rasterised at `floorplan.resolution`
+//! (black on white, [`LINE_WIDTH_PX`] wide), placed in the map frame by the drawing's own
+//! coordinates: DXF x / y (in the file's `$INSUNITS`, metres when unitless) are map x / y, so
+//! the raster's origin is the drawing's lower-left corner less [`MARGIN_M`].
+//!
+//! Drawn: LINE, LWPOLYLINE and POLYLINE (straight segments; bulges are drawn as chords),
+//! ARC, CIRCLE, SOLID and TRACE outlines. Not drawn: block references (INSERT), text,
+//! hatches, splines and dimensions; [`VectorPlan::skipped`] counts them.
+
+use fpl_core::floorplan::{FloorplanFile, MAX_SIDE_PX};
+use image::{Rgb, RgbImage};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// Width of a drawn line, pixels (two, so a wall line survives the matcher's area averaging
+/// at any resolution).
+pub const LINE_WIDTH_PX: u32 = 2;
+
+/// Empty margin around the drawing's extent, metres.
+pub const MARGIN_M: f64 = 1.0;
+
+/// Raster resolution when `floorplan.resolution` is 0 (unknown), metres per pixel.
+pub const DEFAULT_RESOLUTION_M_PER_PX: f64 = 0.05;
+
+/// Chord error allowed when arcs and circles are drawn as segments, pixels.
+const ARC_TOLERANCE_PX: f64 = 0.25;
+
+/// How a vector drawing becomes a raster.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct VectorOptions {
+    /// Metres per pixel; 0 = [`DEFAULT_RESOLUTION_M_PER_PX`].
+    pub resolution_m_per_px: f64,
+    /// Layers that hold walls (compared without case); empty = every layer.
+    pub wall_layers: Vec<String>,
+}
+
+impl VectorOptions {
+    /// Options from `floorplan.resolution` and `floorplan.wall_layers` (comma separated).
+    pub fn from_params(resolution_m_per_px: f64, wall_layers: &str) -> Self {
+        Self {
+            resolution_m_per_px,
+            wall_layers: wall_layers
+                .split(',')
+                .map(str::trim)
+                .filter(|s| !s.is_empty())
+                .map(str::to_string)
+                .collect(),
+        }
+    }
+}
+
+/// A rasterised vector drawing and what was drawn of it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VectorPlan {
+    /// The floorplan, with the resolution and origin its coordinates give.
+    pub file: FloorplanFile,
+    /// Entities drawn, per layer.
+    pub drawn: BTreeMap<String, usize>,
+    /// Entities not drawn (other layers, or kinds that are not drawn), per kind.
+    pub skipped: BTreeMap<String, usize>,
+}
+
+/// A segment in metres.
+type Segment = ([f64; 2], [f64; 2]);
+
+/// Metres per drawing unit of `$INSUNITS` (`None` for units a floor is never drawn in).
+fn metres_per_unit(units: dxf::enums::Units) -> Option<f64> {
+    use dxf::enums::Units;
+    Some(match units {
+        Units::Unitless | Units::Meters => 1.0,
+        Units::Millimeters => 1e-3,
+        Units::Centimeters => 1e-2,
+        Units::Decimeters => 0.1,
+        Units::Inches => 0.0254,
+        Units::Feet => 0.3048,
+        Units::USSurveyFeet => 1200.0 / 3937.0,
+        Units::Yards => 0.9144,
+        Units::USSurveyInch => 100.0 / 3937.0,
+        _ => return None,
+    })
+}
+
+/// Loads the DXF file at `path` and rasterises its wall layers.
+pub fn load_dxf(path: &Path, options: &VectorOptions) -> Result<VectorPlan, String> {
+    let meta = std::fs::metadata(path).map_err(|e| e.to_string())?;
+    if !meta.is_file() {
+        return Err("not a regular file".into());
+    }
+    let drawing = dxf::Drawing::load_file(path).map_err(|e| format!("not a DXF file: {e}"))?;
+    let units = drawing.header.default_drawing_units;
+    let scale = metres_per_unit(units)
+        .ok_or_else(|| format!("$INSUNITS {units:?} is not a unit a floor is drawn in"))?;
+    let wanted: Vec<String> = options
+        .wall_layers
+        .iter()
+        .map(|l| l.to_ascii_lowercase())
+        .collect();
+    let mut segments: Vec<Segment> = Vec::new();
+    let mut drawn = BTreeMap::new();
+    let mut skipped = BTreeMap::new();
+    let mut layers_seen = BTreeMap::new();
+    let resolution = if options.resolution_m_per_px > 0.0 {
+        options.resolution_m_per_px
+    } else {
+        DEFAULT_RESOLUTION_M_PER_PX
+    };
+    if !resolution.is_finite() {
+        return Err(format!("resolution {resolution} must be finite"));
+    }
+    let arc_tol_m = ARC_TOLERANCE_PX * resolution;
+    for entity in drawing.entities() {
+        let layer = entity.common.layer.clone();
+        *layers_seen.entry(layer.clone()).or_insert(0usize) += 1;
+        if !wanted.is_empty() && !wanted.contains(&layer.to_ascii_lowercase()) {
+            *skipped.entry(format!("layer {layer}")).or_insert(0usize) += 1;
+            continue;
+        }
+        let before = segments.len();
+        if let Err(kind) = entity_segments(&entity.specific, scale, arc_tol_m, &mut segments) {
+            *skipped.entry(kind).or_insert(0usize) += 1;
+            continue;
+        }
+        if segments.len() > before {
+            *drawn.entry(layer).or_insert(0usize) += 1;
+        }
+    }
+    segments.retain(|(a, b)| a.iter().chain(b).all(|v| v.is_finite()));
+    if segments.is_empty() {
+        let layers: Vec<String> = layers_seen
+            .iter()
+            .map(|(l, n)| format!("{l} ({n})"))
+            .collect();
+        return Err(if wanted.is_empty() {
+            format!(
+                "no line, polyline, arc or circle to draw (entities per layer: {})",
+                layers.join(", ")
+            )
+        } else {
+            format!(
+                "nothing to draw on floorplan.wall_layers {:?}; the file's layers (entities): {}",
+                options.wall_layers,
+                layers.join(", ")
+            )
+        });
+    }
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for (a, b) in &segments {
+        for p in [a, b] {
+            for k in 0..2 {
+                lo[k] = lo[k].min(p[k]);
+                hi[k] = hi[k].max(p[k]);
+            }
+        }
+    }
+    let origin = [lo[0] - MARGIN_M, lo[1] - MARGIN_M];
+    // Rounding noise of the division must not add a column (11.35 m / 0.05 m is 227 px).
+    let side = |k: usize| ((hi[k] - lo[k] + 2.0 * MARGIN_M) / resolution - 1e-6).ceil();
+    let (w, h) = (side(0), side(1));
+    if !(w >= 1.0 && h >= 1.0 && w <= f64::from(MAX_SIDE_PX) && h <= f64::from(MAX_SIDE_PX)) {
+        return Err(format!(
+            "the drawing spans {:.1} x {:.1} m: at {resolution} m/px that is {w} x {h} px, over \
+             the {MAX_SIDE_PX} px limit (raise floorplan.resolution, or check $INSUNITS: {units:?})",
+            hi[0] - lo[0],
+            hi[1] - lo[1],
+        ));
+    }
+    let (w, h) = (w as u32, h as u32);
+    let mut image = RgbImage::from_pixel(w, h, Rgb([255, 255, 255]));
+    // Map (x, y) -> pixel (u, v): u = (x - ox) / r, v = h - (y - oy) / r (row 0 at the top).
+    let to_px = |p: &[f64; 2]| {
+        [
+            (p[0] - origin[0]) / resolution,
+            f64::from(h) - (p[1] - origin[1]) / resolution,
+        ]
+    };
+    for (a, b) in &segments {
+        draw_segment(&mut image, to_px(a), to_px(b));
+    }
+    let summary: Vec<String> = drawn.iter().map(|(l, n)| format!("{l}: {n}")).collect();
+    Ok(VectorPlan {
+        file: FloorplanFile {
+            image,
+            resolution_m_per_px: Some(resolution),
+            origin: Some([origin[0], origin[1], 0.0]),
+            source: format!(
+                "{} (DXF, {units:?}; drawn per layer: {})",
+                path.display(),
+                summary.join(", ")
+            ),
+        },
+        drawn,
+        skipped,
+    })
+}
+
+/// The segments (metres) of one entity; `Err(kind)` for kinds that are not drawn.
+fn entity_segments(
+    entity: &dxf::entities::EntityType,
+    scale: f64,
+    arc_tol_m: f64,
+    out: &mut Vec<Segment>,
+) -> Result<(), String> {
+    use dxf::entities::EntityType as E;
+    let p = |x: f64, y: f64| [x * scale, y * scale];
+    let chain = |points: Vec<[f64; 2]>, closed: bool, out: &mut Vec<Segment>| {
+        for pair in points.windows(2) {
+            if let [a, b] = pair {
+                out.push((*a, *b));
+            }
+        }
+        if closed && points.len() > 2 {
+            if let (Some(first), Some(last)) = (points.first(), points.last()) {
+                out.push((*last, *first));
+            }
+        }
+    };
+    match entity {
+        E::Line(l) => out.push((p(l.p1.x, l.p1.y), p(l.p2.x, l.p2.y))),
+        E::LwPolyline(l) => chain(
+            l.vertices.iter().map(|v| p(v.x, v.y)).collect(),
+            l.is_closed(),
+            out,
+        ),
+        E::Polyline(l) => chain(
+            l.vertices()
+                .map(|v| p(v.location.x, v.location.y))
+                .collect(),
+            l.is_closed(),
+            out,
+        ),
+        E::Circle(c) => arc(
+            p(c.center.x, c.center.y),
+            c.radius * scale,
+            0.0,
+            360.0,
+            arc_tol_m,
+            out,
+        ),
+        E::Arc(a) => arc(
+            p(a.center.x, a.center.y),
+            a.radius * scale,
+            a.start_angle,
+            a.end_angle,
+            arc_tol_m,
+            out,
+        ),
+        E::Solid(s) => chain(
+            [
+                &s.first_corner,
+                &s.second_corner,
+                &s.fourth_corner,
+                &s.third_corner,
+            ]
+            .iter()
+            .map(|c| p(c.x, c.y))
+            .collect(),
+            true,
+            out,
+        ),
+        E::Trace(s) => chain(
+            [
+                &s.first_corner,
+                &s.second_corner,
+                &s.fourth_corner,
+                &s.third_corner,
+            ]
+            .iter()
+            .map(|c| p(c.x, c.y))
+            .collect(),
+            true,
+            out,
+        ),
+        other => {
+            let kind = format!("{other:?}");
+            let name = kind.split(['(', ' ', '{']).next().unwrap_or("entity");
+            return Err(name.to_string());
+        }
+    }
+    Ok(())
+}
+
+/// An arc (degrees, counter-clockwise from `start` to `end`) as chords within `tol_m`.
+fn arc(c: [f64; 2], r: f64, start: f64, end: f64, tol_m: f64, out: &mut Vec<Segment>) {
+    if !(r.is_finite() && r > 0.0) {
+        return;
+    }
+    let mut sweep = (end - start).rem_euclid(360.0);
+    if sweep == 0.0 {
+        sweep = 360.0;
+    }
+    let step = 2.0 * (1.0 - (tol_m / r).min(1.0)).acos().max(1e-3);
+    let n = ((sweep.to_radians() / step).ceil() as usize).clamp(4, 4096);
+    let at = |k: usize| {
+        let a = (start + sweep * k as f64 / n as f64).to_radians();
+        [c[0] + r * a.cos(), c[1] + r * a.sin()]
+    };
+    for k in 0..n {
+        out.push((at(k), at(k + 1)));
+    }
+}
+
+/// Draws a [`LINE_WIDTH_PX`]-wide black segment between pixel positions.
+fn draw_segment(img: &mut RgbImage, a: [f64; 2], b: [f64; 2]) {
+    let (w, h) = (i64::from(img.width()), i64::from(img.height()));
+    let len = ((b[0] - a[0]).hypot(b[1] - a[1])).ceil().max(1.0);
+    let n = (2.0 * len) as usize;
+    let half = f64::from(LINE_WIDTH_PX) / 2.0;
+    for k in 0..=n {
+        let t = k as f64 / n as f64;
+        let (x, y) = (a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t);
+        let (x0, y0) = ((x - half).round() as i64, (y - half).round() as i64);
+        for dy in 0..i64::from(LINE_WIDTH_PX) {
+            for dx in 0..i64::from(LINE_WIDTH_PX) {
+                let (u, v) = (x0 + dx, y0 + dy);
+                if u >= 0 && v >= 0 && u < w && v < h {
+                    img.put_pixel(u as u32, v as u32, Rgb([0, 0, 0]));
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use dxf::LwPolylineVertex;
+    use dxf::entities::{Circle, Entity, EntityType, Line, LwPolyline};
+    use dxf::{Drawing, Point};
+
+    fn on_layer(specific: EntityType, layer: &str) -> Entity {
+        let mut e = Entity::new(specific);
+        e.common.layer = layer.into();
+        e
+    }
+
+    /// A 10 x 6 m room (closed polyline) on WALLS, a chair (circle) on FURNITURE, a 4 m
+    /// partition (line) on WALLS; in `units`, `per_m` drawing units per metre.
+    fn room(dir: &Path, units: dxf::enums::Units, per_m: f64) -> std::path::PathBuf {
+        let mut d = Drawing::new();
+        // LWPOLYLINE and $INSUNITS need a version after R12.
+        d.header.version = dxf::enums::AcadVersion::R2013;
+        d.header.default_drawing_units = units;
+        let mut poly = LwPolyline::default();
+        for (x, y) in [(0.0, 0.0), (10.0, 0.0), (10.0, 6.0), (0.0, 6.0)] {
+            poly.vertices.push(LwPolylineVertex {
+                x: x * per_m,
+                y: y * per_m,
+                ..Default::default()
+            });
+        }
+        poly.set_is_closed(true);
+        d.add_entity(on_layer(EntityType::LwPolyline(poly), "WALLS"));
+        d.add_entity(on_layer(
+            EntityType::Line(Line::new(
+                Point::new(5.0 * per_m, 0.0, 0.0),
+                Point::new(5.0 * per_m, 4.0 * per_m, 0.0),
+            )),
+            "WALLS",
+        ));
+        d.add_entity(on_layer(
+            EntityType::Circle(Circle::new(
+                Point::new(2.0 * per_m, 3.0 * per_m, 0.0),
+                0.4 * per_m,
+            )),
+            "FURNITURE",
+        ));
+        let path = dir.join("room.dxf");
+        d.save_file(&path).unwrap();
+        path
+    }
+
+    fn dark(img: &RgbImage, x_m: f64, y_m: f64, plan: &FloorplanFile) -> bool {
+        let r = plan.resolution_m_per_px.unwrap();
+        let o = plan.origin.unwrap();
+        let (u, v) = ((x_m - o[0]) / r, f64::from(img.height()) - (y_m - o[1]) / r);
+        (-1i64..=1).any(|du| {
+            (-1i64..=1).any(|dv| {
+                img.get_pixel_checked((u as i64 + du) as u32, (v as i64 + dv) as u32)
+                    .is_some_and(|p| p.0[0] == 0)
+            })
+        })
+    }
+
+    #[test]
+    fn wall_layers_are_drawn_in_map_metres_and_other_layers_are_not() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = room(dir.path(), dxf::enums::Units::Millimeters, 1000.0);
+        let options = VectorOptions::from_params(0.05, " walls ,");
+        let plan = load_dxf(&path, &options).unwrap();
+        let f = &plan.file;
+        assert_eq!(f.resolution_m_per_px, Some(0.05));
+        assert_eq!(f.origin, Some([-MARGIN_M, -MARGIN_M, 0.0]));
+        // 12 x 8 m with the margins.
+        assert_eq!(f.image.dimensions(), (240, 160));
+        for (x, y) in [(0.0, 3.0), (10.0, 3.0), (3.0, 0.0), (3.0, 6.0), (5.0, 2.0)] {
+            assert!(dark(&f.image, x, y, f), "wall at ({x}, {y})");
+        }
+        assert!(!dark(&f.image, 5.0, 5.0, f), "the partition ends at 4 m");
+        assert!(
+            !dark(&f.image, 2.4, 3.0, f),
+            "the chair is on another layer"
+        );
+        assert_eq!(plan.drawn.get("WALLS"), Some(&2));
+        assert_eq!(plan.skipped.get("layer FURNITURE"), Some(&1));
+        let every = load_dxf(&path, &VectorOptions::from_params(0.05, "")).unwrap();
+        assert!(dark(&every.file.image, 2.4, 3.0, &every.file));
+    }
+
+    #[test]
+    fn a_missing_layer_is_refused_with_the_files_layers() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = room(dir.path(), dxf::enums::Units::Meters, 1.0);
+        let err = load_dxf(&path, &VectorOptions::from_params(0.05, "A-WALL")).unwrap_err();
+        assert!(err.contains("A-WALL") && err.contains("WALLS (2)"), "{err}");
+        assert!(err.contains("FURNITURE (1)"), "{err}");
+    }
+
+    #[test]
+    fn a_drawing_too_large_for_the_resolution_is_refused_with_the_fix() {
+        let dir = tempfile::tempdir().unwrap();
+        // Metres read as millimetres would be tiny; millimetres read as metres are huge.
+        let path = room(dir.path(), dxf::enums::Units::Meters, 1000.0);
+        let err = load_dxf(&path, &VectorOptions::from_params(0.05, "")).unwrap_err();
+        assert!(
+            err.contains("floorplan.resolution") && err.contains("INSUNITS"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn a_file_that_is_not_dxf_is_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("x.dxf");
+        std::fs::write(&path, b"\x89PNG not a dxf").unwrap();
+        assert!(load_dxf(&path, &VectorOptions::default()).is_err());
+        assert!(load_dxf(dir.path(), &VectorOptions::default()).is_err());
+    }
+}

@@ -1,0 +1,126 @@
+"""DXF floorplans written by the Python `ezdxf` package (independent of the Rust `dxf` crate).
+
+The building of `sim_bag.py` is written as a DXF in metres: each wall a closed LWPOLYLINE on
+layer A-WALL, furniture circles on A-FURN, labels on A-TEXT. Checked:
+- `walls --wall-layers A-WALL` draws the walls where OpenCV rasterises the same rectangles
+  (mask F1 >= 0.9 at 2 px) and leaves the furniture out; with every layer the furniture is in;
+- an unknown layer is refused with the layers the file has;
+- `replay` with `floorplan.path: plan.dxf` and the weight-free matcher (classical) localizes
+  the bag's views on the DXF's own coordinates (the bag carries no floorplan image): each
+  published view pose within 0.15 m and 3 deg of the truth, checked with numpy from the output
+  bag read by `rosbags`.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import cv2
+import ezdxf
+import numpy as np
+import pytest
+
+import sim_bag as sb
+from test_replay_e2e import heading_error_deg, posed_views, replay, views_by_stamp
+from test_walls import score
+
+RESOLUTION_M = 0.05
+
+
+def write_dxf(world: sb.World, path):
+    doc = ezdxf.new("R2013", units=6)  # $INSUNITS 6: metres
+    for name in ("A-WALL", "A-FURN", "A-TEXT"):
+        doc.layers.add(name)
+    msp = doc.modelspace()
+    for b in world.walls:
+        (x0, y0, _), (x1, y1, _) = b.lo, b.hi
+        msp.add_lwpolyline([(x0, y0), (x1, y0), (x1, y1), (x0, y1)], close=True,
+                           dxfattribs={"layer": "A-WALL"})
+    for b in world.clutter:
+        cx, cy = (b.lo[0] + b.hi[0]) / 2, (b.lo[1] + b.hi[1]) / 2
+        msp.add_circle((cx, cy), 0.3, dxfattribs={"layer": "A-FURN"})
+        msp.add_text("CHAIR", dxfattribs={"layer": "A-TEXT", "height": 0.2}).set_placement((cx, cy))
+    doc.saveas(path)
+
+
+@pytest.fixture(scope="module")
+def sim(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("dxf")
+    sim = sb.write_bag(folder, "mcap", sb.SimConfig(floorplan=False, num_views=30, max_views=10))
+    write_dxf(sim.world, folder / "plan.dxf")
+    return sim
+
+
+def walls_of(run_fpl, sim, out, layers):
+    plan = sim.bag.parent / "plan.dxf"
+    proc = run_fpl("walls", "--floorplan", plan, "--out", out, "--resolution", RESOLUTION_M,
+                   "--wall-layers", layers)
+    summary = json.loads((out / "walls.json").read_text())
+    mask = cv2.imread(str(out / "walls.png"), cv2.IMREAD_GRAYSCALE) > 127
+    return proc, summary, mask
+
+
+def truth_raster(boxes, origin, shape):
+    """The boxes filled on the plan raster: pixel (u, v) covers x = ox + u r, y = oy + (H - v) r."""
+    fill = np.zeros(shape, np.uint8)
+    for b in boxes:
+        (x0, y0, _), (x1, y1, _) = b.lo, b.hi
+        corners = [(x0, y0), (x1, y1)]
+        (u0, v1), (u1, v0) = [((x - origin[0]) / RESOLUTION_M,
+                               shape[0] - (y - origin[1]) / RESOLUTION_M) for x, y in corners]
+        cv2.rectangle(fill, (round(u0), round(v0)), (round(u1), round(v1)), 1, -1)
+    return fill
+
+
+def test_the_wall_layer_is_drawn_where_its_rectangles_are(run_fpl, sim, tmp_path):
+    proc, summary, mask = walls_of(run_fpl, sim, tmp_path / "walls", "A-WALL")
+    assert "A-WALL: %d" % len(sim.world.walls) in proc.stdout
+    plan = cv2.imread(str(tmp_path / "walls" / "plan.png"))
+    assert summary["drawing_px_per_mask_px"] == 1.0 and mask.shape == plan.shape[:2]
+    xs = [v for b in sim.world.walls for v in (b.lo[0], b.hi[0])]
+    ys = [v for b in sim.world.walls for v in (b.lo[1], b.hi[1])]
+    origin = (min(xs) - 1.0, min(ys) - 1.0)  # the loader's 1 m margin
+    assert mask.shape == (math.ceil((max(ys) - min(ys) + 2) / RESOLUTION_M - 1e-6),
+                          math.ceil((max(xs) - min(xs) + 2) / RESOLUTION_M - 1e-6))
+    precision, recall, f1 = score(mask, truth_raster(sim.world.walls, origin, mask.shape))
+    assert f1 >= 0.9, (precision, recall, f1)
+    # The chairs' circles (0.3 m), away from the walls (clutter may stand 0.2 m from one).
+    walls = truth_raster(sim.world.walls, origin, mask.shape)
+    furniture = np.zeros(mask.shape, np.uint8)
+    for b in sim.world.clutter:
+        cx, cy = (b.lo[0] + b.hi[0]) / 2, (b.lo[1] + b.hi[1]) / 2
+        u, v = (cx - origin[0]) / RESOLUTION_M, mask.shape[0] - (cy - origin[1]) / RESOLUTION_M
+        cv2.circle(furniture, (round(u), round(v)), round(0.35 / RESOLUTION_M), 1, -1)
+    disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (7, 7))
+    furniture = (furniture > 0) & ~(cv2.dilate(walls, disc) > 0)
+    assert not (mask & furniture).any()
+    _, _, every = walls_of(run_fpl, sim, tmp_path / "every", "")
+    assert (every & furniture).sum() > 20
+
+
+def test_an_unknown_layer_is_refused_with_the_files_layers(run_fpl, sim, tmp_path):
+    proc = run_fpl("walls", "--floorplan", sim.bag.parent / "plan.dxf", "--out", tmp_path,
+                   "--wall-layers", "WALLS", check=False)
+    assert proc.returncode != 0
+    assert "A-WALL (%d)" % len(sim.world.walls) in proc.stderr and "A-FURN" in proc.stderr
+
+
+def test_replay_localizes_on_the_dxf_with_the_classical_matcher(run_fpl, sim, tmp_path):
+    params = sim.params.read_text()
+    params = params.replace("      resolution:", "      path: plan.dxf\n      wall_layers: A-WALL\n"
+                            "      resolution:", 1)
+    params = params.replace("backend: ground_truth", "backend: classical", 1)
+    sim_params = sim.bag.parent / "dxf.params.yaml"
+    sim_params.write_text(params)
+    dxf_sim = sb.SimBag(sim.config, sim.bag, sim.storage_file, sim_params, sim.world,
+                        sim.floorplan, sim.views, sim.intrinsics)
+    out = replay(run_fpl, dxf_sim, tmp_path / "out")
+    assert "DXF" in out.proc.stderr
+    truth = views_by_stamp(sim)
+    posed = list(posed_views(out))
+    assert len(posed) >= 10, out.proc.stderr
+    for stamp, estimate in posed:
+        true = truth[stamp].map_from_optical
+        assert np.linalg.norm(estimate[:2, 3] - true[:2, 3]) < 0.15, stamp
+        assert heading_error_deg(estimate, true) < 3.0, stamp
