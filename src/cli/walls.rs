@@ -7,7 +7,7 @@
 //! `DIR/plan.png`.
 
 use anyhow::{Context, Result, bail};
-use fpl_core::floorplan::walls::WallMask;
+use fpl_core::floorplan::walls::{WallMask, ink_colours, keep_colours, parse_colours};
 use image::{GrayImage, Luma, Rgb, RgbImage};
 use serde::Serialize;
 use std::path::PathBuf;
@@ -35,7 +35,21 @@ pub struct WallsArgs {
     /// every layer).
     #[arg(long, default_value = "")]
     pub wall_layers: String,
+    /// Raster drawings: keep only these colour layers as walls (`floorplan.wall_colours`,
+    /// `#rrggbb` comma separated; the summary lists the drawing's layers to choose from).
+    #[arg(long, default_value = "")]
+    pub wall_colours: String,
 }
+
+/// One colour layer of the drawing and its share of the ink.
+#[derive(Debug, Serialize)]
+struct ColourLayer {
+    colour: String,
+    share: f64,
+}
+
+/// Colour layers listed in the summary.
+const LISTED_LAYERS: usize = 8;
 
 /// What `walls.json` holds.
 #[derive(Debug, Serialize)]
@@ -46,6 +60,9 @@ struct Summary {
     drawing_px_per_mask_px: f64,
     background_rgb: [u8; 3],
     ink_range: [f32; 2],
+    colour_layers: Vec<ColourLayer>,
+    wall_colours: String,
+    ink_kept_by_wall_colours: Option<f64>,
     wall_fraction: f64,
     warnings: Vec<String>,
 }
@@ -54,7 +71,18 @@ struct Summary {
 pub fn run(args: &WallsArgs) -> Result<()> {
     let vector = fpl_io::vector::VectorOptions::from_params(args.resolution, &args.wall_layers);
     let file = fpl_io::drawing::load_floorplan_with(&args.floorplan, &vector)?;
-    let plan = &file.image;
+    let colours = parse_colours(&args.wall_colours)
+        .map_err(|reason| anyhow::anyhow!("--wall-colours: {reason}"))?;
+    let layers: Vec<ColourLayer> = ink_colours(&file.image, LISTED_LAYERS)
+        .into_iter()
+        .map(|(c, share)| ColourLayer {
+            colour: format!("#{:02x}{:02x}{:02x}", c[0], c[1], c[2]),
+            share,
+        })
+        .collect();
+    let mut image = file.image.clone();
+    let kept = (!colours.is_empty()).then(|| keep_colours(&mut image, &colours));
+    let plan = &image;
     let Some(mask) = WallMask::from_image(plan) else {
         bail!(
             "{}: no walls found ({} x {} px): every pixel is within the background's colour, \
@@ -94,7 +122,8 @@ pub fn run(args: &WallsArgs) -> Result<()> {
     if fraction > CLUTTER_FRACTION {
         warnings.push(format!(
             "walls cover {:.0} % of the drawing: text, furniture or hatching are probably read \
-             as walls (see overlay.png)",
+             as walls (see overlay.png; keep only the walls' colour layer with --wall-colours / \
+             floorplan.wall_colours)",
             100.0 * fraction
         ));
     }
@@ -111,6 +140,9 @@ pub fn run(args: &WallsArgs) -> Result<()> {
         drawing_px_per_mask_px: mask.original_per_px,
         background_rgb: mask.background,
         ink_range: [mask.ink_range.0, mask.ink_range.1],
+        colour_layers: layers,
+        wall_colours: args.wall_colours.clone(),
+        ink_kept_by_wall_colours: kept,
         wall_fraction: fraction,
         warnings,
     };
@@ -131,6 +163,19 @@ pub fn run(args: &WallsArgs) -> Result<()> {
         mask.original_per_px,
         100.0 * fraction
     );
+    let listed: Vec<String> = summary
+        .colour_layers
+        .iter()
+        .map(|l| format!("{} {:.0} %", l.colour, 100.0 * l.share))
+        .collect();
+    println!("colour layers (share of the ink): {}", listed.join(", "));
+    if let Some(kept) = kept {
+        println!(
+            "--wall-colours {}: kept {:.0} % of the ink",
+            args.wall_colours,
+            100.0 * kept
+        );
+    }
     for warning in &summary.warnings {
         eprintln!("warning: {warning}");
     }

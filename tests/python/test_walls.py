@@ -89,3 +89,25 @@ def test_a_cluttered_drawing_is_warned_about(run_fpl, tmp_path):
     summary = json.loads((tmp_path / "out" / "walls.json").read_text())
     assert summary["wall_fraction"] > 0.25
     assert "read as walls" in proc.stderr
+
+
+def test_the_cad_exports_green_layer_is_listed_and_keeping_it_raises_precision(run_fpl, tmp_path):
+    # Floor 302 is a CAD export (coloured layers on a transparent sheet): every layer read as
+    # wall scores about 0.25 precision; its walls are the green layer `walls` lists.
+    meta, rects = floor(302)
+    full = cv2.imread(str(DATA / meta["image"]))  # OpenCV drops the alpha: black sheet
+    factor = full.shape[1] / 1900
+    small = cv2.resize(full, (1900, round(full.shape[0] / factor)), interpolation=cv2.INTER_AREA)
+    plan = tmp_path / "plan.png"
+    cv2.imwrite(str(plan), small)
+    scores = {}
+    for colours in ("", "#00ff00"):
+        out = tmp_path / f"walls{colours}"
+        run_fpl("walls", "--floorplan", plan, "--out", out, "--wall-colours", colours)
+        summary = json.loads((out / "walls.json").read_text())
+        mask = cv2.imread(str(out / "walls.png"), cv2.IMREAD_GRAYSCALE) > 127
+        px_per_m = meta["scale"] / factor / summary["drawing_px_per_mask_px"]
+        scores[colours] = score(mask, truth_mask(rects, px_per_m, mask.shape))
+        assert "#00ff00" in [layer["colour"] for layer in summary["colour_layers"][:3]]
+    assert scores[""][0] < 0.3
+    assert scores["#00ff00"][0] > 0.55 and scores["#00ff00"][2] > scores[""][2] + 0.2, scores

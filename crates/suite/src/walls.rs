@@ -7,7 +7,7 @@
 
 use super::SuiteError;
 use super::split::{HELD_OUT_REAL_FLOORS, HELD_OUT_STYLES, HELD_OUT_WORLDS, Split};
-use fpl_core::floorplan::walls::WallMask;
+use fpl_core::floorplan::walls::{WallMask, keep_colours};
 use fpl_core::metrics::{WallMaskScore, score_wall_mask};
 use fpl_sim::drawing::wall_truth;
 use fpl_sim::mlstructfp::floor_ids;
@@ -21,6 +21,11 @@ pub const TOLERANCE_PX: usize = 2;
 /// Long sides (pixels) the real drawings are reduced to before the mask is read: the
 /// original (about 9600), and what a user who scales a drawing down would hand in.
 pub const REAL_SIDES_PX: [u32; 4] = [u32::MAX, 4096, 2048, 1024];
+
+/// Real floors scored a second time with `floorplan.wall_colours`: the colour of the walls'
+/// layer, as a user reads it off the layers `walls` lists (floor 302 is a CAD export whose
+/// walls are its green layer).
+pub const WALL_COLOUR_FLOORS: [(i64, [u8; 3]); 1] = [(302, [0, 255, 0])];
 
 /// Generated buildings every simulated style is drawn of (seed 1 each).
 pub const STYLE_WORLDS: [WorldKind; 5] = [
@@ -98,6 +103,23 @@ pub fn wall_rows(
             };
             progress(&describe(&row));
             rows.push(row);
+            for (_, colour) in WALL_COLOUR_FLOORS.iter().filter(|(f, _)| *f == id) {
+                let mut layered = plan.clone();
+                keep_colours(&mut layered.image, &[*colour]);
+                let (score, mask_px) = score_plan(&floor.world, &layered);
+                let row = WallRow {
+                    drawing: format!(
+                        "mlstructfp-{id} (wall_colours #{:02x}{:02x}{:02x})",
+                        colour[0], colour[1], colour[2]
+                    ),
+                    drawing_px: plan.image.dimensions(),
+                    mask_px,
+                    split,
+                    score,
+                };
+                progress(&describe(&row));
+                rows.push(row);
+            }
         }
     }
     for name in STYLE_NAMES {
@@ -184,10 +206,18 @@ pub fn markdown(rows: &[WallRow]) -> String {
     );
     out.push_str("| split | drawings | min F1 | mean F1 | worst |\n|---|---|---|---|---|\n");
     for split in [Split::Train, Split::HeldOut] {
-        for (what, real) in [("real floors", true), ("simulated styles", false)] {
+        for (what, real, layered) in [
+            ("real floors", true, false),
+            ("real floors, wall_colours given", true, true),
+            ("simulated styles", false, false),
+        ] {
             let side: Vec<&WallRow> = rows
                 .iter()
-                .filter(|r| r.split == split && r.drawing.starts_with("mlstructfp") == real)
+                .filter(|r| {
+                    r.split == split
+                        && r.drawing.starts_with("mlstructfp") == real
+                        && r.drawing.contains("wall_colours") == layered
+                })
                 .collect();
             if side.is_empty() {
                 continue;

@@ -117,6 +117,118 @@ fn dominant_colour(plan: &RgbImage) -> [u8; 3] {
     [chan(10), chan(5), chan(0)]
 }
 
+/// A drawing's colour layers: the ink colours and their share of the ink, most used first, at
+/// most `top` of them. A CAD export draws walls, furniture, text and hatching each in its own
+/// colour; this is what a user picks `floorplan.wall_colours` from. A faint pixel (a reduced
+/// drawing's line, an anti-aliased edge) counts for the full-strength colour it is a blend of:
+/// its difference from the background is stretched until its largest channel reaches 0 or 255, then
+/// rounded to eighths of the range.
+pub fn ink_colours(plan: &RgbImage, top: usize) -> Vec<([u8; 3], f64)> {
+    let bg = dominant_colour(plan);
+    let (w, h) = plan.dimensions();
+    let step = (w.max(h) / (2 * BASE_LONG_SIDE_PX)).max(1) as usize;
+    let mut hist: std::collections::BTreeMap<[u8; 3], u64> = std::collections::BTreeMap::new();
+    let mut total = 0u64;
+    for y in (0..h).step_by(step) {
+        for x in (0..w).step_by(step) {
+            let p = plan.get_pixel(x, y).0;
+            if colour_diff(p, bg) >= 2 * NOISE_DIFF {
+                *hist.entry(full_strength(p, bg)).or_insert(0) += 1;
+                total += 1;
+            }
+        }
+    }
+    let mut out: Vec<([u8; 3], f64)> = hist
+        .into_iter()
+        .map(|(c, n)| (c, n as f64 / total.max(1) as f64))
+        .collect();
+    out.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+    out.truncate(top);
+    out
+}
+
+/// The colour `p` is a blend of with `bg`, at full strength, in eighths of the range.
+fn full_strength(p: [u8; 3], bg: [u8; 3]) -> [u8; 3] {
+    let d: Vec<f32> = (0..3).map(|k| f32::from(p[k]) - f32::from(bg[k])).collect();
+    // The stretch that takes the channel farthest from the background to 0 or 255 (the others
+    // follow, clamped).
+    let k = (0..3)
+        .max_by(|&a, &b| d[a].abs().total_cmp(&d[b].abs()))
+        .unwrap_or(0);
+    let b = f32::from(bg[k]);
+    let s = match d[k] {
+        v if v > 0.0 => (255.0 - b) / v,
+        v if v < 0.0 => -b / v,
+        _ => 1.0,
+    };
+    let s = if s.is_finite() { s } else { 1.0 };
+    std::array::from_fn(|k| {
+        let v = (f32::from(bg[k]) + d[k] * s).clamp(0.0, 255.0);
+        ((v / 255.0 * 8.0).round() / 8.0 * 255.0) as u8
+    })
+}
+
+/// Parses `floorplan.wall_colours`: `#rrggbb` colours separated by commas or spaces.
+pub fn parse_colours(text: &str) -> Result<Vec<[u8; 3]>, String> {
+    text.split([',', ' '])
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+        .map(|s| {
+            let hex = s.strip_prefix('#').unwrap_or(s);
+            let byte = |i: usize| {
+                hex.get(i..i + 2)
+                    .and_then(|b| u8::from_str_radix(b, 16).ok())
+            };
+            match (hex.len(), byte(0), byte(2), byte(4)) {
+                (6, Some(r), Some(g), Some(b)) => Ok([r, g, b]),
+                _ => Err(format!("{s:?} is not a #rrggbb colour")),
+            }
+        })
+        .collect()
+}
+
+/// Keeps only the ink of the given colour layers: every pixel that is not the background, nor
+/// a blend of the background and one of `colours` (the anti-aliased or reduced edge of its
+/// lines), becomes background. Returns the share of the ink kept.
+pub fn keep_colours(plan: &mut RgbImage, colours: &[[u8; 3]]) -> f64 {
+    let bg = dominant_colour(plan);
+    let to_f = |c: [u8; 3]| c.map(f32::from);
+    let b = to_f(bg);
+    let dirs: Vec<([f32; 3], f32)> = colours
+        .iter()
+        .map(|&c| {
+            let c = to_f(c);
+            let d = [c[0] - b[0], c[1] - b[1], c[2] - b[2]];
+            (d, d.iter().map(|v| v * v).sum::<f32>())
+        })
+        .filter(|(_, n)| *n > 0.0)
+        .collect();
+    let (mut ink, mut kept) = (0u64, 0u64);
+    for p in plan.pixels_mut() {
+        if colour_diff(p.0, bg) < NOISE_DIFF {
+            continue;
+        }
+        ink += 1;
+        let q = to_f(p.0);
+        let v = [q[0] - b[0], q[1] - b[1], q[2] - b[2]];
+        let near = dirs.iter().any(|(d, n)| {
+            let t = (v[0] * d[0] + v[1] * d[1] + v[2] * d[2]) / n;
+            let off = (0..3).map(|k| (v[k] - t * d[k]).abs()).fold(0f32, f32::max);
+            (0.05..=1.25).contains(&t) && off <= COLOUR_LAYER_TOLERANCE * t.max(0.25) * n.sqrt()
+        });
+        if near {
+            kept += 1;
+        } else {
+            p.0 = bg;
+        }
+    }
+    kept as f64 / ink.max(1) as f64
+}
+
+/// How far (a fraction of the layer colour's distance from the background, at full strength)
+/// a pixel may be from the blend of the background and a layer colour and still be that layer.
+const COLOUR_LAYER_TOLERANCE: f32 = 0.25;
+
 /// The largest colour difference from `bg` over the channels.
 fn colour_diff(p: [u8; 3], bg: [u8; 3]) -> u8 {
     p.iter()
@@ -291,6 +403,41 @@ mod tests {
         };
         assert!(row(8) >= 60, "top wall: {} of 65 px", row(8));
         assert_eq!(row(30), 2, "inside the room only the two side walls");
+    }
+
+    #[test]
+    fn keeping_a_colour_layer_drops_the_others_and_keeps_its_faint_edges() {
+        let mut img = RgbImage::from_pixel(50, 20, Rgb([0, 0, 0]));
+        for x in 0..50 {
+            img.put_pixel(x, 5, Rgb([0, 255, 0])); // the wall layer
+            img.put_pixel(x, 6, Rgb([0, 60, 0])); // its faint edge (a blend with black)
+            img.put_pixel(x, 10, Rgb([255, 0, 255])); // furniture
+            img.put_pixel(x, 14, Rgb([0, 255, 255])); // text, close to green but not a blend
+        }
+        let kept = keep_colours(&mut img, &parse_colours("#00ff00").unwrap());
+        assert!((kept - 0.5).abs() < 1e-9, "{kept}");
+        assert_eq!(img.get_pixel(3, 5).0, [0, 255, 0]);
+        assert_eq!(img.get_pixel(3, 6).0, [0, 60, 0]);
+        assert_eq!(img.get_pixel(3, 10).0, [4, 4, 4]);
+        assert_eq!(img.get_pixel(3, 14).0, [4, 4, 4]);
+        let layers = ink_colours(&thin_lines([255, 255, 0]), 3);
+        assert_eq!(layers, vec![([255, 255, 0], 1.0)]);
+        // A reduced drawing's faint green is still the green layer.
+        let faint = RgbImage::from_fn(40, 40, |x, _| {
+            Rgb(if x % 4 == 0 { [4, 60, 4] } else { [4, 4, 4] })
+        });
+        assert_eq!(ink_colours(&faint, 3), vec![([0, 255, 0], 1.0)]);
+    }
+
+    #[test]
+    fn wall_colours_parse_or_name_the_bad_one() {
+        assert_eq!(
+            parse_colours("#00ff00, #FF0000").unwrap(),
+            vec![[0, 255, 0], [255, 0, 0]]
+        );
+        assert_eq!(parse_colours("").unwrap(), Vec::<[u8; 3]>::new());
+        assert!(parse_colours("#00ff0").unwrap_err().contains("#00ff0"));
+        assert!(parse_colours("green").is_err());
     }
 
     #[test]

@@ -109,10 +109,25 @@ param_group! {
         path: String = String::new(),
         /// DXF floorplans: the layers that hold walls, comma separated (case ignored); empty = every layer.
         wall_layers: String = String::new(),
+        /// Raster floorplans: the colours of the layers that hold walls (`#rrggbb`, comma separated; `walls` lists a drawing's layers); other ink is ignored. Empty = all ink.
+        wall_colours: String = String::new(),
         /// Metres per floorplan pixel; 0 = unknown (poses are then in floorplan pixels).
         resolution: f64 = 0.0 => Range::closed(0.0, 1e3),
         /// [x, y, yaw] of the image's bottom-left corner in frames.map (map_server convention).
         origin: [f64; 3] = [0.0, 0.0, 0.0] => Range::closed(-MAX_COORDINATE_M, MAX_COORDINATE_M),
+    }
+    rules = floorplan_rules;
+}
+
+/// `wall_colours` parses.
+fn floorplan_rules(f: &FloorplanParams) -> Result<(), ParamError> {
+    match fpl_core::floorplan::walls::parse_colours(&f.wall_colours) {
+        Ok(_) => Ok(()),
+        Err(reason) => Err(ParamError::new(
+            "wall_colours",
+            format!("{:?}", f.wall_colours),
+            reason,
+        )),
     }
 }
 

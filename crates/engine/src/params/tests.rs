@@ -267,3 +267,18 @@ fn serde_denies_unknown_fields_and_round_trips() {
     assert_eq!(partial.chunk.max_views, 3);
     assert_eq!(partial.chunk.min_rotation_deg, 10.0);
 }
+
+#[test]
+fn wall_colours_are_checked_at_load_and_name_the_bad_colour() {
+    let mut p = Params::default();
+    p.apply_override("floorplan.wall_colours:=\"#00ff00, #ff0000\"")
+        .unwrap();
+    assert_eq!(p.floorplan.wall_colours, "#00ff00, #ff0000");
+    p.validate().unwrap();
+    p.apply_override("floorplan.wall_colours:=green").unwrap();
+    let err = p.validate().unwrap_err().to_string();
+    assert!(
+        err.contains("floorplan.wall_colours") && err.contains("green"),
+        "{err}"
+    );
+}
