@@ -245,6 +245,7 @@ fn entity_segments(
             arc_tol_m,
             out,
         ),
+        // SOLID and TRACE list their corners in Z order: 1, 2, 4, 3 goes round.
         E::Solid(s) => chain(
             [
                 &s.first_corner,
@@ -252,9 +253,8 @@ fn entity_segments(
                 &s.fourth_corner,
                 &s.third_corner,
             ]
-            .iter()
             .map(|c| p(c.x, c.y))
-            .collect(),
+            .to_vec(),
             true,
             out,
         ),
@@ -265,9 +265,8 @@ fn entity_segments(
                 &s.fourth_corner,
                 &s.third_corner,
             ]
-            .iter()
             .map(|c| p(c.x, c.y))
-            .collect(),
+            .to_vec(),
             true,
             out,
         ),

@@ -22,17 +22,22 @@ pub const WALLS_TOPIC: &str = "~/walls";
 /// `None` when the drawing has no wall at all.
 pub fn walls_image(plan: &StoredFloorplan, stamp_ns: i64, frame: &str) -> Option<Image> {
     let mask = WallMask::from_image(&plan.image)?;
-    let width = u32::try_from(mask.width).ok()?;
-    let height = u32::try_from(mask.height).ok()?;
-    Some(Image {
+    let data = mask.wall.iter().map(|&w| if w { 255 } else { 0 }).collect();
+    Some(mono8(stamp_ns, frame, mask.width, mask.height, data))
+}
+
+/// A mono8 image of `width x height` pixels, row-major, no padding.
+fn mono8(stamp_ns: i64, frame: &str, width: usize, height: usize, data: Vec<u8>) -> Image {
+    let width = u32::try_from(width).unwrap_or(u32::MAX);
+    Image {
         header: header(stamp_ns, frame),
-        height,
+        height: u32::try_from(height).unwrap_or(u32::MAX),
         width,
         encoding: "mono8".into(),
         is_bigendian: 0,
         step: width,
-        data: mask.wall.iter().map(|&w| if w { 255 } else { 0 }).collect(),
-    })
+        data,
+    }
 }
 
 /// `~/belief` (`publish.belief: true`): the belief of localization over time seen from above,
@@ -40,19 +45,7 @@ pub fn walls_image(plan: &StoredFloorplan, stamp_ns: i64, frame: &str) -> Option
 /// probable cell, square-root scaled.
 pub fn belief_image(belief: &fpl_tracking::belief::Belief, stamp_ns: i64, frame: &str) -> Image {
     let g = belief.grid();
-    let (width, height) = (
-        u32::try_from(g.width).unwrap_or(u32::MAX),
-        u32::try_from(g.height).unwrap_or(u32::MAX),
-    );
-    Image {
-        header: header(stamp_ns, frame),
-        height,
-        width,
-        encoding: "mono8".into(),
-        is_bigendian: 0,
-        step: width,
-        data: belief.top_view(),
-    }
+    mono8(stamp_ns, frame, g.width, g.height, belief.top_view())
 }
 
 /// The overlay of an aligned chunk (density and alignment known), `None` otherwise. The

@@ -115,36 +115,14 @@ impl NodeSetup {
         );
         let inputs = InputTopics::resolve(&params.topics, &identity, &ros_args.remaps)?;
         let outputs = OutputTopics::resolve(&identity, &ros_args.remaps)?;
-        let overlay = if params.publish.overlay {
-            Some(resolve_name(
-                OVERLAY_TOPIC,
-                &identity,
-                &ros_args.remaps,
-                RemapKind::Topic,
-            )?)
-        } else {
-            None
+        // The optional image topics, resolved only when switched on.
+        let optional = |on: bool, name: &str| {
+            on.then(|| resolve_name(name, &identity, &ros_args.remaps, RemapKind::Topic))
+                .transpose()
         };
-        let belief = if params.publish.belief {
-            Some(resolve_name(
-                BELIEF_TOPIC,
-                &identity,
-                &ros_args.remaps,
-                RemapKind::Topic,
-            )?)
-        } else {
-            None
-        };
-        let walls = if params.publish.walls {
-            Some(resolve_name(
-                WALLS_TOPIC,
-                &identity,
-                &ros_args.remaps,
-                RemapKind::Topic,
-            )?)
-        } else {
-            None
-        };
+        let overlay = optional(params.publish.overlay, OVERLAY_TOPIC)?;
+        let belief = optional(params.publish.belief, BELIEF_TOPIC)?;
+        let walls = optional(params.publish.walls, WALLS_TOPIC)?;
         let services = ServiceNames::resolve(&identity, &ros_args.remaps)?;
         Ok(Self {
             ros_args,

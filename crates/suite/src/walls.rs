@@ -10,7 +10,7 @@ use super::split::{HELD_OUT_REAL_FLOORS, HELD_OUT_STYLES, HELD_OUT_WORLDS, Split
 use fpl_core::floorplan::walls::{WallMask, keep_colours};
 use fpl_core::metrics::{WallMaskScore, score_wall_mask};
 use fpl_sim::drawing::wall_truth;
-use fpl_sim::mlstructfp::floor_ids;
+use fpl_sim::mlstructfp::{floor_ids, real_floor};
 use fpl_sim::{Plan, STYLE_NAMES, WorldKind, generate_world, load_real_floor, render_plan, style};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -85,40 +85,40 @@ pub fn wall_rows(
         source,
     })?;
     let mut rows = Vec::new();
-    for id in floor_ids(&text)? {
-        let split = if HELD_OUT_REAL_FLOORS.contains(&id) || id == 1060 {
+    let mut add = |drawing: String, world: &fpl_sim::world::World, plan: &Plan, split: Split| {
+        let (score, mask_px) = score_plan(world, plan);
+        let row = WallRow {
+            drawing,
+            drawing_px: plan.image.dimensions(),
+            mask_px,
+            split,
+            score,
+        };
+        progress(&describe(&row));
+        rows.push(row);
+    };
+    // A floor that shares its drawing with a held-out floor is held out too (1060 is 1059's).
+    let ids = floor_ids(&text)?;
+    let held_out_images: Vec<String> = HELD_OUT_REAL_FLOORS
+        .iter()
+        .map(|&id| real_floor(&text, id).map(|f| f.floor.image))
+        .collect::<Result<_, _>>()?;
+    for id in ids {
+        let image = real_floor(&text, id)?.floor.image;
+        let split = if held_out_images.contains(&image) {
             Split::HeldOut
         } else {
             Split::Train
         };
         for side in REAL_SIDES_PX {
             let (floor, plan) = load_real_floor(data_dir, id, side)?;
-            let (score, mask_px) = score_plan(&floor.world, &plan);
-            let row = WallRow {
-                drawing: format!("mlstructfp-{id}"),
-                drawing_px: plan.image.dimensions(),
-                mask_px,
-                split,
-                score,
-            };
-            progress(&describe(&row));
-            rows.push(row);
+            add(format!("mlstructfp-{id}"), &floor.world, &plan, split);
             for (_, colour) in WALL_COLOUR_FLOORS.iter().filter(|(f, _)| *f == id) {
                 let mut layered = plan.clone();
                 keep_colours(&mut layered.image, &[*colour]);
-                let (score, mask_px) = score_plan(&floor.world, &layered);
-                let row = WallRow {
-                    drawing: format!(
-                        "mlstructfp-{id} (wall_colours #{:02x}{:02x}{:02x})",
-                        colour[0], colour[1], colour[2]
-                    ),
-                    drawing_px: plan.image.dimensions(),
-                    mask_px,
-                    split,
-                    score,
-                };
-                progress(&describe(&row));
-                rows.push(row);
+                let [r, g, b] = *colour;
+                let name = format!("mlstructfp-{id} (wall_colours #{r:02x}{g:02x}{b:02x})");
+                add(name, &floor.world, &layered, split);
             }
         }
     }
@@ -127,21 +127,12 @@ pub fn wall_rows(
         for kind in STYLE_WORLDS {
             let world = generate_world(kind, 1);
             let plan = render_plan(&world, &st)?;
-            let (score, mask_px) = score_plan(&world, &plan);
             let split = if HELD_OUT_STYLES.contains(&name) || HELD_OUT_WORLDS.contains(&kind) {
                 Split::HeldOut
             } else {
                 Split::Train
             };
-            let row = WallRow {
-                drawing: format!("{name}/{kind}"),
-                drawing_px: plan.image.dimensions(),
-                mask_px,
-                split,
-                score,
-            };
-            progress(&describe(&row));
-            rows.push(row);
+            add(format!("{name}/{kind}"), &world, &plan, split);
         }
     }
     Ok(rows)
