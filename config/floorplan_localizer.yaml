@@ -97,8 +97,12 @@ floorplan_localizer:
       overlay: false        # live node: ~/overlay (rgb8), density and cameras drawn on the floorplan
       belief: false         # live node: ~/belief (mono8), the belief of localization seen from above
       walls: false          # live node: ~/walls (mono8, latched), the wall mask read from the floorplan
+      map: true             # live node: map (OccupancyGrid, latched) from the wall mask, when the resolution is known
+      hypotheses_markers: true  # live node: ~/hypotheses_markers (MarkerArray), the belief's modes for RViz
     dds:
       only_loopback: false  # 127.0.0.1 only (also with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST)
+    lifecycle:
+      autostart: true       # configure + activate at start; false: wait for ~/change_state (nav2 lifecycle_manager)
     random_seed: 0
     use_sim_time: false
     transform_tolerance: 0.1   # s map -> odom is future-dated by (as nav2_amcl)

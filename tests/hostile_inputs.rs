@@ -639,7 +639,7 @@ fn an_initial_pose_with_an_absurd_covariance_publishes_no_nan() {
         let mut hypotheses = 0;
         for o in &out {
             match o {
-                Output::Hypotheses(h) => {
+                Output::Hypotheses(h, _) => {
                     hypotheses += h.poses.len();
                     assert!(h.poses.iter().all(finite), "{variance}: {h:?}");
                 }

@@ -51,8 +51,9 @@ pub enum Output {
     DensityMap(Image),
     /// `/tf`: map -> odom.
     Tf(TFMessage),
-    /// `~/hypotheses`: the tracker's hypotheses of the base pose in `frames.map`, best first.
-    Hypotheses(PoseArray),
+    /// `~/hypotheses`: the tracker's hypotheses of the base pose in `frames.map`, best first,
+    /// with each one's probability mass (same order; the node draws them as markers).
+    Hypotheses(PoseArray, Vec<f64>),
     /// `/diagnostics`.
     Diagnostics(DiagnosticArray),
     /// A log line (the node's logger; the replayer prints it).
@@ -186,7 +187,7 @@ impl Output {
             Self::DensityMap(_) => Some(OutputTopic::DensityMap),
             Self::Tf(_) => Some(OutputTopic::Tf),
             Self::Diagnostics(_) => Some(OutputTopic::Diagnostics),
-            Self::Hypotheses(_) => Some(OutputTopic::Hypotheses),
+            Self::Hypotheses(..) => Some(OutputTopic::Hypotheses),
             Self::Log { .. } => None,
         }
     }

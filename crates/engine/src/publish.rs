@@ -124,17 +124,20 @@ fn tracked_outputs(
     outputs.push(Output::Alignment(msg));
     let body = odom_from_body(outcome, params, tf);
     if let Some(odom_from_body) = &body {
-        outputs.push(Output::Hypotheses(PoseArray {
-            header: header(newest_ns, &params.frames.map),
-            poses: d
-                .places
-                .iter()
-                .map(|p| p.map_from_odom)
-                .filter(|h| h.is_finite())
-                .map(|h| pose_msg(&(rigid_of(&h) * odom_from_body)))
-                .filter(pose_is_finite)
-                .collect(),
-        }));
+        let (poses, masses) = d
+            .places
+            .iter()
+            .filter(|p| p.map_from_odom.is_finite())
+            .map(|p| (pose_msg(&(rigid_of(&p.map_from_odom) * odom_from_body)), p.mass))
+            .filter(|(pose, _)| pose_is_finite(pose))
+            .unzip();
+        outputs.push(Output::Hypotheses(
+            PoseArray {
+                header: header(newest_ns, &params.frames.map),
+                poses,
+            },
+            masses,
+        ));
     }
     let (Some(published), Some(map_from_odom), Some(odom_from_body)) =
         (d.publish, map_from_odom, body)

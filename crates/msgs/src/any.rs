@@ -15,7 +15,9 @@ use super::rosgraph_msgs::Clock;
 use super::sensor_msgs::{
     CameraInfo, CompressedImage, Image, Imu, PointCloud2, PointField, RegionOfInterest,
 };
-use super::std_msgs::Header;
+use super::lifecycle_msgs::{State, Transition, TransitionDescription, TransitionEvent};
+use super::std_msgs::{ColorRGBA, Header};
+use super::visualization_msgs::{Marker, MarkerArray, MeshFile, UVCoordinate};
 use super::tf2_msgs::TFMessage;
 use super::{CdrError, RosMessage};
 use serde::Serialize;
@@ -102,4 +104,13 @@ any_message!(
     DiagnosticStatus,
     DiagnosticArray,
     ChunkAlignment,
+    ColorRGBA,
+    State,
+    Transition,
+    TransitionDescription,
+    TransitionEvent,
+    UVCoordinate,
+    MeshFile,
+    Marker,
+    MarkerArray,
 );

@@ -127,6 +127,42 @@ pub const DEFINITIONS: &[(&str, &str)] = &[
         include_str!("definitions/tf2_msgs__TFMessage.msg"),
     ),
     (
+        "std_msgs/msg/ColorRGBA",
+        include_str!("definitions/std_msgs__ColorRGBA.msg"),
+    ),
+    (
+        "lifecycle_msgs/msg/State",
+        include_str!("definitions/lifecycle_msgs__State.msg"),
+    ),
+    (
+        "lifecycle_msgs/msg/Transition",
+        include_str!("definitions/lifecycle_msgs__Transition.msg"),
+    ),
+    (
+        "lifecycle_msgs/msg/TransitionDescription",
+        include_str!("definitions/lifecycle_msgs__TransitionDescription.msg"),
+    ),
+    (
+        "lifecycle_msgs/msg/TransitionEvent",
+        include_str!("definitions/lifecycle_msgs__TransitionEvent.msg"),
+    ),
+    (
+        "visualization_msgs/msg/UVCoordinate",
+        include_str!("definitions/visualization_msgs__UVCoordinate.msg"),
+    ),
+    (
+        "visualization_msgs/msg/MeshFile",
+        include_str!("definitions/visualization_msgs__MeshFile.msg"),
+    ),
+    (
+        "visualization_msgs/msg/Marker",
+        include_str!("definitions/visualization_msgs__Marker.msg"),
+    ),
+    (
+        "visualization_msgs/msg/MarkerArray",
+        include_str!("definitions/visualization_msgs__MarkerArray.msg"),
+    ),
+    (
         "nav_msgs/msg/OccupancyGrid",
         include_str!("definitions/nav_msgs__OccupancyGrid.msg"),
     ),

@@ -19,6 +19,7 @@ pub mod definitions;
 pub mod diagnostic_msgs;
 pub mod floorplan_localizer;
 pub mod geometry_msgs;
+pub mod lifecycle_msgs;
 pub mod nav_msgs;
 pub mod qos;
 pub mod rosgraph_msgs;
@@ -26,6 +27,7 @@ pub mod sensor_msgs;
 pub mod serde_fields;
 pub mod std_msgs;
 pub mod tf2_msgs;
+pub mod visualization_msgs;
 
 pub use any::AnyMessage;
 pub use cdr::CdrError;

@@ -13,3 +13,17 @@ pub struct Header {
     pub frame_id: String,
 }
 ros_message!(Header, "std_msgs", "Header");
+
+/// `std_msgs/msg/ColorRGBA`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct ColorRGBA {
+    /// Red, 0..1.
+    pub r: f32,
+    /// Green, 0..1.
+    pub g: f32,
+    /// Blue, 0..1.
+    pub b: f32,
+    /// Opacity, 0..1.
+    pub a: f32,
+}
+ros_message!(ColorRGBA, "std_msgs", "ColorRGBA");

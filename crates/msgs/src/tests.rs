@@ -9,7 +9,9 @@ use super::geometry_msgs::*;
 use super::nav_msgs::{MapMetaData, OccupancyGrid};
 use super::rosgraph_msgs::Clock;
 use super::sensor_msgs::*;
-use super::std_msgs::Header;
+use super::lifecycle_msgs::{State, Transition, TransitionDescription, TransitionEvent};
+use super::std_msgs::{ColorRGBA, Header};
+use super::visualization_msgs::{Marker, MarkerArray, MeshFile, UVCoordinate};
 use super::tf2_msgs::TFMessage;
 use super::{AnyMessage, RosMessage, definitions};
 use rand::{Rng, SeedableRng};
@@ -301,7 +303,90 @@ fn samples() -> Vec<AnyMessage> {
             num_hypotheses: 3,
         }
         .into(),
+        ColorRGBA {
+            r: 0.25,
+            g: 0.5,
+            b: 1.0,
+            a: 0.75,
+        }
+        .into(),
+        lifecycle_state(3, "active").into(),
+        lifecycle_transition(1, "configure").into(),
+        TransitionDescription {
+            transition: lifecycle_transition(10, "transition_success"),
+            start_state: lifecycle_state(10, "configuring"),
+            goal_state: lifecycle_state(2, "inactive"),
+        }
+        .into(),
+        TransitionEvent {
+            timestamp: 1_700_000_000_123_456_789,
+            transition: lifecycle_transition(3, "activate"),
+            start_state: lifecycle_state(2, "inactive"),
+            goal_state: lifecycle_state(13, "activating"),
+        }
+        .into(),
+        UVCoordinate { u: 0.5, v: -1.0 }.into(),
+        MeshFile {
+            filename: "a.stl".into(),
+            data: vec![1, 2, 3],
+        }
+        .into(),
+        marker(7).into(),
+        MarkerArray {
+            markers: vec![marker(1), marker(2)],
+        }
+        .into(),
     ]
+}
+
+fn lifecycle_state(id: u8, label: &str) -> State {
+    State {
+        id,
+        label: label.into(),
+    }
+}
+
+fn lifecycle_transition(id: u8, label: &str) -> Transition {
+    Transition {
+        id,
+        label: label.into(),
+    }
+}
+
+fn marker(id: i32) -> Marker {
+    Marker {
+        header: header(15, "map"),
+        ns: "modes".into(),
+        id,
+        kind: Marker::TEXT_VIEW_FACING,
+        action: Marker::ADD,
+        pose: pose(f64::from(id)),
+        scale: Vector3 {
+            x: 0.1,
+            y: 0.2,
+            z: 0.3,
+        },
+        color: ColorRGBA {
+            r: 1.0,
+            g: 0.0,
+            b: 0.0,
+            a: 1.0,
+        },
+        lifetime: Duration { sec: 1, nanosec: 5 },
+        frame_locked: true,
+        points: vec![Point {
+            x: 1.0,
+            y: 2.0,
+            z: 3.0,
+        }],
+        colors: vec![ColorRGBA::default()],
+        text: "p=0.42".into(),
+        mesh_file: MeshFile {
+            filename: "m".into(),
+            data: vec![9],
+        },
+        ..Marker::default()
+    }
 }
 
 #[test]

@@ -31,6 +31,9 @@ pub enum NodeError {
         /// The middleware's reason.
         reason: String,
     },
+    /// Parameters set at run time do not validate.
+    #[error("{0}")]
+    Params(#[from] fpl_engine::params::ParamsError),
     /// The async runtime could not start.
     #[error("runtime: {0}")]
     Runtime(#[source] std::io::Error),

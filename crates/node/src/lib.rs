@@ -9,7 +9,12 @@
 //! - [`clock`]: sim time from `/clock` and backward-jump detection;
 //! - [`tf_republish`]: map -> odom (or map -> base) future-dated and republished;
 //! - [`services`]: `~/reinitialize_global_localization` (std_srvs/srv/Empty);
-//! - [`parameters`]: `ros2 param` get / set / list / describe through ros2-client;
+//! - [`lifecycle`], [`managed`]: the managed-node state machine (REP-2002) and what each
+//!   transition does, `~/change_state` and the other lifecycle services, `~/transition_event`;
+//! - [`parameters`], [`param_services`]: `ros2 param` get / set / list / describe, with each
+//!   parameter's doc line, range and read-only flag;
+//! - [`map`]: `map`, the drawing as nav_msgs/OccupancyGrid;
+//! - [`markers`]: `~/hypotheses_markers`, the belief's places for RViz;
 //! - [`logger`]: stderr and `/rosout`, filtered by `--log-level`;
 //! - [`overlay`]: `~/overlay` (`publish.overlay`), the aligned chunk drawn on the floorplan.
 #![deny(missing_docs)]
@@ -17,8 +22,13 @@
 pub mod clock;
 pub mod dds;
 pub mod error;
+pub mod lifecycle;
 pub mod logger;
+pub mod managed;
+pub mod map;
+pub mod markers;
 pub mod overlay;
+pub mod param_services;
 pub mod parameters;
 pub mod qos;
 pub mod queue;

@@ -1,12 +1,17 @@
-//! `ros2 param get/set/list/describe` through ros2-client's parameter
-//! services: every parameter of [`Params`] is declared with its value; a set is checked by
-//! [`ParamGate::check`]: the same value is always accepted, a parameter the node applies at
-//! run time ([`is_live_param`]) is accepted when the whole set validates, the rest are
-//! refused with "read-only at run time: restart the node". Accepted values go to the worker.
+//! The parameters of the node as `ros2 param` sees them: every parameter of [`Params`] is
+//! declared with its value in ros2-client's store, and a set is checked by
+//! [`ParamGate::check`]: the same value is always accepted; while the node is unconfigured
+//! (lifecycle) any parameter may change, when the whole set validates; once it is configured,
+//! only a parameter the node applies at run time ([`is_live_param`]) may, and the rest are
+//! refused with "read-only at run time". Accepted values go to the worker.
+//! [`descriptor`] is what `ros2 param describe` shows: type, doc line, range, read-only.
 
 use fpl_engine::live_hooks::is_runtime_param;
 use fpl_engine::params::{ParamValue, Params};
+use fpl_engine::params::{ParamDescriptor, Range};
 use ros2_client::ParameterValue as RosValue;
+use ros2_client::parameters::raw;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 
 /// Parameters the node itself (not the engine) applies at run time.
@@ -62,6 +67,7 @@ pub fn declarations(params: &Params) -> Vec<(String, RosValue)> {
 #[derive(Debug, Clone)]
 pub struct ParamGate {
     current: Arc<Mutex<Params>>,
+    configured: Arc<AtomicBool>,
 }
 
 impl ParamGate {
@@ -69,7 +75,18 @@ impl ParamGate {
     pub fn new(params: Params) -> Self {
         Self {
             current: Arc::new(Mutex::new(params)),
+            configured: Arc::new(AtomicBool::new(false)),
         }
+    }
+
+    /// Marks the node configured (only run-time parameters may change) or not (any may).
+    pub fn set_configured(&self, configured: bool) {
+        self.configured.store(configured, Ordering::SeqCst);
+    }
+
+    /// Whether the node is configured.
+    pub fn configured(&self) -> bool {
+        self.configured.load(Ordering::SeqCst)
     }
 
     /// A copy of the current parameters.
@@ -91,9 +108,9 @@ impl ParamGate {
         if candidate == current {
             return Ok(candidate);
         }
-        if !is_live_param(name) {
+        if !is_live_param(name) && self.configured() {
             return Err(format!(
-                "{name} is read-only at run time: restart the node to change it"
+                "{name} is read-only at run time: clean the node up (lifecycle) or restart it to change it"
             ));
         }
         candidate.validate().map_err(|e| e.to_string())?;
@@ -112,9 +129,208 @@ impl ParamGate {
     }
 }
 
+/// The ROS parameter type code of a value (rcl_interfaces/msg/ParameterType).
+fn type_code(value: &ParamValue) -> u8 {
+    use raw::ParameterType as T;
+    match value {
+        ParamValue::Bool(_) => T::BOOL,
+        ParamValue::Integer(_) => T::INTEGER,
+        ParamValue::Double(_) => T::DOUBLE,
+        ParamValue::String(_) => T::STRING,
+        ParamValue::BoolArray(_) => T::BOOL_ARRAY,
+        ParamValue::IntegerArray(_) => T::INTEGER_ARRAY,
+        ParamValue::DoubleArray(_) => T::DOUBLE_ARRAY,
+        ParamValue::StringArray(_) => T::STRING_ARRAY,
+    }
+}
+
+/// The range as ROS states it (closed ends): an open end becomes the nearest value inside.
+fn closed_ends(range: &Range) -> (f64, f64) {
+    let from = if range.min_open {
+        range.min.next_up()
+    } else {
+        range.min
+    };
+    let to = if range.max_open {
+        range.max.next_down()
+    } else {
+        range.max
+    };
+    (from, to)
+}
+
+/// An integer range as ROS states it: the integers inside `range`, clamped to i64.
+fn integer_ends(range: &Range) -> (i64, i64) {
+    let from = if range.min_open {
+        range.min.floor() + 1.0
+    } else {
+        range.min.ceil()
+    };
+    let to = if range.max_open {
+        range.max.ceil() - 1.0
+    } else {
+        range.max.floor()
+    };
+    // `as` saturates at the i64 ends.
+    (from as i64, to as i64)
+}
+
+/// What `describe_parameters` answers for `d`: its type, its doc line (with the type text,
+/// which names a string's choices), the validator's range, and `read_only` for a parameter
+/// that cannot change once the node is configured.
+pub fn descriptor(d: &ParamDescriptor) -> raw::ParameterDescriptor {
+    let (mut floating_point_range, mut integer_range) = (Vec::new(), Vec::new());
+    let mut constraints = vec![format!("type: {}", d.type_name)];
+    if let Some(range) = &d.range {
+        constraints.push(format!(
+            "range: {}{}, {}{}",
+            if range.min_open { "(" } else { "[" },
+            range.min,
+            range.max,
+            if range.max_open { ")" } else { "]" }
+        ));
+        match d.default {
+            ParamValue::Integer(_) => {
+                let (from_value, to_value) = integer_ends(range);
+                integer_range.push(raw::IntegerRange {
+                    from_value,
+                    to_value,
+                    step: 0,
+                });
+            }
+            ParamValue::Double(_) | ParamValue::DoubleArray(_) => {
+                let (from_value, to_value) = closed_ends(range);
+                floating_point_range.push(raw::FloatingPointRange {
+                    from_value,
+                    to_value,
+                    step: 0.0,
+                });
+            }
+            _ => {}
+        }
+    }
+    let read_only = !is_live_param(&d.name);
+    if read_only {
+        constraints.push("set while the node is unconfigured (lifecycle), or restart".into());
+    }
+    raw::ParameterDescriptor {
+        name: d.name.clone(),
+        r#type: type_code(&d.default),
+        description: d.doc.clone(),
+        additional_constraints: constraints.join("; "),
+        read_only,
+        dynamic_typing: false,
+        floating_point_range,
+        integer_range,
+    }
+}
+
+/// The descriptors of `names`, in order; an unknown name gets type NOT_SET (rclcpp's answer).
+pub fn describe(names: &[String]) -> Vec<raw::ParameterDescriptor> {
+    let all = Params::descriptors();
+    names
+        .iter()
+        .map(|name| match all.iter().find(|d| &d.name == name) {
+            Some(d) => descriptor(d),
+            None => raw::ParameterDescriptor {
+                name: name.clone(),
+                r#type: raw::ParameterType::NOT_SET,
+                description: "no such parameter".into(),
+                additional_constraints: String::new(),
+                read_only: true,
+                dynamic_typing: false,
+                floating_point_range: Vec::new(),
+                integer_range: Vec::new(),
+            },
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A value of the descriptor's type at `x`.
+    fn value_at(d: &raw::ParameterDescriptor, x: f64, i: i64) -> RosValue {
+        if d.r#type == raw::ParameterType::INTEGER {
+            RosValue::Integer(i)
+        } else if d.r#type == raw::ParameterType::DOUBLE_ARRAY {
+            RosValue::DoubleArray(vec![x; 3])
+        } else {
+            RosValue::Double(x)
+        }
+    }
+
+    /// Whether `got` is the validator refusing `name` for its range (or, for an unsigned
+    /// parameter, its type refusing a negative number). A value inside the range may still
+    /// break a rule relating it to another parameter at its default (a minimum depth of
+    /// 1000 m above the default maximum): that is not the range.
+    fn refused_by_range(got: &Result<Params, String>, name: &str) -> bool {
+        let range = Params::descriptors()
+            .into_iter()
+            .find(|d| d.name == name)
+            .and_then(|d| d.range)
+            .unwrap();
+        got.as_ref().err().is_some_and(|e| {
+            e.contains(&format!("`{name}`"))
+                && (e.contains(&format!("must be in {range}")) || e.contains("expects"))
+        })
+    }
+
+    #[test]
+    fn every_range_described_is_exactly_what_the_validator_accepts() {
+        let unconfigured = ParamGate::new(Params::default());
+        let mut checked = 0;
+        for d in describe(&Params::names()) {
+            for r in &d.floating_point_range {
+                let inside = [r.from_value, r.to_value];
+                let outside = [r.from_value.next_down(), r.to_value.next_up()];
+                for (x, ok) in inside.iter().map(|x| (x, true)).chain(outside.iter().map(|x| (x, false))) {
+                    if !x.is_finite() {
+                        continue;
+                    }
+                    let got = unconfigured.check(&d.name, &value_at(&d, *x, 0));
+                    assert_eq!(refused_by_range(&got, &d.name), !ok, "{} = {x}: {got:?}", d.name);
+                    checked += 1;
+                }
+            }
+            for r in &d.integer_range {
+                for (i, ok) in [
+                    (r.from_value, true),
+                    (r.to_value, true),
+                    (r.from_value.saturating_sub(1), r.from_value == i64::MIN),
+                    (r.to_value.saturating_add(1), r.to_value == i64::MAX),
+                ] {
+                    let got = unconfigured.check(&d.name, &value_at(&d, 0.0, i));
+                    assert_eq!(refused_by_range(&got, &d.name), !ok, "{} = {i}: {got:?}", d.name);
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked > 200, "{checked} ends checked");
+    }
+
+    #[test]
+    fn descriptors_name_type_doc_and_what_changes_at_run_time() {
+        let all = describe(&Params::names());
+        assert_eq!(all.len(), Params::names().len());
+        let by = |n: &str| all.iter().find(|d| d.name == n).unwrap().clone();
+        let d = by("chunk.max_views");
+        assert_eq!(d.r#type, raw::ParameterType::INTEGER);
+        assert!(d.read_only && !d.description.is_empty());
+        assert_eq!(d.integer_range.len(), 1);
+        let d = by("alignment.min_inliers");
+        assert!(!d.read_only, "applied at run time");
+        let d = by("diagnostics_rate");
+        // (0, 100]: 0 itself is refused, so the range starts just above it.
+        assert_eq!(d.floating_point_range[0].from_value, 0.0_f64.next_up());
+        assert!(d.additional_constraints.contains("(0, 100]"), "{}", d.additional_constraints);
+        let d = by("reconstruction.backend");
+        assert_eq!(d.r#type, raw::ParameterType::STRING);
+        assert!(d.additional_constraints.contains("depth"), "{}", d.additional_constraints);
+        let unknown = describe(&["nope".to_string()]);
+        assert_eq!(unknown[0].r#type, raw::ParameterType::NOT_SET);
+    }
 
     #[test]
     fn values_round_trip_and_every_parameter_is_declared() {
@@ -133,8 +349,24 @@ mod tests {
     }
 
     #[test]
+    fn anything_valid_may_change_while_unconfigured() {
+        let gate = ParamGate::new(Params::default());
+        assert!(!gate.configured());
+        let changed = gate
+            .apply("chunk.max_views", &RosValue::Integer(4))
+            .unwrap()
+            .unwrap();
+        assert_eq!(changed.chunk.max_views, 4);
+        let err = gate
+            .check("chunk.max_views", &RosValue::Integer(-1))
+            .unwrap_err();
+        assert!(err.contains("chunk.max_views"), "{err}");
+    }
+
+    #[test]
     fn sets_are_validated_and_structural_ones_refused() {
         let gate = ParamGate::new(Params::default());
+        gate.set_configured(true);
         // Unchanged values pass (ros2-client checks the declared values at start).
         assert!(
             gate.check("chunk.max_views", &RosValue::Integer(10))

@@ -159,6 +159,14 @@ impl<T> InputQueue<T> {
         self.ready.notify_all();
     }
 
+    /// Forgets what is queued and stays open (a deactivated node drops its backlog).
+    pub fn clear(&self) {
+        let mut state = self.lock();
+        for lane in &mut state.lanes {
+            lane.items.clear();
+        }
+    }
+
     /// Closes and forgets what is queued (shutdown: the node stops promptly).
     pub fn close_and_clear(&self) {
         let mut state = self.lock();

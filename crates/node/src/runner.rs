@@ -1,41 +1,48 @@
 //! Starting and stopping the node: `--ros-args` parsed and resolved as rcl does
 //! ([`crate::ros_args`]), parameters from params files and `-p` in order, the DDS
-//! entities of [`super::dds`], one tokio task per subscription feeding the bounded
-//! [`InputQueue`], the [`Worker`] thread running the engine, the node's own services
-//! ([`super::services`]), ros2-client's spinner for the parameter services, and a clean exit
-//! on SIGINT / SIGTERM within 2 s.
+//! participant of [`super::dds`], the parameter, lifecycle and node services, ros2-client's
+//! spinner (discovery), and [`Managed`], which configures and activates the node at start
+//! (`lifecycle.autostart`) or when a lifecycle manager asks. A configuration has one tokio
+//! task per subscription feeding the bounded [`InputQueue`] and the [`Worker`] thread running
+//! the engine. SIGINT / SIGTERM end the process within 2 s.
 
 use super::clock::NodeClock;
 use super::dds::{self, DISCOVERY_RANGE_ENV};
 use super::error::NodeError;
 use super::logger::{NodeLogger, output_enabled};
+use super::managed::{self, LifecycleNames, Managed};
+use super::map::MAP_TOPIC;
+use super::markers::MARKERS_TOPIC;
 use super::overlay::{BELIEF_TOPIC, OVERLAY_TOPIC, WALLS_TOPIC};
+use super::param_services;
 use super::parameters::{ParamGate, declarations};
 use super::qos::{input_qos, output_qos};
 use super::queue::InputQueue;
 use super::services::{self, ServiceNames};
-use super::worker::{Control, Publishers, Received, Worker};
+use super::worker::{Control, ControlLink, Publishers, Received};
 use crate::ros_args::{
     LogOutput, ParamSource as RosParamSource, RosArgs, parse_command_line, parse_domain_id,
 };
 use fpl_app::ParamSource;
 use fpl_engine::params::Params;
-use fpl_engine::params::names::{NodeIdentity, RemapKind, resolve_name};
+use fpl_engine::params::names::{NameError, NodeIdentity, RemapKind, RemapRule, resolve_name};
 use fpl_engine::{Input, InputTopic, InputTopics, NODE_NAME, OutputTopic, OutputTopics};
 use fpl_msgs::RosMessage;
 use fpl_msgs::qos::TopicQos;
 use ros2_client::{Context, Node, NodeOptions, Subscription};
+use std::cell::RefCell;
+use std::rc::Rc;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc::{self, Sender};
+use std::sync::mpsc::Sender;
 use std::time::Duration;
-use tokio::task::LocalSet;
+use tokio::task::{JoinHandle, LocalSet};
 
 /// How long shutdown waits for the worker before the process leaves anyway.
-pub const SHUTDOWN_GRACE: Duration = Duration::from_millis(1500);
+pub const SHUTDOWN_GRACE: Duration = managed::WORKER_GRACE;
 
 /// The queue lanes: `(name, capacity)`; indices are [`lane`]'s.
-fn lanes(depth: usize) -> Vec<(&'static str, usize)> {
+pub fn lanes(depth: usize) -> Vec<(&'static str, usize)> {
     vec![
         ("image", depth),
         ("depth", depth),
@@ -66,6 +73,49 @@ fn lane(topic: InputTopic) -> usize {
     }
 }
 
+/// The resolved topic names of one configuration (they follow `topics.*` and `publish.*`).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Topics {
+    /// Resolved input topics.
+    pub inputs: InputTopics,
+    /// Resolved output topics.
+    pub outputs: OutputTopics,
+    /// The resolved `~/overlay`, when `publish.overlay` is on.
+    pub overlay: Option<String>,
+    /// The resolved `~/belief`, when `publish.belief` is on.
+    pub belief: Option<String>,
+    /// The resolved `~/walls`, when `publish.walls` is on.
+    pub walls: Option<String>,
+    /// The resolved `map`, when `publish.map` is on.
+    pub map: Option<String>,
+    /// The resolved `~/hypotheses_markers`, when `publish.hypotheses_markers` is on.
+    pub markers: Option<String>,
+}
+
+impl Topics {
+    /// The names for `params` under `identity` after the remap `rules`.
+    pub fn resolve(
+        params: &Params,
+        identity: &NodeIdentity,
+        rules: &[RemapRule],
+    ) -> Result<Self, NameError> {
+        // The optional topics, resolved only when switched on.
+        let optional = |on: bool, name: &str| {
+            on.then(|| resolve_name(name, identity, rules, RemapKind::Topic))
+                .transpose()
+        };
+        Ok(Self {
+            inputs: InputTopics::resolve(&params.topics, identity, rules)?,
+            outputs: OutputTopics::resolve(identity, rules)?,
+            overlay: optional(params.publish.overlay, OVERLAY_TOPIC)?,
+            belief: optional(params.publish.belief, BELIEF_TOPIC)?,
+            walls: optional(params.publish.walls, WALLS_TOPIC)?,
+            map: optional(params.publish.map, MAP_TOPIC)?,
+            markers: optional(params.publish.hypotheses_markers, MARKERS_TOPIC)?,
+        })
+    }
+}
+
 /// What the command line asks for, resolved: identity, parameters, domain, loopback.
 #[derive(Debug, Clone)]
 pub struct NodeSetup {
@@ -79,18 +129,12 @@ pub struct NodeSetup {
     pub domain_id: u32,
     /// Restrict DDS to 127.0.0.1.
     pub loopback_only: bool,
-    /// Resolved input topics.
-    pub inputs: InputTopics,
-    /// Resolved output topics.
-    pub outputs: OutputTopics,
-    /// The resolved `~/overlay`, when `publish.overlay` is on.
-    pub overlay: Option<String>,
-    /// The resolved `~/belief`, when `publish.belief` is on.
-    pub belief: Option<String>,
-    /// The resolved `~/walls`, when `publish.walls` is on.
-    pub walls: Option<String>,
+    /// The topics of the start parameters.
+    pub topics: Topics,
     /// Resolved service names.
     pub services: ServiceNames,
+    /// Resolved lifecycle services and topic.
+    pub lifecycle: LifecycleNames,
 }
 
 impl NodeSetup {
@@ -113,29 +157,18 @@ impl NodeSetup {
             params.dds.only_loopback,
             env(DISCOVERY_RANGE_ENV).as_deref(),
         );
-        let inputs = InputTopics::resolve(&params.topics, &identity, &ros_args.remaps)?;
-        let outputs = OutputTopics::resolve(&identity, &ros_args.remaps)?;
-        // The optional image topics, resolved only when switched on.
-        let optional = |on: bool, name: &str| {
-            on.then(|| resolve_name(name, &identity, &ros_args.remaps, RemapKind::Topic))
-                .transpose()
-        };
-        let overlay = optional(params.publish.overlay, OVERLAY_TOPIC)?;
-        let belief = optional(params.publish.belief, BELIEF_TOPIC)?;
-        let walls = optional(params.publish.walls, WALLS_TOPIC)?;
+        let topics = Topics::resolve(&params, &identity, &ros_args.remaps)?;
         let services = ServiceNames::resolve(&identity, &ros_args.remaps)?;
+        let lifecycle = LifecycleNames::resolve(&identity, &ros_args.remaps)?;
         Ok(Self {
             ros_args,
             identity,
             params,
             domain_id,
             loopback_only,
-            inputs,
-            outputs,
-            overlay,
-            belief,
-            walls,
+            topics,
             services,
+            lifecycle,
         })
     }
 }
@@ -164,118 +197,82 @@ pub fn params_from_ros_args(args: &RosArgs, node: &NodeIdentity) -> Result<Param
 /// Runs the node for a command line (without the program name) until SIGINT / SIGTERM.
 pub fn run<S: AsRef<str>>(args: &[S]) -> Result<(), NodeError> {
     let setup = NodeSetup::from_args(args, |k| std::env::var(k).ok())?;
-    let fpl_app::Setup {
-        mut engine,
-        floorplan,
-        notes: model_notes,
-    } = fpl_app::setup::build(setup.params.clone())?;
-    let clock = NodeClock::new(setup.params.use_sim_time);
-    let context = dds::context(setup.domain_id, setup.loopback_only)?;
-    let (control_tx, control_rx) = mpsc::channel();
-    let gate = ParamGate::new(setup.params.clone());
-    let mut node = dds::node(
-        &context,
-        &setup.identity,
-        node_options(&setup, &gate, &control_tx),
-    )?;
-    let mut logger = NodeLogger::new(&setup.identity.fully_qualified_name(), &setup.ros_args);
-    if output_enabled(&setup.ros_args, LogOutput::Rosout) {
-        logger = logger.with_rosout(node.logging_handle());
-    }
-    let logger = Arc::new(logger);
-    let publishers = make_publishers(
-        &context,
-        &mut node,
-        &setup.outputs,
-        setup.overlay.as_deref(),
-        setup.belief.as_deref(),
-        setup.walls.as_deref(),
-    )?;
-    let queue = Arc::new(InputQueue::new(&lanes(setup.params.queue.depth)));
-    let readers = Readers {
-        queue: Arc::clone(&queue),
-        clock: clock.clone(),
-        logger: Arc::clone(&logger),
-        controls: control_tx.clone(),
-    };
-    let local = LocalSet::new();
-    subscribe_all(&local, &context, &mut node, &setup, &readers)?;
-    services::serve_all(&local, &mut node, &setup.services, &control_tx, &logger)?;
-    let spinner = node.spinner().map_err(|e| NodeError::dds("spinner", e))?;
-    let spin_logger = Arc::clone(&logger);
-    local.spawn_local(async move {
-        if let Err(e) = spinner.spin().await {
-            spin_logger.warn(&format!("parameter services stopped: {e:?}"));
-        }
-    });
-    for note in &model_notes {
-        logger.info(note);
-    }
-    if let Some(file) = floorplan {
-        let receive_ns = clock.now_ns();
-        for line in engine.feed(Input::FloorplanFile(file), receive_ns) {
-            if let fpl_engine::Output::Log { level, message } = line {
-                logger.log(level, &message);
-            }
-        }
-    }
-    logger.info(&format!(
-        "started: node {}, domain {}, {}, floorplan_pose on {}, tf_mode {}",
-        setup.identity.fully_qualified_name(),
-        setup.domain_id,
-        if setup.loopback_only {
-            "loopback only"
-        } else {
-            "all interfaces"
-        },
-        setup.outputs.floorplan_pose,
-        setup.params.tf_mode,
-    ));
-    if setup.params.tf_mode == fpl_engine::params::TfMode::MapBase {
-        logger.warn(&format!(
-            "tf_mode map_base: publishing map -> {} (REP-105 allows this only for robots without odometry)",
-            setup.params.frames.base
-        ));
-    }
-    let stop = Arc::new(AtomicBool::new(false));
-    let worker = Worker::new(
-        engine,
-        publishers,
-        Arc::clone(&queue),
-        control_rx,
-        Arc::clone(&logger),
-        clock,
-        Arc::clone(&stop),
-    );
-    let (done_tx, done_rx) = mpsc::channel::<()>();
-    std::thread::Builder::new()
-        .name("floorplan_localizer-engine".into())
-        .spawn(move || {
-            worker.run();
-            let _ = done_tx.send(());
-        })
-        .map_err(NodeError::Runtime)?;
     let runtime = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()
         .map_err(NodeError::Runtime)?;
-    let signal = local.block_on(&runtime, wait_for_signal());
-    logger.info(&format!("{signal}: shutting down"));
-    stop.store(true, Ordering::SeqCst);
-    queue.close_and_clear();
-    if done_rx.recv_timeout(SHUTDOWN_GRACE).is_err() {
-        logger.warn("the engine is still busy with a chunk: leaving without it");
-        // The worker still holds publishers: tearing the DDS entities down under it would
-        // wait for the chunk. The process is about to end, which releases them.
+    let local = LocalSet::new();
+    let clean = local.block_on(&runtime, run_node(setup))?;
+    if !clean {
+        // A worker still holds publishers: tearing the DDS entities (held by the tasks) down
+        // under it would wait for its chunk. The process is about to end, which releases them.
         std::mem::forget(local);
-        std::mem::forget(node);
-        std::mem::forget(context);
-        return Ok(());
     }
-    drop(local);
-    drop(node);
-    drop(context);
     Ok(())
+}
+
+/// The node on the current [`LocalSet`]; whether it stopped cleanly.
+async fn run_node(setup: NodeSetup) -> Result<bool, NodeError> {
+    let context = dds::context(setup.domain_id, setup.loopback_only)?;
+    let gate = ParamGate::new(setup.params.clone());
+    let controls = ControlLink::default();
+    let node = dds::node(
+        &context,
+        &setup.identity,
+        node_options(&setup, &gate, &controls),
+    )?;
+    let fqn = setup.identity.fully_qualified_name();
+    let mut logger = NodeLogger::new(&fqn, &setup.ros_args);
+    if output_enabled(&setup.ros_args, LogOutput::Rosout) {
+        logger = logger.with_rosout(node.logging_handle());
+    }
+    let logger = Arc::new(logger);
+    let node: param_services::SharedNode = Rc::new(RefCell::new(node));
+    param_services::serve(&node, &fqn, &logger)?;
+    services::serve_all(&mut node.borrow_mut(), &setup.services, &controls, &logger)?;
+    let autostart = setup.params.lifecycle.autostart;
+    let names = setup.lifecycle.clone();
+    let (domain_id, loopback_only) = (setup.domain_id, setup.loopback_only);
+    let managed = Rc::new(RefCell::new(Managed::new(
+        context,
+        Rc::clone(&node),
+        setup,
+        gate,
+        controls,
+        Arc::clone(&logger),
+        &names,
+    )?));
+    managed::serve(&node, &managed, &names, &logger)?;
+    let spinner = node
+        .borrow_mut()
+        .spinner()
+        .map_err(|e| NodeError::dds("spinner", e))?;
+    let spin_logger = Arc::clone(&logger);
+    tokio::task::spawn_local(async move {
+        if let Err(e) = spinner.spin().await {
+            spin_logger.warn(&format!("discovery spinner stopped: {e:?}"));
+        }
+    });
+    logger.info(&format!(
+        "started: node {fqn}, domain {domain_id}, {}",
+        if loopback_only {
+            "loopback only"
+        } else {
+            "all interfaces"
+        },
+    ));
+    if autostart {
+        managed.borrow_mut().autostart()?;
+    } else {
+        logger.info(&format!(
+            "unconfigured (lifecycle.autostart false): waiting for {}",
+            names.change_state
+        ));
+    }
+    let signal = wait_for_signal().await;
+    logger.info(&format!("{signal}: shutting down"));
+    let clean = managed.borrow_mut().stop_for_exit();
+    Ok(clean)
 }
 
 /// Waits for SIGINT or SIGTERM; returns its name.
@@ -294,12 +291,12 @@ async fn wait_for_signal() -> &'static str {
     "SIGINT"
 }
 
-/// Node options: rosout, the parameter services with every parameter declared, validated
-/// by `gate`, accepted changes sent to the worker.
-fn node_options(setup: &NodeSetup, gate: &ParamGate, controls: &Sender<Control>) -> NodeOptions {
+/// Node options: rosout, every parameter declared (its services are
+/// [`param_services`]'), validated by `gate`, accepted changes sent to the worker.
+fn node_options(setup: &NodeSetup, gate: &ParamGate, controls: &ControlLink) -> NodeOptions {
     let mut options = NodeOptions::new()
         .enable_rosout(output_enabled(&setup.ros_args, LogOutput::Rosout))
-        .start_parameter_services(true);
+        .start_parameter_services(false);
     for (name, value) in declarations(&setup.params) {
         options = options.declare_parameter(&name, value);
     }
@@ -312,22 +309,21 @@ fn node_options(setup: &NodeSetup, gate: &ParamGate, controls: &Sender<Control>)
         }))
         .parameter_set_action(Box::new(move |name, value| {
             if let Some(params) = apply.apply(name, value)? {
+                // Unconfigured: nobody to tell; configure reads the gate.
                 let _ = controls.send(Control::Params(Box::new(params)));
             }
             Ok(())
         }))
 }
 
-/// The publishers of method.md §3.2.
-fn make_publishers(
+/// The publishers of method.md §3.2 and the optional ones switched on.
+pub fn make_publishers(
     context: &Context,
     node: &mut Node,
-    outputs: &OutputTopics,
-    overlay: Option<&str>,
-    belief: Option<&str>,
-    walls: Option<&str>,
+    topics: &Topics,
 ) -> Result<Publishers, NodeError> {
     let qos = |t: OutputTopic| output_qos(t);
+    let outputs = &topics.outputs;
     Ok(Publishers {
         pose: dds::publisher(
             context,
@@ -361,47 +357,72 @@ fn make_publishers(
             &qos(OutputTopic::Hypotheses),
         )?,
         // Volatile and reliable, as ~/density_map.
-        overlay: overlay
+        overlay: topics
+            .overlay
+            .as_deref()
             .map(|name| dds::publisher(context, node, name, &qos(OutputTopic::DensityMap)))
             .transpose()?,
-        belief: belief
+        belief: topics
+            .belief
+            .as_deref()
             .map(|name| dds::publisher(context, node, name, &qos(OutputTopic::DensityMap)))
             .transpose()?,
         // Latched, as a map: a late subscriber gets the drawing's mask.
-        walls: walls
+        walls: topics
+            .walls
+            .as_deref()
             .map(|name| dds::publisher(context, node, name, &TopicQos::latched()))
+            .transpose()?,
+        // Reliable + transient local, depth 1: map_server's QoS.
+        map: topics
+            .map
+            .as_deref()
+            .map(|name| dds::publisher(context, node, name, &TopicQos::latched()))
+            .transpose()?,
+        markers: topics
+            .markers
+            .as_deref()
+            .map(|name| dds::publisher(context, node, name, &qos(OutputTopic::Hypotheses)))
             .transpose()?,
     })
 }
 
 /// What every reader task shares.
 #[derive(Clone)]
-struct Readers {
-    queue: Arc<InputQueue<Received>>,
-    clock: NodeClock,
-    logger: Arc<NodeLogger>,
-    controls: Sender<Control>,
+pub struct Readers {
+    /// Where messages go.
+    pub queue: Arc<InputQueue<Received>>,
+    /// The node clock (stamps arrivals; `/clock` sets it).
+    pub clock: NodeClock,
+    /// The log.
+    pub logger: Arc<NodeLogger>,
+    /// Malformed-message reports.
+    pub controls: Sender<Control>,
+    /// Messages are queued only while set (the node is active).
+    pub active: Arc<AtomicBool>,
 }
 
 /// Malformed messages logged per topic before only every 100th is.
 const MALFORMED_LOGGED: u64 = 10;
 
 impl Readers {
-    /// A task that takes `M`s from `sub`, wraps them and queues them in `lane`.
+    /// A task that takes `M`s from `sub`, wraps them and queues them in `lane` while active.
     fn spawn<M: RosMessage + 'static>(
         &self,
-        local: &LocalSet,
         sub: Subscription<M>,
         topic: String,
         lane: usize,
         wrap: impl Fn(M) -> Input + 'static,
-    ) {
+    ) -> JoinHandle<()> {
         let shared = self.clone();
-        local.spawn_local(async move {
+        tokio::task::spawn_local(async move {
             let mut malformed = 0_u64;
             loop {
                 match sub.async_take().await {
                     Ok((msg, _info)) => {
+                        if !shared.active.load(Ordering::SeqCst) {
+                            continue;
+                        }
                         let input = wrap(msg);
                         let receive_ns = shared.clock.now_ns();
                         shared.queue.push(lane, Received { input, receive_ns });
@@ -423,32 +444,36 @@ impl Readers {
                     }
                 }
             }
-        });
+        })
     }
 }
 
-/// Subscribes every input of method.md §3.1 with its QoS.
-fn subscribe_all(
-    local: &LocalSet,
+/// Subscribes every input of method.md §3.1 the engine reads, with its QoS; the reader tasks.
+pub fn subscribe_all(
     context: &Context,
     node: &mut Node,
-    setup: &NodeSetup,
+    params: &Params,
+    topics: &Topics,
     readers: &Readers,
-) -> Result<(), NodeError> {
+) -> Result<Vec<JoinHandle<()>>, NodeError> {
     use fpl_msgs::{
         geometry_msgs::PoseStamped, geometry_msgs::PoseWithCovarianceStamped,
         nav_msgs::OccupancyGrid, rosgraph_msgs::Clock, sensor_msgs::CameraInfo,
         sensor_msgs::CompressedImage, sensor_msgs::Image, sensor_msgs::Imu, tf2_msgs::TFMessage,
     };
-    let depth = u32::try_from(setup.params.queue.depth).unwrap_or(u32::MAX);
-    let name = |t: InputTopic| setup.inputs.name(t).to_string();
+    let depth = u32::try_from(params.queue.depth).unwrap_or(u32::MAX);
+    let name = |t: InputTopic| topics.inputs.name(t).to_string();
     let qos = |t: InputTopic| input_qos(t, depth);
+    let mut handles = Vec::new();
+    let mut result = Ok(());
     macro_rules! sub {
         ($ty:ty, $topic:expr, $wrap:expr) => {{
-            if $topic.is_read(&setup.params) {
+            if result.is_ok() && $topic.is_read(params) {
                 let topic_name = name($topic);
-                let sub = dds::subscription::<$ty>(context, node, &topic_name, &qos($topic))?;
-                readers.spawn(local, sub, topic_name, lane($topic), $wrap);
+                match dds::subscription::<$ty>(context, node, &topic_name, &qos($topic)) {
+                    Ok(sub) => handles.push(readers.spawn(sub, topic_name, lane($topic), $wrap)),
+                    Err(e) => result = Err(e),
+                }
             }
         }};
     }
@@ -475,7 +500,13 @@ fn subscribe_all(
         clock.set_sim_ns(c.clock.as_nanos());
         Input::Clock(c)
     });
-    Ok(())
+    if let Err(e) = result {
+        for h in &handles {
+            h.abort();
+        }
+        return Err(e);
+    }
+    Ok(handles)
 }
 
 #[cfg(test)]
@@ -528,17 +559,17 @@ mod tests {
         assert_eq!(setup.params.frames.base, "base_footprint");
         assert_eq!(setup.domain_id, 7);
         assert!(setup.loopback_only);
-        assert_eq!(setup.outputs.floorplan_pose, "/global_pose");
-        assert_eq!(setup.outputs.alignment, "/robot1/loc/alignment");
-        assert_eq!(setup.outputs.hypotheses, "/robot1/loc/hypotheses");
-        assert_eq!(setup.overlay, None, "publish.overlay is off by default");
+        assert_eq!(setup.topics.outputs.floorplan_pose, "/global_pose");
+        assert_eq!(setup.topics.outputs.alignment, "/robot1/loc/alignment");
+        assert_eq!(setup.topics.outputs.hypotheses, "/robot1/loc/hypotheses");
+        assert_eq!(setup.topics.overlay, None, "publish.overlay is off by default");
         assert_eq!(
             setup.services.reinitialize,
             "/robot1/loc/reinitialize_global_localization"
         );
-        assert_eq!(setup.inputs.name(InputTopic::InitialPose), "/initialpose");
+        assert_eq!(setup.topics.inputs.name(InputTopic::InitialPose), "/initialpose");
         assert_eq!(
-            setup.inputs.name(InputTopic::Depth),
+            setup.topics.inputs.name(InputTopic::Depth),
             "/robot1/camera/depth/image_raw"
         );
     }
@@ -579,7 +610,7 @@ mod tests {
                 "publish.overlay:=true",
             ];
             args.extend_from_slice(extra);
-            NodeSetup::from_args(&args, &none).unwrap().overlay
+            NodeSetup::from_args(&args, &none).unwrap().topics.overlay
         };
         assert_eq!(
             on(&[]).as_deref(),

@@ -8,16 +8,14 @@
 
 use super::error::NodeError;
 use super::logger::NodeLogger;
-use super::worker::Control;
+use super::worker::{Control, ControlLink};
 use fpl_engine::params::names::{NameError, NodeIdentity, RemapKind, RemapRule, resolve_name};
 use ros2_client::qos::{Durability, History, WhenFull};
 use ros2_client::{Message, Name, Node, QosProfile, Server, ServiceMapping, ServiceTypeName};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
-use std::sync::mpsc::Sender;
 use std::time::Duration;
 use tokio::sync::oneshot;
-use tokio::task::LocalSet;
 
 /// The unresolved name of the reinitialization service.
 pub const REINITIALIZE_SERVICE: &str = "~/reinitialize_global_localization";
@@ -61,7 +59,7 @@ impl ServiceNames {
 }
 
 /// Reliable, volatile, keep last [`SERVICE_DEPTH`] (rmw's `rmw_qos_profile_services_default`).
-fn service_qos() -> QosProfile {
+pub fn service_qos() -> QosProfile {
     QosProfile::publisher_default()
         .reliability_reliable(WhenFull::DEFAULT)
         .durability(Durability::Volatile)
@@ -70,37 +68,66 @@ fn service_qos() -> QosProfile {
         })
 }
 
-/// A std_srvs/srv/Empty server on the fully qualified service name `resolved`.
-fn empty_server(
+/// A server of `pkg/srv/ty` on the fully qualified service name `resolved`, with the rmw
+/// request / reply mapping and rmw's services QoS.
+pub fn server<Req: Message + Clone + 'static, Resp: Message + 'static>(
     node: &mut Node,
     resolved: &str,
-) -> Result<Server<EmptyRequest, EmptyResponse>, NodeError> {
+    pkg: &str,
+    ty: &str,
+) -> Result<Server<Req, Resp>, NodeError> {
     let name =
         Name::parse(resolved).map_err(|e| NodeError::dds(format!("service {resolved}"), e))?;
-    node.create_server::<EmptyRequest, EmptyResponse>(
+    node.create_server::<Req, Resp>(
         ServiceMapping::Enhanced,
         &name,
-        &ServiceTypeName::new("std_srvs", "Empty"),
+        &ServiceTypeName::new(pkg, ty),
         service_qos(),
         service_qos(),
     )
     .map_err(|e| NodeError::dds(format!("service {resolved}"), e))
 }
 
-/// Creates the services on `node` and one task per service on `local`, which hands each
+/// A task (on the current `LocalSet`) that answers every request of `server` with `answer(request)`.
+pub fn answer_all<Req: Message + Clone + 'static, Resp: Message + 'static>(
+    server: Server<Req, Resp>,
+    service: String,
+    logger: &Arc<NodeLogger>,
+    answer: impl Fn(Req) -> Resp + 'static,
+) {
+    let logger = Arc::clone(logger);
+    tokio::task::spawn_local(async move {
+        loop {
+            match server.async_receive_request().await {
+                Ok((id, request)) => {
+                    let response = answer(request);
+                    if let Err(e) = server.async_send_response(id, response).await {
+                        logger.warn(&format!("{service}: response not sent: {e:?}"));
+                    }
+                }
+                Err(e) => {
+                    logger.warn(&format!("{service}: request skipped: {e:?}"));
+                    tokio::time::sleep(Duration::from_millis(1)).await;
+                }
+            }
+        }
+    });
+}
+
+/// Creates the services on `node` and one task per service (on the current `LocalSet`), which hands each
 /// request to the worker through `controls` and answers when the worker is done.
 pub fn serve_all(
-    local: &LocalSet,
     node: &mut Node,
     names: &ServiceNames,
-    controls: &Sender<Control>,
+    controls: &ControlLink,
     logger: &Arc<NodeLogger>,
 ) -> Result<(), NodeError> {
-    let server = empty_server(node, &names.reinitialize)?;
+    let server: Server<EmptyRequest, EmptyResponse> =
+        server(node, &names.reinitialize, "std_srvs", "Empty")?;
     let controls = controls.clone();
     let logger = Arc::clone(logger);
     let service = names.reinitialize.clone();
-    local.spawn_local(async move {
+    tokio::task::spawn_local(async move {
         loop {
             let request_id = match server.async_receive_request().await {
                 Ok((id, _request)) => id,
@@ -112,7 +139,15 @@ pub fn serve_all(
             };
             let (done_tx, done_rx) = oneshot::channel();
             if controls.send(Control::Reinitialize(done_tx)).is_err() {
-                logger.warn(&format!("{service}: the engine has stopped; not answered"));
+                logger.warn(&format!(
+                    "{service}: the node is not configured: nothing to reinitialize"
+                ));
+                if let Err(e) = server
+                    .async_send_response(request_id, EmptyResponse::default())
+                    .await
+                {
+                    logger.warn(&format!("{service}: response not sent: {e:?}"));
+                }
                 continue;
             }
             if done_rx.await.is_err() {

@@ -14,12 +14,15 @@ use fpl_engine::{Engine, Input, LogLevel, Output};
 use fpl_msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
 use fpl_msgs::floorplan_localizer::ChunkAlignment;
 use fpl_msgs::geometry_msgs::{PoseArray, PoseWithCovarianceStamped};
+use fpl_msgs::nav_msgs::OccupancyGrid;
 use fpl_msgs::sensor_msgs::Image;
+use fpl_msgs::visualization_msgs::MarkerArray;
 use fpl_msgs::tf2_msgs::TFMessage;
 use ros2_client::Publisher;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc::Receiver;
+use std::sync::Mutex;
+use std::sync::mpsc::{Receiver, Sender};
 use std::time::{Duration, Instant};
 
 /// The name of the node's own diagnostic status.
@@ -51,6 +54,26 @@ pub enum Control {
     Reinitialize(tokio::sync::oneshot::Sender<()>),
 }
 
+/// Where the DDS side sends [`Control`]s: the worker of the current configuration, none while
+/// the node is unconfigured.
+#[derive(Debug, Clone, Default)]
+pub struct ControlLink(Arc<Mutex<Option<Sender<Control>>>>);
+
+impl ControlLink {
+    /// Sends to the worker of `sender` from now on (`None`: to nobody).
+    pub fn connect(&self, sender: Option<Sender<Control>>) {
+        *self.0.lock().unwrap_or_else(|e| e.into_inner()) = sender;
+    }
+
+    /// Sends `control`; gives it back when no worker takes it.
+    pub fn send(&self, control: Control) -> Result<(), Control> {
+        match &*self.0.lock().unwrap_or_else(|e| e.into_inner()) {
+            Some(sender) => sender.send(control).map_err(|e| e.0),
+            None => Err(control),
+        }
+    }
+}
+
 /// The node's publishers.
 pub struct Publishers {
     /// `floorplan_pose`.
@@ -71,6 +94,10 @@ pub struct Publishers {
     pub belief: Option<Publisher<Image>>,
     /// `~/walls`, when `publish.walls` is on.
     pub walls: Option<Publisher<Image>>,
+    /// `map`, when `publish.map` is on.
+    pub map: Option<Publisher<OccupancyGrid>>,
+    /// `~/hypotheses_markers`, when `publish.hypotheses_markers` is on.
+    pub markers: Option<Publisher<MarkerArray>>,
 }
 
 /// Period of a rate in Hz; `None` for 0.
@@ -94,10 +121,15 @@ pub struct Worker {
     pub clock: NodeClock,
     /// Set to stop.
     pub stop: Arc<AtomicBool>,
+    /// Set while the node is active (lifecycle): nothing is published while it is clear.
+    pub active: Arc<AtomicBool>,
+    was_active: bool,
     tf: TfRepublisher,
     jump: JumpDetector,
     /// The engine's floorplan generation whose `~/walls` was published (0: none yet).
     walls_generation: u64,
+    /// The same for `map`.
+    map_generation: u64,
     newest_sensor_ns: i64,
     malformed: u64,
     last_error: String,
@@ -117,6 +149,7 @@ impl Worker {
         logger: Arc<NodeLogger>,
         clock: NodeClock,
         stop: Arc<AtomicBool>,
+        active: Arc<AtomicBool>,
     ) -> Self {
         let p = engine.params().clone();
         let now = Instant::now();
@@ -131,8 +164,11 @@ impl Worker {
             logger,
             clock,
             stop,
+            active,
+            was_active: false,
             jump: JumpDetector::default(),
             walls_generation: 0,
+            map_generation: 0,
             newest_sensor_ns: 0,
             malformed: 0,
             last_error: String::new(),
@@ -145,8 +181,8 @@ impl Worker {
 
     /// Runs until stopped or the queue closes.
     pub fn run(mut self) {
-        self.publish_walls();
         while !self.stop.load(Ordering::SeqCst) {
+            self.follow_activation();
             let deadline = self
                 .next_tf
                 .min(self.next_diag)
@@ -199,14 +235,67 @@ impl Worker {
         });
         self.publish_all(outputs);
         self.publish_walls();
+        self.publish_map();
         self.publish_overlays();
         if let Some(stamp_ns) = chunk_stamp {
             self.publish_belief(stamp_ns);
         }
     }
 
+    /// Whether publications go out now.
+    fn active(&self) -> bool {
+        self.active.load(Ordering::SeqCst)
+    }
+
+    /// On activation, the latched outputs (`~/walls`, `map`) go out again and the timers
+    /// restart; on deactivation, nothing more is published until the next activation.
+    fn follow_activation(&mut self) {
+        let active = self.active();
+        if active && !self.was_active {
+            self.walls_generation = 0;
+            self.map_generation = 0;
+            let now = Instant::now();
+            (self.next_tf, self.next_diag) = (now, now);
+            self.publish_walls();
+            self.publish_map();
+        }
+        self.was_active = active;
+    }
+
+    /// `map` once per new floorplan (when its resolution is known).
+    fn publish_map(&mut self) {
+        if !self.active() {
+            return;
+        }
+        let Some(publisher) = &self.publishers.map else {
+            return;
+        };
+        let generation = self.engine.floorplan_generation();
+        if generation == self.map_generation {
+            return;
+        }
+        self.map_generation = generation;
+        let Some(plan) = self.engine.floorplan() else {
+            return;
+        };
+        let frame = self.engine.params().frames.map.clone();
+        match super::map::map_grid(plan, self.newest_sensor_ns, &frame) {
+            Some(msg) => {
+                let e = publisher.publish(msg).err();
+                self.report("map", e);
+            }
+            None => self.logger.info(&format!(
+                "map: not published for {}: its resolution is unknown (floorplan.resolution 0) or it has no wall",
+                plan.source
+            )),
+        }
+    }
+
     /// `~/walls` once per new floorplan.
     fn publish_walls(&mut self) {
+        if !self.active() {
+            return;
+        }
         let Some(publisher) = &self.publishers.walls else {
             return;
         };
@@ -233,6 +322,9 @@ impl Worker {
 
     /// `~/belief` after a chunk, when localization over time runs.
     fn publish_belief(&mut self, stamp_ns: i64) {
+        if !self.active() {
+            return;
+        }
         let Some(publisher) = &self.publishers.belief else {
             return;
         };
@@ -254,6 +346,9 @@ impl Worker {
             return;
         };
         let details = self.engine.take_chunk_details();
+        if !self.active() {
+            return;
+        }
         let Some(plan) = self.engine.floorplan() else {
             return;
         };
@@ -270,7 +365,11 @@ impl Worker {
 
     /// Publishes engine outputs (the TF ones through the republisher).
     pub fn publish_all(&mut self, outputs: Vec<Output>) {
+        let active = self.active();
         for output in outputs {
+            if !active && !matches!(output, Output::Log { .. }) {
+                continue;
+            }
             match output {
                 Output::FloorplanPose(pose) => {
                     if let Some(tf) = self.tf.on_pose(&pose) {
@@ -291,7 +390,12 @@ impl Worker {
                         self.send_tf(tf);
                     }
                 }
-                Output::Hypotheses(msg) => {
+                Output::Hypotheses(msg, masses) => {
+                    if let Some(markers) = &self.publishers.markers {
+                        let m = super::markers::hypothesis_markers(&msg, &masses);
+                        let e = markers.publish(m).err();
+                        self.report("~/hypotheses_markers", e);
+                    }
                     let e = self.publishers.hypotheses.publish(msg).err();
                     self.report("~/hypotheses", e);
                 }
@@ -362,6 +466,9 @@ impl Worker {
 
     /// The TF republish and diagnostics timers.
     fn timers(&mut self) {
+        if !self.active() {
+            return;
+        }
         let now = Instant::now();
         if now >= self.next_tf {
             if self.tf_period.is_some() {

@@ -43,7 +43,7 @@ impl OutputBag {
             Output::DensityMap(m) => self.write_typed(OutputTopic::DensityMap, log_time_ns, m),
             Output::Tf(m) => self.write_typed(OutputTopic::Tf, log_time_ns, m),
             Output::Diagnostics(m) => self.write_typed(OutputTopic::Diagnostics, log_time_ns, m),
-            Output::Hypotheses(m) => self.write_typed(OutputTopic::Hypotheses, log_time_ns, m),
+            Output::Hypotheses(m, _) => self.write_typed(OutputTopic::Hypotheses, log_time_ns, m),
             Output::Log { .. } => Ok(()),
         }
     }

@@ -10,6 +10,7 @@
 
 pub mod decode;
 pub mod letterbox;
+pub mod occupancy;
 pub mod raw;
 #[cfg(test)]
 mod test_png;

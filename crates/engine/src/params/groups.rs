@@ -238,6 +238,18 @@ param_group! {
         belief: bool = false,
         /// Publish ~/walls (sensor_msgs/Image mono8, latched): the wall mask read from the floorplan (255 = wall, long side <= 1024 px), what the matcher and the belief score against.
         walls: bool = false,
+        /// Publish map (nav_msgs/OccupancyGrid, latched, like map_server) from the wall mask when floorplan.resolution is known: walls 100, the building's inside 0, outside -1.
+        map: bool = true,
+        /// Publish ~/hypotheses_markers (visualization_msgs/MarkerArray): each mode of the belief as an arrow sized and labelled by its mass.
+        hypotheses_markers: bool = true,
+    }
+}
+
+param_group! {
+    /// The managed (lifecycle) node (`lifecycle.*`, REP-2002).
+    pub struct LifecycleParams {
+        /// Configure and activate at start (false: wait unconfigured for ~/change_state, as nav2's lifecycle_manager drives it).
+        autostart: bool = true,
     }
 }
 

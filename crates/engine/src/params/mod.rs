@@ -29,7 +29,7 @@ pub use fpl_matcher::MatcherParams;
 pub use fpl_reconstruction::ReconstructionParams;
 pub use fpl_tracking::TrackingParams;
 pub use groups::{
-    AlignmentParams, ChunkParams, DdsParams, FloorplanParams, FrameParams, GravityParams,
+    AlignmentParams, ChunkParams, DdsParams, FloorplanParams, FrameParams, GravityParams, LifecycleParams,
     MAX_VIEWS_PER_CHUNK, OnnxParams, PublishParams, QueueParams, TfParams, TopicParams,
 };
 pub use value::ParamValue;
@@ -162,6 +162,8 @@ params_root! {
         publish: PublishParams,
         /// The live node's DDS participant.
         dds: DdsParams,
+        /// The managed-node state machine.
+        lifecycle: LifecycleParams,
     }
     scalars {
         /// Seed from which every random choice derives (replay is reproducible).

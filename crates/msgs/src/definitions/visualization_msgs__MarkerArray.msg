@@ -1,0 +1,2 @@
+# Markers shown together.
+visualization_msgs/Marker[] markers

@@ -1,0 +1,3 @@
+# A mesh carried in the message.
+string filename
+uint8[] data
