@@ -99,7 +99,7 @@ install(PROGRAMS "${fpl_node_binary}" DESTINATION lib/${PROJECT_NAME})
 # path, for users without colcon, and are not installed).
 install(DIRECTORY launch_examples/
   DESTINATION share/${PROJECT_NAME}/launch
-  FILES_MATCHING PATTERN "*.launch.py" PATTERN "*.launch.xml"
+  FILES_MATCHING PATTERN "*.launch.py" PATTERN "*.launch.xml" PATTERN "*.rviz"
   PATTERN "*_path.launch.*" EXCLUDE
 )
 install(DIRECTORY config/ DESTINATION share/${PROJECT_NAME}/config FILES_MATCHING PATTERN "*.yaml")

@@ -218,7 +218,11 @@ fn launch_node_arguments(xml: &str, overrides: &BTreeMap<&str, &str>, dir: &Path
         .into_iter()
         .filter_map(|t| Some((attribute(t, "name")?, attribute(t, "default")?)))
         .collect();
-    let nodes = tags(xml, "node");
+    // Other packages' nodes (nav2's lifecycle manager) are not ours to parse.
+    let nodes: Vec<&str> = tags(xml, "node")
+        .into_iter()
+        .filter(|t| attribute(t, "pkg").as_deref() == Some("floorplan_localizer"))
+        .collect();
     let node_cmds: Vec<String> = tags(xml, "executable")
         .into_iter()
         .filter_map(|t| attribute(t, "cmd"))
@@ -289,6 +293,11 @@ fn xml_launch_node_commands_parse_as_ros_args() {
             for topic in ["camera/depth/image_raw", "camera/camera_info", "floorplan"] {
                 line.ros_args.resolve_topic(topic, &node).unwrap();
             }
+            assert_eq!(
+                params.lifecycle.autostart,
+                !path.ends_with("floorplan_localizer_nav2.launch.xml"),
+                "{cmd}: nav2's lifecycle manager brings the node up"
+            );
             if path.ends_with("floorplan_localizer_bag.launch.xml") {
                 assert!(params.use_sim_time);
                 assert_eq!(params.chunk.min_translation_m, 0.0, "the bag's params file");
@@ -361,4 +370,104 @@ fn the_package_installs_the_launch_files_and_params_files() {
             "{name} in config/ and launch_examples/"
         );
     }
+}
+
+/// The `Value:` under each `Topic:` of an RViz config, with the durability given there.
+fn rviz_topics(text: &str) -> Vec<(String, String)> {
+    let lines: Vec<&str> = text.lines().collect();
+    let mut out = Vec::new();
+    for (i, line) in lines.iter().enumerate() {
+        if line.trim() != "Topic:" {
+            continue;
+        }
+        let indent = line.len() - line.trim_start().len();
+        let mut durability = String::new();
+        for inner in &lines[i + 1..] {
+            if inner.len() - inner.trim_start().len() <= indent {
+                break;
+            }
+            let t = inner.trim();
+            if let Some(d) = t.strip_prefix("Durability Policy: ") {
+                durability = d.to_string();
+            }
+            if let Some(v) = t.strip_prefix("Value: ") {
+                out.push((v.to_string(), durability.clone()));
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn the_rviz_config_shows_what_the_node_publishes_with_its_qos() {
+    use fpl_engine::params::names::NodeIdentity;
+    use fpl_node::runner::Topics;
+    let text =
+        std::fs::read_to_string(root().join("launch_examples/floorplan_localizer.rviz")).unwrap();
+    let mut params = Params::default();
+    for name in ["overlay", "belief", "walls", "map", "hypotheses_markers"] {
+        params
+            .set(
+                &format!("publish.{name}"),
+                &fpl_engine::params::ParamValue::Bool(true),
+            )
+            .unwrap();
+    }
+    let node = NodeIdentity::new("floorplan_localizer", "/").unwrap();
+    let t = Topics::resolve(&params, &node, &[]).unwrap();
+    let latched = [
+        t.outputs.floorplan_pose.clone(),
+        t.map.clone().unwrap(),
+        t.walls.clone().unwrap(),
+    ];
+    let volatile = [
+        t.outputs.hypotheses.clone(),
+        t.outputs.density_map.clone(),
+        t.markers.clone().unwrap(),
+        t.overlay.clone().unwrap(),
+        t.belief.clone().unwrap(),
+        t.inputs
+            .name(fpl_engine::InputTopic::InitialPose)
+            .to_string(),
+    ];
+    let topics = rviz_topics(&text);
+    assert_eq!(topics.len(), latched.len() + volatile.len(), "{topics:?}");
+    for (topic, durability) in &topics {
+        let expected = if latched.contains(topic) {
+            "Transient Local"
+        } else {
+            assert!(
+                volatile.contains(topic),
+                "{topic} is not a topic of the node"
+            );
+            "Volatile"
+        };
+        assert_eq!(durability, expected, "{topic}");
+    }
+    assert!(text.contains("Fixed Frame: map"));
+    assert!(text.contains("rviz_default_plugins/SetInitialPose"));
+}
+
+#[test]
+fn the_nav2_bringup_hands_the_node_to_a_lifecycle_manager_without_bond() {
+    let xml =
+        std::fs::read_to_string(root().join("launch_examples/floorplan_localizer_nav2.launch.xml"))
+            .unwrap();
+    let manager = tags(&xml, "node")
+        .into_iter()
+        .find(|t| attribute(t, "pkg").as_deref() == Some("nav2_lifecycle_manager"))
+        .unwrap();
+    assert_eq!(attribute(manager, "exec").as_deref(), Some("lifecycle_manager"));
+    let start = xml.find(manager).unwrap();
+    let body = &xml[start..start + xml[start..].find("</node>").unwrap()];
+    let param = |name: &str| {
+        tags(body, "param")
+            .into_iter()
+            .find(|p| attribute(p, "name").as_deref() == Some(name))
+            .and_then(|p| attribute(p, "value"))
+    };
+    assert_eq!(param("node_names").as_deref(), Some("[floorplan_localizer]"));
+    assert_eq!(param("autostart").as_deref(), Some("true"));
+    // The node has no bond heartbeat: a nonzero timeout would make the manager give up on it.
+    assert_eq!(param("bond_timeout").as_deref(), Some("0.0"));
 }

@@ -3,7 +3,8 @@
 - `RosPeer`: a ROS 2 Jazzy rclpy node (Fast DDS) that publishes a simulated scene as a robot
   driver would (floorplan latched = reliable + transient local; depth, CameraInfo best effort;
   ground truth; /clock), an RViz-style /initialpose (reliable, volatile), and subscribes to the
-  node's outputs with the QoS of method.md §3.2 (~/hypotheses included) and to /rosout.
+  node's outputs with the QoS of method.md §3.2 (~/hypotheses and its markers included) and
+  to /rosout.
 - `CyclonePeer`: a Cyclone DDS participant with the IDL types of dds_types.py that publishes
   /tf and /tf_static (tf2_msgs has no wheel) and reads ~/alignment, ~/hypotheses and /tf.
 Messages are built from tests/python/sim_bag.py's numpy world, so the truth is known.
@@ -31,6 +32,7 @@ from rcl_interfaces.msg import Log
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image
+from visualization_msgs.msg import MarkerArray
 
 import dds_types as dt
 import sim_bag
@@ -149,6 +151,7 @@ class RosPeer:
         self.density = Collector()
         self.diagnostics = Collector()
         self.hypotheses = Collector()
+        self.markers = Collector()
         self.rosout = Collector()
         self.subscriptions = []
 
@@ -162,6 +165,8 @@ class RosPeer:
             n.create_subscription(DiagnosticArray, "/diagnostics", self.diagnostics,
                                   qos(True, False, 50)),
             n.create_subscription(PoseArray, f"{node_fqn}/hypotheses", self.hypotheses,
+                                  qos(True, False, 50)),
+            n.create_subscription(MarkerArray, f"{node_fqn}/hypotheses_markers", self.markers,
                                   qos(True, False, 50)),
             n.create_subscription(Log, "/rosout", self.rosout, qos(True, False, 1000)),
         ]

@@ -17,6 +17,9 @@ EXPECTED_TOPICS = {
     "/diagnostics": "diagnostic_msgs/msg/DiagnosticArray",
     "/robot1/loc/hypotheses": "geometry_msgs/msg/PoseArray",
     "/robot1/loc/overlay": "sensor_msgs/msg/Image",  # publish.overlay
+    "/robot1/loc/hypotheses_markers": "visualization_msgs/msg/MarkerArray",
+    "/robot1/loc/transition_event": "lifecycle_msgs/msg/TransitionEvent",
+    "/robot1/map": "nav_msgs/msg/OccupancyGrid",  # relative, as map_server's
     "/initialpose": "geometry_msgs/msg/PoseWithCovarianceStamped",  # absolute by default
     "/robot1/rgbd/depth": "sensor_msgs/msg/Image",  # remapped input
     "/robot1/floorplan": "sensor_msgs/msg/Image",
@@ -24,6 +27,13 @@ EXPECTED_TOPICS = {
 EXPECTED_SERVICES = {
     "/robot1/loc/reinitialize_global_localization": "std_srvs/srv/Empty",
     "/robot1/loc/get_parameters": "rcl_interfaces/srv/GetParameters",
+    "/robot1/loc/describe_parameters": "rcl_interfaces/srv/DescribeParameters",
+    "/robot1/loc/set_parameters_atomically": "rcl_interfaces/srv/SetParametersAtomically",
+    "/robot1/loc/change_state": "lifecycle_msgs/srv/ChangeState",
+    "/robot1/loc/get_state": "lifecycle_msgs/srv/GetState",
+    "/robot1/loc/get_available_states": "lifecycle_msgs/srv/GetAvailableStates",
+    "/robot1/loc/get_available_transitions": "lifecycle_msgs/srv/GetAvailableTransitions",
+    "/robot1/loc/get_transition_graph": "lifecycle_msgs/srv/GetAvailableTransitions",
 }
 
 
@@ -64,8 +74,13 @@ def test_remapped_node_appears_in_the_ros_graph(start_node):
         clock = {s.topic_type for s in peer.node.get_subscriptions_info_by_topic("/clock")}
         assert "rosgraph_msgs/msg/Clock" in clock, clock
         # `ros2 topic info -v` names the node behind its endpoints.
-        pubs = peer.node.get_publishers_info_by_topic("/robot1/loc/alignment")
-        assert [(s.node_name, s.node_namespace) for s in pubs] == [("loc", "/robot1")]
+        # The node's entities are announced on ros_discovery_info as configure makes them,
+        # which may reach the peer a moment after the endpoints themselves.
+        def owners():
+            pubs = peer.node.get_publishers_info_by_topic("/robot1/loc/alignment")
+            return [(s.node_name, s.node_namespace) for s in pubs]
+        assert wait_until(lambda: owners() == [("loc", "/robot1")], 10.0,
+                          spin=lambda: peer.spin(0.05)), owners()
         assert node.alive(), node.log()
     finally:
         peer.close()

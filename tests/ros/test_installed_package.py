@@ -89,7 +89,8 @@ def test_the_executable_is_where_ros2_run_looks():
 def test_launch_and_params_files_are_in_the_share_directory():
     share = pathlib.Path(get_package_share_directory(PACKAGE))
     for name in ["floorplan_localizer.launch.py", "floorplan_localizer.launch.xml",
-                 "floorplan_localizer_bag.launch.xml"]:
+                 "floorplan_localizer_bag.launch.xml", "floorplan_localizer_nav2.launch.xml",
+                 "floorplan_localizer.rviz"]:
         installed = share / "launch" / name
         assert installed.read_text() == (REPO / "launch_examples" / name).read_text(), name
     # The path-based launch files (no colcon) are not installed.

@@ -335,6 +335,35 @@ def test_hypotheses_reach_rclpy_and_cyclone_per_chunk(live):
             assert np.linalg.norm(best[:2, 3] - true[:2, 3]) < POSITION_TOLERANCE_M
 
 
+def test_hypothesis_markers_draw_each_hypothesis_with_its_mass(live):
+    """visualization_msgs/MarkerArray on ~/hypotheses_markers, read by rclpy's own type: one
+    per chunk, DELETEALL first, then an arrow at each ~/hypotheses pose (same order) and its
+    mass as text; the leader's arrow is the longest and its text the chunk's probability."""
+    assert wait_until(lambda: len(live.ros.markers.items) >= CHUNKS
+                      and len(live.ros.hypotheses.items) >= CHUNKS, 10.0, spin=live.spin)
+    by_stamp = {peers.stamp_ns(h.header.stamp): h for h in live.ros.hypotheses.snapshot()}
+    probabilities = {peers.stamp_ns(a.header.stamp): a.probability
+                     for a in live.cyclone.alignments}
+    markers = live.ros.markers.snapshot()
+    assert len(markers) == CHUNKS
+    for array in markers:
+        stamp = peers.stamp_ns(array.markers[0].header.stamp)
+        poses = by_stamp[stamp].poses
+        assert array.markers[0].action == 3  # DELETEALL
+        arrows, texts = array.markers[1::2], array.markers[2::2]
+        assert len(arrows) == len(texts) == len(poses) >= 1
+        for arrow, text, pose in zip(arrows, texts, poses):
+            assert (arrow.type, text.type) == (0, 9)  # ARROW, TEXT_VIEW_FACING
+            assert arrow.header.frame_id == "map"
+            assert (arrow.pose.position.x, arrow.pose.position.y) == (pose.position.x,
+                                                                       pose.position.y)
+            assert text.text.endswith("%")
+        assert arrows[0].scale.x == max(a.scale.x for a in arrows)
+        leader = probabilities.get(stamp)
+        if leader is not None:
+            assert texts[0].text == f"{100 * leader:.0f}%"
+
+
 def test_hypotheses_publisher_is_matched_by_rclpy_and_cyclone(live):
     """The node offers geometry_msgs/PoseArray on ~/hypotheses and both peers' readers match
     it (type and QoS)."""

@@ -128,7 +128,12 @@ fn tracked_outputs(
             .places
             .iter()
             .filter(|p| p.map_from_odom.is_finite())
-            .map(|p| (pose_msg(&(rigid_of(&p.map_from_odom) * odom_from_body)), p.mass))
+            .map(|p| {
+                (
+                    pose_msg(&(rigid_of(&p.map_from_odom) * odom_from_body)),
+                    p.mass,
+                )
+            })
             .filter(|(pose, _)| pose_is_finite(pose))
             .unzip();
         outputs.push(Output::Hypotheses(

@@ -10,15 +10,15 @@ use super::geometry_msgs::{
     Point, Pose, PoseArray, PoseStamped, PoseWithCovariance, PoseWithCovarianceStamped, Quaternion,
     Transform, TransformStamped, Vector3,
 };
+use super::lifecycle_msgs::{State, Transition, TransitionDescription, TransitionEvent};
 use super::nav_msgs::{MapMetaData, OccupancyGrid};
 use super::rosgraph_msgs::Clock;
 use super::sensor_msgs::{
     CameraInfo, CompressedImage, Image, Imu, PointCloud2, PointField, RegionOfInterest,
 };
-use super::lifecycle_msgs::{State, Transition, TransitionDescription, TransitionEvent};
 use super::std_msgs::{ColorRGBA, Header};
-use super::visualization_msgs::{Marker, MarkerArray, MeshFile, UVCoordinate};
 use super::tf2_msgs::TFMessage;
+use super::visualization_msgs::{Marker, MarkerArray, MeshFile, UVCoordinate};
 use super::{CdrError, RosMessage};
 use serde::Serialize;
 

@@ -6,8 +6,9 @@
 use fpl_msgs::lifecycle_msgs::{State, Transition, TransitionDescription};
 
 /// Every state with its label, primary states first (the order `~/get_available_states`
-/// answers in).
+/// answers in; rcl lists `unknown` too).
 pub const STATES: &[(u8, &str)] = &[
+    (State::PRIMARY_STATE_UNKNOWN, "unknown"),
     (State::PRIMARY_STATE_UNCONFIGURED, "unconfigured"),
     (State::PRIMARY_STATE_INACTIVE, "inactive"),
     (State::PRIMARY_STATE_ACTIVE, "active"),
@@ -52,31 +53,156 @@ use Transition as T;
 /// Every transition: the ones a client asks for (from primary states) and the ones the
 /// node takes when a callback returns (from transition states).
 pub const GRAPH: &[Edge] = &[
-    edge(T::TRANSITION_CONFIGURE, "configure", S::PRIMARY_STATE_UNCONFIGURED, S::TRANSITION_STATE_CONFIGURING),
-    edge(T::TRANSITION_ON_CONFIGURE_SUCCESS, SUCCESS, S::TRANSITION_STATE_CONFIGURING, S::PRIMARY_STATE_INACTIVE),
-    edge(T::TRANSITION_ON_CONFIGURE_FAILURE, FAILURE, S::TRANSITION_STATE_CONFIGURING, S::PRIMARY_STATE_UNCONFIGURED),
-    edge(T::TRANSITION_ON_CONFIGURE_ERROR, ERROR, S::TRANSITION_STATE_CONFIGURING, S::TRANSITION_STATE_ERRORPROCESSING),
-    edge(T::TRANSITION_CLEANUP, "cleanup", S::PRIMARY_STATE_INACTIVE, S::TRANSITION_STATE_CLEANINGUP),
-    edge(T::TRANSITION_ON_CLEANUP_SUCCESS, SUCCESS, S::TRANSITION_STATE_CLEANINGUP, S::PRIMARY_STATE_UNCONFIGURED),
-    edge(T::TRANSITION_ON_CLEANUP_FAILURE, FAILURE, S::TRANSITION_STATE_CLEANINGUP, S::PRIMARY_STATE_INACTIVE),
-    edge(T::TRANSITION_ON_CLEANUP_ERROR, ERROR, S::TRANSITION_STATE_CLEANINGUP, S::TRANSITION_STATE_ERRORPROCESSING),
-    edge(T::TRANSITION_ACTIVATE, "activate", S::PRIMARY_STATE_INACTIVE, S::TRANSITION_STATE_ACTIVATING),
-    edge(T::TRANSITION_ON_ACTIVATE_SUCCESS, SUCCESS, S::TRANSITION_STATE_ACTIVATING, S::PRIMARY_STATE_ACTIVE),
-    edge(T::TRANSITION_ON_ACTIVATE_FAILURE, FAILURE, S::TRANSITION_STATE_ACTIVATING, S::PRIMARY_STATE_INACTIVE),
-    edge(T::TRANSITION_ON_ACTIVATE_ERROR, ERROR, S::TRANSITION_STATE_ACTIVATING, S::TRANSITION_STATE_ERRORPROCESSING),
-    edge(T::TRANSITION_DEACTIVATE, "deactivate", S::PRIMARY_STATE_ACTIVE, S::TRANSITION_STATE_DEACTIVATING),
-    edge(T::TRANSITION_ON_DEACTIVATE_SUCCESS, SUCCESS, S::TRANSITION_STATE_DEACTIVATING, S::PRIMARY_STATE_INACTIVE),
-    edge(T::TRANSITION_ON_DEACTIVATE_FAILURE, FAILURE, S::TRANSITION_STATE_DEACTIVATING, S::PRIMARY_STATE_ACTIVE),
-    edge(T::TRANSITION_ON_DEACTIVATE_ERROR, ERROR, S::TRANSITION_STATE_DEACTIVATING, S::TRANSITION_STATE_ERRORPROCESSING),
-    edge(T::TRANSITION_UNCONFIGURED_SHUTDOWN, "shutdown", S::PRIMARY_STATE_UNCONFIGURED, S::TRANSITION_STATE_SHUTTINGDOWN),
-    edge(T::TRANSITION_INACTIVE_SHUTDOWN, "shutdown", S::PRIMARY_STATE_INACTIVE, S::TRANSITION_STATE_SHUTTINGDOWN),
-    edge(T::TRANSITION_ACTIVE_SHUTDOWN, "shutdown", S::PRIMARY_STATE_ACTIVE, S::TRANSITION_STATE_SHUTTINGDOWN),
-    edge(T::TRANSITION_ON_SHUTDOWN_SUCCESS, SUCCESS, S::TRANSITION_STATE_SHUTTINGDOWN, S::PRIMARY_STATE_FINALIZED),
-    edge(T::TRANSITION_ON_SHUTDOWN_FAILURE, FAILURE, S::TRANSITION_STATE_SHUTTINGDOWN, S::PRIMARY_STATE_FINALIZED),
-    edge(T::TRANSITION_ON_SHUTDOWN_ERROR, ERROR, S::TRANSITION_STATE_SHUTTINGDOWN, S::TRANSITION_STATE_ERRORPROCESSING),
-    edge(T::TRANSITION_ON_ERROR_SUCCESS, SUCCESS, S::TRANSITION_STATE_ERRORPROCESSING, S::PRIMARY_STATE_UNCONFIGURED),
-    edge(T::TRANSITION_ON_ERROR_FAILURE, FAILURE, S::TRANSITION_STATE_ERRORPROCESSING, S::PRIMARY_STATE_FINALIZED),
-    edge(T::TRANSITION_ON_ERROR_ERROR, ERROR, S::TRANSITION_STATE_ERRORPROCESSING, S::PRIMARY_STATE_FINALIZED),
+    edge(
+        T::TRANSITION_CONFIGURE,
+        "configure",
+        S::PRIMARY_STATE_UNCONFIGURED,
+        S::TRANSITION_STATE_CONFIGURING,
+    ),
+    edge(
+        T::TRANSITION_ON_CONFIGURE_SUCCESS,
+        SUCCESS,
+        S::TRANSITION_STATE_CONFIGURING,
+        S::PRIMARY_STATE_INACTIVE,
+    ),
+    edge(
+        T::TRANSITION_ON_CONFIGURE_FAILURE,
+        FAILURE,
+        S::TRANSITION_STATE_CONFIGURING,
+        S::PRIMARY_STATE_UNCONFIGURED,
+    ),
+    edge(
+        T::TRANSITION_ON_CONFIGURE_ERROR,
+        ERROR,
+        S::TRANSITION_STATE_CONFIGURING,
+        S::TRANSITION_STATE_ERRORPROCESSING,
+    ),
+    edge(
+        T::TRANSITION_CLEANUP,
+        "cleanup",
+        S::PRIMARY_STATE_INACTIVE,
+        S::TRANSITION_STATE_CLEANINGUP,
+    ),
+    edge(
+        T::TRANSITION_ON_CLEANUP_SUCCESS,
+        SUCCESS,
+        S::TRANSITION_STATE_CLEANINGUP,
+        S::PRIMARY_STATE_UNCONFIGURED,
+    ),
+    edge(
+        T::TRANSITION_ON_CLEANUP_FAILURE,
+        FAILURE,
+        S::TRANSITION_STATE_CLEANINGUP,
+        S::PRIMARY_STATE_INACTIVE,
+    ),
+    edge(
+        T::TRANSITION_ON_CLEANUP_ERROR,
+        ERROR,
+        S::TRANSITION_STATE_CLEANINGUP,
+        S::TRANSITION_STATE_ERRORPROCESSING,
+    ),
+    edge(
+        T::TRANSITION_ACTIVATE,
+        "activate",
+        S::PRIMARY_STATE_INACTIVE,
+        S::TRANSITION_STATE_ACTIVATING,
+    ),
+    edge(
+        T::TRANSITION_ON_ACTIVATE_SUCCESS,
+        SUCCESS,
+        S::TRANSITION_STATE_ACTIVATING,
+        S::PRIMARY_STATE_ACTIVE,
+    ),
+    edge(
+        T::TRANSITION_ON_ACTIVATE_FAILURE,
+        FAILURE,
+        S::TRANSITION_STATE_ACTIVATING,
+        S::PRIMARY_STATE_INACTIVE,
+    ),
+    edge(
+        T::TRANSITION_ON_ACTIVATE_ERROR,
+        ERROR,
+        S::TRANSITION_STATE_ACTIVATING,
+        S::TRANSITION_STATE_ERRORPROCESSING,
+    ),
+    edge(
+        T::TRANSITION_DEACTIVATE,
+        "deactivate",
+        S::PRIMARY_STATE_ACTIVE,
+        S::TRANSITION_STATE_DEACTIVATING,
+    ),
+    edge(
+        T::TRANSITION_ON_DEACTIVATE_SUCCESS,
+        SUCCESS,
+        S::TRANSITION_STATE_DEACTIVATING,
+        S::PRIMARY_STATE_INACTIVE,
+    ),
+    edge(
+        T::TRANSITION_ON_DEACTIVATE_FAILURE,
+        FAILURE,
+        S::TRANSITION_STATE_DEACTIVATING,
+        S::PRIMARY_STATE_ACTIVE,
+    ),
+    edge(
+        T::TRANSITION_ON_DEACTIVATE_ERROR,
+        ERROR,
+        S::TRANSITION_STATE_DEACTIVATING,
+        S::TRANSITION_STATE_ERRORPROCESSING,
+    ),
+    edge(
+        T::TRANSITION_UNCONFIGURED_SHUTDOWN,
+        "shutdown",
+        S::PRIMARY_STATE_UNCONFIGURED,
+        S::TRANSITION_STATE_SHUTTINGDOWN,
+    ),
+    edge(
+        T::TRANSITION_INACTIVE_SHUTDOWN,
+        "shutdown",
+        S::PRIMARY_STATE_INACTIVE,
+        S::TRANSITION_STATE_SHUTTINGDOWN,
+    ),
+    edge(
+        T::TRANSITION_ACTIVE_SHUTDOWN,
+        "shutdown",
+        S::PRIMARY_STATE_ACTIVE,
+        S::TRANSITION_STATE_SHUTTINGDOWN,
+    ),
+    edge(
+        T::TRANSITION_ON_SHUTDOWN_SUCCESS,
+        SUCCESS,
+        S::TRANSITION_STATE_SHUTTINGDOWN,
+        S::PRIMARY_STATE_FINALIZED,
+    ),
+    edge(
+        T::TRANSITION_ON_SHUTDOWN_FAILURE,
+        FAILURE,
+        S::TRANSITION_STATE_SHUTTINGDOWN,
+        S::PRIMARY_STATE_FINALIZED,
+    ),
+    edge(
+        T::TRANSITION_ON_SHUTDOWN_ERROR,
+        ERROR,
+        S::TRANSITION_STATE_SHUTTINGDOWN,
+        S::TRANSITION_STATE_ERRORPROCESSING,
+    ),
+    edge(
+        T::TRANSITION_ON_ERROR_SUCCESS,
+        SUCCESS,
+        S::TRANSITION_STATE_ERRORPROCESSING,
+        S::PRIMARY_STATE_UNCONFIGURED,
+    ),
+    edge(
+        T::TRANSITION_ON_ERROR_FAILURE,
+        FAILURE,
+        S::TRANSITION_STATE_ERRORPROCESSING,
+        S::PRIMARY_STATE_FINALIZED,
+    ),
+    edge(
+        T::TRANSITION_ON_ERROR_ERROR,
+        ERROR,
+        S::TRANSITION_STATE_ERRORPROCESSING,
+        S::PRIMARY_STATE_FINALIZED,
+    ),
 ];
 
 /// The state `id` as a message (label `unknown` for an id the machine does not have).
@@ -199,10 +325,26 @@ mod tests {
     fn a_nav2_bringup_and_shutdown_walk_the_graph() {
         let mut s = S::PRIMARY_STATE_UNCONFIGURED;
         for (id, via, then) in [
-            (T::TRANSITION_CONFIGURE, S::TRANSITION_STATE_CONFIGURING, S::PRIMARY_STATE_INACTIVE),
-            (T::TRANSITION_ACTIVATE, S::TRANSITION_STATE_ACTIVATING, S::PRIMARY_STATE_ACTIVE),
-            (T::TRANSITION_DEACTIVATE, S::TRANSITION_STATE_DEACTIVATING, S::PRIMARY_STATE_INACTIVE),
-            (T::TRANSITION_CLEANUP, S::TRANSITION_STATE_CLEANINGUP, S::PRIMARY_STATE_UNCONFIGURED),
+            (
+                T::TRANSITION_CONFIGURE,
+                S::TRANSITION_STATE_CONFIGURING,
+                S::PRIMARY_STATE_INACTIVE,
+            ),
+            (
+                T::TRANSITION_ACTIVATE,
+                S::TRANSITION_STATE_ACTIVATING,
+                S::PRIMARY_STATE_ACTIVE,
+            ),
+            (
+                T::TRANSITION_DEACTIVATE,
+                S::TRANSITION_STATE_DEACTIVATING,
+                S::PRIMARY_STATE_INACTIVE,
+            ),
+            (
+                T::TRANSITION_CLEANUP,
+                S::TRANSITION_STATE_CLEANINGUP,
+                S::PRIMARY_STATE_UNCONFIGURED,
+            ),
             (
                 T::TRANSITION_UNCONFIGURED_SHUTDOWN,
                 S::TRANSITION_STATE_SHUTTINGDOWN,
@@ -226,7 +368,10 @@ mod tests {
         assert_eq!(requested(s, &ask(1, "deactivate")).unwrap().id, 4);
         let err = requested(s, &ask(T::TRANSITION_CONFIGURE, "")).unwrap_err();
         assert!(err.contains("state active"), "{err}");
-        assert!(err.contains("deactivate (4)") && err.contains("shutdown (7)"), "{err}");
+        assert!(
+            err.contains("deactivate (4)") && err.contains("shutdown (7)"),
+            "{err}"
+        );
         // The callbacks' own transitions cannot be asked for.
         assert!(
             requested(
@@ -240,14 +385,24 @@ mod tests {
     #[test]
     fn failures_go_back_and_errors_are_processed() {
         let c = S::TRANSITION_STATE_CONFIGURING;
-        assert_eq!(outcome(c, Outcome::Failure).unwrap().goal, S::PRIMARY_STATE_UNCONFIGURED);
-        assert_eq!(outcome(c, Outcome::Error).unwrap().goal, S::TRANSITION_STATE_ERRORPROCESSING);
+        assert_eq!(
+            outcome(c, Outcome::Failure).unwrap().goal,
+            S::PRIMARY_STATE_UNCONFIGURED
+        );
+        assert_eq!(
+            outcome(c, Outcome::Error).unwrap().goal,
+            S::TRANSITION_STATE_ERRORPROCESSING
+        );
         let e = S::TRANSITION_STATE_ERRORPROCESSING;
-        assert_eq!(outcome(e, Outcome::Success).unwrap().goal, S::PRIMARY_STATE_UNCONFIGURED);
+        assert_eq!(
+            outcome(e, Outcome::Success).unwrap().goal,
+            S::PRIMARY_STATE_UNCONFIGURED
+        );
         assert_eq!(outcome(S::PRIMARY_STATE_ACTIVE, Outcome::Success), None);
-        assert_eq!(all_states().len(), 10);
+        assert_eq!(all_states().len(), 11);
         assert_eq!(graph().len(), 25);
         assert_eq!(available(S::PRIMARY_STATE_INACTIVE).len(), 3);
         assert_eq!(state(99).label, "unknown");
+        assert_eq!(state(0).label, "unknown");
     }
 }

@@ -22,18 +22,18 @@ use super::parameters::ParamGate;
 use super::queue::InputQueue;
 use super::runner::{NodeSetup, Readers, Topics, lanes, make_publishers, subscribe_all};
 use super::services::{answer_all, server};
-use super::worker::{ControlLink, Received, Worker};
+use super::worker::{ControlLink, Received, Worker, WorkerFlags};
 use fpl_engine::Input;
 use fpl_engine::params::names::{NameError, NodeIdentity, RemapKind, RemapRule, resolve_name};
 use fpl_msgs::lifecycle_msgs::{State, Transition, TransitionDescription, TransitionEvent};
 use fpl_msgs::qos::TopicQos;
 use ros2_client::{Context, Message, Publisher};
+use serde::{Deserialize, Serialize};
 use std::cell::RefCell;
 use std::rc::Rc;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc;
-use serde::{Deserialize, Serialize};
 use std::time::Duration;
 
 /// `lifecycle_msgs/srv/ChangeState` request.
@@ -177,7 +177,12 @@ impl Managed {
             depth: 10,
             ..TopicQos::default()
         };
-        let events = dds::publisher(&context, &mut node.borrow_mut(), &names.transition_event, &qos)?;
+        let events = dds::publisher(
+            &context,
+            &mut node.borrow_mut(),
+            &names.transition_event,
+            &qos,
+        )?;
         Ok(Self {
             context,
             node,
@@ -228,7 +233,8 @@ impl Managed {
     /// As [`Managed::change_state`], with the reason of a failure (logged too).
     pub fn try_change_state(&mut self, asked: &Transition) -> Result<(), String> {
         let edge = lifecycle::requested(self.state, asked).inspect_err(|reason| {
-            self.logger.warn(&format!("~/change_state refused: {reason}"));
+            self.logger
+                .warn(&format!("~/change_state refused: {reason}"));
         })?;
         let from = lifecycle::state(self.state).label;
         self.take(&edge);
@@ -354,8 +360,10 @@ impl Managed {
             control_rx,
             Arc::clone(&self.logger),
             clock,
-            Arc::clone(&stop),
-            Arc::clone(&active),
+            WorkerFlags {
+                stop: Arc::clone(&stop),
+                active: Arc::clone(&active),
+            },
         );
         let (done_tx, done_rx) = mpsc::channel::<()>();
         let spawned = std::thread::Builder::new()
@@ -453,8 +461,10 @@ pub fn serve(
         "GetState",
     )?;
     let m = Rc::clone(managed);
-    answer_all(s, names.get_state.clone(), logger, move |_| GetStateResponse {
-        current_state: lifecycle::state(m.borrow().state()),
+    answer_all(s, names.get_state.clone(), logger, move |_| {
+        GetStateResponse {
+            current_state: lifecycle::state(m.borrow().state()),
+        }
     });
     let s = server::<EmptyLifecycleRequest, GetAvailableStatesResponse>(
         &mut n,
@@ -474,11 +484,14 @@ pub fn serve(
         "GetAvailableTransitions",
     )?;
     let m = Rc::clone(managed);
-    answer_all(s, names.get_available_transitions.clone(), logger, move |_| {
-        GetAvailableTransitionsResponse {
+    answer_all(
+        s,
+        names.get_available_transitions.clone(),
+        logger,
+        move |_| GetAvailableTransitionsResponse {
             available_transitions: lifecycle::available(m.borrow().state()),
-        }
-    });
+        },
+    );
     let s = server::<EmptyLifecycleRequest, GetAvailableTransitionsResponse>(
         &mut n,
         &names.get_transition_graph,
@@ -502,7 +515,10 @@ mod tests {
         let node = NodeIdentity::new("loc", "/robot1").unwrap();
         let names = LifecycleNames::resolve(&node, &[]).unwrap();
         assert_eq!(names.change_state, "/robot1/loc/change_state");
-        assert_eq!(names.get_transition_graph, "/robot1/loc/get_transition_graph");
+        assert_eq!(
+            names.get_transition_graph,
+            "/robot1/loc/get_transition_graph"
+        );
         assert_eq!(names.transition_event, "/robot1/loc/transition_event");
     }
 }

@@ -77,7 +77,7 @@ mod tests {
         let mut image = RgbImage::from_pixel(200, 120, Rgb([255, 255, 255]));
         for x in 20..180 {
             for y in 10..110 {
-                let edge = x < 23 || x >= 177 || y < 13 || y >= 107;
+                let edge = !(23..177).contains(&x) || !(13..107).contains(&y);
                 if edge {
                     image.put_pixel(x, y, Rgb([0, 0, 0]));
                 }

@@ -98,10 +98,19 @@ mod tests {
         let (arrow, text) = (&m.markers[1], &m.markers[2]);
         assert_eq!((arrow.kind, arrow.id), (Marker::ARROW, 0));
         assert!((arrow.scale.x - (MIN_ARROW_M + 0.75 * MASS_ARROW_M)).abs() < 1e-12);
-        assert_eq!((text.kind, text.id, text.text.as_str()), (Marker::TEXT_VIEW_FACING, 1, "75%"));
-        assert_eq!(m.markers[3].scale.x, MIN_ARROW_M, "a NaN mass draws as none");
+        assert_eq!(
+            (text.kind, text.id, text.text.as_str()),
+            (Marker::TEXT_VIEW_FACING, 1, "75%")
+        );
+        assert_eq!(
+            m.markers[3].scale.x, MIN_ARROW_M,
+            "a NaN mass draws as none"
+        );
         assert_eq!(m.markers[4].text, "0%");
         assert!(m.markers.iter().all(|k| k.header.frame_id == "map"));
-        assert_eq!(hypothesis_markers(&PoseArray::default(), &[]).markers.len(), 1);
+        assert_eq!(
+            hypothesis_markers(&PoseArray::default(), &[]).markers.len(),
+            1
+        );
     }
 }

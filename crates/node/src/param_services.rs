@@ -29,11 +29,7 @@ pub type SharedNode = Rc<RefCell<Node>>;
 const DEPTH_RECURSIVE: u64 = 0;
 
 /// Creates the six services under the node's fully qualified name `fqn` and their tasks.
-pub fn serve(
-    node: &SharedNode,
-    fqn: &str,
-    logger: &Arc<NodeLogger>,
-) -> Result<(), NodeError> {
+pub fn serve(node: &SharedNode, fqn: &str, logger: &Arc<NodeLogger>) -> Result<(), NodeError> {
     let name = |service: &str| format!("{}/{service}", fqn.trim_end_matches('/'));
     let pkg = "rcl_interfaces";
     let mut n = node.borrow_mut();
@@ -103,17 +99,12 @@ pub fn serve(
         "SetParametersAtomically",
     )?;
     let shared = Rc::clone(node);
-    answer_all(
-        s,
-        name("set_parameters_atomically"),
-        logger,
-        move |req| {
-            let n = shared.borrow();
-            SetParametersAtomicallyResponse {
-                result: result(set_atomically(&n, req.parameter)),
-            }
-        },
-    );
+    answer_all(s, name("set_parameters_atomically"), logger, move |req| {
+        let n = shared.borrow();
+        SetParametersAtomicallyResponse {
+            result: result(set_atomically(&n, req.parameter)),
+        }
+    });
 
     let s = server::<ListParametersRequest, ListParametersResponse>(
         &mut n,
@@ -161,7 +152,9 @@ fn result(r: Result<(), String>) -> raw::SetParametersResult {
 fn set_atomically(node: &Node, params: Vec<raw::Parameter>) -> Result<(), String> {
     let mut done: Vec<(String, ParameterValue)> = Vec::new();
     for p in params {
-        let old = node.get_parameter(&p.name).unwrap_or(ParameterValue::NotSet);
+        let old = node
+            .get_parameter(&p.name)
+            .unwrap_or(ParameterValue::NotSet);
         if let Err(reason) = node.set_parameter(&p.name, p.value.into()) {
             for (name, value) in done.into_iter().rev() {
                 let _ = node.set_parameter(&name, value);
@@ -209,10 +202,15 @@ mod tests {
 
     #[test]
     fn listing_follows_prefixes_and_depth_as_rclcpp() {
-        let names: Vec<String> = ["use_sim_time", "chunk.max_views", "chunk.min_views", "a.b.c"]
-            .iter()
-            .map(|s| s.to_string())
-            .collect();
+        let names: Vec<String> = [
+            "use_sim_time",
+            "chunk.max_views",
+            "chunk.min_views",
+            "a.b.c",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
         let all = list(&names, &[], DEPTH_RECURSIVE);
         assert_eq!(all.names.len(), 4);
         assert_eq!(all.prefixes, vec!["chunk".to_string(), "a.b".to_string()]);
@@ -220,8 +218,14 @@ mod tests {
         // rclcpp counts the separator after the prefix too.
         assert!(list(&names, &["chunk".to_string()], 1).names.is_empty());
         let chunk = list(&names, &["chunk".to_string()], 2);
-        assert_eq!(chunk.names, vec!["chunk.max_views".to_string(), "chunk.min_views".to_string()]);
+        assert_eq!(
+            chunk.names,
+            vec!["chunk.max_views".to_string(), "chunk.min_views".to_string()]
+        );
         assert!(list(&names, &["a".to_string()], 2).names.is_empty());
-        assert_eq!(list(&names, &["a".to_string()], 3).names, vec!["a.b.c".to_string()]);
+        assert_eq!(
+            list(&names, &["a".to_string()], 3).names,
+            vec!["a.b.c".to_string()]
+        );
     }
 }

@@ -7,8 +7,8 @@
 //! [`descriptor`] is what `ros2 param describe` shows: type, doc line, range, read-only.
 
 use fpl_engine::live_hooks::is_runtime_param;
-use fpl_engine::params::{ParamValue, Params};
 use fpl_engine::params::{ParamDescriptor, Range};
+use fpl_engine::params::{ParamValue, Params};
 use ros2_client::ParameterValue as RosValue;
 use ros2_client::parameters::raw;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -144,15 +144,29 @@ fn type_code(value: &ParamValue) -> u8 {
     }
 }
 
+/// The next representable f64 above (`up`) or below `x`; infinities and NaN stay.
+pub fn next_float(x: f64, up: bool) -> f64 {
+    if x.is_nan() || x.is_infinite() {
+        return x;
+    }
+    if x == 0.0 {
+        let tiny = f64::from_bits(1);
+        return if up { tiny } else { -tiny };
+    }
+    let bits = x.to_bits();
+    // Away from zero is one more in the bit pattern, for either sign.
+    f64::from_bits(if (x > 0.0) == up { bits + 1 } else { bits - 1 })
+}
+
 /// The range as ROS states it (closed ends): an open end becomes the nearest value inside.
 fn closed_ends(range: &Range) -> (f64, f64) {
     let from = if range.min_open {
-        range.min.next_up()
+        next_float(range.min, true)
     } else {
         range.min
     };
     let to = if range.max_open {
-        range.max.next_down()
+        next_float(range.max, false)
     } else {
         range.max
     };
@@ -182,13 +196,7 @@ pub fn descriptor(d: &ParamDescriptor) -> raw::ParameterDescriptor {
     let (mut floating_point_range, mut integer_range) = (Vec::new(), Vec::new());
     let mut constraints = vec![format!("type: {}", d.type_name)];
     if let Some(range) = &d.range {
-        constraints.push(format!(
-            "range: {}{}, {}{}",
-            if range.min_open { "(" } else { "[" },
-            range.min,
-            range.max,
-            if range.max_open { ")" } else { "]" }
-        ));
+        constraints.push(format!("range: {range}"));
         match d.default {
             ParamValue::Integer(_) => {
                 let (from_value, to_value) = integer_ends(range);
@@ -284,13 +292,25 @@ mod tests {
         for d in describe(&Params::names()) {
             for r in &d.floating_point_range {
                 let inside = [r.from_value, r.to_value];
-                let outside = [r.from_value.next_down(), r.to_value.next_up()];
-                for (x, ok) in inside.iter().map(|x| (x, true)).chain(outside.iter().map(|x| (x, false))) {
+                let outside = [
+                    next_float(r.from_value, false),
+                    next_float(r.to_value, true),
+                ];
+                for (x, ok) in inside
+                    .iter()
+                    .map(|x| (x, true))
+                    .chain(outside.iter().map(|x| (x, false)))
+                {
                     if !x.is_finite() {
                         continue;
                     }
                     let got = unconfigured.check(&d.name, &value_at(&d, *x, 0));
-                    assert_eq!(refused_by_range(&got, &d.name), !ok, "{} = {x}: {got:?}", d.name);
+                    assert_eq!(
+                        refused_by_range(&got, &d.name),
+                        !ok,
+                        "{} = {x}: {got:?}",
+                        d.name
+                    );
                     checked += 1;
                 }
             }
@@ -302,7 +322,12 @@ mod tests {
                     (r.to_value.saturating_add(1), r.to_value == i64::MAX),
                 ] {
                     let got = unconfigured.check(&d.name, &value_at(&d, 0.0, i));
-                    assert_eq!(refused_by_range(&got, &d.name), !ok, "{} = {i}: {got:?}", d.name);
+                    assert_eq!(
+                        refused_by_range(&got, &d.name),
+                        !ok,
+                        "{} = {i}: {got:?}",
+                        d.name
+                    );
                     checked += 1;
                 }
             }
@@ -323,11 +348,22 @@ mod tests {
         assert!(!d.read_only, "applied at run time");
         let d = by("diagnostics_rate");
         // (0, 100]: 0 itself is refused, so the range starts just above it.
-        assert_eq!(d.floating_point_range[0].from_value, 0.0_f64.next_up());
-        assert!(d.additional_constraints.contains("(0, 100]"), "{}", d.additional_constraints);
+        assert_eq!(d.floating_point_range[0].from_value, f64::from_bits(1));
+        assert_eq!(next_float(1.0, true), 1.0 + f64::EPSILON);
+        assert_eq!(next_float(-1.0, false), -1.0 - f64::EPSILON);
+        assert_eq!(next_float(1.0, false), 1.0 - f64::EPSILON / 2.0);
+        assert!(
+            d.additional_constraints.contains("(0, 100]"),
+            "{}",
+            d.additional_constraints
+        );
         let d = by("reconstruction.backend");
         assert_eq!(d.r#type, raw::ParameterType::STRING);
-        assert!(d.additional_constraints.contains("depth"), "{}", d.additional_constraints);
+        assert!(
+            d.additional_constraints.contains("depth"),
+            "{}",
+            d.additional_constraints
+        );
         let unknown = describe(&["nope".to_string()]);
         assert_eq!(unknown[0].r#type, raw::ParameterType::NOT_SET);
     }

@@ -562,12 +562,18 @@ mod tests {
         assert_eq!(setup.topics.outputs.floorplan_pose, "/global_pose");
         assert_eq!(setup.topics.outputs.alignment, "/robot1/loc/alignment");
         assert_eq!(setup.topics.outputs.hypotheses, "/robot1/loc/hypotheses");
-        assert_eq!(setup.topics.overlay, None, "publish.overlay is off by default");
+        assert_eq!(
+            setup.topics.overlay, None,
+            "publish.overlay is off by default"
+        );
         assert_eq!(
             setup.services.reinitialize,
             "/robot1/loc/reinitialize_global_localization"
         );
-        assert_eq!(setup.topics.inputs.name(InputTopic::InitialPose), "/initialpose");
+        assert_eq!(
+            setup.topics.inputs.name(InputTopic::InitialPose),
+            "/initialpose"
+        );
         assert_eq!(
             setup.topics.inputs.name(InputTopic::Depth),
             "/robot1/camera/depth/image_raw"

@@ -16,12 +16,12 @@ use fpl_msgs::floorplan_localizer::ChunkAlignment;
 use fpl_msgs::geometry_msgs::{PoseArray, PoseWithCovarianceStamped};
 use fpl_msgs::nav_msgs::OccupancyGrid;
 use fpl_msgs::sensor_msgs::Image;
-use fpl_msgs::visualization_msgs::MarkerArray;
 use fpl_msgs::tf2_msgs::TFMessage;
+use fpl_msgs::visualization_msgs::MarkerArray;
 use ros2_client::Publisher;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{Receiver, Sender};
 use std::time::{Duration, Instant};
 
@@ -74,6 +74,15 @@ impl ControlLink {
     }
 }
 
+/// What the lifecycle tells the worker.
+#[derive(Debug, Clone, Default)]
+pub struct WorkerFlags {
+    /// Set to stop the thread.
+    pub stop: Arc<AtomicBool>,
+    /// Set while the node is active: nothing is published while it is clear.
+    pub active: Arc<AtomicBool>,
+}
+
 /// The node's publishers.
 pub struct Publishers {
     /// `floorplan_pose`.
@@ -119,10 +128,8 @@ pub struct Worker {
     pub logger: Arc<NodeLogger>,
     /// The node clock.
     pub clock: NodeClock,
-    /// Set to stop.
-    pub stop: Arc<AtomicBool>,
-    /// Set while the node is active (lifecycle): nothing is published while it is clear.
-    pub active: Arc<AtomicBool>,
+    /// Stop and activity.
+    pub flags: WorkerFlags,
     was_active: bool,
     tf: TfRepublisher,
     jump: JumpDetector,
@@ -148,8 +155,7 @@ impl Worker {
         controls: Receiver<Control>,
         logger: Arc<NodeLogger>,
         clock: NodeClock,
-        stop: Arc<AtomicBool>,
-        active: Arc<AtomicBool>,
+        flags: WorkerFlags,
     ) -> Self {
         let p = engine.params().clone();
         let now = Instant::now();
@@ -163,8 +169,7 @@ impl Worker {
             controls,
             logger,
             clock,
-            stop,
-            active,
+            flags,
             was_active: false,
             jump: JumpDetector::default(),
             walls_generation: 0,
@@ -181,7 +186,7 @@ impl Worker {
 
     /// Runs until stopped or the queue closes.
     pub fn run(mut self) {
-        while !self.stop.load(Ordering::SeqCst) {
+        while !self.flags.stop.load(Ordering::SeqCst) {
             self.follow_activation();
             let deadline = self
                 .next_tf
@@ -244,7 +249,7 @@ impl Worker {
 
     /// Whether publications go out now.
     fn active(&self) -> bool {
-        self.active.load(Ordering::SeqCst)
+        self.flags.active.load(Ordering::SeqCst)
     }
 
     /// On activation, the latched outputs (`~/walls`, `map`) go out again and the timers

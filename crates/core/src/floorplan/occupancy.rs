@@ -48,7 +48,9 @@ pub fn occupancy(mask: &WallMask, close_px: usize) -> Vec<i8> {
         *d = 0;
     }
     let mut queue: VecDeque<usize> = (0..n).filter(|&i| dist[i] == 0).collect();
-    flood(&mut dist, &mut queue, w, h, |i, d| !mask.wall[i] && d <= close_px);
+    flood(&mut dist, &mut queue, w, h, |i, d| {
+        !mask.wall[i] && d <= close_px
+    });
     (0..n)
         .map(|i| {
             if mask.wall[i] {

@@ -29,8 +29,9 @@ pub use fpl_matcher::MatcherParams;
 pub use fpl_reconstruction::ReconstructionParams;
 pub use fpl_tracking::TrackingParams;
 pub use groups::{
-    AlignmentParams, ChunkParams, DdsParams, FloorplanParams, FrameParams, GravityParams, LifecycleParams,
-    MAX_VIEWS_PER_CHUNK, OnnxParams, PublishParams, QueueParams, TfParams, TopicParams,
+    AlignmentParams, ChunkParams, DdsParams, FloorplanParams, FrameParams, GravityParams,
+    LifecycleParams, MAX_VIEWS_PER_CHUNK, OnnxParams, PublishParams, QueueParams, TfParams,
+    TopicParams,
 };
 pub use value::ParamValue;
 
