@@ -71,6 +71,7 @@ class Peer:
         self.describe = n.create_client(DescribeParameters, f"{NODE}/describe_parameters")
         self.list = n.create_client(ListParameters, f"{NODE}/list_parameters")
         self.set = n.create_client(SetParameters, f"{NODE}/set_parameters")
+        self.change_ready = False
         self.events: list[TransitionEvent] = []
         self.maps: list[OccupancyGrid] = []
         self.diagnostics: list[DiagnosticArray] = []
@@ -83,20 +84,32 @@ class Peer:
     def spin(self, t: float = 0.02) -> None:
         rclpy.spin_once(self.node, timeout_sec=t)
 
-    def call(self, client, request, timeout_s: float = TIMEOUT_S):
+    def call(self, client, request, timeout_s: float = TIMEOUT_S, attempts: int = 4):
+        """The response to `request`, sent again when none came: a DDS service reply is lost
+        when the server's reply writer has not yet matched this client's reader (the client
+        sees the service before the server sees the client). Only for requests that may be
+        repeated; `transition` warms its client up with a request that changes nothing."""
         assert client.wait_for_service(timeout_sec=timeout_s), client.srv_name
-        future = client.call_async(request)
-        assert wait_until(future.done, timeout_s, spin=self.spin), client.srv_name
-        return future.result()
+        for _ in range(attempts):
+            future = client.call_async(request)
+            if wait_until(future.done, timeout_s / attempts, spin=self.spin):
+                return future.result()
+        raise AssertionError(f"{client.srv_name}: no response in {timeout_s} s")
 
     def state(self) -> tuple[int, str]:
         s = self.call(self.get_state, GetState.Request()).current_state
         return s.id, s.label
 
     def transition(self, tid: int) -> bool:
+        if not self.change_ready:
+            # A transition no state has: refused, and once answered the reply path is matched.
+            nothing = ChangeState.Request()
+            nothing.transition.id = 99
+            assert not self.call(self.change, nothing).success
+            self.change_ready = True
         req = ChangeState.Request()
         req.transition.id = tid
-        return self.call(self.change, req).success
+        return self.call(self.change, req, attempts=1).success
 
     def set_params(self, pairs: list[tuple[str, ParameterValue]]):
         req = SetParameters.Request()
@@ -348,3 +361,35 @@ def test_every_parameter_is_described_with_the_validators_range(start_node):
     finally:
         peer.node.destroy_node()
     assert node.alive(), node.log()
+
+
+def test_autostart_comes_up_active_and_shuts_down_from_active(start_node, tmp_path):
+    """`lifecycle.autostart: true` (the default): the node is active at start, as before the
+    lifecycle, with its map out; shutdown from active (nav2's path on a fault) finalizes it
+    and stops its publications."""
+    plan = write_drawing(tmp_path)
+    node = start_node("-p", f"floorplan.path:={plan}",
+                      "-p", f"floorplan.resolution:={RESOLUTION}",
+                      "-p", f"floorplan.origin:=[{ORIGIN[0]}, {ORIGIN[1]}, 0.0]",
+                      "-p", "matcher.backend:=ground_truth",
+                      "-p", "diagnostics_rate:=5.0")
+    peer = Peer()
+    try:
+        assert peer.state() == (State.PRIMARY_STATE_ACTIVE, "active"), node.log()
+        assert wait_until(lambda: peer.maps and len(peer.diagnostics) >= 2, TIMEOUT_S,
+                          spin=peer.spin), node.log()
+        check_map(peer.maps[0])
+        assert peer.transition(Transition.TRANSITION_ACTIVE_SHUTDOWN)
+        assert peer.state() == (State.PRIMARY_STATE_FINALIZED, "finalized")
+        for _ in range(10):
+            peer.spin(0.02)
+        seen = len(peer.diagnostics)
+        for _ in range(75):
+            peer.spin(0.02)
+        assert len(peer.diagnostics) == seen, "finalized: nothing published"
+        got = [(e.transition.id, e.goal_state.id) for e in peer.events]
+        assert got[-2:] == [(7, 12), (50, 4)], got
+        assert node.alive(), node.log()
+    finally:
+        peer.node.destroy_node()
+    assert node.stop() == 0, node.log()
