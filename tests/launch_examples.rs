@@ -457,7 +457,10 @@ fn the_nav2_bringup_hands_the_node_to_a_lifecycle_manager_without_bond() {
         .into_iter()
         .find(|t| attribute(t, "pkg").as_deref() == Some("nav2_lifecycle_manager"))
         .unwrap();
-    assert_eq!(attribute(manager, "exec").as_deref(), Some("lifecycle_manager"));
+    assert_eq!(
+        attribute(manager, "exec").as_deref(),
+        Some("lifecycle_manager")
+    );
     let start = xml.find(manager).unwrap();
     let body = &xml[start..start + xml[start..].find("</node>").unwrap()];
     let param = |name: &str| {
@@ -466,7 +469,10 @@ fn the_nav2_bringup_hands_the_node_to_a_lifecycle_manager_without_bond() {
             .find(|p| attribute(p, "name").as_deref() == Some(name))
             .and_then(|p| attribute(p, "value"))
     };
-    assert_eq!(param("node_names").as_deref(), Some("[floorplan_localizer]"));
+    assert_eq!(
+        param("node_names").as_deref(),
+        Some("[floorplan_localizer]")
+    );
     assert_eq!(param("autostart").as_deref(), Some("true"));
     // The node has no bond heartbeat: a nonzero timeout would make the manager give up on it.
     assert_eq!(param("bond_timeout").as_deref(), Some("0.0"));
