@@ -2,9 +2,9 @@
 //! belief read from a drawing, so a user sees what the localizer sees before driving:
 //! `DIR/walls.png` (the mask, white walls on black, at the mask's own size),
 //! `DIR/overlay.png` (the drawing reduced to that size, dimmed, with the walls in red) and
-//! `DIR/walls.json` (sizes, background, ink range, wall fraction, warnings). A DXF drawing is
-//! first drawn as `floorplan.path` draws it (`--resolution`, `--wall-layers`); its raster is
-//! `DIR/plan.png`.
+//! `DIR/walls.json` (sizes, background, ink range, wall fraction, warnings). A DXF or SVG
+//! drawing is first drawn as `floorplan.path` draws it (`--resolution`, `--wall-layers`); its
+//! raster is `DIR/plan.png`.
 
 use anyhow::{Context, Result, bail};
 use fpl_core::floorplan::walls::{WallMask, ink_colours, keep_colours, parse_colours};
@@ -28,11 +28,12 @@ pub struct WallsArgs {
     /// Output folder (created): walls.png, overlay.png, walls.json.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
-    /// DXF only: metres per pixel of the raster (`floorplan.resolution`; 0 = 0.05).
+    /// DXF: metres per pixel of the raster (`floorplan.resolution`; 0 = 0.05). SVG: metres per
+    /// user unit (0 = unknown, one pixel per unit).
     #[arg(long, default_value_t = 0.0)]
     pub resolution: f64,
-    /// DXF only: the layers that hold walls, comma separated (`floorplan.wall_layers`; empty =
-    /// every layer).
+    /// DXF and SVG: the layers (SVG: group or element ids) that hold walls, comma separated
+    /// (`floorplan.wall_layers`; empty = every layer).
     #[arg(long, default_value = "")]
     pub wall_layers: String,
     /// Raster drawings: keep only these colour layers as walls (`floorplan.wall_colours`,
@@ -102,7 +103,7 @@ pub fn run(args: &WallsArgs) -> Result<()> {
         }
     }
     let overlay = overlay(plan, &mask);
-    if file.source.contains("(DXF") {
+    if file.source.contains("(DXF") || file.source.contains("(SVG") {
         let plan_png = args.out.join("plan.png");
         plan.save(&plan_png)
             .with_context(|| format!("cannot write {}", plan_png.display()))?;

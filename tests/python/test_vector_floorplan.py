@@ -1,4 +1,5 @@
-"""DXF floorplans written by the Python `ezdxf` package (independent of the Rust `dxf` crate).
+"""DXF floorplans written by the Python `ezdxf` package (independent of the Rust `dxf` crate),
+and SVG floorplans written by `svgwrite` (independent of the Rust `usvg` crate).
 
 The building of `sim_bag.py` is written as a DXF in metres: each wall a closed LWPOLYLINE on
 layer A-WALL, furniture circles on A-FURN, labels on A-TEXT. Checked:
@@ -9,17 +10,23 @@ layer A-WALL, furniture circles on A-FURN, labels on A-TEXT. Checked:
   the bag's views on the DXF's own coordinates (the bag carries no floorplan image): each
   published view pose within 0.15 m and 3 deg of the truth, checked with numpy from the output
   bag read by `rosbags`.
+The same building as an SVG (one user unit = 0.1 m, y down, walls as rects in group `walls`,
+furniture circles in group `furniture`, labels as text): `walls --wall-layers walls` matches
+OpenCV's rectangles (F1 >= 0.9) without the furniture, and `replay` with `floorplan.path:
+plan.svg` localizes the views within 0.15 m and 3 deg with the classical matcher.
 """
 
 from __future__ import annotations
 
 import json
 import math
+import re
 
 import cv2
 import ezdxf
 import numpy as np
 import pytest
+import svgwrite
 
 import sim_bag as sb
 from test_replay_e2e import heading_error_deg, posed_views, replay, views_by_stamp
@@ -44,11 +51,40 @@ def write_dxf(world: sb.World, path):
     doc.saveas(path)
 
 
+SVG_UNIT_M = 0.1  # metres per SVG user unit (floorplan.resolution for an SVG)
+
+
+def svg_frame(world: sb.World):
+    """The SVG canvas: the walls' extent plus 1 m, as (origin x, origin y, width, height) in
+    metres; map (x, y) is user unit ((x - ox) / u, (H - (y - oy)) / u)."""
+    xs = [v for b in world.walls for v in (b.lo[0], b.hi[0])]
+    ys = [v for b in world.walls for v in (b.lo[1], b.hi[1])]
+    return min(xs) - 1.0, min(ys) - 1.0, max(xs) - min(xs) + 2.0, max(ys) - min(ys) + 2.0
+
+
+def write_svg(world: sb.World, path):
+    ox, oy, w, h = svg_frame(world)
+    u = SVG_UNIT_M
+    dwg = svgwrite.Drawing(str(path), size=(w / u, h / u))
+    walls = dwg.add(dwg.g(id="walls", fill="black", stroke="black"))
+    furniture = dwg.add(dwg.g(id="furniture", fill="none", stroke="black"))
+    for b in world.walls:
+        (x0, y0, _), (x1, y1, _) = b.lo, b.hi
+        walls.add(dwg.rect(insert=((x0 - ox) / u, (h - (y1 - oy)) / u),
+                           size=((x1 - x0) / u, (y1 - y0) / u)))
+    for b in world.clutter:
+        cx, cy = (b.lo[0] + b.hi[0]) / 2, (b.lo[1] + b.hi[1]) / 2
+        furniture.add(dwg.circle(center=((cx - ox) / u, (h - (cy - oy)) / u), r=0.3 / u))
+        dwg.add(dwg.text("CHAIR", insert=((cx - ox) / u, (h - (cy - oy)) / u)))
+    dwg.save()
+
+
 @pytest.fixture(scope="module")
 def sim(tmp_path_factory):
     folder = tmp_path_factory.mktemp("dxf")
     sim = sb.write_bag(folder, "mcap", sb.SimConfig(floorplan=False, num_views=30, max_views=10))
     write_dxf(sim.world, folder / "plan.dxf")
+    write_svg(sim.world, folder / "plan.svg")
     return sim
 
 
@@ -117,6 +153,51 @@ def test_replay_localizes_on_the_dxf_with_the_classical_matcher(run_fpl, sim, tm
                         sim.floorplan, sim.views, sim.intrinsics)
     out = replay(run_fpl, dxf_sim, tmp_path / "out")
     assert "DXF" in out.proc.stderr
+    truth = views_by_stamp(sim)
+    posed = list(posed_views(out))
+    assert len(posed) >= 10, out.proc.stderr
+    for stamp, estimate in posed:
+        true = truth[stamp].map_from_optical
+        assert np.linalg.norm(estimate[:2, 3] - true[:2, 3]) < 0.15, stamp
+        assert heading_error_deg(estimate, true) < 3.0, stamp
+
+
+def test_the_svg_wall_group_is_drawn_where_its_rectangles_are(run_fpl, sim, tmp_path):
+    out = tmp_path / "svg"
+    proc = run_fpl("walls", "--floorplan", sim.bag.parent / "plan.svg", "--out", out,
+                   "--resolution", SVG_UNIT_M, "--wall-layers", "walls")
+    assert "walls: %d" % len(sim.world.walls) in proc.stdout, proc.stdout
+    mask = cv2.imread(str(out / "walls.png"), cv2.IMREAD_GRAYSCALE) > 127
+    ox, oy, w, h = svg_frame(sim.world)
+    assert mask.shape == (math.ceil(h / RESOLUTION_M - 1e-6), math.ceil(w / RESOLUTION_M - 1e-6))
+    walls = truth_raster(sim.world.walls, (ox, oy), mask.shape)
+    precision, recall, f1 = score(mask, walls)
+    assert f1 >= 0.9, (precision, recall, f1)
+    furniture = np.zeros(mask.shape, np.uint8)
+    for b in sim.world.clutter:
+        cx, cy = (b.lo[0] + b.hi[0]) / 2, (b.lo[1] + b.hi[1]) / 2
+        u, v = (cx - ox) / RESOLUTION_M, mask.shape[0] - (cy - oy) / RESOLUTION_M
+        cv2.circle(furniture, (round(u), round(v)), round(0.35 / RESOLUTION_M), 1, -1)
+    disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (7, 7))
+    furniture = (furniture > 0) & ~(cv2.dilate(walls, disc) > 0)
+    assert not (mask & furniture).any()
+
+
+def test_replay_localizes_on_the_svg_with_the_classical_matcher(run_fpl, sim, tmp_path):
+    ox, oy, _, _ = svg_frame(sim.world)
+    params = sim.params.read_text()
+    params = re.sub(r"\n      resolution: [^\n]*", f"\n      resolution: {SVG_UNIT_M}", params, 1)
+    params = re.sub(r"\n      origin: [^\n]*", f"\n      origin: [{ox}, {oy}, 0.0]", params, 1)
+    params = params.replace("      resolution:", "      path: plan.svg\n      wall_layers: walls\n"
+                            "      resolution:", 1)
+    params = params.replace("backend: ground_truth", "backend: classical", 1)
+    assert f"origin: [{ox}" in params, params
+    sim_params = sim.bag.parent / "svg.params.yaml"
+    sim_params.write_text(params)
+    svg_sim = sb.SimBag(sim.config, sim.bag, sim.storage_file, sim_params, sim.world,
+                        sim.floorplan, sim.views, sim.intrinsics)
+    out = replay(run_fpl, svg_sim, tmp_path / "out")
+    assert "SVG" in out.proc.stderr
     truth = views_by_stamp(sim)
     posed = list(posed_views(out))
     assert len(posed) >= 10, out.proc.stderr

@@ -39,8 +39,9 @@ pub fn load_floorplan(path: &Path) -> Result<FloorplanFile, FloorplanFileError> 
     load_floorplan_with(path, &VectorOptions::default())
 }
 
-/// Loads the floorplan at `path`: a raster drawing, a map_server YAML, or a `.dxf` drawn by
-/// `vector` (its resolution and origin then come from the file's coordinates).
+/// Loads the floorplan at `path`: a raster drawing, a map_server YAML, a `.dxf` drawn by
+/// `vector` (its resolution and origin then come from the file's coordinates), or a `.svg`
+/// whose wall layers `vector` names.
 pub fn load_floorplan_with(
     path: &Path,
     vector: &VectorOptions,
@@ -55,6 +56,11 @@ pub fn load_floorplan_with(
         .map(str::to_ascii_lowercase);
     if extension.as_deref() == Some("dxf") {
         return load_dxf(path, vector).map(|plan| plan.file).map_err(error);
+    }
+    if extension.as_deref() == Some("svg") {
+        return crate::svg::load_svg(path, vector)
+            .map(|plan| plan.file)
+            .map_err(error);
     }
     let is_yaml = matches!(extension.as_deref(), Some("yaml" | "yml"));
     if !is_yaml {

@@ -6,5 +6,6 @@
 pub mod bag;
 pub mod drawing;
 pub mod ply;
+pub mod svg;
 pub mod vector;
 pub use fpl_engine::yaml;

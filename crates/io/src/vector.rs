@@ -300,7 +300,7 @@ fn arc(c: [f64; 2], r: f64, start: f64, end: f64, tol_m: f64, out: &mut Vec<Segm
 }
 
 /// Draws a [`LINE_WIDTH_PX`]-wide black segment between pixel positions.
-fn draw_segment(img: &mut RgbImage, a: [f64; 2], b: [f64; 2]) {
+pub(crate) fn draw_segment(img: &mut RgbImage, a: [f64; 2], b: [f64; 2]) {
     let (w, h) = (i64::from(img.width()), i64::from(img.height()));
     let len = ((b[0] - a[0]).hypot(b[1] - a[1])).ceil().max(1.0);
     let n = (2.0 * len) as usize;

@@ -105,13 +105,13 @@ fn topic_rules(t: &TopicParams) -> Result<(), ParamError> {
 param_group! {
     /// The floorplan drawing (`floorplan.*`, method.md §3.3).
     pub struct FloorplanParams {
-        /// PNG/JPG, map_server YAML or DXF used instead of the topic (relative: to the params file that sets it); empty = use the topic.
+        /// PNG/JPG, map_server YAML, DXF or SVG used instead of the topic (relative: to the params file that sets it); empty = use the topic.
         path: String = String::new(),
-        /// DXF floorplans: the layers that hold walls, comma separated (case ignored); empty = every layer.
+        /// DXF and SVG floorplans: the layers (SVG: group or element ids) that hold walls, comma separated (case ignored); empty = every layer.
         wall_layers: String = String::new(),
         /// Raster floorplans: the colours of the layers that hold walls (`#rrggbb`, comma separated; `walls` lists a drawing's layers); other ink is ignored. Empty = all ink.
         wall_colours: String = String::new(),
-        /// Metres per floorplan pixel; 0 = unknown (poses are then in floorplan pixels).
+        /// Metres per floorplan pixel (SVG: per user unit); 0 = unknown (poses are then in floorplan pixels).
         resolution: f64 = 0.0 => Range::closed(0.0, 1e3),
         /// [x, y, yaw] of the image's bottom-left corner in frames.map (map_server convention).
         origin: [f64; 3] = [0.0, 0.0, 0.0] => Range::closed(-MAX_COORDINATE_M, MAX_COORDINATE_M),
