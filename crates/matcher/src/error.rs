@@ -101,10 +101,12 @@ pub enum MatcherError {
         height: u32,
     },
     /// The classical search produced no candidate at all.
-    #[error("no alignment candidate among {hypotheses} rotation/scale hypotheses")]
+    #[error("no alignment candidate among {hypotheses} rotation/scale hypotheses: {why}")]
     NoAlignment {
         /// Hypotheses searched.
         hypotheses: usize,
+        /// What about the chunk or the drawing made every placement fail.
+        why: String,
     },
     /// The map geometry is invalid.
     #[error(transparent)]

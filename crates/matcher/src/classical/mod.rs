@@ -345,6 +345,7 @@ impl ClassicalMatcher {
         let Some(best) = ranked.first().copied() else {
             return Err(MatcherError::NoAlignment {
                 hypotheses: hypotheses.len(),
+                why: no_alignment_reason(&plan, points.len(), &shape, known),
             });
         };
         let alternative_fit = ranked.get(1).map(|c| c.fit);
@@ -617,6 +618,37 @@ fn pick_distinct(coarse: &[Candidate], n: usize, shape: &Footprint) -> Vec<Candi
         }
     }
     picked
+}
+
+/// Wall pixels below which a chunk's density map is too sparse to place (a few wall
+/// fragments fit almost anywhere, or nowhere).
+const SPARSE_WALL_PIXELS: usize = 200;
+
+/// Why no placement of the chunk survived: the chunk's walls too sparse, its known scale too
+/// large for the drawing, or (otherwise) no placement inside the drawing fitting its walls.
+fn no_alignment_reason(
+    plan: &PlanFeatures,
+    wall_pixels: usize,
+    shape: &Footprint,
+    known_scale: Option<f64>,
+) -> String {
+    let long = f64::from(plan.original_width.max(plan.original_height));
+    if let Some(s) = known_scale {
+        let span = shape.extent_px * s;
+        if span > long {
+            return format!(
+                "scale out of range: at the known scale the chunk spans {span:.0} drawing px, \
+                 more than the drawing's {long:.0} px (check floorplan.resolution)"
+            );
+        }
+    }
+    if wall_pixels < SPARSE_WALL_PIXELS {
+        return format!(
+            "too sparse: the chunk's density map has {wall_pixels} wall pixels \
+             (fewer than {SPARSE_WALL_PIXELS}); more views or more walls in view are needed"
+        );
+    }
+    "no placement inside the drawing fits the chunk's walls".to_string()
 }
 
 /// Where the density's wall mass is.

@@ -248,3 +248,31 @@ fn find_returns_correspondences_and_caches_the_plan() {
         .is_err()
     );
 }
+
+#[test]
+fn a_failed_placement_says_why() {
+    use super::plan_features::PlanFeatures;
+    use super::{Footprint, no_alignment_reason};
+    let mut img = RgbImage::from_pixel(400, 300, image::Rgb([255, 255, 255]));
+    for x in 50..350 {
+        for t in 0..4 {
+            img.put_pixel(x, 50 + t, image::Rgb([0, 0, 0]));
+            img.put_pixel(x, 250 + t, image::Rgb([0, 0, 0]));
+        }
+    }
+    let plan = PlanFeatures::from_image(&img).unwrap();
+    let shape = Footprint {
+        centroid: Point2::origin(),
+        extent_px: 300.0,
+    };
+    let why = no_alignment_reason(&plan, 5000, &shape, Some(2.0));
+    assert!(why.starts_with("scale out of range"), "{why}");
+    assert!(why.contains("600") && why.contains("400"), "{why}");
+    let why = no_alignment_reason(&plan, 50, &shape, Some(1.0));
+    assert!(
+        why.starts_with("too sparse") && why.contains("50 wall pixels"),
+        "{why}"
+    );
+    let why = no_alignment_reason(&plan, 5000, &shape, None);
+    assert!(why.starts_with("no placement"), "{why}");
+}
