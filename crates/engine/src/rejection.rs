@@ -197,7 +197,10 @@ mod tests {
             ChunkRejection::NoModel { correspondences: 4 },
             ChunkRejection::Reconstruction(ReconstructionError::NoViews),
             ChunkRejection::Gravity(GravityStepError::NoImuSamples),
-            ChunkRejection::Matcher(MatcherError::NoAlignment { hypotheses: 12 }),
+            ChunkRejection::Matcher(MatcherError::NoAlignment {
+                hypotheses: 12,
+                why: "too sparse".into(),
+            }),
             ChunkRejection::Matcher(MatcherError::MissingTruth {
                 backend: "ground_truth",
             }),
