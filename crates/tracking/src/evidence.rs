@@ -52,8 +52,8 @@ pub const CLASSICAL_LO: f32 = -0.5;
 pub const CLASSICAL_HI: f32 = 1.0;
 /// Log-likelihood ratios of the classical matcher's scores.
 pub const CLASSICAL_LLR: [f32; 16] = [
-    -6.0704, -4.6742, -3.9243, -3.0994, -2.9156, -2.5213, -0.6075, 1.5715, 3.1444, 4.7305, 5.9952,
-    7.1652, 8.5738, 8.5738, 8.5738, 8.5738,
+    -6.0718, -4.6683, -3.9237, -3.1002, -2.9163, -2.5208, -0.6072, 1.5647, 3.1475, 4.7597, 6.0623,
+    7.2332, 8.5738, 8.5738, 8.5738, 8.5738,
 ];
 /// Raw score of the learned table's first entry.
 pub const LEARNED_LO: f32 = 0.0;
