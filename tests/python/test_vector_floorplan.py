@@ -205,3 +205,45 @@ def test_replay_localizes_on_the_svg_with_the_classical_matcher(run_fpl, sim, tm
         true = truth[stamp].map_from_optical
         assert np.linalg.norm(estimate[:2, 3] - true[:2, 3]) < 0.15, stamp
         assert heading_error_deg(estimate, true) < 3.0, stamp
+
+
+def test_polyline_bulges_are_drawn_as_the_arcs_ezdxf_computes(run_fpl, tmp_path):
+    """A rounded room: an LWPOLYLINE with two bulged segments (a half circle and a quarter
+    arc the other way) on A-WALL. The arcs' centres and angles come from ezdxf's own
+    `bulge_to_arc`; OpenCV draws them (cv2.ellipse) on the raster and the mask matches that
+    drawing (F1 >= 0.9 at 2 px), where chords would miss the half circle's far side by 2 m."""
+    from ezdxf.math import bulge_to_arc
+    points = [(0.0, 0.0, 0.0), (4.0, 0.0, 1.0), (4.0, 4.0, -0.4142135623730951),
+              (2.0, 6.0, 0.0), (0.0, 6.0, 0.0)]  # (x, y, bulge of the segment to the next)
+    doc = ezdxf.new("R2013", units=6)
+    doc.layers.add("A-WALL")
+    doc.modelspace().add_lwpolyline(points, format="xyb", close=True,
+                                    dxfattribs={"layer": "A-WALL"})
+    path = tmp_path / "round.dxf"
+    doc.saveas(path)
+    out = tmp_path / "walls"
+    run_fpl("walls", "--floorplan", path, "--out", out, "--resolution", RESOLUTION_M)
+    mask = cv2.imread(str(out / "walls.png"), cv2.IMREAD_GRAYSCALE) > 127
+    # The extent: x from 0 to 6 (the half circle about (4, 2) reaches x = 6), y from 0 to 6.
+    origin = (-1.0, -1.0)
+
+    def px(x, y):
+        return (x - origin[0]) / RESOLUTION_M, mask.shape[0] - (y - origin[1]) / RESOLUTION_M
+
+    truth = np.zeros(mask.shape, np.uint8)
+    for (x0, y0, b), (x1, y1, _) in zip(points, points[1:] + points[:1]):
+        if b == 0.0:
+            cv2.line(truth, [round(v) for v in px(x0, y0)], [round(v) for v in px(x1, y1)],
+                     1, 2)
+            continue
+        centre, start, end, radius = bulge_to_arc((x0, y0), (x1, y1), b)
+        sweep = math.degrees((end - start) % (2 * math.pi))
+        # Image rows grow downwards: the counter-clockwise map angle a is -a in the image.
+        cv2.ellipse(truth, [round(v) for v in px(centre.x, centre.y)],
+                    (round(radius / RESOLUTION_M),) * 2, 0.0, -math.degrees(start),
+                    -math.degrees(start) - sweep, 1, 2)
+    precision, recall, f1 = score(mask, truth)
+    assert f1 >= 0.9, (precision, recall, f1)
+    # The half circle's far point (6, 2) is drawn; the chord alone stops at x = 4.
+    u, v = px(6.0, 2.0)
+    assert mask[round(v) - 2:round(v) + 3, round(u) - 3:round(u) + 2].any()

@@ -4,7 +4,7 @@
 //! coordinates: DXF x / y (in the file's `$INSUNITS`, metres when unitless) are map x / y, so
 //! the raster's origin is the drawing's lower-left corner less [`MARGIN_M`].
 //!
-//! Drawn: LINE, LWPOLYLINE and POLYLINE (straight segments; bulges are drawn as chords),
+//! Drawn: LINE, LWPOLYLINE and POLYLINE (straight segments, and arcs where a vertex has a bulge),
 //! ARC, CIRCLE, SOLID and TRACE outlines. Not drawn: block references (INSERT), text,
 //! hatches, splines and dimensions; [`VectorPlan::skipped`] counts them.
 
@@ -217,16 +217,21 @@ fn entity_segments(
     };
     match entity {
         E::Line(l) => out.push((p(l.p1.x, l.p1.y), p(l.p2.x, l.p2.y))),
-        E::LwPolyline(l) => chain(
-            l.vertices.iter().map(|v| p(v.x, v.y)).collect(),
+        E::LwPolyline(l) => bulged_chain(
+            &l.vertices
+                .iter()
+                .map(|v| (p(v.x, v.y), v.bulge))
+                .collect::<Vec<_>>(),
             l.is_closed(),
+            arc_tol_m,
             out,
         ),
-        E::Polyline(l) => chain(
-            l.vertices()
-                .map(|v| p(v.location.x, v.location.y))
-                .collect(),
+        E::Polyline(l) => bulged_chain(
+            &l.vertices()
+                .map(|v| (p(v.location.x, v.location.y), v.bulge))
+                .collect::<Vec<_>>(),
             l.is_closed(),
+            arc_tol_m,
             out,
         ),
         E::Circle(c) => arc(
@@ -277,6 +282,45 @@ fn entity_segments(
         }
     }
     Ok(())
+}
+
+/// A polyline whose vertices carry DXF bulges: the segment from a vertex to the next is
+/// straight for bulge 0, else an arc whose included angle is `4 atan(bulge)`, counter-clockwise
+/// for a positive bulge.
+fn bulged_chain(vertices: &[([f64; 2], f64)], closed: bool, tol_m: f64, out: &mut Vec<Segment>) {
+    let n = vertices.len();
+    let edges = if closed && n > 2 {
+        n
+    } else {
+        n.saturating_sub(1)
+    };
+    for k in 0..edges {
+        let (a, bulge) = vertices[k];
+        let (b, _) = vertices[(k + 1) % n];
+        bulge_segment(a, b, bulge, tol_m, out);
+    }
+}
+
+/// One polyline segment from `a` to `b` with `bulge`.
+fn bulge_segment(a: [f64; 2], b: [f64; 2], bulge: f64, tol_m: f64, out: &mut Vec<Segment>) {
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    let d = dx.hypot(dy);
+    if !(bulge.is_finite() && bulge.abs() > 1e-9 && d > 0.0) {
+        out.push((a, b));
+        return;
+    }
+    // The centre lies on the chord's perpendicular bisector, (d / 2)(1 - b^2) / (2 b) to the
+    // left of the direction a -> b.
+    let offset = 0.5 * d * (1.0 - bulge * bulge) / (2.0 * bulge);
+    let (nx, ny) = (-dy / d, dx / d);
+    let c = [
+        0.5 * (a[0] + b[0]) + offset * nx,
+        0.5 * (a[1] + b[1]) + offset * ny,
+    ];
+    let r = (a[0] - c[0]).hypot(a[1] - c[1]);
+    let angle = |p: [f64; 2]| (p[1] - c[1]).atan2(p[0] - c[0]).to_degrees();
+    let (from, to) = if bulge > 0.0 { (a, b) } else { (b, a) };
+    arc(c, r, angle(from), angle(to), tol_m, out);
 }
 
 /// An arc (degrees, counter-clockwise from `start` to `end`) as chords within `tol_m`.
@@ -404,6 +448,46 @@ mod tests {
         assert_eq!(plan.skipped.get("layer FURNITURE"), Some(&1));
         let every = load_dxf(&path, &VectorOptions::from_params(0.05, "")).unwrap();
         assert!(dark(&every.file.image, 2.4, 3.0, &every.file));
+    }
+
+    #[test]
+    fn bulges_are_drawn_as_their_arcs() {
+        // (0, 0) -> (2, 0) with bulge 1: a half circle of radius 1 about (1, 0), counter-
+        // clockwise, so through (1, -1); with bulge -1 through (1, 1).
+        for (bulge, y) in [(1.0, -1.0), (-1.0, 1.0)] {
+            let mut out = Vec::new();
+            bulged_chain(
+                &[([0.0, 0.0], bulge), ([2.0, 0.0], 0.0)],
+                false,
+                1e-3,
+                &mut out,
+            );
+            assert!(out.len() > 8, "{}", out.len());
+            for (a, _) in &out {
+                assert!(((a[0] - 1.0).hypot(a[1]) - 1.0).abs() < 1e-9, "{a:?}");
+                assert!(a[1] * y >= -1e-9, "{bulge}: {a:?} on the wrong side");
+            }
+            let deepest = out.iter().map(|(a, _)| a[1] * y).fold(0.0, f64::max);
+            assert!((deepest - 1.0).abs() < 1e-3, "{deepest}");
+        }
+        // A quarter arc: bulge tan(22.5 deg) from (1, 0) to (0, 1) about the origin.
+        let mut out = Vec::new();
+        let b = 22.5_f64.to_radians().tan();
+        bulged_chain(&[([1.0, 0.0], b), ([0.0, 1.0], 0.0)], false, 1e-3, &mut out);
+        for (a, c) in &out {
+            assert!((a[0].hypot(a[1]) - 1.0).abs() < 1e-9 && a[0] >= -1e-9 && c[1] >= -1e-9);
+        }
+        // Closed, no bulge: the square's four edges.
+        let mut out = Vec::new();
+        let square = [
+            ([0.0, 0.0], 0.0),
+            ([1.0, 0.0], 0.0),
+            ([1.0, 1.0], 0.0),
+            ([0.0, 1.0], 0.0),
+        ];
+        bulged_chain(&square, true, 1e-3, &mut out);
+        assert_eq!(out.len(), 4);
+        assert_eq!(out[3], ([0.0, 1.0], [0.0, 0.0]));
     }
 
     #[test]
