@@ -109,6 +109,38 @@ def truth_raster(boxes, origin, shape):
     return fill
 
 
+def furniture_away_from_walls(world: sb.World, origin, shape) -> np.ndarray:
+    """The chairs' circles (0.3 m, drawn 0.35 m) on the plan raster, less what lies near a
+    wall (clutter may stand 0.2 m from one)."""
+    walls = truth_raster(world.walls, origin, shape)
+    furniture = np.zeros(shape, np.uint8)
+    for b in world.clutter:
+        cx, cy = (b.lo[0] + b.hi[0]) / 2, (b.lo[1] + b.hi[1]) / 2
+        u, v = (cx - origin[0]) / RESOLUTION_M, shape[0] - (cy - origin[1]) / RESOLUTION_M
+        cv2.circle(furniture, (round(u), round(v)), round(0.35 / RESOLUTION_M), 1, -1)
+    disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (7, 7))
+    return (furniture > 0) & ~(cv2.dilate(walls, disc) > 0)
+
+
+def replay_is_within_truth(run_fpl, sim, params: str, name: str, tmp_path, kind: str) -> None:
+    """`replay` of the bag with `params` (written as NAME.params.yaml beside it): the log names
+    the drawing's `kind`, and at least 10 published view poses lie within 0.15 m and 3 deg of
+    the truth."""
+    sim_params = sim.bag.parent / f"{name}.params.yaml"
+    sim_params.write_text(params)
+    run = sb.SimBag(sim.config, sim.bag, sim.storage_file, sim_params, sim.world,
+                    sim.floorplan, sim.views, sim.intrinsics)
+    out = replay(run_fpl, run, tmp_path / "out")
+    assert kind in out.proc.stderr
+    truth = views_by_stamp(sim)
+    posed = list(posed_views(out))
+    assert len(posed) >= 10, out.proc.stderr
+    for stamp, estimate in posed:
+        true = truth[stamp].map_from_optical
+        assert np.linalg.norm(estimate[:2, 3] - true[:2, 3]) < 0.15, stamp
+        assert heading_error_deg(estimate, true) < 3.0, stamp
+
+
 def test_the_wall_layer_is_drawn_where_its_rectangles_are(run_fpl, sim, tmp_path):
     proc, summary, mask = walls_of(run_fpl, sim, tmp_path / "walls", "A-WALL")
     assert "A-WALL: %d" % len(sim.world.walls) in proc.stdout
@@ -121,15 +153,7 @@ def test_the_wall_layer_is_drawn_where_its_rectangles_are(run_fpl, sim, tmp_path
                           math.ceil((max(xs) - min(xs) + 2) / RESOLUTION_M - 1e-6))
     precision, recall, f1 = score(mask, truth_raster(sim.world.walls, origin, mask.shape))
     assert f1 >= 0.9, (precision, recall, f1)
-    # The chairs' circles (0.3 m), away from the walls (clutter may stand 0.2 m from one).
-    walls = truth_raster(sim.world.walls, origin, mask.shape)
-    furniture = np.zeros(mask.shape, np.uint8)
-    for b in sim.world.clutter:
-        cx, cy = (b.lo[0] + b.hi[0]) / 2, (b.lo[1] + b.hi[1]) / 2
-        u, v = (cx - origin[0]) / RESOLUTION_M, mask.shape[0] - (cy - origin[1]) / RESOLUTION_M
-        cv2.circle(furniture, (round(u), round(v)), round(0.35 / RESOLUTION_M), 1, -1)
-    disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (7, 7))
-    furniture = (furniture > 0) & ~(cv2.dilate(walls, disc) > 0)
+    furniture = furniture_away_from_walls(sim.world, origin, mask.shape)
     assert not (mask & furniture).any()
     _, _, every = walls_of(run_fpl, sim, tmp_path / "every", "")
     assert (every & furniture).sum() > 20
@@ -147,19 +171,7 @@ def test_replay_localizes_on_the_dxf_with_the_classical_matcher(run_fpl, sim, tm
     params = params.replace("      resolution:", "      path: plan.dxf\n      wall_layers: A-WALL\n"
                             "      resolution:", 1)
     params = params.replace("backend: ground_truth", "backend: classical", 1)
-    sim_params = sim.bag.parent / "dxf.params.yaml"
-    sim_params.write_text(params)
-    dxf_sim = sb.SimBag(sim.config, sim.bag, sim.storage_file, sim_params, sim.world,
-                        sim.floorplan, sim.views, sim.intrinsics)
-    out = replay(run_fpl, dxf_sim, tmp_path / "out")
-    assert "DXF" in out.proc.stderr
-    truth = views_by_stamp(sim)
-    posed = list(posed_views(out))
-    assert len(posed) >= 10, out.proc.stderr
-    for stamp, estimate in posed:
-        true = truth[stamp].map_from_optical
-        assert np.linalg.norm(estimate[:2, 3] - true[:2, 3]) < 0.15, stamp
-        assert heading_error_deg(estimate, true) < 3.0, stamp
+    replay_is_within_truth(run_fpl, sim, params, "dxf", tmp_path, "DXF")
 
 
 def test_the_svg_wall_group_is_drawn_where_its_rectangles_are(run_fpl, sim, tmp_path):
@@ -170,17 +182,9 @@ def test_the_svg_wall_group_is_drawn_where_its_rectangles_are(run_fpl, sim, tmp_
     mask = cv2.imread(str(out / "walls.png"), cv2.IMREAD_GRAYSCALE) > 127
     ox, oy, w, h = svg_frame(sim.world)
     assert mask.shape == (math.ceil(h / RESOLUTION_M - 1e-6), math.ceil(w / RESOLUTION_M - 1e-6))
-    walls = truth_raster(sim.world.walls, (ox, oy), mask.shape)
-    precision, recall, f1 = score(mask, walls)
+    precision, recall, f1 = score(mask, truth_raster(sim.world.walls, (ox, oy), mask.shape))
     assert f1 >= 0.9, (precision, recall, f1)
-    furniture = np.zeros(mask.shape, np.uint8)
-    for b in sim.world.clutter:
-        cx, cy = (b.lo[0] + b.hi[0]) / 2, (b.lo[1] + b.hi[1]) / 2
-        u, v = (cx - ox) / RESOLUTION_M, mask.shape[0] - (cy - oy) / RESOLUTION_M
-        cv2.circle(furniture, (round(u), round(v)), round(0.35 / RESOLUTION_M), 1, -1)
-    disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (7, 7))
-    furniture = (furniture > 0) & ~(cv2.dilate(walls, disc) > 0)
-    assert not (mask & furniture).any()
+    assert not (mask & furniture_away_from_walls(sim.world, (ox, oy), mask.shape)).any()
 
 
 def test_replay_localizes_on_the_svg_with_the_classical_matcher(run_fpl, sim, tmp_path):
@@ -192,19 +196,7 @@ def test_replay_localizes_on_the_svg_with_the_classical_matcher(run_fpl, sim, tm
                             "      resolution:", 1)
     params = params.replace("backend: ground_truth", "backend: classical", 1)
     assert f"origin: [{ox}" in params, params
-    sim_params = sim.bag.parent / "svg.params.yaml"
-    sim_params.write_text(params)
-    svg_sim = sb.SimBag(sim.config, sim.bag, sim.storage_file, sim_params, sim.world,
-                        sim.floorplan, sim.views, sim.intrinsics)
-    out = replay(run_fpl, svg_sim, tmp_path / "out")
-    assert "SVG" in out.proc.stderr
-    truth = views_by_stamp(sim)
-    posed = list(posed_views(out))
-    assert len(posed) >= 10, out.proc.stderr
-    for stamp, estimate in posed:
-        true = truth[stamp].map_from_optical
-        assert np.linalg.norm(estimate[:2, 3] - true[:2, 3]) < 0.15, stamp
-        assert heading_error_deg(estimate, true) < 3.0, stamp
+    replay_is_within_truth(run_fpl, sim, params, "svg", tmp_path, "SVG")
 
 
 def test_polyline_bulges_are_drawn_as_the_arcs_ezdxf_computes(run_fpl, tmp_path):

@@ -111,6 +111,16 @@ class Peer:
         req.transition.id = tid
         return self.call(self.change, req, attempts=1).success
 
+    def diagnostics_stay_quiet(self) -> tuple[bool, int]:
+        """Whether no /diagnostics arrives in 1.5 s (5 Hz would bring ~7 arrays), after 0.2 s
+        for those already on the way; and how many had arrived."""
+        for _ in range(10):
+            self.spin(0.02)
+        seen = len(self.diagnostics)
+        for _ in range(75):
+            self.spin(0.02)
+        return len(self.diagnostics) == seen, seen
+
     def set_params(self, pairs: list[tuple[str, ParameterValue]]):
         req = SetParameters.Request()
         req.parameters = [ParameterMsg(name=n, value=v) for n, v in pairs]
@@ -173,15 +183,19 @@ def write_drawing(folder: pathlib.Path) -> pathlib.Path:
     return path
 
 
+def room_node_args(plan: pathlib.Path) -> list[str]:
+    """The node on the drawing `plan` at RESOLUTION / ORIGIN, oracle matcher, 5 Hz diagnostics."""
+    return ["-p", f"floorplan.path:={plan}",
+            "-p", f"floorplan.resolution:={RESOLUTION}",
+            "-p", f"floorplan.origin:=[{ORIGIN[0]}, {ORIGIN[1]}, 0.0]",
+            "-p", "matcher.backend:=ground_truth",
+            "-p", "diagnostics_rate:=5.0"]
+
+
 def test_a_lifecycle_manager_drives_the_node_through_every_transition(start_node, tmp_path):
     plan = write_drawing(tmp_path)
     missing = tmp_path / "no_such_drawing.png"
-    node = start_node("-p", "lifecycle.autostart:=false",
-                      "-p", f"floorplan.path:={missing}",
-                      "-p", f"floorplan.resolution:={RESOLUTION}",
-                      "-p", f"floorplan.origin:=[{ORIGIN[0]}, {ORIGIN[1]}, 0.0]",
-                      "-p", "matcher.backend:=ground_truth",
-                      "-p", "diagnostics_rate:=5.0")
+    node = start_node("-p", "lifecycle.autostart:=false", *room_node_args(missing))
     peer = Peer()
     try:
         S, T = State, Transition
@@ -238,12 +252,8 @@ def test_a_lifecycle_manager_drives_the_node_through_every_transition(start_node
 
         assert peer.transition(T.TRANSITION_DEACTIVATE)
         assert peer.state()[0] == S.PRIMARY_STATE_INACTIVE
-        for _ in range(10):
-            peer.spin(0.02)
-        seen = len(peer.diagnostics)
-        for _ in range(75):  # 1.5 s at 5 Hz would bring ~7 arrays
-            peer.spin(0.02)
-        assert len(peer.diagnostics) == seen, "inactive: /diagnostics stopped"
+        quiet, seen = peer.diagnostics_stay_quiet()
+        assert quiet, "inactive: /diagnostics stopped"
 
         # Back to active and inactive once more: the belief is kept, publishing resumes.
         assert peer.transition(T.TRANSITION_ACTIVATE)
@@ -367,12 +377,7 @@ def test_autostart_comes_up_active_and_shuts_down_from_active(start_node, tmp_pa
     """`lifecycle.autostart: true` (the default): the node is active at start, as before the
     lifecycle, with its map out; shutdown from active (nav2's path on a fault) finalizes it
     and stops its publications."""
-    plan = write_drawing(tmp_path)
-    node = start_node("-p", f"floorplan.path:={plan}",
-                      "-p", f"floorplan.resolution:={RESOLUTION}",
-                      "-p", f"floorplan.origin:=[{ORIGIN[0]}, {ORIGIN[1]}, 0.0]",
-                      "-p", "matcher.backend:=ground_truth",
-                      "-p", "diagnostics_rate:=5.0")
+    node = start_node(*room_node_args(write_drawing(tmp_path)))
     peer = Peer()
     try:
         assert peer.state() == (State.PRIMARY_STATE_ACTIVE, "active"), node.log()
@@ -381,12 +386,7 @@ def test_autostart_comes_up_active_and_shuts_down_from_active(start_node, tmp_pa
         check_map(peer.maps[0])
         assert peer.transition(Transition.TRANSITION_ACTIVE_SHUTDOWN)
         assert peer.state() == (State.PRIMARY_STATE_FINALIZED, "finalized")
-        for _ in range(10):
-            peer.spin(0.02)
-        seen = len(peer.diagnostics)
-        for _ in range(75):
-            peer.spin(0.02)
-        assert len(peer.diagnostics) == seen, "finalized: nothing published"
+        assert peer.diagnostics_stay_quiet()[0], "finalized: nothing published"
         got = [(e.transition.id, e.goal_state.id) for e in peer.events]
         assert got[-2:] == [(7, 12), (50, 4)], got
         assert node.alive(), node.log()

@@ -203,17 +203,10 @@ fn entity_segments(
 ) -> Result<(), String> {
     use dxf::entities::EntityType as E;
     let p = |x: f64, y: f64| [x * scale, y * scale];
-    let chain = |points: Vec<[f64; 2]>, closed: bool, out: &mut Vec<Segment>| {
-        for pair in points.windows(2) {
-            if let [a, b] = pair {
-                out.push((*a, *b));
-            }
-        }
-        if closed && points.len() > 2 {
-            if let (Some(first), Some(last)) = (points.first(), points.last()) {
-                out.push((*last, *first));
-            }
-        }
+    // SOLID and TRACE list their corners in Z order: 1, 2, 4, 3 goes round.
+    let quad = |corners: [&dxf::Point; 4], out: &mut Vec<Segment>| {
+        let [a, b, c, d] = corners.map(|c| (p(c.x, c.y), 0.0));
+        bulged_chain(&[a, b, d, c], true, arc_tol_m, out);
     };
     match entity {
         E::Line(l) => out.push((p(l.p1.x, l.p1.y), p(l.p2.x, l.p2.y))),
@@ -250,29 +243,22 @@ fn entity_segments(
             arc_tol_m,
             out,
         ),
-        // SOLID and TRACE list their corners in Z order: 1, 2, 4, 3 goes round.
-        E::Solid(s) => chain(
+        E::Solid(s) => quad(
             [
                 &s.first_corner,
                 &s.second_corner,
-                &s.fourth_corner,
                 &s.third_corner,
-            ]
-            .map(|c| p(c.x, c.y))
-            .to_vec(),
-            true,
+                &s.fourth_corner,
+            ],
             out,
         ),
-        E::Trace(s) => chain(
+        E::Trace(s) => quad(
             [
                 &s.first_corner,
                 &s.second_corner,
-                &s.fourth_corner,
                 &s.third_corner,
-            ]
-            .map(|c| p(c.x, c.y))
-            .to_vec(),
-            true,
+                &s.fourth_corner,
+            ],
             out,
         ),
         other => {

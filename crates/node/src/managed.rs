@@ -21,7 +21,7 @@ use super::param_services::SharedNode;
 use super::parameters::ParamGate;
 use super::queue::InputQueue;
 use super::runner::{NodeSetup, Readers, Topics, lanes, make_publishers, subscribe_all};
-use super::services::{answer_all, server};
+use super::services::serve_sync;
 use super::worker::{ControlLink, Received, Worker, WorkerFlags};
 use fpl_engine::Input;
 use fpl_engine::params::names::{NameError, NodeIdentity, RemapKind, RemapRule, resolve_name};
@@ -32,7 +32,7 @@ use serde::{Deserialize, Serialize};
 use std::cell::RefCell;
 use std::rc::Rc;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::Ordering;
 use std::sync::mpsc;
 use std::time::Duration;
 
@@ -126,8 +126,7 @@ impl LifecycleNames {
 
 /// What a configuration made, dropped by cleanup.
 struct Running {
-    stop: Arc<AtomicBool>,
-    active: Arc<AtomicBool>,
+    flags: WorkerFlags,
     queue: Arc<InputQueue<Received>>,
     readers: Vec<tokio::task::JoinHandle<()>>,
     done: mpsc::Receiver<()>,
@@ -136,8 +135,8 @@ struct Running {
 impl Running {
     /// Stops the worker and the readers; whether the worker ended within `grace`.
     fn stop(self, grace: Duration) -> bool {
-        self.active.store(false, Ordering::SeqCst);
-        self.stop.store(true, Ordering::SeqCst);
+        self.flags.active.store(false, Ordering::SeqCst);
+        self.flags.stop.store(true, Ordering::SeqCst);
         self.queue.close_and_clear();
         for reader in &self.readers {
             reader.abort();
@@ -236,16 +235,27 @@ impl Managed {
             self.logger
                 .warn(&format!("~/change_state refused: {reason}"));
         })?;
-        let from = lifecycle::state(self.state).label;
-        self.take(&edge);
+        self.run(&edge).map_err(|e| {
+            let reason = format!(
+                "lifecycle: {} failed ({} -> {}): {e}",
+                edge.label,
+                lifecycle::state(edge.start).label,
+                lifecycle::state(self.state).label
+            );
+            self.logger.error(&reason);
+            reason
+        })
+    }
+
+    /// Takes `edge` (from a primary state), runs its callback and takes the edge its outcome
+    /// leads to; a success is logged, a failure returned.
+    fn run(&mut self, edge: &lifecycle::Edge) -> Result<(), NodeError> {
+        self.take(edge);
         let result = match edge.id {
             Transition::TRANSITION_CONFIGURE => self.on_configure(),
-            Transition::TRANSITION_CLEANUP => {
-                self.on_cleanup();
-                Ok(())
-            }
             Transition::TRANSITION_ACTIVATE => self.on_activate(),
             Transition::TRANSITION_DEACTIVATE => self.on_deactivate(),
+            // Cleanup, and shutdown from any state.
             _ => {
                 self.on_cleanup();
                 Ok(())
@@ -259,42 +269,29 @@ impl Managed {
         if let Some(done) = lifecycle::outcome(self.state, outcome) {
             self.take(&done);
         }
-        let to = lifecycle::state(self.state).label;
-        match result {
-            Ok(()) => {
-                self.logger
-                    .info(&format!("lifecycle: {} ({from} -> {to})", edge.label));
-                Ok(())
-            }
-            Err(e) => {
-                let reason = format!("lifecycle: {} failed ({from} -> {to}): {e}", edge.label);
-                self.logger.error(&reason);
-                Err(reason)
-            }
+        if result.is_ok() {
+            self.logger.info(&format!(
+                "lifecycle: {} ({} -> {})",
+                edge.label,
+                lifecycle::state(edge.start).label,
+                lifecycle::state(self.state).label
+            ));
         }
+        result
     }
 
     /// Configure and activate, as a node without a lifecycle manager starts; the error of a
     /// failed configure (the process exits with it).
     pub fn autostart(&mut self) -> Result<(), NodeError> {
-        let edge = lifecycle::requested(self.state, &transition(Transition::TRANSITION_CONFIGURE))
-            .map_err(|e| NodeError::dds("lifecycle", e))?;
-        self.take(&edge);
-        match self.on_configure() {
-            Ok(()) => {
-                if let Some(done) = lifecycle::outcome(self.state, Outcome::Success) {
-                    self.take(&done);
-                }
-            }
-            Err(e) => {
-                if let Some(done) = lifecycle::outcome(self.state, Outcome::Failure) {
-                    self.take(&done);
-                }
-                return Err(e);
-            }
+        for id in [
+            Transition::TRANSITION_CONFIGURE,
+            Transition::TRANSITION_ACTIVATE,
+        ] {
+            let edge = lifecycle::requested(self.state, &transition(id))
+                .map_err(|e| NodeError::dds("lifecycle", e))?;
+            self.run(&edge)?;
         }
-        self.try_change_state(&transition(Transition::TRANSITION_ACTIVATE))
-            .map_err(|e| NodeError::dds("lifecycle", e))
+        Ok(())
     }
 
     /// Loads everything from the parameters as they are now and starts the worker, idle.
@@ -311,13 +308,13 @@ impl Managed {
         let publishers = make_publishers(&self.context, &mut self.node.borrow_mut(), &topics)?;
         let queue = Arc::new(InputQueue::new(&lanes(params.queue.depth)));
         let (control_tx, control_rx) = mpsc::channel();
-        let active = Arc::new(AtomicBool::new(false));
+        let flags = WorkerFlags::default();
         let readers = Readers {
             queue: Arc::clone(&queue),
             clock: clock.clone(),
             logger: Arc::clone(&self.logger),
             controls: control_tx.clone(),
-            active: Arc::clone(&active),
+            active: Arc::clone(&flags.active),
         };
         let handles = subscribe_all(
             &self.context,
@@ -352,7 +349,6 @@ impl Managed {
                 params.frames.base
             ));
         }
-        let stop = Arc::new(AtomicBool::new(false));
         let worker = Worker::new(
             engine,
             publishers,
@@ -360,10 +356,7 @@ impl Managed {
             control_rx,
             Arc::clone(&self.logger),
             clock,
-            WorkerFlags {
-                stop: Arc::clone(&stop),
-                active: Arc::clone(&active),
-            },
+            flags.clone(),
         );
         let (done_tx, done_rx) = mpsc::channel::<()>();
         let spawned = std::thread::Builder::new()
@@ -381,8 +374,7 @@ impl Managed {
         self.controls.connect(Some(control_tx));
         self.gate.set_configured(true);
         self.running = Some(Running {
-            stop,
-            active,
+            flags,
             queue,
             readers: handles,
             done: done_rx,
@@ -392,14 +384,14 @@ impl Managed {
 
     fn on_activate(&mut self) -> Result<(), NodeError> {
         if let Some(r) = &self.running {
-            r.active.store(true, Ordering::SeqCst);
+            r.flags.active.store(true, Ordering::SeqCst);
         }
         Ok(())
     }
 
     fn on_deactivate(&mut self) -> Result<(), NodeError> {
         if let Some(r) = &self.running {
-            r.active.store(false, Ordering::SeqCst);
+            r.flags.active.store(false, Ordering::SeqCst);
             r.queue.clear();
         }
         Ok(())
@@ -440,70 +432,56 @@ pub fn serve(
     names: &LifecycleNames,
     logger: &Arc<NodeLogger>,
 ) -> Result<(), NodeError> {
-    let pkg = "lifecycle_msgs";
+    let ty = |t| ("lifecycle_msgs", t);
     let mut n = node.borrow_mut();
-    let s = server::<ChangeStateRequest, ChangeStateResponse>(
+    let m = Rc::clone(managed);
+    serve_sync(
         &mut n,
         &names.change_state,
-        pkg,
-        "ChangeState",
+        ty("ChangeState"),
+        logger,
+        move |req: ChangeStateRequest| ChangeStateResponse {
+            success: m.borrow_mut().change_state(&req.transition),
+        },
     )?;
     let m = Rc::clone(managed);
-    answer_all(s, names.change_state.clone(), logger, move |req| {
-        ChangeStateResponse {
-            success: m.borrow_mut().change_state(&req.transition),
-        }
-    });
-    let s = server::<EmptyLifecycleRequest, GetStateResponse>(
+    serve_sync(
         &mut n,
         &names.get_state,
-        pkg,
-        "GetState",
-    )?;
-    let m = Rc::clone(managed);
-    answer_all(s, names.get_state.clone(), logger, move |_| {
-        GetStateResponse {
+        ty("GetState"),
+        logger,
+        move |_: EmptyLifecycleRequest| GetStateResponse {
             current_state: lifecycle::state(m.borrow().state()),
-        }
-    });
-    let s = server::<EmptyLifecycleRequest, GetAvailableStatesResponse>(
+        },
+    )?;
+    serve_sync(
         &mut n,
         &names.get_available_states,
-        pkg,
-        "GetAvailableStates",
-    )?;
-    answer_all(s, names.get_available_states.clone(), logger, |_| {
-        GetAvailableStatesResponse {
+        ty("GetAvailableStates"),
+        logger,
+        |_: EmptyLifecycleRequest| GetAvailableStatesResponse {
             available_states: lifecycle::all_states(),
-        }
-    });
-    let s = server::<EmptyLifecycleRequest, GetAvailableTransitionsResponse>(
-        &mut n,
-        &names.get_available_transitions,
-        pkg,
-        "GetAvailableTransitions",
+        },
     )?;
     let m = Rc::clone(managed);
-    answer_all(
-        s,
-        names.get_available_transitions.clone(),
+    serve_sync(
+        &mut n,
+        &names.get_available_transitions,
+        ty("GetAvailableTransitions"),
         logger,
-        move |_| GetAvailableTransitionsResponse {
+        move |_: EmptyLifecycleRequest| GetAvailableTransitionsResponse {
             available_transitions: lifecycle::available(m.borrow().state()),
         },
-    );
-    let s = server::<EmptyLifecycleRequest, GetAvailableTransitionsResponse>(
+    )?;
+    serve_sync(
         &mut n,
         &names.get_transition_graph,
-        pkg,
-        "GetAvailableTransitions",
-    )?;
-    answer_all(s, names.get_transition_graph.clone(), logger, |_| {
-        GetAvailableTransitionsResponse {
+        ty("GetAvailableTransitions"),
+        logger,
+        |_: EmptyLifecycleRequest| GetAvailableTransitionsResponse {
             available_transitions: lifecycle::graph(),
-        }
-    });
-    Ok(())
+        },
+    )
 }
 
 #[cfg(test)]

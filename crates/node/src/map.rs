@@ -7,25 +7,36 @@
 
 use fpl_core::floorplan::occupancy::{DOOR_CLOSE_M, occupancy};
 use fpl_core::floorplan::walls::WallMask;
-use fpl_engine::convert::header;
+use fpl_engine::convert::{header, quaternion_msg};
 use fpl_engine::floorplan_store::StoredFloorplan;
 use fpl_msgs::builtin_interfaces::Time;
-use fpl_msgs::geometry_msgs::{Point, Pose, Quaternion};
+use fpl_msgs::geometry_msgs::{Point, Pose};
 use fpl_msgs::nav_msgs::{MapMetaData, OccupancyGrid};
+use nalgebra::{UnitQuaternion, Vector3};
 
 /// The unresolved name of the map topic (map_server's).
 pub const MAP_TOPIC: &str = "map";
 
 /// The occupancy grid of `plan`; `None` when its resolution is unknown or it has no wall.
 pub fn map_grid(plan: &StoredFloorplan, stamp_ns: i64, frame: &str) -> Option<OccupancyGrid> {
+    map_grid_of(plan, &WallMask::from_image(&plan.image)?, stamp_ns, frame)
+}
+
+/// The occupancy grid of `plan` from its wall mask `mask` (read from `plan.image`); `None`
+/// when the resolution is unknown.
+pub fn map_grid_of(
+    plan: &StoredFloorplan,
+    mask: &WallMask,
+    stamp_ns: i64,
+    frame: &str,
+) -> Option<OccupancyGrid> {
     let resolution = plan.geometry.resolution_m_per_px;
     if !(resolution.is_finite() && resolution > 0.0) {
         return None;
     }
-    let mask = WallMask::from_image(&plan.image)?;
     let cell_m = resolution * mask.original_per_px;
     let close_px = (DOOR_CLOSE_M / cell_m).round().max(1.0) as usize;
-    let cells = occupancy(&mask, close_px);
+    let cells = occupancy(mask, close_px);
     // Grid row 0 is the bottom of the drawing: the mask's rows reversed.
     let data: Vec<i8> = cells
         .chunks(mask.width.max(1))
@@ -45,12 +56,7 @@ pub fn map_grid(plan: &StoredFloorplan, stamp_ns: i64, frame: &str) -> Option<Oc
             y: y0 - down * cos,
             z: 0.0,
         },
-        orientation: Quaternion {
-            x: 0.0,
-            y: 0.0,
-            z: (yaw / 2.0).sin(),
-            w: (yaw / 2.0).cos(),
-        },
+        orientation: quaternion_msg(&UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw)),
     };
     Some(OccupancyGrid {
         header: header(stamp_ns, frame),

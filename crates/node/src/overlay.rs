@@ -21,9 +21,17 @@ pub const WALLS_TOPIC: &str = "~/walls";
 /// drawing ([`WallMask`]), mono8, 255 = wall, one pixel per `original_per_px` drawing pixels;
 /// `None` when the drawing has no wall at all.
 pub fn walls_image(plan: &StoredFloorplan, stamp_ns: i64, frame: &str) -> Option<Image> {
-    let mask = WallMask::from_image(&plan.image)?;
+    Some(mask_image(
+        &WallMask::from_image(&plan.image)?,
+        stamp_ns,
+        frame,
+    ))
+}
+
+/// `~/walls` of a wall mask already read from the drawing.
+pub fn mask_image(mask: &WallMask, stamp_ns: i64, frame: &str) -> Image {
     let data = mask.wall.iter().map(|&w| if w { 255 } else { 0 }).collect();
-    Some(mono8(stamp_ns, frame, mask.width, mask.height, data))
+    mono8(stamp_ns, frame, mask.width, mask.height, data)
 }
 
 /// A mono8 image of `width x height` pixels, row-major, no padding.

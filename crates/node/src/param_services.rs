@@ -9,7 +9,7 @@
 use super::error::NodeError;
 use super::logger::NodeLogger;
 use super::parameters::describe;
-use super::services::{answer_all, server};
+use super::services::serve_sync;
 use ros2_client::parameters::raw;
 use ros2_client::rcl_interfaces::{
     DescribeParametersRequest, DescribeParametersResponse, GetParameterTypesRequest,
@@ -31,107 +31,95 @@ const DEPTH_RECURSIVE: u64 = 0;
 /// Creates the six services under the node's fully qualified name `fqn` and their tasks.
 pub fn serve(node: &SharedNode, fqn: &str, logger: &Arc<NodeLogger>) -> Result<(), NodeError> {
     let name = |service: &str| format!("{}/{service}", fqn.trim_end_matches('/'));
-    let pkg = "rcl_interfaces";
+    let ty = |t| ("rcl_interfaces", t);
     let mut n = node.borrow_mut();
 
-    let s = server::<GetParametersRequest, GetParametersResponse>(
+    let shared = Rc::clone(node);
+    serve_sync(
         &mut n,
         &name("get_parameters"),
-        pkg,
-        "GetParameters",
+        ty("GetParameters"),
+        logger,
+        move |req: GetParametersRequest| {
+            let n = shared.borrow();
+            GetParametersResponse {
+                values: req.names.iter().map(|k| value_of(&n, k).into()).collect(),
+            }
+        },
     )?;
-    let shared = Rc::clone(node);
-    answer_all(s, name("get_parameters"), logger, move |req| {
-        let n = shared.borrow();
-        GetParametersResponse {
-            values: req
-                .names
-                .iter()
-                .map(|k| n.get_parameter(k).unwrap_or(ParameterValue::NotSet).into())
-                .collect(),
-        }
-    });
 
-    let s = server::<GetParameterTypesRequest, GetParameterTypesResponse>(
+    let shared = Rc::clone(node);
+    serve_sync(
         &mut n,
         &name("get_parameter_types"),
-        pkg,
-        "GetParameterTypes",
+        ty("GetParameterTypes"),
+        logger,
+        move |req: GetParameterTypesRequest| {
+            let n = shared.borrow();
+            GetParameterTypesResponse {
+                values: req
+                    .names
+                    .iter()
+                    .map(|k| raw::ParameterValue::from(value_of(&n, k)).ptype)
+                    .collect(),
+            }
+        },
     )?;
-    let shared = Rc::clone(node);
-    answer_all(s, name("get_parameter_types"), logger, move |req| {
-        let n = shared.borrow();
-        GetParameterTypesResponse {
-            values: req
-                .names
-                .iter()
-                .map(|k| {
-                    let v: raw::ParameterValue =
-                        n.get_parameter(k).unwrap_or(ParameterValue::NotSet).into();
-                    v.ptype
-                })
-                .collect(),
-        }
-    });
 
-    let s = server::<SetParametersRequest, SetParametersResponse>(
+    let shared = Rc::clone(node);
+    serve_sync(
         &mut n,
         &name("set_parameters"),
-        pkg,
-        "SetParameters",
+        ty("SetParameters"),
+        logger,
+        move |req: SetParametersRequest| {
+            let n = shared.borrow();
+            SetParametersResponse {
+                results: req
+                    .parameter
+                    .into_iter()
+                    .map(|p| result(n.set_parameter(&p.name, p.value.into())))
+                    .collect(),
+            }
+        },
     )?;
-    let shared = Rc::clone(node);
-    answer_all(s, name("set_parameters"), logger, move |req| {
-        let n = shared.borrow();
-        SetParametersResponse {
-            results: req
-                .parameter
-                .into_iter()
-                .map(|p| result(n.set_parameter(&p.name, p.value.into())))
-                .collect(),
-        }
-    });
 
-    let s = server::<SetParametersRequest, SetParametersAtomicallyResponse>(
+    let shared = Rc::clone(node);
+    serve_sync(
         &mut n,
         &name("set_parameters_atomically"),
-        pkg,
-        "SetParametersAtomically",
+        ty("SetParametersAtomically"),
+        logger,
+        move |req: SetParametersRequest| SetParametersAtomicallyResponse {
+            result: result(set_atomically(&shared.borrow(), req.parameter)),
+        },
     )?;
-    let shared = Rc::clone(node);
-    answer_all(s, name("set_parameters_atomically"), logger, move |req| {
-        let n = shared.borrow();
-        SetParametersAtomicallyResponse {
-            result: result(set_atomically(&n, req.parameter)),
-        }
-    });
 
-    let s = server::<ListParametersRequest, ListParametersResponse>(
+    let shared = Rc::clone(node);
+    serve_sync(
         &mut n,
         &name("list_parameters"),
-        pkg,
-        "ListParameters",
+        ty("ListParameters"),
+        logger,
+        move |req: ListParametersRequest| ListParametersResponse {
+            result: list(&shared.borrow().list_parameters(), &req.prefixes, req.depth),
+        },
     )?;
-    let shared = Rc::clone(node);
-    answer_all(s, name("list_parameters"), logger, move |req| {
-        let names = shared.borrow().list_parameters();
-        ListParametersResponse {
-            result: list(&names, &req.prefixes, req.depth),
-        }
-    });
 
-    let s = server::<DescribeParametersRequest, DescribeParametersResponse>(
+    serve_sync(
         &mut n,
         &name("describe_parameters"),
-        pkg,
-        "DescribeParameters",
-    )?;
-    answer_all(s, name("describe_parameters"), logger, move |req| {
-        DescribeParametersResponse {
+        ty("DescribeParameters"),
+        logger,
+        |req: DescribeParametersRequest| DescribeParametersResponse {
             values: describe(&req.names),
-        }
-    });
-    Ok(())
+        },
+    )
+}
+
+/// The value of `name`, `NotSet` when the node has no such parameter.
+fn value_of(node: &Node, name: &str) -> ParameterValue {
+    node.get_parameter(name).unwrap_or(ParameterValue::NotSet)
 }
 
 fn result(r: Result<(), String>) -> raw::SetParametersResult {

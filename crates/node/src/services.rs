@@ -88,13 +88,17 @@ pub fn server<Req: Message + Clone + 'static, Resp: Message + 'static>(
     .map_err(|e| NodeError::dds(format!("service {resolved}"), e))
 }
 
-/// A task (on the current `LocalSet`) that answers every request of `server` with `answer(request)`.
-pub fn answer_all<Req: Message + Clone + 'static, Resp: Message + 'static>(
-    server: Server<Req, Resp>,
-    service: String,
+/// A server of `pkg/srv/ty` on `resolved` (as [`server`]) and a task on the current
+/// `LocalSet` that answers every request with `answer(request)`.
+pub fn serve_sync<Req: Message + Clone + 'static, Resp: Message + 'static>(
+    node: &mut Node,
+    resolved: &str,
+    (pkg, ty): (&str, &str),
     logger: &Arc<NodeLogger>,
     answer: impl Fn(Req) -> Resp + 'static,
-) {
+) -> Result<(), NodeError> {
+    let server = server::<Req, Resp>(node, resolved, pkg, ty)?;
+    let service = resolved.to_string();
     let logger = Arc::clone(logger);
     tokio::task::spawn_local(async move {
         loop {
@@ -112,6 +116,7 @@ pub fn answer_all<Req: Message + Clone + 'static, Resp: Message + 'static>(
             }
         }
     });
+    Ok(())
 }
 
 /// Creates the services on `node` and one task per service (on the current `LocalSet`), which hands each

@@ -9,6 +9,7 @@ use super::clock::{ClockEvent, JumpDetector, NodeClock};
 use super::logger::NodeLogger;
 use super::queue::{InputQueue, Pop};
 use super::tf_republish::TfRepublisher;
+use fpl_core::floorplan::walls::WallMask;
 use fpl_engine::params::Params;
 use fpl_engine::{Engine, Input, LogLevel, Output};
 use fpl_msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
@@ -133,10 +134,8 @@ pub struct Worker {
     was_active: bool,
     tf: TfRepublisher,
     jump: JumpDetector,
-    /// The engine's floorplan generation whose `~/walls` was published (0: none yet).
-    walls_generation: u64,
-    /// The same for `map`.
-    map_generation: u64,
+    /// The engine's floorplan generation whose `~/walls` and `map` were published (0: none yet).
+    drawing_generation: u64,
     newest_sensor_ns: i64,
     malformed: u64,
     last_error: String,
@@ -172,8 +171,7 @@ impl Worker {
             flags,
             was_active: false,
             jump: JumpDetector::default(),
-            walls_generation: 0,
-            map_generation: 0,
+            drawing_generation: 0,
             newest_sensor_ns: 0,
             malformed: 0,
             last_error: String::new(),
@@ -239,8 +237,7 @@ impl Worker {
             _ => None,
         });
         self.publish_all(outputs);
-        self.publish_walls();
-        self.publish_map();
+        self.publish_drawing();
         self.publish_overlays();
         if let Some(stamp_ns) = chunk_stamp {
             self.publish_belief(stamp_ns);
@@ -257,71 +254,65 @@ impl Worker {
     fn follow_activation(&mut self) {
         let active = self.active();
         if active && !self.was_active {
-            self.walls_generation = 0;
-            self.map_generation = 0;
+            self.drawing_generation = 0;
             let now = Instant::now();
             (self.next_tf, self.next_diag) = (now, now);
-            self.publish_walls();
-            self.publish_map();
+            self.publish_drawing();
         }
         self.was_active = active;
     }
 
-    /// `map` once per new floorplan (when its resolution is known).
-    fn publish_map(&mut self) {
-        if !self.active() {
-            return;
-        }
-        let Some(publisher) = &self.publishers.map else {
-            return;
-        };
+    /// `~/walls` and `map` once per new floorplan, from one wall mask.
+    fn publish_drawing(&mut self) {
         let generation = self.engine.floorplan_generation();
-        if generation == self.map_generation {
+        let wanted = self.publishers.walls.is_some() || self.publishers.map.is_some();
+        if !self.active() || !wanted || generation == self.drawing_generation {
             return;
         }
-        self.map_generation = generation;
+        self.drawing_generation = generation;
         let Some(plan) = self.engine.floorplan() else {
             return;
         };
         let frame = self.engine.params().frames.map.clone();
-        match super::map::map_grid(plan, self.newest_sensor_ns, &frame) {
-            Some(msg) => {
-                let e = publisher.publish(msg).err();
-                self.report("map", e);
+        let stamp = self.newest_sensor_ns;
+        let Some(mask) = WallMask::from_image(&plan.image) else {
+            if self.publishers.walls.is_some() {
+                self.logger.warn(&format!(
+                    "~/walls: no wall found in the floorplan ({}): chunks cannot be aligned to it",
+                    plan.source
+                ));
+            } else {
+                self.logger.info(&format!(
+                    "map: not published for {}: it has no wall",
+                    plan.source
+                ));
             }
-            None => self.logger.info(&format!(
-                "map: not published for {}: its resolution is unknown (floorplan.resolution 0) or it has no wall",
-                plan.source
-            )),
-        }
-    }
-
-    /// `~/walls` once per new floorplan.
-    fn publish_walls(&mut self) {
-        if !self.active() {
-            return;
-        }
-        let Some(publisher) = &self.publishers.walls else {
             return;
         };
-        let generation = self.engine.floorplan_generation();
-        if generation == self.walls_generation {
-            return;
-        }
-        self.walls_generation = generation;
-        let Some(plan) = self.engine.floorplan() else {
-            return;
-        };
-        let frame = self.engine.params().frames.map.clone();
-        match super::overlay::walls_image(plan, self.newest_sensor_ns, &frame) {
-            Some(msg) => {
-                let e = publisher.publish(msg).err();
-                self.report("~/walls", e);
+        let walls = self.publishers.walls.as_ref().map(|p| {
+            p.publish(super::overlay::mask_image(&mask, stamp, &frame))
+                .err()
+        });
+        let map = match (
+            &self.publishers.map,
+            super::map::map_grid_of(plan, &mask, stamp, &frame),
+        ) {
+            (Some(p), Some(grid)) => Some(p.publish(grid).err()),
+            (Some(_), None) => {
+                let line = format!(
+                    "map: not published for {}: its resolution is unknown (floorplan.resolution 0)",
+                    plan.source
+                );
+                self.logger.info(&line);
+                None
             }
-            None => self.logger.warn(&format!(
-                "~/walls: no wall found in the floorplan ({}): chunks cannot be aligned to it",
-                plan.source
-            )),
+            (None, _) => None,
+        };
+        if let Some(e) = walls {
+            self.report("~/walls", e);
+        }
+        if let Some(e) = map {
+            self.report("map", e);
         }
     }
 
