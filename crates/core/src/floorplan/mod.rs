@@ -9,6 +9,7 @@
 //! 512 px frame back to the original drawing. It does no file I/O.
 
 pub mod decode;
+pub mod enclosure;
 pub mod letterbox;
 pub mod occupancy;
 pub mod raw;

@@ -4,7 +4,9 @@
 //! The outside is what a flood from the raster's border reaches without crossing a wall. Door
 //! openings in the outer walls would let that flood into the building, so it first runs on the
 //! walls grown by `close_px` (openings up to `2 * close_px` wide are shut), then grows back by
-//! `close_px` through wall-free pixels to reach the outer walls' faces again.
+//! `close_px` through wall-free pixels to reach the outer walls' faces again. A drawing whose
+//! walls enclose little of their extent (no envelope: [`super::enclosure`]) has the walls'
+//! convex hull as its inside instead.
 
 use super::walls::WallMask;
 use std::collections::VecDeque;
@@ -51,14 +53,16 @@ pub fn occupancy(mask: &WallMask, close_px: usize) -> Vec<i8> {
     flood(&mut dist, &mut queue, w, h, |i, d| {
         !mask.wall[i] && d <= close_px
     });
+    let inside: Vec<bool> = dist.iter().map(|&d| d == usize::MAX).collect();
+    let inside = super::enclosure::or_hull_when_open(inside, &mask.wall, w, h);
     (0..n)
         .map(|i| {
             if mask.wall[i] {
                 OCCUPIED
-            } else if dist[i] != usize::MAX {
-                UNKNOWN
-            } else {
+            } else if inside[i] {
                 FREE
+            } else {
+                UNKNOWN
             }
         })
         .collect()
@@ -191,10 +195,39 @@ mod tests {
         for (x, y) in [(8, 8), (30, 20), (12, 21), (19, 21), (8, 22), (32, 22)] {
             assert_eq!(at(x, y), FREE, "({x}, {y})");
         }
-        // Without closing, the flood runs in through the door.
+        // Without closing, the flood runs in through the door and leaves nothing enclosed: the
+        // walls' hull is the inside then, so the rooms stay free and the margin unknown.
         let open = occupancy(&mask, 0);
-        assert_eq!(open[8 * mask.width + 8], UNKNOWN);
-        assert!(!open.contains(&FREE), "every free pixel is reached");
+        assert_eq!(open[8 * mask.width + 8], FREE);
+        assert_eq!(open[2 * mask.width + 2], UNKNOWN);
+        assert_eq!(open[27 * mask.width + 19], UNKNOWN);
+    }
+
+    #[test]
+    fn a_drawing_without_an_envelope_is_free_within_its_walls_hull() {
+        // Two parallel walls 20 px apart and a column: no envelope.
+        let (w, h) = (40, 30);
+        let mut wall = vec![false; w * h];
+        for x in 5..35 {
+            wall[5 * w + x] = true;
+            wall[25 * w + x] = true;
+        }
+        wall[15 * w + 20] = true;
+        let mask = WallMask {
+            width: w,
+            height: h,
+            original_per_px: 1.0,
+            wall,
+            background: [255; 3],
+            ink_range: (40.0, 110.0),
+        };
+        let grid = occupancy(&mask, 3);
+        let at = |x: usize, y: usize| grid[y * w + x];
+        assert_eq!(at(10, 10), FREE);
+        assert_eq!(at(30, 20), FREE);
+        assert_eq!(at(2, 15), UNKNOWN);
+        assert_eq!(at(20, 28), UNKNOWN);
+        assert_eq!(at(20, 15), OCCUPIED);
     }
 
     #[test]

@@ -4,9 +4,11 @@
 //! drawing, shared with the belief's volume). Coarser levels halve the side
 //! with a max-pool, so thin walls survive. Each level carries the exact Euclidean distance to the
 //! nearest wall pixel (Felzenszwalb & Huttenlocher 2012, "Distance transforms of sampled
-//! functions") and an interior mask (walls on all four sides along the row and column), from
-//! which [`WallLevel::score_map`] builds the map the density is correlated with.
+//! functions") and an interior mask (the building's inside:
+//! [`fpl_core::floorplan::enclosure`]), from which [`WallLevel::score_map`] builds the map the
+//! density is correlated with.
 
+use fpl_core::floorplan::enclosure::building_inside;
 pub use fpl_core::floorplan::walls::BASE_LONG_SIDE_PX;
 use fpl_core::floorplan::walls::WallMask;
 use image::RgbImage;
@@ -27,7 +29,7 @@ pub struct WallLevel {
     pub wall: Vec<bool>,
     /// Distance to the nearest wall pixel, level pixels.
     pub distance_px: Vec<f32>,
-    /// Pixels enclosed by walls along their row and column (the building's inside).
+    /// The building's inside ([`building_inside`]).
     pub interior: Vec<bool>,
 }
 
@@ -76,7 +78,7 @@ impl WallLevel {
     /// A level from its wall mask (computes distances and the interior).
     pub fn new(width: usize, height: usize, original_per_level: f64, wall: Vec<bool>) -> Self {
         let distance_px = distance_transform(&wall, width, height);
-        let interior = interior_mask(&wall, width, height);
+        let interior = building_inside(&wall, width, height);
         Self {
             width,
             height,
@@ -180,40 +182,6 @@ fn edt_1d(f: &[f64], d: &mut [f64], v: &mut [usize], z: &mut [f64]) {
 }
 
 /// Pixels with a wall somewhere to their left, right, above and below.
-fn interior_mask(wall: &[bool], w: usize, h: usize) -> Vec<bool> {
-    let mut left = vec![false; w * h];
-    let mut right = vec![false; w * h];
-    let mut up = vec![false; w * h];
-    let mut down = vec![false; w * h];
-    for r in 0..h {
-        let mut seen = false;
-        for c in 0..w {
-            seen |= wall[r * w + c];
-            left[r * w + c] = seen;
-        }
-        seen = false;
-        for c in (0..w).rev() {
-            seen |= wall[r * w + c];
-            right[r * w + c] = seen;
-        }
-    }
-    for c in 0..w {
-        let mut seen = false;
-        for r in 0..h {
-            seen |= wall[r * w + c];
-            up[r * w + c] = seen;
-        }
-        seen = false;
-        for r in (0..h).rev() {
-            seen |= wall[r * w + c];
-            down[r * w + c] = seen;
-        }
-    }
-    (0..w * h)
-        .map(|i| left[i] && right[i] && up[i] && down[i])
-        .collect()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
