@@ -9,7 +9,9 @@ layer A-WALL, furniture circles on A-FURN, labels on A-TEXT. Checked:
 - `replay` with `floorplan.path: plan.dxf` and the weight-free matcher (classical) localizes
   the bag's views on the DXF's own coordinates (the bag carries no floorplan image): each
   published view pose within 0.15 m and 3 deg of the truth, checked with numpy from the output
-  bag read by `rosbags`.
+  bag read by `rosbags`;
+- polyline bulges are drawn as ezdxf's arcs; blocks (INSERT, rotated, scaled, arrays, nested,
+  layer 0 taking the insert's layer) and splines where ezdxf places and flattens them.
 The same building as an SVG (one user unit = 0.1 m, y down, walls as rects in group `walls`,
 furniture circles in group `furniture`, labels as text): `walls --wall-layers walls` matches
 OpenCV's rectangles (F1 >= 0.9) without the furniture, and `replay` with `floorplan.path:
@@ -239,3 +241,80 @@ def test_polyline_bulges_are_drawn_as_the_arcs_ezdxf_computes(run_fpl, tmp_path)
     # The half circle's far point (6, 2) is drawn; the chord alone stops at x = 4.
     u, v = px(6.0, 2.0)
     assert mask[round(v) - 2:round(v) + 3, round(u) - 3:round(u) + 2].any()
+
+
+def test_blocks_and_splines_are_drawn_where_ezdxf_places_them(run_fpl, tmp_path):
+    """CAD drawings keep repeated parts in blocks: a block of wall lines (on layer 0, which
+    takes the layer of each insert) with a furniture line on A-FURN, inserted on A-WALL
+    rotated and scaled, as a 3 x 2 array (MINSERT), and nested inside a second block; plus a
+    cubic and a rational SPLINE on A-WALL. ezdxf places and flattens every one of them itself
+    (`virtual_entities`, `multi_insert`, `ezdxf.path`); OpenCV draws those polylines and
+    `walls --wall-layers A-WALL` matches that drawing (F1 >= 0.9 at 2 px). The furniture line
+    inside the block is left out."""
+    from ezdxf import path as ezpath
+    doc = ezdxf.new("R2013", units=6)
+    for layer in ("A-WALL", "A-FURN"):
+        doc.layers.add(layer)
+    unit = doc.blocks.new("WALLS", base_point=(0.5, 0.0))
+    unit.add_line((0.0, 0.0), (3.0, 0.0))
+    unit.add_lwpolyline([(0.0, 0.5), (3.0, 0.5), (3.0, 2.5), (0.0, 2.5)], close=True)
+    unit.add_line((1.0, 1.2), (2.0, 1.2), dxfattribs={"layer": "A-FURN"})
+    pair = doc.blocks.new("PAIR")
+    pair.add_blockref("WALLS", (0.0, 0.0))
+    pair.add_blockref("WALLS", (0.0, 4.0), dxfattribs={"rotation": 15.0})
+    msp = doc.modelspace()
+    on_wall = {"layer": "A-WALL"}
+    msp.add_blockref("WALLS", (2.0, 1.0), dxfattribs={**on_wall, "rotation": 30.0,
+                                                       "xscale": 1.5, "yscale": 0.8})
+    grid = msp.add_blockref("WALLS", (14.0, 0.0), dxfattribs={**on_wall, "rotation": 90.0})
+    grid.dxf.column_count, grid.dxf.row_count = 3, 2
+    grid.dxf.column_spacing, grid.dxf.row_spacing = 3.5, 4.0
+    msp.add_blockref("PAIR", (0.0, 12.0), dxfattribs={**on_wall, "rotation": -20.0})
+    msp.add_open_spline([(0, 20), (3, 24), (6, 18), (9, 23), (12, 20)], degree=3,
+                        dxfattribs=on_wall)
+    msp.add_rational_spline([(14, 14), (16, 20), (20, 14), (22, 19)], [1.0, 3.0, 0.5, 1.0],
+                            degree=2, dxfattribs=on_wall)
+    path = tmp_path / "blocks.dxf"
+    doc.saveas(path)
+
+    # ezdxf's own placement: inserts exploded recursively (arrays cell by cell), everything
+    # flattened to polylines within 1 cm.
+    polylines, furniture = [], []
+
+    def collect(entity):
+        if entity.dxftype() == "INSERT":
+            for cell in entity.multi_insert():
+                for child in cell.virtual_entities():
+                    collect(child)
+            return
+        points = [(v.x, v.y) for v in ezpath.make_path(entity).flattening(0.01)]
+        (furniture if entity.dxf.layer == "A-FURN" else polylines).append(points)
+
+    for entity in msp:
+        collect(entity)
+    # Two wall lines per placed block: 1 insert, 6 array cells, 2 nested; and 2 splines.
+    assert len(polylines) == 2 * (1 + 6 + 2) + 2 and len(furniture) == 9
+
+    out = tmp_path / "walls"
+    proc = run_fpl("walls", "--floorplan", path, "--out", out, "--resolution", RESOLUTION_M,
+                   "--wall-layers", "A-WALL")
+    mask = cv2.imread(str(out / "walls.png"), cv2.IMREAD_GRAYSCALE) > 127
+    xs = [x for p in polylines for x, _ in p]
+    ys = [y for p in polylines for _, y in p]
+    origin = (min(xs) - 1.0, min(ys) - 1.0)
+
+    def px(x, y):
+        return (round((x - origin[0]) / RESOLUTION_M),
+                round(mask.shape[0] - (y - origin[1]) / RESOLUTION_M))
+
+    # The raster spans the walls' extent plus the 1 m margin.
+    assert abs(mask.shape[1] - ((max(xs) - min(xs)) + 2.0) / RESOLUTION_M) <= 2, mask.shape
+    truth = np.zeros(mask.shape, np.uint8)
+    for points in polylines:
+        cv2.polylines(truth, [np.array([px(x, y) for x, y in points], np.int32)], False, 1, 2)
+    precision, recall, f1 = score(mask, truth)
+    assert f1 >= 0.9, (precision, recall, f1, proc.stdout)
+    for points in furniture:
+        (x0, y0), (x1, y1) = points[0], points[-1]
+        u, v = px((x0 + x1) / 2, (y0 + y1) / 2)
+        assert not mask[v - 1:v + 2, u - 1:u + 2].any(), (u, v)

@@ -5,8 +5,11 @@
 //! the raster's origin is the drawing's lower-left corner less [`MARGIN_M`].
 //!
 //! Drawn: LINE, LWPOLYLINE and POLYLINE (straight segments, and arcs where a vertex has a bulge),
-//! ARC, CIRCLE, SOLID and TRACE outlines. Not drawn: block references (INSERT), text,
-//! hatches, splines and dimensions; [`VectorPlan::skipped`] counts them.
+//! ARC, CIRCLE, SPLINE (the NURBS curve its knots, control points and weights define), SOLID and
+//! TRACE outlines, and block references (INSERT: the block's entities placed by the insert's
+//! point, scales, rotation and column / row array, nested up to [`MAX_BLOCK_DEPTH`] deep; an
+//! entity on layer `0` inside a block takes the layer of the insert, as in CAD programs). Not
+//! drawn: text, hatches and dimensions; [`VectorPlan::skipped`] counts them.
 
 use fpl_core::floorplan::{FloorplanFile, MAX_SIDE_PX};
 use image::{Rgb, RgbImage};
@@ -25,6 +28,19 @@ pub const DEFAULT_RESOLUTION_M_PER_PX: f64 = 0.05;
 
 /// Chord error allowed when arcs and circles are drawn as segments, pixels.
 const ARC_TOLERANCE_PX: f64 = 0.25;
+
+/// Block references inside blocks are followed this deep (a block that inserts itself stops
+/// here).
+pub const MAX_BLOCK_DEPTH: usize = 16;
+
+/// Segments one file may produce (a block array of arrays cannot exhaust memory).
+pub const MAX_SEGMENTS: usize = 20_000_000;
+
+/// Block placements one file may make (INSERT arrays and nesting multiply them).
+pub const MAX_PLACEMENTS: usize = 1_000_000;
+
+/// Points a spline is drawn with per knot span.
+const SPLINE_SAMPLES_PER_SPAN: usize = 16;
 
 /// How a vector drawing becomes a raster.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -109,21 +125,24 @@ pub fn load_dxf(path: &Path, options: &VectorOptions) -> Result<VectorPlan, Stri
         return Err(format!("resolution {resolution} must be finite"));
     }
     let arc_tol_m = ARC_TOLERANCE_PX * resolution;
+    let blocks: BTreeMap<String, &dxf::Block> = drawing
+        .blocks()
+        .map(|b| (b.name.to_ascii_lowercase(), b))
+        .collect();
+    let mut walk = Walk {
+        blocks: &blocks,
+        wanted: &wanted,
+        arc_tol_m,
+        segments: &mut segments,
+        drawn: &mut drawn,
+        skipped: &mut skipped,
+        placements: 0,
+    };
+    let top = Affine::scale(scale);
     for entity in drawing.entities() {
         let layer = entity.common.layer.clone();
         *layers_seen.entry(layer.clone()).or_insert(0usize) += 1;
-        if !wanted.is_empty() && !wanted.contains(&layer.to_ascii_lowercase()) {
-            *skipped.entry(format!("layer {layer}")).or_insert(0usize) += 1;
-            continue;
-        }
-        let before = segments.len();
-        if let Err(kind) = entity_segments(&entity.specific, scale, arc_tol_m, &mut segments) {
-            *skipped.entry(kind).or_insert(0usize) += 1;
-            continue;
-        }
-        if segments.len() > before {
-            *drawn.entry(layer).or_insert(0usize) += 1;
-        }
+        walk.entity(entity, &layer, &top, 0)?;
     }
     segments.retain(|(a, b)| a.iter().chain(b).all(|v| v.is_finite()));
     if segments.is_empty() {
@@ -194,6 +213,177 @@ pub fn load_dxf(path: &Path, options: &VectorOptions) -> Result<VectorPlan, Stri
     })
 }
 
+/// A 2-D affine map `p -> m p + t` (drawing units to metres).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Affine {
+    m: [[f64; 2]; 2],
+    t: [f64; 2],
+}
+
+impl Affine {
+    fn scale(s: f64) -> Self {
+        Self {
+            m: [[s, 0.0], [0.0, s]],
+            t: [0.0, 0.0],
+        }
+    }
+
+    fn apply(&self, p: [f64; 2]) -> [f64; 2] {
+        [
+            self.m[0][0] * p[0] + self.m[0][1] * p[1] + self.t[0],
+            self.m[1][0] * p[0] + self.m[1][1] * p[1] + self.t[1],
+        ]
+    }
+
+    /// `self` after `inner`: `p -> self(inner(p))`.
+    fn then(&self, inner: &Affine) -> Self {
+        let a = &self.m;
+        let b = &inner.m;
+        let m = [
+            [
+                a[0][0] * b[0][0] + a[0][1] * b[1][0],
+                a[0][0] * b[0][1] + a[0][1] * b[1][1],
+            ],
+            [
+                a[1][0] * b[0][0] + a[1][1] * b[1][0],
+                a[1][0] * b[0][1] + a[1][1] * b[1][1],
+            ],
+        ];
+        let t = self.apply(inner.t);
+        Self { m, t }
+    }
+
+    /// The largest stretch of a unit length (the larger column norm, enough for tolerances).
+    fn stretch(&self) -> f64 {
+        let c0 = self.m[0][0].hypot(self.m[1][0]);
+        let c1 = self.m[0][1].hypot(self.m[1][1]);
+        c0.max(c1)
+    }
+
+    /// An INSERT's placement of its block's point `q`:
+    /// `location + R(rotation) (S (q - base) + (column, row) spacing)`.
+    fn insert(ins: &dxf::entities::Insert, base: &dxf::Point, column: i32, row: i32) -> Self {
+        let (s, c) = ins.rotation.to_radians().sin_cos();
+        let (sx, sy) = (ins.x_scale_factor, ins.y_scale_factor);
+        let r = [[c, -s], [s, c]];
+        let m = [[r[0][0] * sx, r[0][1] * sy], [r[1][0] * sx, r[1][1] * sy]];
+        let off = [
+            f64::from(column) * ins.column_spacing,
+            f64::from(row) * ins.row_spacing,
+        ];
+        let inner = [-sx * base.x + off[0], -sy * base.y + off[1]];
+        let t = [
+            ins.location.x + r[0][0] * inner[0] + r[0][1] * inner[1],
+            ins.location.y + r[1][0] * inner[0] + r[1][1] * inner[1],
+        ];
+        Self { m, t }
+    }
+}
+
+/// The walk over a drawing's entities, into the blocks they insert.
+struct Walk<'a> {
+    blocks: &'a BTreeMap<String, &'a dxf::Block>,
+    wanted: &'a [String],
+    arc_tol_m: f64,
+    segments: &'a mut Vec<Segment>,
+    drawn: &'a mut BTreeMap<String, usize>,
+    skipped: &'a mut BTreeMap<String, usize>,
+    placements: usize,
+}
+
+impl Walk<'_> {
+    /// Draws `entity` (whose layer, `0` resolved, is `layer`) through `to_m`.
+    fn entity(
+        &mut self,
+        entity: &dxf::entities::Entity,
+        layer: &str,
+        to_m: &Affine,
+        depth: usize,
+    ) -> Result<(), String> {
+        if let dxf::entities::EntityType::Insert(ins) = &entity.specific {
+            return self.insert(ins, layer, to_m, depth);
+        }
+        if !self.wanted.is_empty() && !self.wanted.contains(&layer.to_ascii_lowercase()) {
+            *self.skipped.entry(format!("layer {layer}")).or_insert(0) += 1;
+            return Ok(());
+        }
+        let stretch = to_m.stretch();
+        if !(stretch.is_finite() && stretch > 0.0) {
+            *self
+                .skipped
+                .entry("degenerate INSERT scale".into())
+                .or_insert(0) += 1;
+            return Ok(());
+        }
+        let mut local = Vec::new();
+        if let Err(kind) =
+            entity_segments(&entity.specific, 1.0, self.arc_tol_m / stretch, &mut local)
+        {
+            *self.skipped.entry(kind).or_insert(0) += 1;
+            return Ok(());
+        }
+        if local.is_empty() {
+            return Ok(());
+        }
+        if self.segments.len() + local.len() > MAX_SEGMENTS {
+            return Err(format!(
+                "the drawing expands to more than {MAX_SEGMENTS} segments (block arrays?)"
+            ));
+        }
+        self.segments
+            .extend(local.iter().map(|(a, b)| (to_m.apply(*a), to_m.apply(*b))));
+        *self.drawn.entry(layer.to_string()).or_insert(0) += 1;
+        Ok(())
+    }
+
+    /// The block an INSERT names, placed at every cell of its array.
+    fn insert(
+        &mut self,
+        ins: &dxf::entities::Insert,
+        layer: &str,
+        to_m: &Affine,
+        depth: usize,
+    ) -> Result<(), String> {
+        let Some(block) = self.blocks.get(&ins.name.to_ascii_lowercase()).copied() else {
+            *self
+                .skipped
+                .entry(format!("INSERT of missing block {}", ins.name))
+                .or_insert(0) += 1;
+            return Ok(());
+        };
+        if depth >= MAX_BLOCK_DEPTH {
+            *self
+                .skipped
+                .entry("INSERT nested too deep".into())
+                .or_insert(0) += 1;
+            return Ok(());
+        }
+        let (columns, rows) = (
+            i32::from(ins.column_count.max(1)),
+            i32::from(ins.row_count.max(1)),
+        );
+        for row in 0..rows {
+            for column in 0..columns {
+                self.placements += 1;
+                if self.placements > MAX_PLACEMENTS {
+                    return Err(format!(
+                        "the drawing places blocks more than {MAX_PLACEMENTS} times (INSERT arrays \
+                         or nesting)"
+                    ));
+                }
+                let placed = to_m.then(&Affine::insert(ins, &block.base_point, column, row));
+                for e in &block.entities {
+                    // Layer 0 inside a block means "the layer of the insert".
+                    let own = e.common.layer.as_str();
+                    let effective = if own == "0" { layer } else { own };
+                    self.entity(e, effective, &placed, depth + 1)?;
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
 /// The segments (metres) of one entity; `Err(kind)` for kinds that are not drawn.
 fn entity_segments(
     entity: &dxf::entities::EntityType,
@@ -243,6 +433,7 @@ fn entity_segments(
             arc_tol_m,
             out,
         ),
+        E::Spline(sp) => spline(sp, scale, out),
         E::Solid(s) => quad(
             [
                 &s.first_corner,
@@ -268,6 +459,81 @@ fn entity_segments(
         }
     }
     Ok(())
+}
+
+/// A SPLINE as chords: the NURBS curve of its degree, knots, control points and weights
+/// (unit weights when none are given), sampled [`SPLINE_SAMPLES_PER_SPAN`] times per knot span;
+/// a spline given only by fit points is drawn through them.
+fn spline(sp: &dxf::entities::Spline, scale: f64, out: &mut Vec<Segment>) {
+    let p = |pt: &dxf::Point| [pt.x * scale, pt.y * scale];
+    let cps: Vec<[f64; 2]> = sp.control_points.iter().map(p).collect();
+    let degree = usize::try_from(sp.degree_of_curve).unwrap_or(0);
+    let knots = &sp.knot_values;
+    let n = cps.len();
+    if degree == 0 || n <= degree || knots.len() != n + degree + 1 {
+        let fit: Vec<[f64; 2]> = sp.fit_points.iter().map(p).collect();
+        out.extend(fit.windows(2).map(|w| (w[0], w[1])));
+        return;
+    }
+    let weights: Vec<f64> = if sp.weight_values.len() == n {
+        sp.weight_values.clone()
+    } else {
+        vec![1.0; n]
+    };
+    let (lo, hi) = (knots[degree], knots[n]);
+    if !(lo.is_finite() && hi.is_finite() && hi > lo) {
+        return;
+    }
+    let samples = (SPLINE_SAMPLES_PER_SPAN * (n - degree)).min(65_536);
+    let mut last: Option<[f64; 2]> = None;
+    for s in 0..=samples {
+        let u = lo + (hi - lo) * s as f64 / samples as f64;
+        if let Some(q) = de_boor(degree, knots, &cps, &weights, u) {
+            if let Some(a) = last {
+                out.push((a, q));
+            }
+            last = Some(q);
+        }
+    }
+}
+
+/// The point of a NURBS curve at `u` (de Boor on homogeneous coordinates).
+fn de_boor(
+    degree: usize,
+    knots: &[f64],
+    cps: &[[f64; 2]],
+    weights: &[f64],
+    u: f64,
+) -> Option<[f64; 2]> {
+    let n = cps.len();
+    // The span k with knots[k] <= u < knots[k + 1], the last one for u at the end.
+    let k = (degree..n)
+        .rev()
+        .find(|&k| knots[k] <= u && (u < knots[k + 1] || k == n - 1))?;
+    let mut d: Vec<[f64; 3]> = (0..=degree)
+        .map(|j| {
+            let i = k + j - degree;
+            let w = weights[i];
+            [cps[i][0] * w, cps[i][1] * w, w]
+        })
+        .collect();
+    for r in 1..=degree {
+        for j in (r..=degree).rev() {
+            let i = k + j - degree;
+            let den = knots[i + degree + 1 - r] - knots[i];
+            let a = if den.abs() > 0.0 {
+                (u - knots[i]) / den
+            } else {
+                0.0
+            };
+            let prev = d[j - 1];
+            for (v, p) in d[j].iter_mut().zip(prev) {
+                *v = (1.0 - a) * p + a * *v;
+            }
+        }
+    }
+    let [x, y, w] = d[degree];
+    (w.abs() > 0.0 && w.is_finite()).then(|| [x / w, y / w])
 }
 
 /// A polyline whose vertices carry DXF bulges: the segment from a vertex to the next is
@@ -434,6 +700,100 @@ mod tests {
         assert_eq!(plan.skipped.get("layer FURNITURE"), Some(&1));
         let every = load_dxf(&path, &VectorOptions::from_params(0.05, "")).unwrap();
         assert!(dark(&every.file.image, 2.4, 3.0, &every.file));
+    }
+
+    #[test]
+    fn a_block_that_inserts_itself_or_a_huge_array_is_bounded() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut d = Drawing::new();
+        d.header.version = dxf::enums::AcadVersion::R2013;
+        let mut block = dxf::Block {
+            name: "LOOP".into(),
+            ..Default::default()
+        };
+        block.entities.push(on_layer(
+            EntityType::Line(Line::new(
+                Point::new(0.0, 0.0, 0.0),
+                Point::new(1.0, 0.0, 0.0),
+            )),
+            "0",
+        ));
+        let mut again = dxf::entities::Insert {
+            name: "LOOP".into(),
+            ..Default::default()
+        };
+        again.location = Point::new(0.0, 0.5, 0.0);
+        block
+            .entities
+            .push(on_layer(EntityType::Insert(again.clone()), "0"));
+        d.add_block(block);
+        again.location = Point::origin();
+        d.add_entity(on_layer(EntityType::Insert(again.clone()), "WALLS"));
+        let path = dir.path().join("loop.dxf");
+        d.save_file(&path).unwrap();
+        let plan = load_dxf(&path, &VectorOptions::from_params(0.05, "walls")).unwrap();
+        // One line per level: the insert on WALLS gives its layer to the block's layer-0 line.
+        assert_eq!(plan.drawn.get("WALLS"), Some(&MAX_BLOCK_DEPTH));
+        assert_eq!(plan.skipped.get("INSERT nested too deep"), Some(&1));
+        // An array of 32767 x 32767 cells is refused, not expanded.
+        again.column_count = i16::MAX;
+        again.row_count = i16::MAX;
+        again.column_spacing = 1.0;
+        again.row_spacing = 1.0;
+        let mut d2 = Drawing::new();
+        d2.header.version = dxf::enums::AcadVersion::R2013;
+        d2.add_block(dxf::Block {
+            name: "LOOP".into(),
+            ..Default::default()
+        });
+        d2.add_entity(on_layer(EntityType::Insert(again), "WALLS"));
+        let path = dir.path().join("array.dxf");
+        d2.save_file(&path).unwrap();
+        let err = load_dxf(&path, &VectorOptions::default()).unwrap_err();
+        assert!(err.contains("more than 1000000 times"), "{err}");
+    }
+
+    #[test]
+    fn splines_pass_where_their_curves_do() {
+        let spline = |degree: i32, cps: &[(f64, f64)], knots: &[f64], weights: &[f64]| {
+            let mut sp = dxf::entities::Spline {
+                degree_of_curve: degree,
+                knot_values: knots.to_vec(),
+                weight_values: weights.to_vec(),
+                ..Default::default()
+            };
+            sp.control_points = cps.iter().map(|&(x, y)| Point::new(x, y, 0.0)).collect();
+            let mut out = Vec::new();
+            spline(&sp, 1.0, &mut out);
+            out
+        };
+        // A clamped quadratic Bezier: B(1/2) = (P0 + 2 P1 + P2) / 4 = (1, 1).
+        let out = spline(
+            2,
+            &[(0.0, 0.0), (1.0, 2.0), (2.0, 0.0)],
+            &[0., 0., 0., 1., 1., 1.],
+            &[],
+        );
+        assert_eq!(out.first().unwrap().0, [0.0, 0.0]);
+        assert!((out.last().unwrap().1[0] - 2.0).abs() < 1e-12);
+        assert!(
+            out.iter()
+                .any(|(a, _)| (a[0] - 1.0).abs() < 1e-9 && (a[1] - 1.0).abs() < 1e-9)
+        );
+        // Rational: the quarter circle as a quadratic with the middle weight 1/sqrt(2).
+        let w = std::f64::consts::FRAC_1_SQRT_2;
+        let out = spline(
+            2,
+            &[(1.0, 0.0), (1.0, 1.0), (0.0, 1.0)],
+            &[0., 0., 0., 1., 1., 1.],
+            &[1.0, w, 1.0],
+        );
+        assert!(out.len() >= 16);
+        for (a, _) in &out {
+            assert!((a[0].hypot(a[1]) - 1.0).abs() < 1e-9, "{a:?}");
+        }
+        // Bad knots: drawn through the fit points (none here), not evaluated.
+        assert!(spline(3, &[(0.0, 0.0), (1.0, 1.0)], &[0.0], &[]).is_empty());
     }
 
     #[test]
