@@ -11,7 +11,7 @@ layer A-WALL, furniture circles on A-FURN, labels on A-TEXT. Checked:
   published view pose within 0.15 m and 3 deg of the truth, checked with numpy from the output
   bag read by `rosbags`;
 - polyline bulges are drawn as ezdxf's arcs; blocks (INSERT, rotated, scaled, arrays, nested,
-  layer 0 taking the insert's layer) and splines where ezdxf places and flattens them.
+  layer 0 taking the insert's layer), splines and ellipses where ezdxf places and flattens them.
 The same building as an SVG (one user unit = 0.1 m, y down, walls as rects in group `walls`,
 furniture circles in group `furniture`, labels as text): `walls --wall-layers walls` matches
 OpenCV's rectangles (F1 >= 0.9) without the furniture, and `replay` with `floorplan.path:
@@ -243,11 +243,11 @@ def test_polyline_bulges_are_drawn_as_the_arcs_ezdxf_computes(run_fpl, tmp_path)
     assert mask[round(v) - 2:round(v) + 3, round(u) - 3:round(u) + 2].any()
 
 
-def test_blocks_and_splines_are_drawn_where_ezdxf_places_them(run_fpl, tmp_path):
+def test_blocks_splines_and_ellipses_are_drawn_where_ezdxf_places_them(run_fpl, tmp_path):
     """CAD drawings keep repeated parts in blocks: a block of wall lines (on layer 0, which
     takes the layer of each insert) with a furniture line on A-FURN, inserted on A-WALL
     rotated and scaled, as a 3 x 2 array (MINSERT), and nested inside a second block; plus a
-    cubic and a rational SPLINE on A-WALL. ezdxf places and flattens every one of them itself
+    cubic and a rational SPLINE, an ELLIPSE and an elliptical arc on A-WALL. ezdxf places and flattens every one of them itself
     (`virtual_entities`, `multi_insert`, `ezdxf.path`); OpenCV draws those polylines and
     `walls --wall-layers A-WALL` matches that drawing (F1 >= 0.9 at 2 px). The furniture line
     inside the block is left out."""
@@ -274,6 +274,9 @@ def test_blocks_and_splines_are_drawn_where_ezdxf_places_them(run_fpl, tmp_path)
                         dxfattribs=on_wall)
     msp.add_rational_spline([(14, 14), (16, 20), (20, 14), (22, 19)], [1.0, 3.0, 0.5, 1.0],
                             degree=2, dxfattribs=on_wall)
+    msp.add_ellipse((26, 6), major_axis=(3, 1.5), ratio=0.4, dxfattribs=on_wall)
+    msp.add_ellipse((26, 14), major_axis=(0, 2.5), ratio=0.6, start_param=0.5,
+                    end_param=4.0, dxfattribs=on_wall)
     path = tmp_path / "blocks.dxf"
     doc.saveas(path)
 
@@ -292,8 +295,8 @@ def test_blocks_and_splines_are_drawn_where_ezdxf_places_them(run_fpl, tmp_path)
 
     for entity in msp:
         collect(entity)
-    # Two wall lines per placed block: 1 insert, 6 array cells, 2 nested; and 2 splines.
-    assert len(polylines) == 2 * (1 + 6 + 2) + 2 and len(furniture) == 9
+    # Two wall lines per placed block: 1 insert, 6 array cells, 2 nested; 2 splines, 2 ellipses.
+    assert len(polylines) == 2 * (1 + 6 + 2) + 4 and len(furniture) == 9
 
     out = tmp_path / "walls"
     proc = run_fpl("walls", "--floorplan", path, "--out", out, "--resolution", RESOLUTION_M,

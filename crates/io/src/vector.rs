@@ -5,7 +5,7 @@
 //! the raster's origin is the drawing's lower-left corner less [`MARGIN_M`].
 //!
 //! Drawn: LINE, LWPOLYLINE and POLYLINE (straight segments, and arcs where a vertex has a bulge),
-//! ARC, CIRCLE, SPLINE (the NURBS curve its knots, control points and weights define), SOLID and
+//! ARC, CIRCLE, ELLIPSE (and its arcs), SPLINE (the NURBS curve its knots, control points and weights define), SOLID and
 //! TRACE outlines, and block references (INSERT: the block's entities placed by the insert's
 //! point, scales, rotation and column / row array, nested up to [`MAX_BLOCK_DEPTH`] deep; an
 //! entity on layer `0` inside a block takes the layer of the insert, as in CAD programs). Not
@@ -434,6 +434,7 @@ fn entity_segments(
             out,
         ),
         E::Spline(sp) => spline(sp, scale, out),
+        E::Ellipse(e) => ellipse(e, scale, arc_tol_m, out),
         E::Solid(s) => quad(
             [
                 &s.first_corner,
@@ -459,6 +460,42 @@ fn entity_segments(
         }
     }
     Ok(())
+}
+
+/// An ELLIPSE (or an elliptical arc from its start to its end parameter, counter-clockwise about
+/// its normal) as chords within `tol_m` of the curve.
+fn ellipse(e: &dxf::entities::Ellipse, scale: f64, tol_m: f64, out: &mut Vec<Segment>) {
+    let c = [e.center.x * scale, e.center.y * scale];
+    let major = [e.major_axis.x * scale, e.major_axis.y * scale];
+    let r = major[0].hypot(major[1]);
+    let ratio = e.minor_axis_ratio;
+    if !(r.is_finite() && r > 0.0 && ratio.is_finite() && ratio > 0.0) {
+        return;
+    }
+    // The minor axis is the major one turned a quarter about the normal.
+    let turn = if e.normal.z < 0.0 { -1.0 } else { 1.0 };
+    let minor = [-turn * ratio * major[1], turn * ratio * major[0]];
+    let (start, mut end) = (e.start_parameter, e.end_parameter);
+    if !(start.is_finite() && end.is_finite()) {
+        return;
+    }
+    while end <= start {
+        end += std::f64::consts::TAU;
+    }
+    let sweep = (end - start).min(std::f64::consts::TAU);
+    let step = 2.0 * (1.0 - (tol_m / r).min(1.0)).acos().max(1e-3);
+    let n = ((sweep / step).ceil() as usize).clamp(4, 4096);
+    let at = |k: usize| {
+        let t = start + sweep * k as f64 / n as f64;
+        let (s, co) = t.sin_cos();
+        [
+            c[0] + co * major[0] + s * minor[0],
+            c[1] + co * major[1] + s * minor[1],
+        ]
+    };
+    for k in 0..n {
+        out.push((at(k), at(k + 1)));
+    }
 }
 
 /// A SPLINE as chords: the NURBS curve of its degree, knots, control points and weights
