@@ -292,6 +292,11 @@ struct Walk<'a> {
 }
 
 impl Walk<'_> {
+    /// Counts one entity not drawn, under `why`.
+    fn skip(&mut self, why: String) {
+        *self.skipped.entry(why).or_insert(0) += 1;
+    }
+
     /// Draws `entity` (whose layer, `0` resolved, is `layer`) through `to_m`.
     fn entity(
         &mut self,
@@ -304,22 +309,19 @@ impl Walk<'_> {
             return self.insert(ins, layer, to_m, depth);
         }
         if !self.wanted.is_empty() && !self.wanted.contains(&layer.to_ascii_lowercase()) {
-            *self.skipped.entry(format!("layer {layer}")).or_insert(0) += 1;
+            self.skip(format!("layer {layer}"));
             return Ok(());
         }
         let stretch = to_m.stretch();
         if !(stretch.is_finite() && stretch > 0.0) {
-            *self
-                .skipped
-                .entry("degenerate INSERT scale".into())
-                .or_insert(0) += 1;
+            self.skip("degenerate INSERT scale".into());
             return Ok(());
         }
         let mut local = Vec::new();
         if let Err(kind) =
             entity_segments(&entity.specific, 1.0, self.arc_tol_m / stretch, &mut local)
         {
-            *self.skipped.entry(kind).or_insert(0) += 1;
+            self.skip(kind);
             return Ok(());
         }
         if local.is_empty() {
@@ -345,17 +347,11 @@ impl Walk<'_> {
         depth: usize,
     ) -> Result<(), String> {
         let Some(block) = self.blocks.get(&ins.name.to_ascii_lowercase()).copied() else {
-            *self
-                .skipped
-                .entry(format!("INSERT of missing block {}", ins.name))
-                .or_insert(0) += 1;
+            self.skip(format!("INSERT of missing block {}", ins.name));
             return Ok(());
         };
         if depth >= MAX_BLOCK_DEPTH {
-            *self
-                .skipped
-                .entry("INSERT nested too deep".into())
-                .or_insert(0) += 1;
+            self.skip("INSERT nested too deep".into());
             return Ok(());
         }
         let (columns, rows) = (

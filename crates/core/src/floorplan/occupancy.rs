@@ -170,9 +170,13 @@ mod tests {
                 set(20 + t, y.min(15));
             }
         }
+        mask_of(w, h, wall)
+    }
+
+    fn mask_of(width: usize, height: usize, wall: Vec<bool>) -> WallMask {
         WallMask {
-            width: w,
-            height: h,
+            width,
+            height,
             original_per_px: 1.0,
             wall,
             background: [255; 3],
@@ -213,14 +217,7 @@ mod tests {
             wall[25 * w + x] = true;
         }
         wall[15 * w + 20] = true;
-        let mask = WallMask {
-            width: w,
-            height: h,
-            original_per_px: 1.0,
-            wall,
-            background: [255; 3],
-            ink_range: (40.0, 110.0),
-        };
+        let mask = mask_of(w, h, wall);
         let grid = occupancy(&mask, 3);
         let at = |x: usize, y: usize| grid[y * w + x];
         assert_eq!(at(10, 10), FREE);
