@@ -284,27 +284,34 @@ fn block_ink(
     bw: usize,
     bh: usize,
 ) -> Vec<f32> {
-    let (w, h) = plan.dimensions();
-    let mut sum = vec![0f32; bw * bh];
-    let mut count = vec![0u32; bw * bh];
+    let (w, h) = (plan.width() as usize, plan.height() as usize);
+    let block = block as usize;
     let span = high - low;
-    for (y, row) in plan.rows().enumerate() {
-        let cell_row = (y as u32 / block) as usize * bw;
-        for (x, p) in row.enumerate() {
-            let d = colour_diff(p.0, bg);
-            let ink = ((f32::from(d) - low) / span).clamp(0.0, 1.0);
-            let i = cell_row + (x as u32 / block) as usize;
-            if let (Some(s), Some(c)) = (sum.get_mut(i), count.get_mut(i)) {
-                *s += ink;
-                *c += 1;
+    // The ink of every colour difference, once.
+    let ink: Vec<f32> = (0..=255u8)
+        .map(|d| ((f32::from(d) - low) / span).clamp(0.0, 1.0))
+        .collect();
+    let mut sum = vec![0f32; bw * bh];
+    let raw = plan.as_raw();
+    for y in 0..h {
+        let row = &raw[y * w * 3..(y + 1) * w * 3];
+        let cells = &mut sum[(y / block) * bw..(y / block + 1) * bw];
+        // Each cell's pixels of the row in order, as a pixel-by-pixel sum adds them.
+        for (cell, px) in cells.iter_mut().zip(row.chunks(3 * block)) {
+            let mut s = *cell;
+            for p in px.chunks_exact(3) {
+                s += ink[usize::from(colour_diff([p[0], p[1], p[2]], bg))];
             }
+            *cell = s;
         }
     }
-    let _ = (w, h);
     let gain = if block > 1 { block as f32 / 2.0 } else { 1.0 };
+    // A cell's pixel count: `block` squared, less where the drawing ends inside it.
+    let side = |k: usize, n: usize| (n - k * block).min(block);
     sum.iter()
-        .zip(&count)
-        .map(|(&s, &c)| {
+        .enumerate()
+        .map(|(i, &s)| {
+            let c = side(i % bw, w) * side(i / bw, h);
             if c == 0 {
                 0.0
             } else {
@@ -357,6 +364,36 @@ fn drop_small_components(wall: &mut [bool], w: usize, h: usize, min_len: usize) 
 mod tests {
     use super::*;
     use image::Rgb;
+
+    #[test]
+    fn block_ink_is_the_mean_ink_of_each_cell_edges_included() {
+        // 37 x 23 px of varied colours in blocks of 4: the last column and row of cells are
+        // partial.
+        let img = RgbImage::from_fn(37, 23, |x, y| {
+            Rgb([
+                (x * 7 + y * 3) as u8,
+                (x * x + 5 * y) as u8,
+                (250 - x - 2 * y) as u8,
+            ])
+        });
+        let (bg, range, block) = ([255, 255, 255], (40.0, 110.0), 4);
+        let (bw, bh) = (10, 6);
+        let got = block_ink(&img, bg, range, block, bw, bh);
+        for cy in 0..bh {
+            for cx in 0..bw {
+                let (mut s, mut n) = (0.0f32, 0u32);
+                for y in (cy as u32 * block)..((cy as u32 + 1) * block).min(23) {
+                    for x in (cx as u32 * block)..((cx as u32 + 1) * block).min(37) {
+                        let d = colour_diff(img.get_pixel(x, y).0, bg);
+                        s += ((f32::from(d) - range.0) / (range.1 - range.0)).clamp(0.0, 1.0);
+                        n += 1;
+                    }
+                }
+                let want = (s / n as f32 * block as f32 / 2.0).min(1.0);
+                assert_eq!(got[cy * bw + cx], want, "cell ({cx}, {cy})");
+            }
+        }
+    }
 
     /// A 400 x 300 drawing of a rectangle of one-pixel lines in `ink` on black, with a bright
     /// cross in one corner.
