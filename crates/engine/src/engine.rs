@@ -843,7 +843,7 @@ impl Engine {
         let mut evidence = self.chunk_evidence(outcome, &query, out);
         let rescore = evidence
             .as_ref()
-            .and_then(|e| self.localization.as_ref()?.rescore_query(e));
+            .and_then(|e| self.localization.as_mut()?.rescore_query(e));
         if let Some(global) = rescore {
             evidence = self.chunk_evidence(outcome, &global, out);
         }

@@ -43,6 +43,11 @@ pub const MISMATCH_PROBABILITY: f64 = 0.9;
 pub const CONTRADICTION_LLR: f64 = -1.0;
 /// A chunk supports a place when its ratio near the place is at least this.
 pub const SUPPORT_LLR: f64 = 1.0;
+/// A chunk whose best ratio away from the fix exceeds its best ratio near it by this much
+/// (100 to 1, decisive on Jeffreys' scale) is not published under the fix: its own walls say the
+/// robot is elsewhere (carried, or a fix that drifted off), even where they fit the fix a
+/// little, as the best of a few dozen cells near any place often does.
+pub const FITS_ELSEWHERE_BY_LLR: f64 = 4.605_170_185_988_092;
 /// A held fix's chunk whose windowed evidence fits it less than this (best ratio near it) is
 /// scored again on the whole drawing: a right chunk fits its place with 2.7 or more in 95 %
 /// of the training split's chunks (docs/suites/tracking_chunks.csv, `chunk_llr_at_leader`).
@@ -112,6 +117,9 @@ pub struct Assessment {
     pub null: f64,
     /// The chunk's best log-likelihood ratio near the leading place (`None`: no evidence).
     pub chunk_llr_at_leader: Option<f64>,
+    /// The chunk's best log-likelihood ratio among the cells it was scored on away from the
+    /// leading place (beyond the mode radius; `None`: no evidence, or no such cell).
+    pub chunk_llr_elsewhere: Option<f64>,
 }
 
 impl Assessment {
@@ -417,6 +425,10 @@ impl Localization {
             (Some(e), Some(p)) => Some(self.llr_near(e, &p.cell, p.bin)),
             _ => None,
         };
+        let chunk_llr_elsewhere = match (evidence, places.first(), self.query.as_ref()) {
+            (Some(e), Some(p), Some(q)) => self.best_away_from(q, e, p),
+            _ => None,
+        };
         // Support: chunks whose own evidence agrees with the (same) leading place.
         if let Some(p) = places.first() {
             let same = self
@@ -436,6 +448,7 @@ impl Localization {
             places,
             null: self.belief.null(),
             chunk_llr_at_leader,
+            chunk_llr_elsewhere,
         })
     }
 
@@ -470,7 +483,8 @@ impl Localization {
     /// the windowed evidence of `e` (scored for the query [`Self::predict`] returned) does not
     /// fit the held fix: a robot carried elsewhere is looked for at once, not only after its
     /// fix is lost. `None` when `e` fits, or was scored on the whole drawing already.
-    pub fn rescore_query(&self, e: &LlrVolume) -> Option<EvidenceQuery> {
+    /// The returned query becomes the one the next [`Self::update`]'s evidence is read on.
+    pub fn rescore_query(&mut self, e: &LlrVolume) -> Option<EvidenceQuery> {
         let q = self.query.as_ref()?;
         q.window?;
         if self
@@ -480,12 +494,14 @@ impl Localization {
             return None;
         }
         let g = q.grid;
-        Some(EvidenceQuery {
+        let global = EvidenceQuery {
             grid: g,
             anchor_odom: q.anchor_odom,
             bins: (0..g.yaw_bins).map(|b| (b, g.yaw_of(b))).collect(),
             window: None,
-        })
+        };
+        self.query = Some(global.clone());
+        Some(global)
     }
 
     /// The place of a mode.
@@ -519,6 +535,35 @@ impl Localization {
         let d = a.apply(&anchor) - b.apply(&anchor);
         let dyaw = a.minus(b).z.abs();
         d.norm() <= self.params.mode_radius_m && dyaw <= self.params.mode_radius_deg.to_radians()
+    }
+
+    /// The best ratio of `e` among the cells `q` scored (its bins, and its window when it has
+    /// one) that lie beyond the mode radius of `place`, in position or in yaw.
+    fn best_away_from(&self, q: &EvidenceQuery, e: &LlrVolume, place: &Place) -> Option<f64> {
+        let g = self.belief.grid();
+        let r = self.mode_radius_cells();
+        let rb = self.mode_radius_bins() as i64;
+        let k = g.yaw_bins as i64;
+        let mut best = f32::NEG_INFINITY;
+        for &(bin, _) in &q.bins {
+            let d = (bin as i64 - place.bin as i64).rem_euclid(k);
+            let near_yaw = d.min(k - d) <= rb;
+            for j in 0..g.height {
+                for i in 0..g.width {
+                    if let Some((c, half)) = q.window {
+                        if (i as f64 - c.x).abs().max((j as f64 - c.y).abs()) > half {
+                            continue;
+                        }
+                    }
+                    let (dx, dy) = (i as f64 - place.cell.x, j as f64 - place.cell.y);
+                    if near_yaw && dx * dx + dy * dy <= r * r {
+                        continue;
+                    }
+                    best = best.max(e.at(bin, i, j));
+                }
+            }
+        }
+        best.is_finite().then_some(f64::from(best))
     }
 
     /// The best ratio of `e` within the cell and bin quantisation of `cell` in `bin`.
@@ -628,7 +673,7 @@ impl Localization {
                 .map(|r| r.map_from_odom)
                 .filter(|r| self.same_place(r, &l.map_from_odom))
                 .unwrap_or(l.map_from_odom);
-            withheld = self.gate(&l, a.chunk_llr_at_leader);
+            withheld = self.gate(&l, a.chunk_llr_at_leader, a.chunk_llr_elsewhere);
             if withheld.is_none() {
                 publish = Some(pose);
                 self.published = Some(pose);
@@ -655,9 +700,22 @@ impl Localization {
 
     /// The publish gate of a LOCALIZED chunk: the chunk must not contradict the fix, and a new
     /// place must lead `tracker.switch_chunks` chunks first.
-    fn gate(&mut self, leader: &Place, chunk_llr: Option<f64>) -> Option<Withheld> {
+    fn gate(
+        &mut self,
+        leader: &Place,
+        chunk_llr: Option<f64>,
+        elsewhere: Option<f64>,
+    ) -> Option<Withheld> {
         if let Some(llr) = chunk_llr.filter(|&l| l < CONTRADICTION_LLR) {
             return Some(Withheld::ChunkContradicts { llr });
+        }
+        if let (Some(at_leader), Some(elsewhere)) = (chunk_llr, elsewhere) {
+            if elsewhere - at_leader >= FITS_ELSEWHERE_BY_LLR {
+                return Some(Withheld::ChunkFitsElsewhere {
+                    at_leader,
+                    elsewhere,
+                });
+            }
         }
         let moved = self
             .published

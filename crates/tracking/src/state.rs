@@ -107,6 +107,13 @@ pub enum Withheld {
         /// The chunk's best log-likelihood ratio near the leading place.
         llr: f64,
     },
+    /// The chunk's own walls fit another place decisively better than the leading one.
+    ChunkFitsElsewhere {
+        /// The chunk's best log-likelihood ratio near the leading place ...
+        at_leader: f64,
+        /// ... and away from it.
+        elsewhere: f64,
+    },
     /// The evidence contradicts the place the robot was localized at.
     Lost {
         /// The place's mass now.
@@ -153,6 +160,15 @@ impl fmt::Display for Withheld {
             Self::ChunkContradicts { llr } => write!(
                 f,
                 "{}: this chunk's walls contradict the fix (log-likelihood ratio {llr:.1} near it)",
+                TrackerState::Localized
+            ),
+            Self::ChunkFitsElsewhere {
+                at_leader,
+                elsewhere,
+            } => write!(
+                f,
+                "{}: this chunk's walls fit another place far better than the fix (log-likelihood \
+                 ratio {elsewhere:.1} there, {at_leader:.1} near the fix)",
                 TrackerState::Localized
             ),
             Self::Lost { leader } => write!(

@@ -246,3 +246,61 @@ fn a_held_fix_whose_window_does_not_fit_asks_for_the_whole_drawing() {
     assert_eq!(global.bins.len(), q.grid.yaw_bins);
     assert_eq!(global.anchor_odom, q.anchor_odom);
 }
+
+#[test]
+fn a_chunk_that_fits_another_place_far_better_is_not_published_under_the_fix() {
+    let mut loc = Localization::new(&TrackingParams::default(), &geometry()).unwrap();
+    let truth = Pose2::new(8.0, 6.0, 0.6);
+    let mut x = 0.0;
+    while loc.state() != Some(TrackerState::Localized) {
+        chunk(&mut loc, x, Some(&truth), 9.0);
+        x += 2.0;
+        assert!(x < 40.0, "never localized");
+    }
+    // Carried 3 m away: the chunk's walls fit the new place (8) and, as the best of the cells
+    // near any place may, the fix a little (1.5).
+    let carried = Pose2::new(11.0, 6.0, 0.6);
+    let poses: Vec<Rigid3> = (0..5)
+        .map(|i| base(x + 0.4 * f64::from(i), 0.0, 0.0))
+        .collect();
+    let q = loc.predict(&poses).unwrap();
+    let there = evidence(&loc, &q, &carried, 8.0, -4.0);
+    let near_fix = evidence(&loc, &q, &truth, 1.5, -4.0);
+    let llr = there
+        .llr
+        .iter()
+        .zip(&near_fix.llr)
+        .map(|(a, b)| a.max(*b))
+        .collect();
+    let e = LlrVolume { llr, ..there };
+    let a = loc.update(Some(&e)).unwrap();
+    assert!(
+        a.chunk_llr_at_leader.is_some_and(|l| l > CONTRADICTION_LLR),
+        "{a:?}"
+    );
+    assert_eq!(a.chunk_llr_elsewhere, Some(8.0));
+    let d = loc.decide(&a, None);
+    assert!(d.publish.is_none(), "{d:?}");
+    assert!(
+        matches!(d.withheld, Some(Withheld::ChunkFitsElsewhere { elsewhere, .. }) if elsewhere == 8.0),
+        "{d:?}"
+    );
+    assert!(
+        d.reason().contains("fit another place far better"),
+        "{}",
+        d.reason()
+    );
+    // A chunk that fits the fix best is not held back for fitting elsewhere.
+    let poses: Vec<Rigid3> = (0..5)
+        .map(|i| base(x + 2.0 + 0.4 * f64::from(i), 0.0, 0.0))
+        .collect();
+    let q = loc.predict(&poses).unwrap();
+    let e = evidence(&loc, &q, &truth, 8.0, -4.0);
+    let a = loc.update(Some(&e)).unwrap();
+    let d = loc.decide(&a, None);
+    assert_eq!(a.chunk_llr_elsewhere, Some(-4.0));
+    assert!(
+        !matches!(d.withheld, Some(Withheld::ChunkFitsElsewhere { .. })),
+        "{d:?}"
+    );
+}
