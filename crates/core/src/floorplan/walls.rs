@@ -230,12 +230,11 @@ pub fn keep_colours(plan: &mut RgbImage, colours: &[[u8; 3]]) -> f64 {
 const COLOUR_LAYER_TOLERANCE: f32 = 0.25;
 
 /// The largest colour difference from `bg` over the channels.
+#[inline]
 fn colour_diff(p: [u8; 3], bg: [u8; 3]) -> u8 {
-    p.iter()
-        .zip(bg)
-        .map(|(&a, b)| a.abs_diff(b))
-        .max()
-        .unwrap_or(0)
+    p[0].abs_diff(bg[0])
+        .max(p[1].abs_diff(bg[1]))
+        .max(p[2].abs_diff(bg[2]))
 }
 
 /// The colour differences that map to ink 0 and 1: `(INK_DIFF_LOW, INK_DIFF_HIGH)` for a
