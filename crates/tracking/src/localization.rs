@@ -544,17 +544,22 @@ impl Localization {
         let r = self.mode_radius_cells();
         let rb = self.mode_radius_bins() as i64;
         let k = g.yaw_bins as i64;
+        // The window as the matcher cuts it (cells within `half` of its centre on both axes).
+        let span = |centre: f64, half: f64, n: usize| {
+            let lo = (centre - half).ceil().max(0.0) as usize;
+            let hi = ((centre + half).floor().max(-1.0) + 1.0) as usize;
+            lo..hi.min(n)
+        };
+        let (cols, rows) = match q.window {
+            Some((c, half)) => (span(c.x, half, g.width), span(c.y, half, g.height)),
+            None => (0..g.width, 0..g.height),
+        };
         let mut best = f32::NEG_INFINITY;
         for &(bin, _) in &q.bins {
             let d = (bin as i64 - place.bin as i64).rem_euclid(k);
             let near_yaw = d.min(k - d) <= rb;
-            for j in 0..g.height {
-                for i in 0..g.width {
-                    if let Some((c, half)) = q.window {
-                        if (i as f64 - c.x).abs().max((j as f64 - c.y).abs()) > half {
-                            continue;
-                        }
-                    }
+            for j in rows.clone() {
+                for i in cols.clone() {
                     let (dx, dy) = (i as f64 - place.cell.x, j as f64 - place.cell.y);
                     if near_yaw && dx * dx + dy * dy <= r * r {
                         continue;
@@ -698,8 +703,9 @@ impl Localization {
         }
     }
 
-    /// The publish gate of a LOCALIZED chunk: the chunk must not contradict the fix, and a new
-    /// place must lead `tracker.switch_chunks` chunks first.
+    /// The publish gate of a LOCALIZED chunk: the chunk must not contradict the fix, nor fit
+    /// another place [`FITS_ELSEWHERE_BY_LLR`] better, and a new place must lead
+    /// `tracker.switch_chunks` chunks first.
     fn gate(
         &mut self,
         leader: &Place,
