@@ -48,6 +48,11 @@ pub const SUPPORT_LLR: f64 = 1.0;
 /// robot is elsewhere (carried, or a fix that drifted off), even where they fit the fix a
 /// little, as the best of a few dozen cells near any place often does.
 pub const FITS_ELSEWHERE_BY_LLR: f64 = 4.605_170_185_988_092;
+/// Share of the places' mass spread over the whole drawing before the evidence of a held fix's
+/// chunk that fits another place [`FITS_ELSEWHERE_BY_LLR`] better (scored on the whole
+/// drawing): the fix and "carried anywhere" at even odds, so that the chunk's own evidence
+/// decides between them instead of the small prior of [`TrackingParams::kidnap_per_m`].
+pub const CARRIED_RESPREAD: f64 = 0.5;
 /// A held fix's chunk whose windowed evidence fits it less than this (best ratio near it) is
 /// scored again on the whole drawing: a right chunk fits its place with 2.7 or more in 95 %
 /// of the training split's chunks (docs/suites/tracking_chunks.csv, `chunk_llr_at_leader`).
@@ -402,6 +407,9 @@ impl Localization {
         evidence: Option<&LlrVolume>,
     ) -> Result<Assessment, LocalizationError> {
         if let Some(e) = evidence {
+            if self.carried_off(e) {
+                self.belief.respread(CARRIED_RESPREAD);
+            }
             let ratio = self.null_log_ratio(e);
             self.belief.update(e, ratio)?;
         }
@@ -426,7 +434,7 @@ impl Localization {
             _ => None,
         };
         let chunk_llr_elsewhere = match (evidence, places.first(), self.query.as_ref()) {
-            (Some(e), Some(p), Some(q)) => self.best_away_from(q, e, p),
+            (Some(e), Some(p), Some(q)) => self.best_away_from(q, e, &p.cell, p.bin),
             _ => None,
         };
         // Support: chunks whose own evidence agrees with the (same) leading place.
@@ -537,9 +545,33 @@ impl Localization {
         d.norm() <= self.params.mode_radius_m && dyaw <= self.params.mode_radius_deg.to_radians()
     }
 
+    /// Whether a held fix's chunk, scored on the whole drawing, fits another place at least
+    /// [`FITS_ELSEWHERE_BY_LLR`] better than the fix: the robot may have been carried.
+    fn carried_off(&self, e: &LlrVolume) -> bool {
+        let (Some(prev), Some(q)) = (self.leader, self.query.as_ref()) else {
+            return false;
+        };
+        if self.state != Some(TrackerState::Localized) || q.window.is_some() {
+            return false;
+        }
+        let cell = self.cell_of(&prev);
+        let bin = self.belief.grid().bin_of(prev.yaw);
+        match (self.fit_at_leader(e), self.best_away_from(q, e, &cell, bin)) {
+            (Some(at), Some(elsewhere)) => elsewhere - at >= FITS_ELSEWHERE_BY_LLR,
+            _ => false,
+        }
+    }
+
     /// The best ratio of `e` among the cells `q` scored (its bins, and its window when it has
-    /// one) that lie beyond the mode radius of `place`, in position or in yaw.
-    fn best_away_from(&self, q: &EvidenceQuery, e: &LlrVolume, place: &Place) -> Option<f64> {
+    /// one) that lie beyond the mode radius of `cell` in `bin`, in position or in yaw.
+    fn best_away_from(
+        &self,
+        q: &EvidenceQuery,
+        e: &LlrVolume,
+        cell: &Point2<f64>,
+        bin: usize,
+    ) -> Option<f64> {
+        let place_bin = bin;
         let g = self.belief.grid();
         let r = self.mode_radius_cells();
         let rb = self.mode_radius_bins() as i64;
@@ -556,11 +588,11 @@ impl Localization {
         };
         let mut best = f32::NEG_INFINITY;
         for &(bin, _) in &q.bins {
-            let d = (bin as i64 - place.bin as i64).rem_euclid(k);
+            let d = (bin as i64 - place_bin as i64).rem_euclid(k);
             let near_yaw = d.min(k - d) <= rb;
             for j in rows.clone() {
                 for i in cols.clone() {
-                    let (dx, dy) = (i as f64 - place.cell.x, j as f64 - place.cell.y);
+                    let (dx, dy) = (i as f64 - cell.x, j as f64 - cell.y);
                     if near_yaw && dx * dx + dy * dy <= r * r {
                         continue;
                     }

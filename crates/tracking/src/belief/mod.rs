@@ -231,6 +231,15 @@ impl Belief {
         Ok(())
     }
 
+    /// Spreads `share` of the places' mass uniformly over the drawing (the robot may have been
+    /// carried anywhere); the null keeps its mass.
+    pub fn respread(&mut self, share: f64) {
+        if self.uniform {
+            return;
+        }
+        self.mix(share.clamp(0.0, 1.0), 0.0);
+    }
+
     /// Floorplan pixels per metre (the mean scale of `px_from_map`).
     fn px_per_m(&self) -> f64 {
         self.px_from_map.determinant().abs().sqrt()

@@ -304,3 +304,45 @@ fn a_chunk_that_fits_another_place_far_better_is_not_published_under_the_fix() {
         "{d:?}"
     );
 }
+
+#[test]
+fn a_carried_robot_whose_chunks_fit_elsewhere_decisively_leads_there_after_two_chunks() {
+    let mut loc = Localization::new(&TrackingParams::default(), &geometry()).unwrap();
+    let truth = Pose2::new(8.0, 6.0, 0.6);
+    let mut x = 0.0;
+    while loc.state() != Some(TrackerState::Localized) {
+        chunk(&mut loc, x, Some(&truth), 9.0);
+        x += 2.0;
+        assert!(x < 40.0, "never localized");
+    }
+    // Carried 10 m off, odometry blind: the chunks fit the new place (7) and the fix a little
+    // (1, as the best of the cells near any place may).
+    let carried = Pose2::new(18.0, 12.0, -1.0);
+    let mut leaders = Vec::new();
+    for k in 0..2 {
+        let poses: Vec<Rigid3> = (0..5)
+            .map(|i| base(x + 2.0 * f64::from(k) + 0.4 * f64::from(i), 0.0, 0.0))
+            .collect();
+        let q = loc.predict(&poses).unwrap();
+        let windowed = evidence(&loc, &q, &truth, 1.0, -4.0);
+        let global = loc
+            .rescore_query(&windowed)
+            .expect("the fix does not fit: global");
+        let there = evidence(&loc, &global, &carried, 7.0, -4.0);
+        let near_fix = evidence(&loc, &global, &truth, 1.0, -4.0);
+        let llr = there
+            .llr
+            .iter()
+            .zip(&near_fix.llr)
+            .map(|(a, b)| a.max(*b))
+            .collect();
+        let a = loc.update(Some(&LlrVolume { llr, ..there })).unwrap();
+        let d = loc.decide(&a, None);
+        assert!(d.publish.is_none(), "chunk {k}: {d:?}");
+        leaders.push(a.leader().unwrap().map_from_odom);
+    }
+    // With the fix and "carried anywhere" at even odds before each such chunk, two chunks move
+    // the lead (the prior of kidnap_per_m alone would need three).
+    let last = leaders.last().unwrap();
+    assert!(last.minus(&carried).xy().norm() < 0.5, "{leaders:?}");
+}
