@@ -43,10 +43,11 @@ pub const MISMATCH_PROBABILITY: f64 = 0.9;
 pub const CONTRADICTION_LLR: f64 = -1.0;
 /// A chunk supports a place when its ratio near the place is at least this.
 pub const SUPPORT_LLR: f64 = 1.0;
-/// A chunk whose best ratio away from the fix exceeds its best ratio near it by this much
-/// (100 to 1, decisive on Jeffreys' scale) is not published under the fix: its own walls say the
-/// robot is elsewhere (carried, or a fix that drifted off), even where they fit the fix a
-/// little, as the best of a few dozen cells near any place often does.
+/// A chunk whose best ratio beyond the fix's drift window exceeds its best ratio near the fix
+/// by this much (100 to 1, decisive on Jeffreys' scale) is not published under the fix: its
+/// own walls say the robot is elsewhere (carried), even where they fit the fix a little, as the
+/// best of a few dozen cells near any place often does. (A fix that drifted within its window
+/// is the refinement's to correct.)
 pub const FITS_ELSEWHERE_BY_LLR: f64 = 4.605_170_185_988_092;
 /// Share of the places' mass spread over the whole drawing before the evidence of a held fix's
 /// chunk that fits another place [`FITS_ELSEWHERE_BY_LLR`] better (scored on the whole
@@ -123,7 +124,7 @@ pub struct Assessment {
     /// The chunk's best log-likelihood ratio near the leading place (`None`: no evidence).
     pub chunk_llr_at_leader: Option<f64>,
     /// The chunk's best log-likelihood ratio among the cells it was scored on away from the
-    /// leading place (beyond the mode radius; `None`: no evidence, or no such cell).
+    /// leading place (beyond its drift window; `None`: no evidence, or no such cell).
     pub chunk_llr_elsewhere: Option<f64>,
 }
 
@@ -545,8 +546,9 @@ impl Localization {
         d.norm() <= self.params.mode_radius_m && dyaw <= self.params.mode_radius_deg.to_radians()
     }
 
-    /// Whether a held fix's chunk, scored on the whole drawing, fits another place at least
-    /// [`FITS_ELSEWHERE_BY_LLR`] better than the fix: the robot may have been carried.
+    /// Whether a held fix's chunk, scored on the whole drawing, fits a place beyond the fix's
+    /// drift window at least [`FITS_ELSEWHERE_BY_LLR`] better than the fix: the robot may have
+    /// been carried.
     fn carried_off(&self, e: &LlrVolume) -> bool {
         let (Some(prev), Some(q)) = (self.leader, self.query.as_ref()) else {
             return false;
@@ -563,7 +565,9 @@ impl Localization {
     }
 
     /// The best ratio of `e` among the cells `q` scored (its bins, and its window when it has
-    /// one) that lie beyond the mode radius of `cell` in `bin`, in position or in yaw.
+    /// one) that lie beyond where drift may have taken a fix at `cell` in `bin`
+    /// (`tracker.window_m` / `tracker.window_deg`, the window a held fix is scored on), in
+    /// position or in yaw.
     fn best_away_from(
         &self,
         q: &EvidenceQuery,
@@ -573,8 +577,9 @@ impl Localization {
     ) -> Option<f64> {
         let place_bin = bin;
         let g = self.belief.grid();
-        let r = self.mode_radius_cells();
-        let rb = self.mode_radius_bins() as i64;
+        // Near = where drift may have taken the fix: the window a held fix is scored on.
+        let r = self.params.window_m / self.cell_m();
+        let rb = (self.params.window_deg.to_radians() / g.bin_rad()).ceil() as i64;
         let k = g.yaw_bins as i64;
         // The window as the matcher cuts it (cells within `half` of its centre on both axes).
         let span = |centre: f64, half: f64, n: usize| {
@@ -593,7 +598,7 @@ impl Localization {
             for j in rows.clone() {
                 for i in cols.clone() {
                     let (dx, dy) = (i as f64 - cell.x, j as f64 - cell.y);
-                    if near_yaw && dx * dx + dy * dy <= r * r {
+                    if near_yaw && dx.abs().max(dy.abs()) <= r {
                         continue;
                     }
                     best = best.max(e.at(bin, i, j));

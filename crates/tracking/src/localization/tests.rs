@@ -257,13 +257,18 @@ fn a_chunk_that_fits_another_place_far_better_is_not_published_under_the_fix() {
         x += 2.0;
         assert!(x < 40.0, "never localized");
     }
-    // Carried 3 m away: the chunk's walls fit the new place (8) and, as the best of the cells
-    // near any place may, the fix a little (1.5).
-    let carried = Pose2::new(11.0, 6.0, 0.6);
+    // Carried 8 m away, beyond the 5 m window (scored on the whole drawing once the fix does
+    // not fit): the chunk's walls fit the new place (8) and, as the best of the cells near any
+    // place may, the fix a little (1.5).
+    let carried = Pose2::new(16.0, 6.0, 0.6);
     let poses: Vec<Rigid3> = (0..5)
         .map(|i| base(x + 0.4 * f64::from(i), 0.0, 0.0))
         .collect();
     let q = loc.predict(&poses).unwrap();
+    let windowed = evidence(&loc, &q, &truth, 1.5, -4.0);
+    let q = loc
+        .rescore_query(&windowed)
+        .expect("the fix does not fit: global");
     let there = evidence(&loc, &q, &carried, 8.0, -4.0);
     let near_fix = evidence(&loc, &q, &truth, 1.5, -4.0);
     let llr = there
