@@ -72,6 +72,25 @@ fn chunk_with_rest(
     loc.decide(&a, None)
 }
 
+/// Localization brought to LOCALIZED on `truth` by agreeing chunks, and the x where the next
+/// chunk starts.
+fn localized_at(truth: &Pose2) -> (Localization, f64) {
+    let mut loc = Localization::new(&TrackingParams::default(), &geometry()).unwrap();
+    let mut x = 0.0;
+    while loc.state() != Some(TrackerState::Localized) {
+        chunk(&mut loc, x, Some(truth), 9.0);
+        x += 2.0;
+        assert!(x < 40.0, "never localized");
+    }
+    (loc, x)
+}
+
+/// The cell-by-cell larger of two evidence volumes on one grid.
+fn larger_of(a: LlrVolume, b: &LlrVolume) -> LlrVolume {
+    let llr = a.llr.iter().zip(&b.llr).map(|(x, y)| x.max(*y)).collect();
+    LlrVolume { llr, ..a }
+}
+
 #[test]
 fn consistent_chunks_localize_after_motion_and_track() {
     let mut loc = Localization::new(&TrackingParams::default(), &geometry()).unwrap();
@@ -222,14 +241,8 @@ fn an_initial_pose_then_one_agreeing_chunk_localizes() {
 
 #[test]
 fn a_held_fix_whose_window_does_not_fit_asks_for_the_whole_drawing() {
-    let mut loc = Localization::new(&TrackingParams::default(), &geometry()).unwrap();
     let truth = Pose2::new(8.0, 6.0, 0.6);
-    let mut x = 0.0;
-    while loc.state() != Some(TrackerState::Localized) {
-        chunk(&mut loc, x, Some(&truth), 9.0);
-        x += 2.0;
-        assert!(x < 40.0, "never localized");
-    }
+    let (mut loc, x) = localized_at(&truth);
     let poses: Vec<Rigid3> = (0..5)
         .map(|i| base(x + 0.4 * f64::from(i), 0.0, 0.0))
         .collect();
@@ -249,14 +262,8 @@ fn a_held_fix_whose_window_does_not_fit_asks_for_the_whole_drawing() {
 
 #[test]
 fn a_chunk_that_fits_another_place_far_better_is_not_published_under_the_fix() {
-    let mut loc = Localization::new(&TrackingParams::default(), &geometry()).unwrap();
     let truth = Pose2::new(8.0, 6.0, 0.6);
-    let mut x = 0.0;
-    while loc.state() != Some(TrackerState::Localized) {
-        chunk(&mut loc, x, Some(&truth), 9.0);
-        x += 2.0;
-        assert!(x < 40.0, "never localized");
-    }
+    let (mut loc, x) = localized_at(&truth);
     // Carried 8 m away, beyond the 5 m window (scored on the whole drawing once the fix does
     // not fit): the chunk's walls fit the new place (8) and, as the best of the cells near any
     // place may, the fix a little (1.5).
@@ -271,14 +278,7 @@ fn a_chunk_that_fits_another_place_far_better_is_not_published_under_the_fix() {
         .expect("the fix does not fit: global");
     let there = evidence(&loc, &q, &carried, 8.0, -4.0);
     let near_fix = evidence(&loc, &q, &truth, 1.5, -4.0);
-    let llr = there
-        .llr
-        .iter()
-        .zip(&near_fix.llr)
-        .map(|(a, b)| a.max(*b))
-        .collect();
-    let e = LlrVolume { llr, ..there };
-    let a = loc.update(Some(&e)).unwrap();
+    let a = loc.update(Some(&larger_of(there, &near_fix))).unwrap();
     assert!(
         a.chunk_llr_at_leader.is_some_and(|l| l > CONTRADICTION_LLR),
         "{a:?}"
@@ -312,14 +312,8 @@ fn a_chunk_that_fits_another_place_far_better_is_not_published_under_the_fix() {
 
 #[test]
 fn a_carried_robot_whose_chunks_fit_elsewhere_decisively_leads_there_after_two_chunks() {
-    let mut loc = Localization::new(&TrackingParams::default(), &geometry()).unwrap();
     let truth = Pose2::new(8.0, 6.0, 0.6);
-    let mut x = 0.0;
-    while loc.state() != Some(TrackerState::Localized) {
-        chunk(&mut loc, x, Some(&truth), 9.0);
-        x += 2.0;
-        assert!(x < 40.0, "never localized");
-    }
+    let (mut loc, x) = localized_at(&truth);
     // Carried 10 m off, odometry blind: the chunks fit the new place (7) and the fix a little
     // (1, as the best of the cells near any place may).
     let carried = Pose2::new(18.0, 12.0, -1.0);
@@ -335,13 +329,7 @@ fn a_carried_robot_whose_chunks_fit_elsewhere_decisively_leads_there_after_two_c
             .expect("the fix does not fit: global");
         let there = evidence(&loc, &global, &carried, 7.0, -4.0);
         let near_fix = evidence(&loc, &global, &truth, 1.0, -4.0);
-        let llr = there
-            .llr
-            .iter()
-            .zip(&near_fix.llr)
-            .map(|(a, b)| a.max(*b))
-            .collect();
-        let a = loc.update(Some(&LlrVolume { llr, ..there })).unwrap();
+        let a = loc.update(Some(&larger_of(there, &near_fix))).unwrap();
         let d = loc.decide(&a, None);
         assert!(d.publish.is_none(), "chunk {k}: {d:?}");
         leaders.push(a.leader().unwrap().map_from_odom);
