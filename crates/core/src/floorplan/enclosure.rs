@@ -6,7 +6,7 @@
 //! plans (columns, cores and a few load-bearing walls over an open floor, as several MLStructFP
 //! floors are) draw no envelope: that test then calls most of the floor outside. When the
 //! enclosed pixels are less than [`MIN_ENCLOSED_SHARE`] of the walls' convex hull, the hull
-//! is the inside instead. Building plans enclose most of their hull (0.7 - 0.95 on the
+//! is the inside instead. Building plans enclose most of their hull (0.7 - 1.0 on the
 //! project's drawings), open structural plans little of it (0.1 - 0.2), so the rule does not
 //! sit near either.
 
