@@ -65,13 +65,16 @@ struct Summary {
     wall_colours: String,
     ink_kept_by_wall_colours: Option<f64>,
     wall_fraction: f64,
+    /// DXF and SVG: entities drawn per layer, and those not drawn per reason.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    vector: Option<fpl_io::drawing::VectorContents>,
     warnings: Vec<String>,
 }
 
 /// Writes the mask, the overlay and the summary, and prints the summary.
 pub fn run(args: &WallsArgs) -> Result<()> {
     let vector = fpl_io::vector::VectorOptions::from_params(args.resolution, &args.wall_layers);
-    let file = fpl_io::drawing::load_floorplan_with(&args.floorplan, &vector)?;
+    let (file, contents) = fpl_io::drawing::load_drawing(&args.floorplan, &vector)?;
     let colours = parse_colours(&args.wall_colours)
         .map_err(|reason| anyhow::anyhow!("--wall-colours: {reason}"))?;
     let layers: Vec<ColourLayer> = ink_colours(&file.image, LISTED_LAYERS)
@@ -145,6 +148,7 @@ pub fn run(args: &WallsArgs) -> Result<()> {
         wall_colours: args.wall_colours.clone(),
         ink_kept_by_wall_colours: kept,
         wall_fraction: fraction,
+        vector: contents,
         warnings,
     };
     let json = args.out.join("walls.json");

@@ -15,7 +15,9 @@ layer A-WALL, furniture circles on A-FURN, labels on A-TEXT. Checked:
 The same building as an SVG (one user unit = 0.1 m, y down, walls as rects in group `walls`,
 furniture circles in group `furniture`, labels as text): `walls --wall-layers walls` matches
 OpenCV's rectangles (F1 >= 0.9) without the furniture, and `replay` with `floorplan.path:
-plan.svg` localizes the views within 0.15 m and 3 deg with the classical matcher.
+plan.svg` localizes the views within 0.15 m and 3 deg with the classical matcher; walls drawn
+as one thick stroke each keep their thickness. `walls.json` counts what was not drawn, per
+layer and kind, for both formats.
 """
 
 from __future__ import annotations
@@ -157,8 +159,16 @@ def test_the_wall_layer_is_drawn_where_its_rectangles_are(run_fpl, sim, tmp_path
     assert f1 >= 0.9, (precision, recall, f1)
     furniture = furniture_away_from_walls(sim.world, origin, mask.shape)
     assert not (mask & furniture).any()
-    _, _, every = walls_of(run_fpl, sim, tmp_path / "every", "")
+    # What was left out is counted, per layer, in walls.json and in the printed source.
+    n = len(sim.world.clutter)
+    assert summary["vector"]["drawn"] == {"A-WALL": len(sim.world.walls)}
+    assert summary["vector"]["skipped"] == {"layer A-FURN": n, "layer A-TEXT": n}
+    assert f"not drawn: {n} on layer A-FURN, {n} on layer A-TEXT" in proc.stdout
+    _, every_summary, every = walls_of(run_fpl, sim, tmp_path / "every", "")
     assert (every & furniture).sum() > 20
+    # Every layer: the circles are drawn, the labels are a kind that is not.
+    assert every_summary["vector"]["drawn"]["A-FURN"] == n
+    assert every_summary["vector"]["skipped"] == {"TEXT": n}
 
 
 def test_an_unknown_layer_is_refused_with_the_files_layers(run_fpl, sim, tmp_path):
@@ -187,6 +197,40 @@ def test_the_svg_wall_group_is_drawn_where_its_rectangles_are(run_fpl, sim, tmp_
     precision, recall, f1 = score(mask, truth_raster(sim.world.walls, (ox, oy), mask.shape))
     assert f1 >= 0.9, (precision, recall, f1)
     assert not (mask & furniture_away_from_walls(sim.world, (ox, oy), mask.shape)).any()
+    skipped = json.loads((out / "walls.json").read_text())["vector"]["skipped"]
+    n = len(sim.world.clutter)
+    assert skipped == {"layer furniture": n, "text": n}, skipped
+
+
+def test_svg_walls_drawn_as_thick_strokes_keep_their_thickness(run_fpl, sim, tmp_path):
+    """Each wall as one `<line>` along its long side, `stroke-width` its thickness: the mask
+    covers the rectangles OpenCV fills (F1 >= 0.9), as the outlined rectangles do."""
+    ox, oy, w, h = svg_frame(sim.world)
+    u = SVG_UNIT_M
+    path = tmp_path / "strokes.svg"
+    dwg = svgwrite.Drawing(str(path), size=(w / u, h / u))
+    walls = dwg.add(dwg.g(id="walls", stroke="black"))
+    for b in sim.world.walls:
+        (x0, y0, _), (x1, y1, _) = b.lo, b.hi
+        cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
+        if x1 - x0 >= y1 - y0:
+            a, e, t = (x0, cy), (x1, cy), y1 - y0
+        else:
+            a, e, t = (cx, y0), (cx, y1), x1 - x0
+        walls.add(dwg.line(start=((a[0] - ox) / u, (h - (a[1] - oy)) / u),
+                           end=((e[0] - ox) / u, (h - (e[1] - oy)) / u),
+                           stroke_width=t / u))
+    dwg.save()
+    out = tmp_path / "walls"
+    run_fpl("walls", "--floorplan", path, "--out", out, "--resolution", u,
+            "--wall-layers", "walls")
+    mask = cv2.imread(str(out / "walls.png"), cv2.IMREAD_GRAYSCALE) > 127
+    truth = truth_raster(sim.world.walls, (ox, oy), mask.shape)
+    precision, recall, f1 = score(mask, truth)
+    assert f1 >= 0.9, (precision, recall, f1)
+    # The thickness itself: the walls' inside is drawn, not only their centre lines.
+    inside = cv2.erode(truth, cv2.getStructuringElement(cv2.MORPH_RECT, (3, 3))) > 0
+    assert inside.sum() > 100 and (mask & inside).sum() >= 0.9 * inside.sum()
 
 
 def test_replay_localizes_on_the_svg_with_the_classical_matcher(run_fpl, sim, tmp_path):

@@ -5,10 +5,11 @@
 //! is the file I/O the engine does not do; the engine is fed the result as a
 //! [`FloorplanFile`].
 
-use crate::vector::{VectorOptions, load_dxf};
+use crate::vector::{VectorOptions, VectorPlan, load_dxf};
 use fpl_core::floorplan::FloorplanFile;
 use fpl_core::floorplan::decode_floorplan;
 use serde::Deserialize;
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use thiserror::Error;
 
@@ -46,6 +47,23 @@ pub fn load_floorplan_with(
     path: &Path,
     vector: &VectorOptions,
 ) -> Result<FloorplanFile, FloorplanFileError> {
+    load_drawing(path, vector).map(|(file, _)| file)
+}
+
+/// What was drawn of a DXF or SVG file, and what was not.
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize)]
+pub struct VectorContents {
+    /// Entities (shapes) drawn, per layer.
+    pub drawn: BTreeMap<String, usize>,
+    /// Entities not drawn, per reason ([`VectorPlan::skipped`]).
+    pub skipped: BTreeMap<String, usize>,
+}
+
+/// [`load_floorplan_with`], and for a DXF or SVG file what was drawn of it and what was not.
+pub fn load_drawing(
+    path: &Path,
+    vector: &VectorOptions,
+) -> Result<(FloorplanFile, Option<VectorContents>), FloorplanFileError> {
     let error = |reason: String| FloorplanFileError {
         path: path.to_path_buf(),
         reason,
@@ -54,15 +72,32 @@ pub fn load_floorplan_with(
         .extension()
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase);
-    if extension.as_deref() == Some("dxf") {
-        return load_dxf(path, vector).map(|plan| plan.file).map_err(error);
+    let vector_plan = match extension.as_deref() {
+        Some("dxf") => Some(load_dxf(path, vector)),
+        Some("svg") => Some(crate::svg::load_svg(path, vector)),
+        _ => None,
+    };
+    if let Some(plan) = vector_plan {
+        let VectorPlan {
+            file,
+            drawn,
+            skipped,
+        } = plan.map_err(error)?;
+        return Ok((file, Some(VectorContents { drawn, skipped })));
     }
-    if extension.as_deref() == Some("svg") {
-        return crate::svg::load_svg(path, vector)
-            .map(|plan| plan.file)
-            .map_err(error);
-    }
-    let is_yaml = matches!(extension.as_deref(), Some("yaml" | "yml"));
+    load_raster_or_yaml(path, extension.as_deref()).map(|file| (file, None))
+}
+
+/// A raster drawing, or the image a map_server YAML names.
+fn load_raster_or_yaml(
+    path: &Path,
+    extension: Option<&str>,
+) -> Result<FloorplanFile, FloorplanFileError> {
+    let error = |reason: String| FloorplanFileError {
+        path: path.to_path_buf(),
+        reason,
+    };
+    let is_yaml = matches!(extension, Some("yaml" | "yml"));
     if !is_yaml {
         let image = read_image(path).map_err(error)?;
         return Ok(FloorplanFile {

@@ -1,14 +1,20 @@
 //! SVG floorplans (`floorplan.path` ending in `.svg`): the paths, lines, polylines, rects,
 //! circles and ellipses on the wall layers (`floorplan.wall_layers`: the ids of the groups
 //! or elements that hold walls, compared without case; every element when empty), drawn
-//! [`crate::vector::LINE_WIDTH_PX`] wide, black on white. Text is not drawn (usvg is built without fonts).
+//! [`crate::vector::LINE_WIDTH_PX`] wide, or as wide as their stroke where that is wider (a wall
+//! drawn as one thick stroke keeps its thickness, up to [`MAX_STROKE_PX`]), black on white.
+//! Text and images are not drawn (usvg is built without fonts); [`VectorPlan::skipped`] counts
+//! them, with the shapes outside the wall layers and the invisible ones.
 //!
 //! One SVG user unit is `floorplan.resolution` metres: the drawing is rasterised at
 //! [`DEFAULT_RESOLUTION_M_PER_PX`] then, and at one pixel per user unit when the resolution is
 //! 0 (unknown). The raster's bottom-left corner is the SVG canvas's bottom-left corner
 //! (`floorplan.origin` places it in the map frame, as for an image).
 
-use crate::vector::{DEFAULT_RESOLUTION_M_PER_PX, VectorOptions, VectorPlan, draw_segment};
+use crate::vector::{
+    DEFAULT_RESOLUTION_M_PER_PX, LINE_WIDTH_PX, VectorOptions, VectorPlan, draw_segment,
+    draw_wide_segment, skipped_summary,
+};
 use fpl_core::floorplan::{FloorplanFile, MAX_SIDE_PX};
 use image::{Rgb, RgbImage};
 use std::collections::BTreeMap;
@@ -20,6 +26,10 @@ pub const MAX_SVG_BYTES: u64 = 64 << 20;
 
 /// Curves are drawn as chords of at most this many pixels.
 const CURVE_STEP_PX: f64 = 2.0;
+
+/// Strokes wider than this many pixels are drawn this wide (no wall is metres thick; a bad
+/// width cannot make one shape cost the whole raster per segment).
+pub const MAX_STROKE_PX: f64 = 64.0;
 
 /// Loads the SVG file at `path` and rasterises its wall layers.
 pub fn load_svg(path: &Path, options: &VectorOptions) -> Result<VectorPlan, String> {
@@ -68,10 +78,28 @@ pub fn load_svg(path: &Path, options: &VectorOptions) -> Result<VectorPlan, Stri
         wanted: &wanted,
         scale,
         segments: Vec::new(),
+        width_px: f64::from(LINE_WIDTH_PX),
         drawn: BTreeMap::new(),
+        skipped: BTreeMap::new(),
         ids: BTreeMap::new(),
     };
-    walk.group(tree.root(), wanted.is_empty().then(|| "(all)".to_string()));
+    walk.group(
+        tree.root(),
+        wanted.is_empty().then(|| "(all)".to_string()),
+        "",
+    );
+    // usvg drops text when built without fonts: count it from the document itself.
+    let texts = std::str::from_utf8(&data)
+        .ok()
+        .and_then(|t| usvg::roxmltree::Document::parse(t).ok())
+        .map_or(0, |doc| {
+            doc.descendants()
+                .filter(|n| n.tag_name().name() == "text")
+                .count()
+        });
+    if texts > 0 {
+        *walk.skipped.entry("text".into()).or_insert(0) += texts;
+    }
     if walk.segments.is_empty() {
         let ids: Vec<String> = walk.ids.iter().map(|(l, n)| format!("{l} ({n})")).collect();
         return Err(if wanted.is_empty() {
@@ -89,27 +117,35 @@ pub fn load_svg(path: &Path, options: &VectorOptions) -> Result<VectorPlan, Stri
         });
     }
     let mut image = RgbImage::from_pixel(w as u32, h as u32, Rgb([255, 255, 255]));
-    for (a, b) in &walk.segments {
-        draw_segment(&mut image, *a, *b);
+    for &(a, b, width) in &walk.segments {
+        if width > f64::from(LINE_WIDTH_PX) {
+            draw_wide_segment(&mut image, a, b, width);
+        } else {
+            draw_segment(&mut image, a, b);
+        }
     }
     let summary: Vec<String> = walk
         .drawn
         .iter()
         .map(|(l, n)| format!("{l}: {n}"))
         .collect();
+    let left_out = match skipped_summary(&walk.skipped) {
+        s if s.is_empty() => String::new(),
+        s => format!("; {s}"),
+    };
     Ok(VectorPlan {
         file: FloorplanFile {
             image,
             resolution_m_per_px: (resolution > 0.0).then_some(DEFAULT_RESOLUTION_M_PER_PX),
             origin: None,
             source: format!(
-                "{} (SVG; drawn per layer: {})",
+                "{} (SVG; drawn per layer: {}{left_out})",
                 path.display(),
                 summary.join(", ")
             ),
         },
         drawn: walk.drawn,
-        skipped: BTreeMap::new(),
+        skipped: walk.skipped,
     })
 }
 
@@ -117,9 +153,14 @@ pub fn load_svg(path: &Path, options: &VectorOptions) -> Result<VectorPlan, Stri
 struct Walk<'a> {
     wanted: &'a [String],
     scale: f64,
-    segments: Vec<([f64; 2], [f64; 2])>,
+    /// Segments in pixels, each with the width it is drawn.
+    segments: Vec<([f64; 2], [f64; 2], f64)>,
+    /// The width of the path being walked, pixels.
+    width_px: f64,
     /// Shapes drawn, per layer.
     drawn: BTreeMap<String, usize>,
+    /// Shapes and nodes not drawn, per reason.
+    skipped: BTreeMap<String, usize>,
     /// Shapes under each group id (for the error that lists them).
     ids: BTreeMap<String, usize>,
 }
@@ -129,30 +170,65 @@ impl Walk<'_> {
         !id.is_empty() && self.wanted.contains(&id.to_ascii_lowercase())
     }
 
-    /// The nodes of `group`; `layer` is the wall layer an ancestor belongs to.
-    fn group(&mut self, group: &usvg::Group, layer: Option<String>) {
+    fn skip(&mut self, why: String) {
+        *self.skipped.entry(why).or_insert(0) += 1;
+    }
+
+    /// The nodes of `group`; `layer` is the wall layer an ancestor belongs to, `nearest` the
+    /// closest ancestor's id (what a shape outside the wall layers is counted under).
+    fn group(&mut self, group: &usvg::Group, layer: Option<String>, nearest: &str) {
         let layer = if self.matches(group.id()) {
             Some(group.id().to_string())
         } else {
             layer
         };
+        let nearest = if group.id().is_empty() {
+            nearest
+        } else {
+            group.id()
+        };
         for node in group.children() {
             match node {
                 usvg::Node::Group(g) => {
                     self.count(g.id(), g);
-                    self.group(g, layer.clone());
+                    self.group(g, layer.clone(), nearest);
                 }
                 usvg::Node::Path(p) => {
                     let own = self.matches(p.id()).then(|| p.id().to_string());
-                    if let Some(l) = own.or_else(|| layer.clone()) {
-                        if p.is_visible() {
+                    match own.or_else(|| layer.clone()) {
+                        Some(l) if p.is_visible() => {
+                            self.width_px = self.stroke_px(p);
                             self.path(p);
                             *self.drawn.entry(l).or_insert(0) += 1;
                         }
+                        Some(_) => self.skip("invisible shape".into()),
+                        None if nearest.is_empty() => self.skip("layer (none)".into()),
+                        None => self.skip(format!("layer {nearest}")),
                     }
                 }
-                _ => {}
+                // Text is counted from the document (usvg drops it without fonts).
+                usvg::Node::Text(_) => {}
+                usvg::Node::Image(_) => self.skip("image".into()),
             }
+        }
+    }
+
+    /// The width `path` is drawn, pixels: its stroke's, transformed, when wider than a line
+    /// (at most [`MAX_STROKE_PX`]); a line's otherwise (a filled shape is drawn as its
+    /// outline).
+    fn stroke_px(&self, path: &usvg::Path) -> f64 {
+        let line = f64::from(LINE_WIDTH_PX);
+        let Some(stroke) = path.stroke() else {
+            return line;
+        };
+        let t = path.abs_transform();
+        // A length's mean stretch under the transform.
+        let stretch = f64::from((t.sx * t.sy - t.kx * t.ky).abs()).sqrt();
+        let w = f64::from(stroke.width().get()) * stretch * self.scale;
+        if w.is_finite() {
+            w.clamp(line, MAX_STROKE_PX)
+        } else {
+            line
         }
     }
 
@@ -185,7 +261,7 @@ impl Walk<'_> {
                 }
                 PathSegment::LineTo(p) => {
                     let to = px(p);
-                    self.segments.push((at, to));
+                    self.segments.push((at, to, self.width_px));
                     at = to;
                 }
                 PathSegment::QuadTo(c, p) => {
@@ -197,7 +273,7 @@ impl Walk<'_> {
                     at = self.curve(at, |u| cubic(at, c1, c2, to, u), chord(&[at, c1, c2, to]));
                 }
                 PathSegment::Close => {
-                    self.segments.push((at, start));
+                    self.segments.push((at, start, self.width_px));
                     at = start;
                 }
             }
@@ -210,7 +286,7 @@ impl Walk<'_> {
         let mut prev = from;
         for k in 1..=n {
             let next = point(k as f64 / n as f64);
-            self.segments.push((prev, next));
+            self.segments.push((prev, next, self.width_px));
             prev = next;
         }
         prev
@@ -280,9 +356,49 @@ mod tests {
         assert!(black(img, 40, 5) && black(img, 40, 65));
         assert!(!black(img, 30, 30), "inside the room");
         assert!(!black(img, 140, 50), "the furniture layer");
+        assert_eq!(
+            plan.skipped.get("layer furniture"),
+            Some(&1),
+            "{:?}",
+            plan.skipped
+        );
+        assert_eq!(plan.skipped.get("text"), Some(&1), "{:?}", plan.skipped);
+        assert!(
+            plan.file.source.contains("not drawn: 1 on layer furniture"),
+            "{}",
+            plan.file.source
+        );
         // Every layer: the circle too.
         let all = load_svg(&path, &VectorOptions::default()).unwrap();
         assert!(black(&all.file.image, 140, 50) || black(&all.file.image, 139, 50));
+    }
+
+    #[test]
+    fn a_wall_drawn_as_a_thick_stroke_keeps_its_thickness() {
+        let dir = tempfile::tempdir().unwrap();
+        // A wall 12 units thick, scaled by 0.5 (6 px), and a hairline partition.
+        let path = write(
+            dir.path(),
+            r#"<svg xmlns="http://www.w3.org/2000/svg" width="200" height="100">
+  <g id="walls">
+    <line x1="20" y1="100" x2="180" y2="100" stroke="black" stroke-width="12" transform="scale(0.5)"/>
+    <line x1="50" y1="60" x2="50" y2="90" stroke="black" stroke-width="0.3"/>
+    <line x1="150" y1="50" x2="190" y2="50" stroke="black" stroke-width="1e9"/>
+  </g>
+</svg>"#,
+        );
+        let plan = load_svg(&path, &VectorOptions::from_params(0.0, "walls")).unwrap();
+        let img = &plan.file.image;
+        let column = |x: u32| (0..100).filter(|&y| black(img, x, y)).collect::<Vec<_>>();
+        // Rows 47..53 are within 3 px of y = 50; a round cap reaches x = 7.
+        assert_eq!(column(40), (47..53).collect::<Vec<_>>());
+        assert!(black(img, 8, 50) && !black(img, 5, 50));
+        // The hairline is drawn as a line is.
+        let hair = (0..110).filter(|&x| black(img, x, 75)).count();
+        assert_eq!(hair as u32, LINE_WIDTH_PX);
+        // An absurd width is held to the limit.
+        let wide = column(170).len() as f64;
+        assert!(wide <= MAX_STROKE_PX + 1.0 && wide >= 50.0, "{wide}");
     }
 
     #[test]

@@ -77,6 +77,31 @@ pub struct VectorPlan {
     pub skipped: BTreeMap<String, usize>,
 }
 
+impl VectorPlan {
+    /// What was left out, most first: `"not drawn: 12 TEXT, 3 HATCH, 40 on layer FURNITURE"`;
+    /// empty when every entity was drawn.
+    pub fn skipped_summary(&self) -> String {
+        skipped_summary(&self.skipped)
+    }
+}
+
+/// [`VectorPlan::skipped_summary`] of a count per reason.
+pub fn skipped_summary(skipped: &BTreeMap<String, usize>) -> String {
+    if skipped.is_empty() {
+        return String::new();
+    }
+    let mut items: Vec<(&String, &usize)> = skipped.iter().collect();
+    items.sort_by(|a, b| b.1.cmp(a.1).then(a.0.cmp(b.0)));
+    let listed: Vec<String> = items
+        .iter()
+        .map(|(why, n)| match why.strip_prefix("layer ") {
+            Some(layer) => format!("{n} on layer {layer}"),
+            None => format!("{n} {why}"),
+        })
+        .collect();
+    format!("not drawn: {}", listed.join(", "))
+}
+
 /// A segment in metres.
 type Segment = ([f64; 2], [f64; 2]);
 
@@ -197,13 +222,17 @@ pub fn load_dxf(path: &Path, options: &VectorOptions) -> Result<VectorPlan, Stri
         draw_segment(&mut image, to_px(a), to_px(b));
     }
     let summary: Vec<String> = drawn.iter().map(|(l, n)| format!("{l}: {n}")).collect();
+    let left_out = match skipped_summary(&skipped) {
+        s if s.is_empty() => String::new(),
+        s => format!("; {s}"),
+    };
     Ok(VectorPlan {
         file: FloorplanFile {
             image,
             resolution_m_per_px: Some(resolution),
             origin: Some([origin[0], origin[1], 0.0]),
             source: format!(
-                "{} (DXF, {units:?}; drawn per layer: {})",
+                "{} (DXF, {units:?}; drawn per layer: {}{left_out})",
                 path.display(),
                 summary.join(", ")
             ),
@@ -451,8 +480,9 @@ fn entity_segments(
         ),
         other => {
             let kind = format!("{other:?}");
+            // The DXF spelling of the kind: TEXT, MTEXT, ...
             let name = kind.split(['(', ' ', '{']).next().unwrap_or("entity");
-            return Err(name.to_string());
+            return Err(name.to_ascii_uppercase());
         }
     }
     Ok(())
@@ -649,10 +679,48 @@ pub(crate) fn draw_segment(img: &mut RgbImage, a: [f64; 2], b: [f64; 2]) {
     }
 }
 
+/// Draws the segment `a`-`b` (pixels) `width` pixels wide: every pixel whose centre is
+/// within `width / 2` of it, round caps included.
+pub(crate) fn draw_wide_segment(img: &mut RgbImage, a: [f64; 2], b: [f64; 2], width: f64) {
+    let (w, h) = (f64::from(img.width()), f64::from(img.height()));
+    let r = width / 2.0;
+    let lo = |k: usize, n: f64| (a[k].min(b[k]) - r).floor().clamp(0.0, n) as u32;
+    let hi = |k: usize, n: f64| (a[k].max(b[k]) + r).ceil().clamp(0.0, n) as u32;
+    let d = [b[0] - a[0], b[1] - a[1]];
+    let len2 = d[0] * d[0] + d[1] * d[1];
+    for v in lo(1, h)..hi(1, h) {
+        for u in lo(0, w)..hi(0, w) {
+            let p = [f64::from(u) + 0.5 - a[0], f64::from(v) + 0.5 - a[1]];
+            let t = if len2 > 0.0 {
+                ((p[0] * d[0] + p[1] * d[1]) / len2).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let (ex, ey) = (p[0] - t * d[0], p[1] - t * d[1]);
+            if ex * ex + ey * ey <= r * r {
+                img.put_pixel(u, v, Rgb([0, 0, 0]));
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use dxf::LwPolylineVertex;
+
+    #[test]
+    fn the_skipped_summary_lists_the_most_left_out_first() {
+        let counts: BTreeMap<String, usize> = [("TEXT", 3), ("layer A-FURN", 40), ("HATCH", 3)]
+            .into_iter()
+            .map(|(k, n)| (k.to_string(), n))
+            .collect();
+        assert_eq!(
+            skipped_summary(&counts),
+            "not drawn: 40 on layer A-FURN, 3 HATCH, 3 TEXT"
+        );
+        assert_eq!(skipped_summary(&BTreeMap::new()), "");
+    }
     use dxf::entities::{Circle, Entity, EntityType, Line, LwPolyline};
     use dxf::{Drawing, Point};
 
@@ -731,6 +799,13 @@ mod tests {
         );
         assert_eq!(plan.drawn.get("WALLS"), Some(&2));
         assert_eq!(plan.skipped.get("layer FURNITURE"), Some(&1));
+        assert_eq!(plan.skipped_summary(), "not drawn: 1 on layer FURNITURE");
+        assert!(
+            f.source
+                .ends_with("drawn per layer: WALLS: 2; not drawn: 1 on layer FURNITURE)"),
+            "{}",
+            f.source
+        );
         let every = load_dxf(&path, &VectorOptions::from_params(0.05, "")).unwrap();
         assert!(dark(&every.file.image, 2.4, 3.0, &every.file));
     }
@@ -768,6 +843,10 @@ mod tests {
         // One line per level: the insert on WALLS gives its layer to the block's layer-0 line.
         assert_eq!(plan.drawn.get("WALLS"), Some(&MAX_BLOCK_DEPTH));
         assert_eq!(plan.skipped.get("INSERT nested too deep"), Some(&1));
+        assert_eq!(
+            plan.skipped_summary(),
+            "not drawn: 1 INSERT nested too deep"
+        );
         // An array of 32767 x 32767 cells is refused, not expanded.
         again.column_count = i16::MAX;
         again.row_count = i16::MAX;
