@@ -398,7 +398,7 @@ mod tests {
         assert_eq!(hair as u32, LINE_WIDTH_PX);
         // An absurd width is held to the limit.
         let wide = column(170).len() as f64;
-        assert!(wide <= MAX_STROKE_PX + 1.0 && wide >= 50.0, "{wide}");
+        assert!((50.0..=MAX_STROKE_PX + 1.0).contains(&wide), "{wide}");
     }
 
     #[test]
