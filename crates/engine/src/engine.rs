@@ -804,6 +804,7 @@ impl Engine {
                         pixels: l.belief().top_view(),
                     }
                 }),
+                truth_evidence: None,
             });
         }
         self.record(&outcome, decision.as_ref(), out);
@@ -957,6 +958,8 @@ impl Engine {
                 chunk_id: outcome.views.chunk_id,
                 query: query.clone(),
                 volume,
+                geometry: plan.geometry,
+                calibration,
             });
         }
         evidence

@@ -56,6 +56,7 @@ pub use inputs::{FloorplanFile, Input};
 pub use models::{GravityNet, Models};
 pub use outputs::{
     BeliefTop, ChunkDetail, ChunkVolume, LogLevel, NODE_NAME, Output, OutputTopic, OutputTopics,
+    TruthEvidence,
 };
 pub use rejection::ChunkRejection;
 pub use tf_buffer::{TfBuffer, TfBufferConfig, TfError, TfKind};

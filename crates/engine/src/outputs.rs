@@ -94,6 +94,19 @@ pub struct ChunkDetail {
     pub decision: Option<fpl_tracking::localization::Decision>,
     /// The belief after the chunk seen from above (robot mode).
     pub belief_top: Option<BeliefTop>,
+    /// The chunk's own evidence at the true place and elsewhere, once an evaluation that
+    /// knows the truth has read the volume ([`ChunkVolume::evidence_at`]).
+    pub truth_evidence: Option<TruthEvidence>,
+}
+
+/// A chunk's calibrated evidence (log-likelihood ratio, right vs wrong) at the true place and
+/// at the best place away from it: does the chunk alone point at the truth?
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TruthEvidence {
+    /// The best scored cell within the radius of the truth (`None`: none there was scored).
+    pub at_truth: Option<f32>,
+    /// The best scored cell beyond it (`None`: none there was scored).
+    pub elsewhere: Option<f32>,
 }
 
 /// The belief seen from above: where the robot is, one pixel per cell, 255 at the most
@@ -120,6 +133,63 @@ pub struct ChunkVolume {
     pub query: fpl_tracking::localization::EvidenceQuery,
     /// The matcher's raw scores.
     pub volume: fpl_matcher::ScoreVolume,
+    /// The drawing's geometry the query's grid lies on.
+    pub geometry: fpl_core::poses::MapGeometry,
+    /// The calibration that turns the scores into evidence.
+    pub calibration: fpl_tracking::evidence::ScoreCalibration,
+}
+
+impl ChunkVolume {
+    /// The volume's evidence within `radius_m` and `radius_deg` of the true `map <- odom`
+    /// (at the query's anchor) and beyond them.
+    pub fn evidence_at(
+        &self,
+        truth: &fpl_tracking::Pose2,
+        radius_m: f64,
+        radius_deg: f64,
+    ) -> TruthEvidence {
+        let q = &self.query;
+        let g = q.grid;
+        let a = truth.apply(&q.anchor_odom);
+        let truth_at = nalgebra::Point2::new(a.x, a.y);
+        let mut best = TruthEvidence {
+            at_truth: None,
+            elsewhere: None,
+        };
+        let keep = |slot: &mut Option<f32>, v: f32| {
+            if slot.is_none_or(|b| v > b) {
+                *slot = Some(v);
+            }
+        };
+        // The cells' map positions, once for every rotation.
+        let near_cell: Vec<bool> = (0..g.height)
+            .flat_map(|j| (0..g.width).map(move |i| (i, j)))
+            .map(|(i, j)| {
+                let (u, v) = g.centre_px(i, j);
+                (self.geometry.plan_px_to_map(u, v) - truth_at).norm() <= radius_m
+            })
+            .collect();
+        for (r, &(_, yaw)) in q.bins.iter().enumerate() {
+            let d = yaw - truth.yaw;
+            let near_yaw = d.sin().atan2(d.cos()).abs().to_degrees() <= radius_deg;
+            let slice = g.width * g.height;
+            let Some(scores) = self.volume.scores.get(r * slice..(r + 1) * slice) else {
+                continue;
+            };
+            for (&s, &near) in scores.iter().zip(&near_cell) {
+                if s.is_nan() {
+                    continue;
+                }
+                let llr = self.calibration.llr_of(s);
+                if near && near_yaw {
+                    keep(&mut best.at_truth, llr);
+                } else {
+                    keep(&mut best.elsewhere, llr);
+                }
+            }
+        }
+        best
+    }
 }
 
 /// Which published topic an output goes to.
@@ -260,6 +330,70 @@ impl OutputTopics {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_evidence_at_the_truth_is_read_where_the_truth_puts_the_anchor() {
+        // A 100 x 100 px drawing at 0.1 m/px (10 x 10 m), 1 m cells, 4 yaw bins; the anchor at
+        // odom (1, 0).
+        let geometry = fpl_core::poses::MapGeometry {
+            width_px: 100,
+            height_px: 100,
+            resolution_m_per_px: 0.1,
+            origin: [0.0, 0.0, 0.0],
+        };
+        let grid = fpl_tracking::belief::grid::BeliefGrid::new(100, 100, 10.0, 4).unwrap();
+        let bins: Vec<(usize, f64)> = (0..4).map(|b| (b, grid.yaw_of(b))).collect();
+        let query = fpl_tracking::localization::EvidenceQuery {
+            grid,
+            anchor_odom: nalgebra::Vector2::new(1.0, 0.0),
+            bins: bins.clone(),
+            window: None,
+        };
+        // The truth: map <- odom = (2.5, 7.5, yaw of bin 1) puts the anchor at map
+        // (2.5 + cos, 7.5 + sin) ...
+        let yaw = bins[1].1;
+        let truth = fpl_tracking::Pose2::new(2.5, 7.5, yaw);
+        let at = truth.apply(&query.anchor_odom);
+        // ... which is cell (i, j) with row 0 at the top (map y up).
+        let (i, j) = (at.x.floor() as usize, (10.0 - at.y).floor() as usize);
+        let slice = 100;
+        let mut scores = vec![0.2f32; 4 * slice];
+        scores[slice + j * 10 + i] = 0.9; // the truth
+        scores[3 * slice + 5] = 0.6; // another place, another yaw
+        scores[2 * slice + 7] = f32::NAN; // not scored
+        let calibration = fpl_tracking::evidence::ScoreCalibration {
+            lo: 0.0,
+            hi: 1.0,
+            llr: vec![-1.0, 9.0],
+        };
+        let volume = ChunkVolume {
+            chunk_id: 0,
+            query,
+            volume: fpl_matcher::ScoreVolume {
+                width: 10,
+                height: 10,
+                rotations: 4,
+                scores: scores.clone(),
+            },
+            geometry,
+            calibration: calibration.clone(),
+        };
+        let e = volume.evidence_at(&truth, 0.6, 15.0);
+        let close = |a: Option<f32>, b: f32| a.is_some_and(|a| (a - b).abs() < 1e-5);
+        assert!(close(e.at_truth, 8.0), "{e:?}");
+        assert!(close(e.elsewhere, 5.0), "{e:?}");
+        // Half a turn off, the truth's cell is "elsewhere" and nothing near it scores 0.9.
+        let flipped = fpl_tracking::Pose2::new(2.5, 7.5, yaw + std::f64::consts::PI);
+        let e = volume.evidence_at(&flipped, 0.6, 15.0);
+        assert!(close(e.elsewhere, 8.0) && e.at_truth.is_some(), "{e:?}");
+        // Nothing scored near the truth: no value there.
+        let mut sparse = volume.clone();
+        sparse.volume.scores = vec![f32::NAN; 4 * slice];
+        sparse.volume.scores[3 * slice + 5] = 0.6;
+        let e = sparse.evidence_at(&truth, 0.6, 15.0);
+        assert_eq!(e.at_truth, None);
+        assert!(close(e.elsewhere, 5.0));
+    }
 
     #[test]
     fn root_names_equal_the_resolved_defaults() {

@@ -9,10 +9,9 @@ use fpl_core::frames::rigid::Rigid3;
 use fpl_tracking::pose2::{Pose2, pose2_of};
 use std::collections::HashMap;
 
-/// A place counts as the truth within this distance at the anchor, metres ...
-pub const TRUTH_RADIUS_M: f64 = 1.0;
-/// ... and this yaw, degrees.
-pub const TRUTH_RADIUS_DEG: f64 = 15.0;
+/// A place counts as the truth within this distance at the anchor, metres, and this yaw,
+/// degrees (the radius the replay reads each chunk's own evidence at the truth with).
+pub use fpl_app::replay::{TRUTH_RADIUS_DEG, TRUTH_RADIUS_M};
 
 /// One chunk's belief against the truth.
 #[derive(Debug, Clone, PartialEq)]
@@ -35,6 +34,9 @@ pub struct BeliefRecord {
     pub second: Option<(f64, f64, f64)>,
     /// The chunk's own best log-likelihood ratio near the leader.
     pub chunk_llr: Option<f64>,
+    /// The chunk's own evidence at the truth and away from it (within / beyond
+    /// [`TRUTH_RADIUS_M`] and [`TRUTH_RADIUS_DEG`]), where its volume was scored.
+    pub evidence: Option<fpl_engine::TruthEvidence>,
 }
 
 impl BeliefRecord {
@@ -94,6 +96,7 @@ pub fn belief_records(detail: &ReplayDetail, metres_per_unit: f64) -> Vec<Belief
                 (p.mass, m * metres_per_unit, deg)
             }),
             chunk_llr: decision.chunk_llr_at_leader,
+            evidence: d.truth_evidence,
         });
     }
     out
@@ -113,6 +116,11 @@ pub struct BeliefSummary {
     pub late_leader_right: Option<f64>,
     /// The final null mass.
     pub final_null: f64,
+    /// Share of the chunks whose volume scored the truth where the chunk's own evidence is
+    /// strictly higher at the truth than anywhere beyond it (`None`: no such chunk).
+    pub evidence_points_at_truth: Option<f64>,
+    /// Median over those chunks of the evidence at the truth less the best beyond it, nats.
+    pub evidence_margin_median: Option<f64>,
 }
 
 /// The summary of `records` (`None` when empty).
@@ -125,20 +133,36 @@ pub fn summarize(records: &[BeliefRecord]) -> Option<BeliefSummary> {
         (!r.is_empty())
             .then(|| r.iter().filter(|b| b.leader_right()).count() as f64 / r.len() as f64)
     };
-    let mut masses: Vec<f64> = records.iter().map(|r| r.truth_mass).collect();
-    masses.sort_by(f64::total_cmp);
-    let median = if n % 2 == 1 {
-        masses[n / 2]
-    } else {
-        (masses[n / 2 - 1] + masses[n / 2]) / 2.0
-    };
+    let masses: Vec<f64> = records.iter().map(|r| r.truth_mass).collect();
+    let margins: Vec<f64> = records
+        .iter()
+        .filter_map(|r| {
+            let e = r.evidence?;
+            Some(f64::from(e.at_truth?) - f64::from(e.elsewhere.unwrap_or(f32::NEG_INFINITY)))
+        })
+        .collect();
+    let pointing = margins.iter().filter(|&&m| m > 0.0).count();
     Some(BeliefSummary {
         chunks: n,
         leader_right: share(records).unwrap_or(0.0),
-        truth_mass_median: median,
+        truth_mass_median: median(masses).unwrap_or(0.0),
         late_leader_right: share(&records[n / 3..]),
         final_null: records.last().map_or(0.0, |r| r.null),
+        evidence_points_at_truth: (!margins.is_empty())
+            .then(|| pointing as f64 / margins.len() as f64),
+        evidence_margin_median: median(margins.into_iter().filter(|m| m.is_finite()).collect()),
     })
+}
+
+/// The median of `values` (`None` when empty).
+fn median(mut values: Vec<f64>) -> Option<f64> {
+    values.sort_by(f64::total_cmp);
+    let n = values.len();
+    match n {
+        0 => None,
+        _ if n % 2 == 1 => Some(values[n / 2]),
+        _ => Some((values[n / 2 - 1] + values[n / 2]) / 2.0),
+    }
 }
 
 #[cfg(test)]
@@ -169,6 +193,7 @@ mod tests {
             null: 0.1,
             second: None,
             chunk_llr: None,
+            evidence: None,
         }
     }
 
@@ -187,5 +212,29 @@ mod tests {
         // After the first third (4 / 3 = 1 chunk): 2 of 3.
         assert!((s.late_leader_right.unwrap() - 2.0 / 3.0).abs() < 1e-12);
         assert!(summarize(&[]).is_none());
+        assert_eq!(s.evidence_points_at_truth, None);
+    }
+
+    #[test]
+    fn the_evidence_summary_reads_only_chunks_that_scored_the_truth() {
+        let with = |at_truth: Option<f32>, elsewhere: Option<f32>| BeliefRecord {
+            evidence: Some(fpl_engine::TruthEvidence {
+                at_truth,
+                elsewhere,
+            }),
+            ..record(Some(0), 0.5)
+        };
+        let r = [
+            with(Some(8.0), Some(7.0)), // +1
+            with(Some(8.5), Some(8.5)), // a tie says nothing
+            with(Some(3.0), Some(5.0)), // -2
+            with(None, Some(6.0)),      // the truth was not scored
+            with(Some(4.0), None),      // nothing else was: it points at the truth
+            record(None, 0.0),
+        ];
+        let s = summarize(&r).unwrap();
+        assert!((s.evidence_points_at_truth.unwrap() - 0.5).abs() < 1e-12);
+        // Margins +1, 0, -2 (the infinite one left out of the median).
+        assert!((s.evidence_margin_median.unwrap() - 0.0).abs() < 1e-12);
     }
 }

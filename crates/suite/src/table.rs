@@ -146,6 +146,10 @@ pub struct OnlineAggregate {
     pub belief_late_leader_right: Option<f64>,
     /// Mean of the scenes' median mass on the truth.
     pub belief_truth_mass: Option<f64>,
+    /// Mean over scenes of the share of chunks whose own evidence is highest at the truth.
+    pub evidence_points_at_truth: Option<f64>,
+    /// Mean over scenes of the median evidence margin at the truth, nats.
+    pub evidence_margin: Option<f64>,
 }
 
 /// Everything a suite table is made of.
@@ -184,6 +188,18 @@ fn yes_no(b: bool) -> &'static str {
     if b { "yes" } else { "no" }
 }
 
+/// One of the chunk's own evidence values (see [`crate::belief_eval::BeliefRecord::evidence`]).
+fn evidence(
+    c: &ChunkRecord,
+    pick: impl Fn(&fpl_engine::TruthEvidence) -> Option<f32>,
+) -> Option<f64> {
+    c.belief
+        .as_ref()
+        .and_then(|b| b.evidence.as_ref())
+        .and_then(pick)
+        .map(f64::from)
+}
+
 fn split_label(s: Option<Split>) -> &'static str {
     match s {
         Some(s) => SceneGroup::Side(s).label(),
@@ -196,12 +212,13 @@ impl SuiteTable {
     pub fn csv(&self) -> String {
         let mut s = String::from(
             "suite,scene,chunk_id,status,score,inliers,correct,median_angular_deg,median_positional,processing_ms,split,state,\
-             leader_mass,truth_mass,null,leader_error_m,leader_error_deg,chunk_llr_at_leader\n",
+             leader_mass,truth_mass,null,leader_error_m,leader_error_deg,chunk_llr_at_leader,\
+             chunk_llr_at_truth,chunk_llr_elsewhere\n",
         );
         for c in &self.chunks {
             let _ = writeln!(
                 s,
-                "{},{},{},\"{}\",{:.4},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                "{},{},{},\"{}\",{:.4},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
                 c.suite,
                 c.scene,
                 c.chunk_id,
@@ -226,6 +243,8 @@ impl SuiteTable {
                     2
                 ),
                 opt(c.belief.as_ref().and_then(|b| b.chunk_llr), 2),
+                opt(evidence(c, |e| e.at_truth), 2),
+                opt(evidence(c, |e| e.elsewhere), 2),
             );
         }
         s
@@ -301,6 +320,10 @@ impl SuiteTable {
             belief_leader_right: mean(beliefs.iter().map(|b| b.leader_right)),
             belief_late_leader_right: mean(beliefs.iter().filter_map(|b| b.late_leader_right)),
             belief_truth_mass: mean(beliefs.iter().map(|b| b.truth_mass_median)),
+            evidence_points_at_truth: mean(
+                beliefs.iter().filter_map(|b| b.evidence_points_at_truth),
+            ),
+            evidence_margin: mean(beliefs.iter().filter_map(|b| b.evidence_margin_median)),
         }
     }
 
@@ -444,6 +467,14 @@ impl SuiteTable {
         row("belief: median mass on the truth", &|a| {
             opt(a.belief_truth_mass, 2)
         });
+        row(
+            "chunk evidence: higher at the truth than anywhere else (share of chunks)",
+            &|a| pct(a.evidence_points_at_truth),
+        );
+        row(
+            "chunk evidence: at the truth less the best elsewhere, nats (median)",
+            &|a| opt(a.evidence_margin, 2),
+        );
         row("wrong-fix episodes (scenes with any)", &|a| {
             format!("{} ({})", a.wrong_episodes, a.scenes_with_wrong)
         });

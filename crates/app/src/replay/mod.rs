@@ -27,6 +27,7 @@ use fpl_engine::params::Params;
 use fpl_engine::params::names::{NameError, NodeIdentity};
 use fpl_engine::{
     ChunkDetail, Engine, Input, InputTopics, LogLevel, NODE_NAME, Output, OutputTopics,
+    TruthEvidence,
 };
 use fpl_io::bag::{BagError, BagReader};
 use fpl_msgs::floorplan_localizer::ChunkAlignment;
@@ -216,6 +217,29 @@ struct Session {
     keep_details: bool,
 }
 
+/// A place counts as the truth within this distance at the anchor, metres ...
+pub const TRUTH_RADIUS_M: f64 = 1.0;
+/// ... and this yaw, degrees.
+pub const TRUTH_RADIUS_DEG: f64 = 15.0;
+
+/// The chunk's evidence at the true `map <- odom` and away from it: the truth implied by the
+/// newest of its views whose ground truth the bag has given so far (a view's truth may come
+/// after the chunk closes; odometry drifts little within a chunk).
+fn truth_evidence(d: &ChunkDetail, truth: &[(i64, Rigid3)]) -> Option<TruthEvidence> {
+    let volume = d.volume.as_ref()?;
+    let (map_from_camera, odom_from_camera) = d
+        .stamps_ns
+        .iter()
+        .zip(&d.odom_from_cameras)
+        .rev()
+        .find_map(|(stamp, odom_from_camera)| {
+            let map_from_camera = truth.iter().rev().find(|(s, _)| s == stamp)?.1;
+            Some((map_from_camera, odom_from_camera))
+        })?;
+    let map_from_odom = fpl_tracking::pose2_of(&(map_from_camera * odom_from_camera.inverse()));
+    Some(volume.evidence_at(&map_from_odom, TRUTH_RADIUS_M, TRUTH_RADIUS_DEG))
+}
+
 impl Session {
     /// Feeds one input at `log_time_ns` and writes what comes out.
     fn feed(&mut self, input: Input, log_time_ns: i64) -> Result<(), ReplayError> {
@@ -250,7 +274,9 @@ impl Session {
             }
         }
         let light = !self.keep_details;
+        let truth = &self.detail.ground_truth;
         let details = self.engine.take_chunk_details().into_iter().map(|mut d| {
+            d.truth_evidence = truth_evidence(&d, truth);
             // Without details asked for, only what the belief's evaluation reads stays.
             if light {
                 d.density = None;
