@@ -162,6 +162,7 @@ mod tests {
             volume: None,
             decision: None,
             belief_top: None,
+            truth_evidence: None,
         };
         let msg = overlay_image(&detail, &plan).unwrap();
         assert_eq!((msg.width, msg.height, msg.step), (200, 100, 600));
