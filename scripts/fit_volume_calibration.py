@@ -12,7 +12,8 @@ the TRAIN side only:
 on a grid of scores `lo, lo + step, ..., hi`: each row counts for the two grid points around
 its score with linear weights (the same interpolation the Rust table uses), Laplace-smoothed
 (ALPHA per point), then made non-decreasing by weighted pool-adjacent-violators (a higher score
-never argues less for a place). The table is written between the markers of the Rust file;
+never argues less for a place); above the last rising step the table keeps that step's slope
+(`extend_top`: where the wrong cells run out, a better fit still argues more). The table is written between the markers of the Rust file;
 held-out numbers (the AUC of right against wrong, and the mean LLR of each class) are printed
 and, with --doc, written into docs/calibration.md.
 
@@ -105,7 +106,24 @@ def fit(rows: dict[str, np.ndarray]) -> np.ndarray:
     pr = (r + ALPHA) / (r.sum() + ALPHA * POINTS)
     pw = (w + ALPHA) / (w.sum() + ALPHA * POINTS)
     llr = np.log(pr) - np.log(pw)
-    return pav(llr, r + w)
+    return extend_top(pav(llr, r + w))
+
+
+def extend_top(table: np.ndarray) -> np.ndarray:
+    """Above the last score where the fitted ratio still rises, the wrong cells have run out:
+    the smoothed ratio falls only because right cells thin out too, and pool-adjacent-violators
+    flattens it. Held flat, a good fit and a better one would argue alike for their places (a
+    twin and the truth both at the top would never separate), so the top continues the slope of
+    the last rising step instead."""
+    out = table.copy()
+    rising = [k for k in range(1, len(out)) if out[k] > out[k - 1] + 1e-9]
+    if not rising:
+        return out
+    k = rising[-1]
+    slope = out[k] - out[k - 1]
+    for i in range(k + 1, len(out)):
+        out[i] = out[k] + (i - k) * slope
+    return out
 
 
 def llr_of(table: np.ndarray, scores: np.ndarray) -> np.ndarray:

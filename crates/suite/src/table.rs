@@ -427,8 +427,11 @@ impl SuiteTable {
              after the first third; precision: share of first poses within (20 deg, 1 m). A \
              correct chunk: median error within (10 deg, 0.5 m); a wrong one: published and \
              outside (20 deg, 1 m); a wrong-fix episode: a run of consecutive wrong chunks. \
-             Kidnap recovery: chunks from the kidnapping to the first correct one (<= 3). Means \
-             over scenes, medians over the scenes that have the value.\n"
+             Kidnap recovery: chunks from the kidnapping to the first correct one (<= 3). Chunk \
+             evidence: each chunk's own calibrated score volume, before the belief, at the truth \
+             (its best cell within 1 m / 15 deg of the true map <- odom) against its best cell \
+             beyond that, over the chunks whose volume scored the truth. Means over scenes, \
+             medians over the scenes that have the value.\n"
         );
         let _ = write!(s, "| metric |");
         for g in &groups {

@@ -53,7 +53,7 @@ pub const CLASSICAL_HI: f32 = 1.0;
 /// Log-likelihood ratios of the classical matcher's scores.
 pub const CLASSICAL_LLR: [f32; 16] = [
     -6.0718, -4.6683, -3.9237, -3.1002, -2.9163, -2.5208, -0.6072, 1.5647, 3.1475, 4.7597, 6.0623,
-    7.2332, 8.5738, 8.5738, 8.5738, 8.5738,
+    7.2332, 8.5738, 9.9144, 11.2551, 12.5957,
 ];
 /// Raw score of the learned table's first entry.
 pub const LEARNED_LO: f32 = 0.0;
