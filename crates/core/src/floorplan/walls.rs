@@ -320,16 +320,7 @@ fn block_ink(
         .collect()
 }
 
-/// A small component this solid (its pixels over its bounding box) ...
-const SOLID_FILL: f64 = 0.7;
-/// ... this compact (long over short side) ...
-const SOLID_ASPECT: f64 = 2.5;
-/// ... and at least this many pixels across its short side is a column, not a mark: kept.
-const SOLID_MIN_SIDE: usize = 3;
-
-/// Clears 8-connected components whose bounding box's long side is below `min_len`, unless
-/// they are solid and compact (a column or pillar is a filled square or disc; text, symbols
-/// and dimension numbers are strokes).
+/// Clears 8-connected components whose bounding box's long side is below `min_len`.
 fn drop_small_components(wall: &mut [bool], w: usize, h: usize, min_len: usize) {
     let mut seen = vec![false; wall.len()];
     let mut stack = Vec::new();
@@ -360,12 +351,7 @@ fn drop_small_components(wall: &mut [bool], w: usize, h: usize, min_len: usize) 
                 }
             }
         }
-        let (bw, bh) = (c1 - c0 + 1, r1 - r0 + 1);
-        let (long, short) = (bw.max(bh), bw.min(bh));
-        let solid = short >= SOLID_MIN_SIDE
-            && long as f64 <= SOLID_ASPECT * short as f64
-            && members.len() as f64 >= SOLID_FILL * (bw * bh) as f64;
-        if long < min_len && !solid {
+        if (c1 - c0 + 1).max(r1 - r0 + 1) < min_len {
             for &i in &members {
                 wall[i] = false;
             }
@@ -477,40 +463,6 @@ mod tests {
             Rgb(if x % 4 == 0 { [4, 60, 4] } else { [4, 4, 4] })
         });
         assert_eq!(ink_colours(&faint, 3), vec![([0, 255, 0], 1.0)]);
-    }
-
-    #[test]
-    fn a_column_is_kept_and_a_label_of_its_size_is_not() {
-        // A 400 x 300 room; inside it a filled 8 x 8 px column, and a label of the same size
-        // drawn as strokes (an "H" and an "O"), both far below the size kept as walls.
-        let lines = thin_lines([255, 255, 255]);
-        let mut img = RgbImage::from_fn(400, 300, |x, y| {
-            Rgb(lines.get_pixel(x, y).0.map(|v| 255 - v))
-        });
-        for y in 100..108 {
-            for x in 100..108 {
-                img.put_pixel(x, y, Rgb([0, 0, 0]));
-            }
-        }
-        for k in 0..8 {
-            for (x, y) in [(200, 100 + k), (207, 100 + k), (200 + k, 104)] {
-                img.put_pixel(x, y, Rgb([0, 0, 0])); // H
-            }
-            for (x, y) in [
-                (220 + k, 100),
-                (220 + k, 107),
-                (220, 100 + k),
-                (227, 100 + k),
-            ] {
-                img.put_pixel(x, y, Rgb([0, 0, 0])); // O
-            }
-        }
-        let mask = WallMask::from_image(&img).unwrap();
-        let at = |x: usize, y: usize| mask.wall[y * mask.width + x];
-        assert!(at(103, 103), "the column");
-        assert!(!at(200, 104) && !at(207, 102), "the H");
-        assert!(!at(220, 100) && !at(227, 104), "the O");
-        assert!(at(40, 150) && at(200, 40), "the room's walls");
     }
 
     #[test]
