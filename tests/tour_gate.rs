@@ -9,7 +9,7 @@
 use fpl_suite::{GATE_SUITE, SceneGroup, SuiteOptions, run_suite};
 
 // Floors at or below what this suite measured (docs/suites/tours-ci.md: precision 100 %, no
-// wrong-fix episode, 3 of 4 tours fixed, the leader the truth in 71 % of the late chunks): the
+// wrong-fix episode, 3 of 4 tours fixed, the leader the truth in 75 % of the late chunks): the
 // run is deterministic, so a change of the pipeline, not noise, fails the test.
 /// Online precision (20 deg, 1 m) over the tours that published.
 const MIN_PRECISION: f64 = 0.95;
