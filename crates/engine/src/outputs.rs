@@ -172,7 +172,7 @@ impl ChunkVolume {
         for (r, &(_, yaw)) in q.bins.iter().enumerate() {
             let d = yaw - truth.yaw;
             let near_yaw = d.sin().atan2(d.cos()).abs().to_degrees() <= radius_deg;
-            let slice = g.width * g.height;
+            let slice = g.slice_len();
             let Some(scores) = self.volume.scores.get(r * slice..(r + 1) * slice) else {
                 continue;
             };

@@ -13,7 +13,7 @@
 
 use crate::vector::{
     DEFAULT_RESOLUTION_M_PER_PX, LINE_WIDTH_PX, VectorOptions, VectorPlan, draw_segment,
-    draw_wide_segment, skipped_summary,
+    draw_wide_segment, skipped_suffix,
 };
 use fpl_core::floorplan::{FloorplanFile, MAX_SIDE_PX};
 use image::{Rgb, RgbImage};
@@ -78,7 +78,6 @@ pub fn load_svg(path: &Path, options: &VectorOptions) -> Result<VectorPlan, Stri
         wanted: &wanted,
         scale,
         segments: Vec::new(),
-        width_px: f64::from(LINE_WIDTH_PX),
         drawn: BTreeMap::new(),
         skipped: BTreeMap::new(),
         ids: BTreeMap::new(),
@@ -129,10 +128,7 @@ pub fn load_svg(path: &Path, options: &VectorOptions) -> Result<VectorPlan, Stri
         .iter()
         .map(|(l, n)| format!("{l}: {n}"))
         .collect();
-    let left_out = match skipped_summary(&walk.skipped) {
-        s if s.is_empty() => String::new(),
-        s => format!("; {s}"),
-    };
+    let left_out = skipped_suffix(&walk.skipped);
     Ok(VectorPlan {
         file: FloorplanFile {
             image,
@@ -155,8 +151,6 @@ struct Walk<'a> {
     scale: f64,
     /// Segments in pixels, each with the width it is drawn.
     segments: Vec<([f64; 2], [f64; 2], f64)>,
-    /// The width of the path being walked, pixels.
-    width_px: f64,
     /// Shapes drawn, per layer.
     drawn: BTreeMap<String, usize>,
     /// Shapes and nodes not drawn, per reason.
@@ -197,8 +191,7 @@ impl Walk<'_> {
                     let own = self.matches(p.id()).then(|| p.id().to_string());
                     match own.or_else(|| layer.clone()) {
                         Some(l) if p.is_visible() => {
-                            self.width_px = self.stroke_px(p);
-                            self.path(p);
+                            self.path(p, self.stroke_px(p));
                             *self.drawn.entry(l).or_insert(0) += 1;
                         }
                         Some(_) => self.skip("invisible shape".into()),
@@ -243,8 +236,9 @@ impl Walk<'_> {
         }
     }
 
-    /// The segments of one path, in canvas pixels (its transforms applied).
-    fn path(&mut self, path: &usvg::Path) {
+    /// The segments of one path, in canvas pixels (its transforms applied), each to be drawn
+    /// `width_px` wide.
+    fn path(&mut self, path: &usvg::Path, width_px: f64) {
         let t = path.abs_transform();
         let s = self.scale;
         let px = |p: Point| {
@@ -261,19 +255,24 @@ impl Walk<'_> {
                 }
                 PathSegment::LineTo(p) => {
                     let to = px(p);
-                    self.segments.push((at, to, self.width_px));
+                    self.segments.push((at, to, width_px));
                     at = to;
                 }
                 PathSegment::QuadTo(c, p) => {
                     let (c, to) = (px(c), px(p));
-                    at = self.curve(at, |u| quad(at, c, to, u), chord(&[at, c, to]));
+                    at = self.curve(at, |u| quad(at, c, to, u), chord(&[at, c, to]), width_px);
                 }
                 PathSegment::CubicTo(c1, c2, p) => {
                     let (c1, c2, to) = (px(c1), px(c2), px(p));
-                    at = self.curve(at, |u| cubic(at, c1, c2, to, u), chord(&[at, c1, c2, to]));
+                    at = self.curve(
+                        at,
+                        |u| cubic(at, c1, c2, to, u),
+                        chord(&[at, c1, c2, to]),
+                        width_px,
+                    );
                 }
                 PathSegment::Close => {
-                    self.segments.push((at, start, self.width_px));
+                    self.segments.push((at, start, width_px));
                     at = start;
                 }
             }
@@ -281,12 +280,18 @@ impl Walk<'_> {
     }
 
     /// A curve from `from` as chords no longer than [`CURVE_STEP_PX`]; its end point.
-    fn curve(&mut self, from: [f64; 2], point: impl Fn(f64) -> [f64; 2], length: f64) -> [f64; 2] {
+    fn curve(
+        &mut self,
+        from: [f64; 2],
+        point: impl Fn(f64) -> [f64; 2],
+        length: f64,
+        width_px: f64,
+    ) -> [f64; 2] {
         let n = ((length / CURVE_STEP_PX).ceil() as usize).clamp(1, 256);
         let mut prev = from;
         for k in 1..=n {
             let next = point(k as f64 / n as f64);
-            self.segments.push((prev, next, self.width_px));
+            self.segments.push((prev, next, width_px));
             prev = next;
         }
         prev

@@ -102,6 +102,14 @@ pub fn skipped_summary(skipped: &BTreeMap<String, usize>) -> String {
     format!("not drawn: {}", listed.join(", "))
 }
 
+/// `"; not drawn: ..."` for a raster's source line (empty when everything was drawn).
+pub(crate) fn skipped_suffix(skipped: &BTreeMap<String, usize>) -> String {
+    match skipped_summary(skipped) {
+        s if s.is_empty() => s,
+        s => format!("; {s}"),
+    }
+}
+
 /// A segment in metres.
 type Segment = ([f64; 2], [f64; 2]);
 
@@ -222,10 +230,7 @@ pub fn load_dxf(path: &Path, options: &VectorOptions) -> Result<VectorPlan, Stri
         draw_segment(&mut image, to_px(a), to_px(b));
     }
     let summary: Vec<String> = drawn.iter().map(|(l, n)| format!("{l}: {n}")).collect();
-    let left_out = match skipped_summary(&skipped) {
-        s if s.is_empty() => String::new(),
-        s => format!("; {s}"),
-    };
+    let left_out = skipped_suffix(&skipped);
     Ok(VectorPlan {
         file: FloorplanFile {
             image,

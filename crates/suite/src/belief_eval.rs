@@ -154,15 +154,9 @@ pub fn summarize(records: &[BeliefRecord]) -> Option<BeliefSummary> {
     })
 }
 
-/// The median of `values` (`None` when empty).
-fn median(mut values: Vec<f64>) -> Option<f64> {
-    values.sort_by(f64::total_cmp);
-    let n = values.len();
-    match n {
-        0 => None,
-        _ if n % 2 == 1 => Some(values[n / 2]),
-        _ => Some((values[n / 2 - 1] + values[n / 2]) / 2.0),
-    }
+/// The median of `values` (`None` when empty), as numpy's.
+fn median(values: Vec<f64>) -> Option<f64> {
+    fpl_core::stats::percentile(&values, 50.0).ok()
 }
 
 #[cfg(test)]
