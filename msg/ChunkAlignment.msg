@@ -11,9 +11,9 @@ float64 scale
 float64 yaw                             # radians
 float64 tx                              # metres (floorplan pixels when the resolution is unknown)
 float64 ty
-float64 score                           # matcher confidence of the chosen hypothesis
-uint32 num_inliers                      # RANSAC inliers of the chosen hypothesis
-uint32 num_correspondences              # correspondences given to RANSAC
+float64 score                           # matcher confidence of the chosen hypothesis (robot mode: = probability)
+uint32 num_inliers                      # RANSAC inliers of the chosen hypothesis (robot mode: 0, no RANSAC)
+uint32 num_correspondences              # correspondences given to RANSAC (robot mode: 0)
 string matcher                          # matcher backend ("classical" | "learned")
 string gravity_source                   # "odom" | "imu" | "geocalib" | "upright"
 geometry_msgs/PoseStamped[] view_poses  # per view: camera optical frame in frames.map, stamp = image stamp

@@ -150,16 +150,6 @@ impl From<&Params> for AlignConfig {
     }
 }
 
-impl AlignConfig {
-    /// The same settings for robot mode: the matcher's confidence rejects nothing (the tracker
-    /// weighs every candidate by its calibrated probability); RANSAC's checks still apply.
-    pub fn for_tracking(self) -> Self {
-        Self {
-            min_confidence: 0.0,
-            ..self
-        }
-    }
-}
 
 /// The alignment of an accepted scene.
 #[derive(Debug, Clone, PartialEq)]

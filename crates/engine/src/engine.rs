@@ -789,7 +789,9 @@ impl Engine {
                     Ok(_) => super::publish::STATUS_OK.to_string(),
                     Err(r) => r.to_string(),
                 },
-                score: outcome.fit.matcher_score,
+                score: decision
+                    .as_ref()
+                    .map_or(outcome.fit.matcher_score, Decision::leader_probability),
                 stamps_ns: outcome.views.stamps_ns.clone(),
                 odom_from_cameras: outcome.views.odom_from_cameras.clone(),
                 candidates: outcome.candidates.clone(),

@@ -236,13 +236,12 @@ fn align(
 ) -> Result<Alignment, ChunkRejection> {
     let scene = ground_scene(inputs, views, ctx, submap_chunk)?;
     let result = match ctx.floorplan {
+        // Localization over time scores the chunk's volume on the belief and publishes the
+        // belief's poses: aligning the chunk on its own as well would be a second search whose
+        // result nothing reads.
+        Some(_) if ctx.tracking => Err(ChunkRejection::ScoredForBelief),
         Some(plan) => {
             let config = AlignConfig::from(ctx.params);
-            let config = if ctx.tracking {
-                config.for_tracking()
-            } else {
-                config
-            };
             let outcome = align_scene(&scene, plan, &config, ctx.matcher, views.chunk_id);
             *fit = outcome.fit;
             *candidates = outcome.candidates;

@@ -14,6 +14,7 @@ use super::convert::{header, planar, pose_msg, transform_msg};
 use super::covariance::pose_covariance;
 use super::outputs::Output;
 use super::pipeline::{Alignment, ChunkOutcome};
+use super::rejection::ChunkRejection;
 use super::tf_buffer::TfBuffer;
 use crate::params::Params;
 use fpl_core::density::DensityMap;
@@ -43,8 +44,8 @@ fn pose_is_finite(pose: &fpl_msgs::geometry_msgs::Pose) -> bool {
 pub fn tracked_status(outcome: &ChunkOutcome, decision: &Decision) -> String {
     match (&outcome.result, decision.publish.is_some()) {
         (_, true) => STATUS_OK.to_string(),
+        (Err(ChunkRejection::ScoredForBelief) | Ok(_), false) => decision.reason(),
         (Err(r), false) => format!("{r}; {}", decision.reason()),
-        (Ok(_), false) => decision.reason(),
     }
 }
 
@@ -107,6 +108,8 @@ fn tracked_outputs(
     msg.status = tracked_status(outcome, d);
     msg.state = d.state.to_string();
     msg.probability = d.leader_probability();
+    // Nothing aligns the chunk on its own: the confidence is the leading place's.
+    msg.score = d.leader_probability();
     msg.num_hypotheses = u32::try_from(d.places.len()).unwrap_or(u32::MAX);
     msg.view_poses.clear();
     let map_from_odom = d.publish.map(|p| rigid_of(&p));

@@ -72,6 +72,10 @@ pub enum ChunkRejection {
         /// The minimum.
         min_confidence: f64,
     },
+    /// Robot mode: the chunk is not aligned on its own; its score volume is localization's
+    /// evidence and the published poses come from the belief.
+    #[error("scored for localization over time, not aligned on its own")]
+    ScoredForBelief,
     /// The pose chain failed.
     #[error("pose chain failed: {0}")]
     Pose(#[source] PoseError),
@@ -127,7 +131,7 @@ impl ChunkRejection {
     /// data did not localize.
     pub fn log_level(&self) -> LogLevel {
         let fault = match self {
-            Self::NoFloorplan => return LogLevel::Info,
+            Self::NoFloorplan | Self::ScoredForBelief => return LogLevel::Info,
             Self::RansacConfig(_) | Self::Model(_) => true,
             Self::Gravity(e) => matches!(
                 e,

@@ -39,6 +39,9 @@ pub const MIN_VIEWS: usize = 20;
 pub const MAX_VIEWS: usize = 40;
 /// The override that makes the engine fit every chunk.
 pub const FIT_EVERY_CHUNK: &str = "matcher.min_confidence:=0";
+/// Each chunk aligned on its own, as photo collections are: in robot mode a chunk is only
+/// scored on the belief, and no candidates are left to calibrate.
+pub const EACH_CHUNK_ALONE: &str = "tracker.enabled:=false";
 
 /// What to generate.
 #[derive(Debug, Clone, PartialEq)]
@@ -175,11 +178,13 @@ pub fn calibration_recipe(split: Split, index: usize, data_dir: Option<PathBuf>)
     }
 }
 
-/// Runs `scene` through the engine with its params file and [`FIT_EVERY_CHUNK`], its
-/// recording fed in log-time order as a replay feeds a bag; every chunk's detail.
+/// Runs `scene` through the engine with its params file, [`FIT_EVERY_CHUNK`] and
+/// [`EACH_CHUNK_ALONE`], its recording fed in log-time order as a replay feeds a bag; every
+/// chunk's detail.
 pub fn run_through_engine(scene: &Scene) -> Result<Vec<ChunkDetail>, SuiteError> {
     let mut params = Params::from_yaml_str(&scene.params_yaml(), "/floorplan_localizer")?;
     params.apply_override(FIT_EVERY_CHUNK)?;
+    params.apply_override(EACH_CHUNK_ALONE)?;
     params.validate()?;
     let mut engine = Engine::new(params)?;
     engine.keep_chunk_details(true);
