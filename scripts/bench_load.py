@@ -2,11 +2,12 @@
 """Bounded load benchmark of the live node: a real ROS 2 Jazzy rclpy peer publishes
 640 x 480 16UC1 depth + CameraInfo + ground truth at 30 Hz for `--seconds` (60 by default),
 a Cyclone DDS peer publishes the matching /tf, and the node (the default pipeline: classical
-matcher and the belief, `--matcher ground_truth` for the instrument; every view kept, chunks of
-`--max-views`) localizes. Reported:
+matcher and the belief, `--matcher ground_truth` for the instrument, `--tracker off` for
+chunks aligned on their own; every view kept, chunks of `--max-views`) localizes. Reported:
 - dropped views: published views that are in no chunk (the last, unfinished chunk excluded);
 - end-to-end latency: from the publication of a chunk's last view to the reception of its
-  `floorplan_pose` (p50 / p95 / max);
+  `floorplan_pose` (p50 / p95 / max; in robot mode only chunks the belief publishes), and to
+  the reception of its `~/alignment` (every chunk, published or not);
 - the node's CPU (utime + stime from /proc/<pid>/stat) and RSS (VmRSS, VmHWM from
   /proc/<pid>/status) sampled every second; RSS must stay flat (growth over the second half).
 Bounded: it publishes for `--seconds`, drains for at most `--drain-seconds`, then ends the node
@@ -44,6 +45,9 @@ def parse_args() -> argparse.Namespace:
     p.add_argument("--max-views", type=int, default=10, help="chunk.max_views of the node")
     p.add_argument("--matcher", default="classical", choices=["classical", "ground_truth"],
                    help="matcher.backend of the node (default: the default pipeline's)")
+    p.add_argument("--tracker", default="on", choices=["on", "off"],
+                   help="tracker.enabled of the node: robot mode, the belief (default: on, the "
+                        "default pipeline's); off = each chunk aligned on its own")
     p.add_argument("--distinct-views", type=int, default=12,
                    help="ray-cast views cycled along the path (rendering all is too slow)")
     p.add_argument("--drain-seconds", type=float, default=20.0,
@@ -169,6 +173,7 @@ def run(args) -> dict:
     node = subprocess.Popen(
         [str(args.binary), "--ros-args", "--params-file", str(params),
          "-p", f"matcher.backend:={args.matcher}", "-p", f"chunk.max_views:={args.max_views}",
+         "-p", f"tracker.enabled:={'true' if args.tracker == 'on' else 'false'}",
          "-p", "chunk.max_time_span_s:=0.0"],
         stdout=log, stderr=subprocess.STDOUT)
     sampler = ProcSampler(node.pid)
@@ -213,6 +218,7 @@ def drive(args, scene, frames, order, ros, cyc, node, sampler, peers) -> dict:
         due = start + k * period
         while time.monotonic() < due:
             ros.spin(min(0.002, max(0.0, due - time.monotonic())))
+            cyc.poll()
         view, depth, info = frames[order[k % len(order)]]
         stamp = time.time_ns()
         stamped = sim_bag.View(stamp, view.map_from_base, view.map_from_optical, view.depth_m)
@@ -252,8 +258,11 @@ def summarize(args, published, publish_s, ros, cyc, sampler, node) -> dict:
 
     latencies_ms = [(recv - peers.stamp_ns(pose.header.stamp)) / 1e6
                     for pose, recv in zip(ros.poses.items, ros.poses.receive_ns)]
+    # Every chunk's ~/alignment (published or not), as polled (every few ms): the chunk's
+    # latency, where floorplan_pose only comes once the belief is sure.
+    chunk_ms = [(recv - peers.stamp_ns(a.header.stamp)) / 1e6
+                for a, recv in zip(cyc.alignments, cyc.alignment_receive_ns)]
     in_chunks = sum(a.num_views for a in cyc.alignments)
-    chunked = {peers.stamp_ns(v.header.stamp) for a in cyc.alignments for v in a.view_poses}
     last_chunked = max((peers.stamp_ns(a.header.stamp) for a in cyc.alignments), default=0)
     pending = sum(1 for s in published if s > last_chunked)
     statuses: dict[str, int] = {}
@@ -276,10 +285,10 @@ def summarize(args, published, publish_s, ros, cyc, sampler, node) -> dict:
         "views_in_chunks": in_chunks,
         "views_pending_in_last_chunk": pending,
         "dropped_views": len(published) - in_chunks - pending,
-        "dropped_indices": [k for k, s in enumerate(published)
-                            if s <= last_chunked and s not in chunked][:20],
         "latency_ms": {"p50": percentile(latencies_ms, 50), "p95": percentile(latencies_ms, 95),
                        "max": max(latencies_ms, default=None), "count": len(latencies_ms)},
+        "chunk_latency_ms": {"p50": percentile(chunk_ms, 50), "p95": percentile(chunk_ms, 95),
+                             "max": max(chunk_ms, default=None), "count": len(chunk_ms)},
         "cpu_percent": {"mean": sum(cpu) / len(cpu) if cpu else None,
                         "max": max(cpu, default=None)},
         "rss_mb": {"first": rss[0] if rss else None, "last": rss[-1] if rss else None,

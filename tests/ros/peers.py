@@ -222,6 +222,7 @@ class CyclonePeer:
         self.hypotheses_reader = DataReader(p, hypotheses_topic,
                                             qos=_qos_cyclone(True, False, 1000))
         self.alignments: list[dt.ChunkAlignment_] = []
+        self.alignment_receive_ns: list[int] = []  # when poll() took each alignment
         self.hypotheses: list[dt.PoseArray_] = []
         self.tf_out: list[dt.TFMessage_] = []
 
@@ -238,7 +239,9 @@ class CyclonePeer:
         self.hypotheses_reader = None
 
     def poll(self) -> None:
-        self.alignments += list(self.alignment_reader.take(N=100))
+        taken = list(self.alignment_reader.take(N=100))
+        self.alignments += taken
+        self.alignment_receive_ns += [time.time_ns()] * len(taken)
         self.hypotheses += list(self.hypotheses_reader.take(N=100))
         self.tf_out += list(self.tf_reader.take(N=100))
 
