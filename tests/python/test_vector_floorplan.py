@@ -287,6 +287,53 @@ def test_polyline_bulges_are_drawn_as_the_arcs_ezdxf_computes(run_fpl, tmp_path)
     assert mask[round(v) - 2:round(v) + 3, round(u) - 3:round(u) + 2].any()
 
 
+def test_multiline_walls_are_drawn_as_ezdxf_explodes_them(run_fpl, tmp_path):
+    """Walls drawn as MLINEs (a wall's two faces from one centre line and a multiline style): a
+    closed room with the faces 0.1 m either side of its vertices (Middle justification) and an
+    open partition at 1.5 x a style's offsets from its top face (Top). ezdxf explodes each one
+    into its element lines itself (`virtual_entities`, from the miters and parameters it wrote);
+    OpenCV draws those lines and `walls` matches that drawing (F1 >= 0.9 at 2 px), with no MLINE
+    among what was not drawn."""
+    doc = ezdxf.new("R2013", units=6)
+    doc.layers.add("A-WALL")
+    style = doc.mline_styles.new("WALL")
+    style.elements.append(0.1)
+    style.elements.append(-0.1)
+    msp = doc.modelspace()
+    msp.add_mline([(0, 0), (6, 0), (6, 4), (0, 4)], close=True,
+                  dxfattribs={"layer": "A-WALL", "style_name": "WALL", "justification": 1})
+    msp.add_mline([(2, 0), (2, 4)], dxfattribs={"layer": "A-WALL", "style_name": "WALL",
+                                                "scale_factor": 1.5, "justification": 0})
+    lines = [(e.dxf.start, e.dxf.end) for m in msp.query("MLINE") for e in m.virtual_entities()
+             if e.dxftype() == "LINE"]
+    assert len(lines) == 2 * 4 + 2
+    path = tmp_path / "mline.dxf"
+    doc.saveas(path)
+    out = tmp_path / "walls"
+    proc = run_fpl("walls", "--floorplan", path, "--out", out, "--resolution", RESOLUTION_M)
+    assert "MLINE" not in proc.stdout, proc.stdout
+    mask = cv2.imread(str(out / "walls.png"), cv2.IMREAD_GRAYSCALE) > 127
+    xs = [p.x for line in lines for p in line]
+    ys = [p.y for line in lines for p in line]
+    origin = (min(xs) - 1.0, min(ys) - 1.0)
+
+    def px(p):
+        return (round((p.x - origin[0]) / RESOLUTION_M),
+                round(mask.shape[0] - (p.y - origin[1]) / RESOLUTION_M))
+
+    truth = np.zeros(mask.shape, np.uint8)
+    for a, b in lines:
+        cv2.line(truth, px(a), px(b), 1, 2)
+    precision, recall, f1 = score(mask, truth)
+    assert f1 >= 0.9, (precision, recall, f1, proc.stdout)
+    # The partition's faces are 0.3 m apart (x = 2 and 2.3): two lines, not one.
+    u0, v = px(type(lines[0][0])(2.0, 2.0))
+    u1, _ = px(type(lines[0][0])(2.3, 2.0))
+    u_mid, _ = px(type(lines[0][0])(2.15, 2.0))
+    assert mask[v, u0 - 1:u0 + 2].any() and mask[v, u1 - 1:u1 + 2].any()
+    assert not mask[v, u_mid - 1:u_mid + 2].any()
+
+
 def test_blocks_splines_and_ellipses_are_drawn_where_ezdxf_places_them(run_fpl, tmp_path):
     """CAD drawings keep repeated parts in blocks: a block of wall lines (on layer 0, which
     takes the layer of each insert) with a furniture line on A-FURN, inserted on A-WALL

@@ -162,8 +162,26 @@ pub fn load_dxf(path: &Path, options: &VectorOptions) -> Result<VectorPlan, Stri
         .blocks()
         .map(|b| (b.name.to_ascii_lowercase(), b))
         .collect();
+    let mline_styles: BTreeMap<String, Vec<f64>> = drawing
+        .objects()
+        .filter_map(|o| match &o.specific {
+            // dxf 0.6 leaves a read style's offsets in `__element_offsets` (its `elements` are
+            // filled only for styles built in code).
+            dxf::objects::ObjectType::MLineStyle(style) => {
+                let offsets: Vec<f64> = if style.elements.is_empty() {
+                    style.__element_offsets.clone()
+                } else {
+                    style.elements.iter().map(|e| e.offset).collect()
+                };
+                let usable = !offsets.is_empty() && offsets.iter().all(|o| o.is_finite());
+                usable.then(|| (style.style_name.to_ascii_lowercase(), offsets))
+            }
+            _ => None,
+        })
+        .collect();
     let mut walk = Walk {
         blocks: &blocks,
+        mline_styles: &mline_styles,
         wanted: &wanted,
         arc_tol_m,
         segments: &mut segments,
@@ -317,6 +335,8 @@ impl Affine {
 /// The walk over a drawing's entities, into the blocks they insert.
 struct Walk<'a> {
     blocks: &'a BTreeMap<String, &'a dxf::Block>,
+    /// Element offsets of each MLINESTYLE, by lowercase name.
+    mline_styles: &'a BTreeMap<String, Vec<f64>>,
     wanted: &'a [String],
     arc_tol_m: f64,
     segments: &'a mut Vec<Segment>,
@@ -352,9 +372,19 @@ impl Walk<'_> {
             return Ok(());
         }
         let mut local = Vec::new();
-        if let Err(kind) =
-            entity_segments(&entity.specific, 1.0, self.arc_tol_m / stretch, &mut local)
-        {
+        let drawn = match &entity.specific {
+            dxf::entities::EntityType::MLine(ml) => {
+                let offsets = self
+                    .mline_styles
+                    .get(&ml.style_name.to_ascii_lowercase())
+                    .filter(|o| !o.is_empty())
+                    .map_or(STANDARD_MLINE_OFFSETS.as_slice(), Vec::as_slice);
+                mline_segments(ml, offsets, &mut local);
+                Ok(())
+            }
+            other => entity_segments(other, 1.0, self.arc_tol_m / stretch, &mut local),
+        };
+        if let Err(kind) = drawn {
             self.skip(kind);
             return Ok(());
         }
@@ -411,6 +441,59 @@ impl Walk<'_> {
             }
         }
         Ok(())
+    }
+}
+
+/// Element offsets of the STANDARD multiline style (AutoCAD's default): two lines one unit
+/// apart, used when an MLINE names a style the file does not define.
+const STANDARD_MLINE_OFFSETS: [f64; 2] = [0.5, -0.5];
+
+/// Smallest sine between a multiline's segment and its miter: sharper corners are drawn as if
+/// at this angle instead of running off to infinity.
+const MIN_MITER_SINE: f64 = 0.2;
+
+/// An MLINE's element lines (drawing units): each element of its style runs parallel to the
+/// vertex chain, `offset * scale_factor` from the justification's reference line (the top
+/// element for Top, the bottom one for Bottom, offset 0 for Middle), each vertex moved along
+/// its miter by that distance over the sine between the miter and the segment.
+fn mline_segments(ml: &dxf::entities::MLine, offsets: &[f64], out: &mut Vec<Segment>) {
+    use dxf::enums::Justification;
+    let reference = match ml.justification {
+        Justification::Top => offsets.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        Justification::Bottom => offsets.iter().copied().fold(f64::INFINITY, f64::min),
+        Justification::Middle => 0.0,
+    };
+    let n = ml.vertices.len();
+    if n < 2 {
+        return;
+    }
+    let unit = |x: f64, y: f64| {
+        let len = x.hypot(y);
+        (len > 0.0 && len.is_finite()).then(|| [x / len, y / len])
+    };
+    let closed = ml.flags & 2 != 0;
+    for &offset in offsets {
+        let d = (offset - reference) * ml.scale_factor;
+        let points: Vec<[f64; 2]> = (0..n)
+            .map(|k| {
+                let v = &ml.vertices[k];
+                let miter = ml.miter_directions.get(k).and_then(|m| unit(m.x, m.y));
+                let along = ml.segment_directions.get(k).and_then(|s| unit(s.x, s.y));
+                match (miter, along) {
+                    (Some(m), Some(a)) => {
+                        let sine = (a[0] * m[1] - a[1] * m[0]).abs().max(MIN_MITER_SINE);
+                        [v.x + m[0] * d / sine, v.y + m[1] * d / sine]
+                    }
+                    _ => [v.x, v.y],
+                }
+            })
+            .collect();
+        for w in points.windows(2) {
+            out.push((w[0], w[1]));
+        }
+        if closed {
+            out.push((points[n - 1], points[0]));
+        }
     }
 }
 
@@ -713,6 +796,68 @@ pub(crate) fn draw_wide_segment(img: &mut RgbImage, a: [f64; 2], b: [f64; 2], wi
 mod tests {
     use super::*;
     use dxf::LwPolylineVertex;
+
+    /// An MLINE from (0, 0) to (10, 0) to (10, 5), style offsets `offsets`, as a writer stores
+    /// it: per vertex the direction of its segment and the miter (the bisector at the corner).
+    fn mline(offsets_scale: f64, justification: dxf::enums::Justification) -> dxf::entities::MLine {
+        use dxf::{Point, Vector};
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        dxf::entities::MLine {
+            scale_factor: offsets_scale,
+            justification,
+            vertices: vec![
+                Point::new(0.0, 0.0, 0.0),
+                Point::new(10.0, 0.0, 0.0),
+                Point::new(10.0, 5.0, 0.0),
+            ],
+            segment_directions: vec![
+                Vector::new(1.0, 0.0, 0.0),
+                Vector::new(0.0, 1.0, 0.0),
+                Vector::new(0.0, 1.0, 0.0),
+            ],
+            miter_directions: vec![
+                Vector::new(0.0, 1.0, 0.0),
+                Vector::new(-h, h, 0.0),
+                Vector::new(-1.0, 0.0, 0.0),
+            ],
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn a_multiline_is_drawn_as_its_element_lines() {
+        use dxf::enums::Justification;
+        let near = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).hypot(a[1] - b[1]) < 1e-9;
+        // Middle: the two faces of a 0.3 wall, 0.15 either side of the vertex chain; at the
+        // corner each face meets its neighbour (miter 45 deg: 0.15 / sin 45 along it).
+        let mut out = Vec::new();
+        mline_segments(&mline(1.0, Justification::Middle), &[0.15, -0.15], &mut out);
+        assert_eq!(out.len(), 4, "{out:?}");
+        assert!(near(out[0].0, [0.0, 0.15]) && near(out[0].1, [9.85, 0.15]), "{out:?}");
+        assert!(near(out[1].0, [9.85, 0.15]) && near(out[1].1, [9.85, 5.0]), "{out:?}");
+        assert!(near(out[2].0, [0.0, -0.15]) && near(out[2].1, [10.15, -0.15]), "{out:?}");
+        assert!(near(out[3].1, [10.15, 5.0]), "{out:?}");
+        // Top: the top element is the reference line through the vertices; scale_factor
+        // multiplies the style's offsets.
+        let mut top = Vec::new();
+        mline_segments(&mline(2.0, Justification::Top), &[0.15, -0.15], &mut top);
+        assert!(near(top[0].0, [0.0, 0.0]) && near(top[2].0, [0.0, -0.6]), "{top:?}");
+        // Bottom: the bottom element is the reference.
+        let mut bottom = Vec::new();
+        mline_segments(&mline(1.0, Justification::Bottom), &[0.15, -0.15], &mut bottom);
+        assert!(near(bottom[0].0, [0.0, 0.3]) && near(bottom[2].0, [0.0, 0.0]), "{bottom:?}");
+        // A closed multiline joins its last vertex to the first; one vertex draws nothing.
+        let mut closed = mline(1.0, Justification::Middle);
+        closed.flags = 2;
+        let mut ring = Vec::new();
+        mline_segments(&closed, &[0.0], &mut ring);
+        assert_eq!(ring.len(), 3);
+        assert!(near(ring[2].0, [10.0, 5.0]) && near(ring[2].1, [0.0, 0.0]), "{ring:?}");
+        closed.vertices.truncate(1);
+        let mut none = Vec::new();
+        mline_segments(&closed, &[0.15, -0.15], &mut none);
+        assert!(none.is_empty());
+    }
 
     #[test]
     fn the_skipped_summary_lists_the_most_left_out_first() {
