@@ -81,6 +81,29 @@ fn published_poses_of_the_default_pipeline_are_right() {
                 );
             } else {
                 tracked += posed;
+                // One evidence path: no chunk is aligned on its own, the confidence is the
+                // belief's, and the status is the tracker's.
+                for row in &r.chunks.rows {
+                    let c = &row.chunk;
+                    assert_eq!(c.num_inliers, 0, "{world} seed {seed}: {c:?}");
+                    assert!(
+                        (0.0..=1.0).contains(&c.score) && !c.status.starts_with("scored for"),
+                        "{world} seed {seed}: {c:?}"
+                    );
+                    let state = c.status.split(':').next().unwrap_or_default();
+                    assert!(
+                        c.is_ok()
+                            || [
+                                "NOT_LOCALIZED",
+                                "AMBIGUOUS",
+                                "LOCALIZED",
+                                "LOST",
+                                "FLOORPLAN_MISMATCH"
+                            ]
+                            .contains(&state),
+                        "{world} seed {seed}: {c:?}"
+                    );
+                }
                 // The first chunk alone never localizes the robot.
                 let first = r.chunks.rows.first().unwrap();
                 assert!(

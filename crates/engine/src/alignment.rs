@@ -150,7 +150,6 @@ impl From<&Params> for AlignConfig {
     }
 }
 
-
 /// The alignment of an accepted scene.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Alignment {

@@ -785,9 +785,10 @@ impl Engine {
                 num_views: outcome.views.stamps_ns.len(),
                 density: outcome.density.clone(),
                 plan_from_density: outcome.result.as_ref().ok().map(|a| a.plan_from_density),
-                status: match &outcome.result {
-                    Ok(_) => super::publish::STATUS_OK.to_string(),
-                    Err(r) => r.to_string(),
+                status: match (&outcome.result, decision.as_ref()) {
+                    (_, Some(d)) => super::publish::tracked_status(&outcome, d),
+                    (Ok(_), None) => super::publish::STATUS_OK.to_string(),
+                    (Err(r), None) => r.to_string(),
                 },
                 score: decision
                     .as_ref()

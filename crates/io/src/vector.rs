@@ -833,26 +833,48 @@ mod tests {
         let mut out = Vec::new();
         mline_segments(&mline(1.0, Justification::Middle), &[0.15, -0.15], &mut out);
         assert_eq!(out.len(), 4, "{out:?}");
-        assert!(near(out[0].0, [0.0, 0.15]) && near(out[0].1, [9.85, 0.15]), "{out:?}");
-        assert!(near(out[1].0, [9.85, 0.15]) && near(out[1].1, [9.85, 5.0]), "{out:?}");
-        assert!(near(out[2].0, [0.0, -0.15]) && near(out[2].1, [10.15, -0.15]), "{out:?}");
+        assert!(
+            near(out[0].0, [0.0, 0.15]) && near(out[0].1, [9.85, 0.15]),
+            "{out:?}"
+        );
+        assert!(
+            near(out[1].0, [9.85, 0.15]) && near(out[1].1, [9.85, 5.0]),
+            "{out:?}"
+        );
+        assert!(
+            near(out[2].0, [0.0, -0.15]) && near(out[2].1, [10.15, -0.15]),
+            "{out:?}"
+        );
         assert!(near(out[3].1, [10.15, 5.0]), "{out:?}");
         // Top: the top element is the reference line through the vertices; scale_factor
         // multiplies the style's offsets.
         let mut top = Vec::new();
         mline_segments(&mline(2.0, Justification::Top), &[0.15, -0.15], &mut top);
-        assert!(near(top[0].0, [0.0, 0.0]) && near(top[2].0, [0.0, -0.6]), "{top:?}");
+        assert!(
+            near(top[0].0, [0.0, 0.0]) && near(top[2].0, [0.0, -0.6]),
+            "{top:?}"
+        );
         // Bottom: the bottom element is the reference.
         let mut bottom = Vec::new();
-        mline_segments(&mline(1.0, Justification::Bottom), &[0.15, -0.15], &mut bottom);
-        assert!(near(bottom[0].0, [0.0, 0.3]) && near(bottom[2].0, [0.0, 0.0]), "{bottom:?}");
+        mline_segments(
+            &mline(1.0, Justification::Bottom),
+            &[0.15, -0.15],
+            &mut bottom,
+        );
+        assert!(
+            near(bottom[0].0, [0.0, 0.3]) && near(bottom[2].0, [0.0, 0.0]),
+            "{bottom:?}"
+        );
         // A closed multiline joins its last vertex to the first; one vertex draws nothing.
         let mut closed = mline(1.0, Justification::Middle);
         closed.flags = 2;
         let mut ring = Vec::new();
         mline_segments(&closed, &[0.0], &mut ring);
         assert_eq!(ring.len(), 3);
-        assert!(near(ring[2].0, [10.0, 5.0]) && near(ring[2].1, [0.0, 0.0]), "{ring:?}");
+        assert!(
+            near(ring[2].0, [10.0, 5.0]) && near(ring[2].1, [0.0, 0.0]),
+            "{ring:?}"
+        );
         closed.vertices.truncate(1);
         let mut none = Vec::new();
         mline_segments(&closed, &[0.15, -0.15], &mut none);
