@@ -334,6 +334,71 @@ def test_multiline_walls_are_drawn_as_ezdxf_explodes_them(run_fpl, tmp_path):
     assert not mask[v, u_mid - 1:u_mid + 2].any()
 
 
+def test_hatched_walls_are_drawn_as_ezdxf_traces_their_boundaries(run_fpl, tmp_path):
+    """Walls drawn as hatches (the dxf crate does not read HATCH; the file's text is parsed):
+    a solid hatch with a polyline boundary (a bulged end), a pattern hatch whose edge boundary
+    has lines and a clockwise arc, a hatch inside a block inserted twice, and a furniture hatch
+    on A-FURN. ezdxf traces every boundary itself (`ezdxf.path.from_hatch`, flattened; the
+    block's placed by `virtual_entities`); OpenCV draws those outlines and
+    `walls --wall-layers A-WALL` matches that drawing (F1 >= 0.9 at 2 px). The furniture hatch
+    is counted as not drawn, and each wall hatch as drawn on A-WALL."""
+    from ezdxf import path as ezpath
+    doc = ezdxf.new("R2013", units=6)
+    for layer in ("A-WALL", "A-FURN"):
+        doc.layers.add(layer)
+    msp = doc.modelspace()
+    solid = msp.add_hatch(color=1, dxfattribs={"layer": "A-WALL"})
+    solid.paths.add_polyline_path([(0, 0, 0), (8, 0, 0.5), (8, 0.3, 0), (0, 0.3, 0)],
+                                  is_closed=True)
+    pattern = msp.add_hatch(dxfattribs={"layer": "A-WALL"})
+    pattern.set_pattern_fill("ANSI31", scale=0.05)
+    edges = pattern.paths.add_edge_path()
+    edges.add_line((0, 5), (5, 5))
+    edges.add_arc((5, 4), 1.0, 90, 270, ccw=False)
+    edges.add_line((5, 3), (0, 3))
+    edges.add_line((0, 3), (0, 5))
+    column = doc.blocks.new("COLUMN")
+    column.add_hatch(dxfattribs={"layer": "0"}).paths.add_polyline_path(
+        [(0, 0), (0.4, 0), (0.4, 0.4), (0, 0.4)], is_closed=True)
+    for x in (2.0, 6.0):
+        msp.add_blockref("COLUMN", (x, 1.5), dxfattribs={"layer": "A-WALL", "rotation": 30})
+    furniture = msp.add_hatch(dxfattribs={"layer": "A-FURN"})
+    furniture.paths.add_polyline_path([(2, 1), (3, 1), (3, 2), (2, 2)], is_closed=True)
+    outlines = [[(v.x, v.y) for v in p.flattening(0.005)]
+                for h in (solid, pattern) for p in ezpath.from_hatch(h)]
+    for ref in msp.query("INSERT"):
+        for h in ref.virtual_entities():
+            outlines += [[(v.x, v.y) for v in p.flattening(0.005)] for p in ezpath.from_hatch(h)]
+    assert len(outlines) == 4
+    path = tmp_path / "hatch.dxf"
+    doc.saveas(path)
+    out = tmp_path / "walls"
+    proc = run_fpl("walls", "--floorplan", path, "--out", out, "--resolution", RESOLUTION_M,
+                   "--wall-layers", "A-WALL")
+    vector = json.loads((out / "walls.json").read_text())["vector"]
+    assert vector["drawn"] == {"A-WALL": 4}, vector
+    assert vector["skipped"] == {"layer A-FURN": 1}, vector
+    mask = cv2.imread(str(out / "walls.png"), cv2.IMREAD_GRAYSCALE) > 127
+    xs = [x for o in outlines for x, _ in o]
+    ys = [y for o in outlines for _, y in o]
+    origin = (min(xs) - 1.0, min(ys) - 1.0)
+
+    def px(x, y):
+        return (round((x - origin[0]) / RESOLUTION_M),
+                round(mask.shape[0] - (y - origin[1]) / RESOLUTION_M))
+
+    truth = np.zeros(mask.shape, np.uint8)
+    for o in outlines:
+        cv2.polylines(truth, [np.array([px(x, y) for x, y in o], np.int32)], True, 1, 2)
+    precision, recall, f1 = score(mask, truth)
+    assert f1 >= 0.9, (precision, recall, f1, proc.stdout)
+    # The clockwise arc bulges to x = 4 (through (4, 4)), as ezdxf traces it, not to x = 6.
+    u, v = px(4.0, 4.0)
+    assert mask[v - 2:v + 3, u - 2:u + 3].any()
+    u, v = px(6.0, 4.0)
+    assert not mask[v - 2:v + 3, u - 2:u + 3].any()
+
+
 def test_blocks_splines_and_ellipses_are_drawn_where_ezdxf_places_them(run_fpl, tmp_path):
     """CAD drawings keep repeated parts in blocks: a block of wall lines (on layer 0, which
     takes the layer of each insert) with a furniture line on A-FURN, inserted on A-WALL

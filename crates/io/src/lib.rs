@@ -5,6 +5,7 @@
 
 pub mod bag;
 pub mod drawing;
+pub mod hatch;
 pub mod ply;
 pub mod svg;
 pub mod vector;

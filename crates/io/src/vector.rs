@@ -11,6 +11,7 @@
 //! entity on layer `0` inside a block takes the layer of the insert, as in CAD programs). Not
 //! drawn: text, hatches and dimensions; [`VectorPlan::skipped`] counts them.
 
+use crate::hatch::{Hatch, read_hatches};
 use fpl_core::floorplan::{FloorplanFile, MAX_SIDE_PX};
 use image::{Rgb, RgbImage};
 use std::collections::BTreeMap;
@@ -179,9 +180,21 @@ pub fn load_dxf(path: &Path, options: &VectorOptions) -> Result<VectorPlan, Stri
             _ => None,
         })
         .collect();
+    // The dxf crate skips HATCH entities: they are read from the file's text.
+    let text = std::fs::read(path).map_err(|e| e.to_string())?;
+    let hatches = read_hatches(&String::from_utf8_lossy(&text));
+    drop(text);
+    for (layer, n) in &hatches.unreadable {
+        *skipped
+            .entry(format!(
+                "HATCH with an unreadable boundary on layer {layer}"
+            ))
+            .or_insert(0) += n;
+    }
     let mut walk = Walk {
         blocks: &blocks,
         mline_styles: &mline_styles,
+        block_hatches: &hatches.blocks,
         wanted: &wanted,
         arc_tol_m,
         segments: &mut segments,
@@ -194,6 +207,10 @@ pub fn load_dxf(path: &Path, options: &VectorOptions) -> Result<VectorPlan, Stri
         let layer = entity.common.layer.clone();
         *layers_seen.entry(layer.clone()).or_insert(0usize) += 1;
         walk.entity(entity, &layer, &top, 0)?;
+    }
+    for h in &hatches.model {
+        *layers_seen.entry(h.layer.clone()).or_insert(0usize) += 1;
+        walk.hatch(h, &h.layer, &top)?;
     }
     segments.retain(|(a, b)| a.iter().chain(b).all(|v| v.is_finite()));
     if segments.is_empty() {
@@ -332,11 +349,19 @@ impl Affine {
     }
 }
 
+/// What [`Walk::draw`] draws: an entity, or a hatch's boundary.
+enum Shape<'e> {
+    Entity(&'e dxf::entities::EntityType),
+    Hatch(&'e [dxf::entities::EntityType]),
+}
+
 /// The walk over a drawing's entities, into the blocks they insert.
 struct Walk<'a> {
     blocks: &'a BTreeMap<String, &'a dxf::Block>,
     /// Element offsets of each MLINESTYLE, by lowercase name.
     mline_styles: &'a BTreeMap<String, Vec<f64>>,
+    /// The hatches inside each block, by lowercase block name.
+    block_hatches: &'a BTreeMap<String, Vec<Hatch>>,
     wanted: &'a [String],
     arc_tol_m: f64,
     segments: &'a mut Vec<Segment>,
@@ -362,6 +387,16 @@ impl Walk<'_> {
         if let dxf::entities::EntityType::Insert(ins) = &entity.specific {
             return self.insert(ins, layer, to_m, depth);
         }
+        self.draw(Shape::Entity(&entity.specific), layer, to_m)
+    }
+
+    /// Draws the boundary of `hatch` (on `layer`, `0` resolved) through `to_m`.
+    fn hatch(&mut self, hatch: &Hatch, layer: &str, to_m: &Affine) -> Result<(), String> {
+        self.draw(Shape::Hatch(&hatch.boundary), layer, to_m)
+    }
+
+    /// Draws one shape on `layer` through `to_m`, or counts why not.
+    fn draw(&mut self, shape: Shape<'_>, layer: &str, to_m: &Affine) -> Result<(), String> {
         if !self.wanted.is_empty() && !self.wanted.contains(&layer.to_ascii_lowercase()) {
             self.skip(format!("layer {layer}"));
             return Ok(());
@@ -372,8 +407,9 @@ impl Walk<'_> {
             return Ok(());
         }
         let mut local = Vec::new();
-        let drawn = match &entity.specific {
-            dxf::entities::EntityType::MLine(ml) => {
+        let tol = self.arc_tol_m / stretch;
+        let drawn = match shape {
+            Shape::Entity(dxf::entities::EntityType::MLine(ml)) => {
                 let offsets = self
                     .mline_styles
                     .get(&ml.style_name.to_ascii_lowercase())
@@ -382,7 +418,11 @@ impl Walk<'_> {
                 mline_segments(ml, offsets, &mut local);
                 Ok(())
             }
-            other => entity_segments(other, 1.0, self.arc_tol_m / stretch, &mut local),
+            Shape::Entity(other) => entity_segments(other, 1.0, tol, &mut local),
+            Shape::Hatch(boundary) => boundary
+                .iter()
+                .try_for_each(|e| entity_segments(e, 1.0, tol, &mut local))
+                .map_err(|kind| format!("HATCH with a {kind} edge")),
         };
         if let Err(kind) = drawn {
             self.skip(kind);
@@ -432,11 +472,24 @@ impl Walk<'_> {
                     ));
                 }
                 let placed = to_m.then(&Affine::insert(ins, &block.base_point, column, row));
+                // Layer 0 inside a block means "the layer of the insert".
+                let of = |own: &'_ str| {
+                    if own == "0" {
+                        layer.to_string()
+                    } else {
+                        own.to_string()
+                    }
+                };
                 for e in &block.entities {
-                    // Layer 0 inside a block means "the layer of the insert".
-                    let own = e.common.layer.as_str();
-                    let effective = if own == "0" { layer } else { own };
-                    self.entity(e, effective, &placed, depth + 1)?;
+                    self.entity(e, &of(&e.common.layer), &placed, depth + 1)?;
+                }
+                let hatches = self.block_hatches;
+                for h in hatches
+                    .get(&ins.name.to_ascii_lowercase())
+                    .into_iter()
+                    .flatten()
+                {
+                    self.hatch(h, &of(&h.layer), &placed)?;
                 }
             }
         }
