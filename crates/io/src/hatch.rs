@@ -33,61 +33,69 @@ pub struct Hatches {
     pub unreadable: BTreeMap<String, usize>,
 }
 
-/// The group-code pairs of an ASCII DXF text (`None` for a binary DXF or a broken pair).
-fn pairs(text: &str) -> Option<Vec<(i32, &str)>> {
-    let mut lines = text.lines();
-    let mut out = Vec::new();
-    while let Some(code) = lines.next() {
-        let code = code.trim();
-        if code.is_empty() {
-            continue;
-        }
-        let code: i32 = code.parse().ok()?;
-        let value = lines.next()?.trim();
-        out.push((code, value));
-    }
-    Some(out)
+/// The group-code pairs of an ASCII DXF text, one at a time (`None` at the end or at a broken
+/// pair: what follows is not read).
+struct Pairs<'a> {
+    lines: std::str::Lines<'a>,
 }
 
-/// Every HATCH of the file `text` (an empty set for a binary DXF).
+impl<'a> Iterator for Pairs<'a> {
+    type Item = (i32, &'a str);
+
+    fn next(&mut self) -> Option<Self::Item> {
+        let code = loop {
+            let line = self.lines.next()?.trim();
+            if !line.is_empty() {
+                break line;
+            }
+        };
+        let code: i32 = code.parse().ok()?;
+        Some((code, self.lines.next()?.trim()))
+    }
+}
+
+/// Every HATCH of the file `text` (an empty set for a binary DXF). The pairs are streamed:
+/// only a hatch's own pairs are held at a time.
 pub fn read_hatches(text: &str) -> Hatches {
     let mut hatches = Hatches::default();
     if text.starts_with("AutoCAD Binary DXF") {
         return hatches;
     }
-    let Some(pairs) = pairs(text) else {
-        return hatches;
-    };
-    let mut section = "";
+    let mut pairs = Pairs {
+        lines: text.lines(),
+    }
+    .peekable();
+    let mut section = String::new();
     let mut block: Option<String> = None;
-    let mut i = 0;
-    while i < pairs.len() {
-        let (code, value) = pairs[i];
+    while let Some((code, value)) = pairs.next() {
         if code != 0 {
-            i += 1;
             continue;
         }
-        // The entity's own pairs run to the next code 0.
-        let end = pairs[i + 1..]
-            .iter()
-            .position(|p| p.0 == 0)
-            .map_or(pairs.len(), |k| i + 1 + k);
-        let body = &pairs[i + 1..end];
-        match value {
-            "SECTION" => {
-                section = body.iter().find(|p| p.0 == 2).map_or("", |p| p.1);
+        let kind = value;
+        // The entity's own pairs run to the next code 0; only a hatch keeps them.
+        let keep = kind == "HATCH";
+        let mut body = Vec::new();
+        let mut name: Option<&str> = None;
+        while let Some(&(c, v)) = pairs.peek() {
+            if c == 0 {
+                break;
             }
-            "ENDSEC" => section = "",
-            "BLOCK" if section == "BLOCKS" => {
-                block = body
-                    .iter()
-                    .find(|p| p.0 == 2)
-                    .map(|p| p.1.to_ascii_lowercase());
+            pairs.next();
+            if c == 2 && name.is_none() {
+                name = Some(v);
             }
+            if keep {
+                body.push((c, v));
+            }
+        }
+        match kind {
+            "SECTION" => section = name.unwrap_or_default().to_string(),
+            "ENDSEC" => section.clear(),
+            "BLOCK" if section == "BLOCKS" => block = name.map(str::to_ascii_lowercase),
             "ENDBLK" => block = None,
             "HATCH" if section == "ENTITIES" || (section == "BLOCKS" && block.is_some()) => {
                 let layer = body.iter().find(|p| p.0 == 8).map_or("0", |p| p.1);
-                match boundary(body) {
+                match boundary(&body) {
                     Some(boundary) => {
                         let h = Hatch {
                             layer: layer.to_string(),
@@ -103,7 +111,6 @@ pub fn read_hatches(text: &str) -> Hatches {
             }
             _ => {}
         }
-        i = end;
     }
     hatches
 }
