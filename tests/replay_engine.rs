@@ -231,6 +231,53 @@ fn an_initial_pose_localizes_the_first_chunk_and_reinitialize_forgets_it() {
 }
 
 #[test]
+fn a_tracked_chunk_without_evidence_says_why_in_its_status() {
+    // A drawing with no walls at all (an all-free OccupancyGrid of the right size and
+    // resolution): the classical matcher has nothing to score, so no chunk brings evidence. In
+    // robot mode the status still names the matcher's reason, before the tracker's.
+    let options = tracked_options(12);
+    let scene = replay_scene::scene(&SceneOptions {
+        recording: RecordingOptions {
+            floorplan_topic: false,
+            ..options.recording.clone()
+        },
+        ..options
+    });
+    let mut p = params(&scene);
+    p.apply_override("matcher.backend:=classical").unwrap();
+    assert!(p.tracker.enabled);
+    let g = &scene.plan.geometry;
+    let mut info = MapMetaData {
+        resolution: g.resolution_m_per_px as f32,
+        width: g.width_px,
+        height: g.height_px,
+        ..MapMetaData::default()
+    };
+    info.origin.position.x = g.origin[0];
+    info.origin.position.y = g.origin[1];
+    let grid = OccupancyGrid {
+        header: fpl_engine::convert::header(T0_NS, "map"),
+        info,
+        data: vec![0; (g.width_px * g.height_px) as usize],
+    };
+    let mut engine = Engine::new(p).unwrap();
+    let out = feed(&mut engine, &scene, Some(Input::FloorplanGrid(grid)));
+    let s = statuses(&out);
+    assert_eq!(s.len(), 3, "{out:#?}");
+    for status in &s {
+        assert!(
+            status.starts_with("matcher failed: ") && status.contains("no wall-like ink"),
+            "{s:?}"
+        );
+        assert!(status.contains("; NOT_LOCALIZED: "), "{s:?}");
+    }
+    assert!(
+        states(&out).iter().all(|st| st == "NOT_LOCALIZED"),
+        "{out:#?}"
+    );
+}
+
+#[test]
 fn rgb_views_leave_the_depth_pipeline_unchanged() {
     let poses = |out: &[Output]| -> Vec<Rigid3> {
         out.iter()

@@ -26,6 +26,7 @@ use super::models::{GravityNet, Models};
 use super::outputs::{ChunkVolume, LogLevel, Output};
 use super::pipeline::{ChunkContext, ChunkOutcome, PlanRef, run_chunk};
 use super::publish::chunk_outputs;
+use super::rejection::ChunkRejection;
 use super::seeds::{SeedStream, chunk_seed};
 use super::stamped_buffer::StampedBuffer;
 use super::submap::Submap;
@@ -79,6 +80,8 @@ pub struct Engine {
     chunk_details: Option<Vec<super::outputs::ChunkDetail>>,
     /// The latest chunk's score volume, for its detail.
     pending_volume: Option<ChunkVolume>,
+    /// Why the latest chunk's volume could not be scored, for its status.
+    evidence_error: Option<fpl_matcher::MatcherError>,
     localization: Option<Localization>,
     initial_pose_pending: bool,
     pending_prior: Option<(Rigid3, Matrix3<f64>, i64)>,
@@ -246,6 +249,7 @@ impl Engine {
             last_receive_ns: 0,
             chunk_details: None,
             pending_volume: None,
+            evidence_error: None,
             localization: None,
             initial_pose_pending: params.tracker.set_initial_pose,
             pending_prior: None,
@@ -755,7 +759,7 @@ impl Engine {
             .floorplan
             .as_ref()
             .is_some_and(|f| f.geometry.has_metric_scale());
-        let outcome = {
+        let mut outcome = {
             let ctx = ChunkContext {
                 params: &self.params,
                 floorplan: self.floorplan.as_ref().map(|f| PlanRef {
@@ -772,6 +776,12 @@ impl Engine {
             run_chunk(chunk, &ctx)
         };
         let decision = self.track(&outcome, out);
+        if let Some(e) = self.evidence_error.take() {
+            // The chunk brought no evidence: its status says why, before the tracker's reason.
+            if matches!(outcome.result, Err(ChunkRejection::ScoredForBelief)) {
+                outcome.result = Err(ChunkRejection::Matcher(e));
+            }
+        }
         out.extend(chunk_outputs(
             &outcome,
             &self.params,
@@ -951,6 +961,7 @@ impl Engine {
                 );
                 let topic = self.params.topics.depth.clone();
                 self.warn(out, &topic, "no evidence", why);
+                self.evidence_error = Some(e);
                 return None;
             }
         };
