@@ -5,6 +5,7 @@
 mod replay_scene;
 
 use fpl_core::frames::rigid::Rigid3;
+use fpl_core::poses::MapGeometry;
 use fpl_engine::convert::{pose_msg, rigid_from_pose, rigid_from_transform};
 use fpl_engine::params::{GravitySource, Params};
 use fpl_engine::{Engine, Input, Output};
@@ -41,6 +42,24 @@ fn statuses(out: &[Output]) -> Vec<String> {
             _ => None,
         })
         .collect()
+}
+
+/// An OccupancyGrid of `width x height` cells `data` (rows bottom up) at the resolution and
+/// origin of `g`, in frame `map`.
+fn occupancy_grid(g: &MapGeometry, width: u32, height: u32, data: Vec<i8>) -> OccupancyGrid {
+    let mut info = MapMetaData {
+        resolution: g.resolution_m_per_px as f32,
+        width,
+        height,
+        ..MapMetaData::default()
+    };
+    info.origin.position.x = g.origin[0];
+    info.origin.position.y = g.origin[1];
+    OccupancyGrid {
+        header: fpl_engine::convert::header(T0_NS, "map"),
+        info,
+        data,
+    }
 }
 
 #[test]
@@ -103,20 +122,7 @@ fn occupancy_grid_floorplan_sets_resolution_and_origin() {
             });
         }
     }
-    let g = &scene.plan.geometry;
-    let mut info = MapMetaData {
-        resolution: g.resolution_m_per_px as f32,
-        width: w,
-        height: h,
-        ..MapMetaData::default()
-    };
-    info.origin.position.x = g.origin[0];
-    info.origin.position.y = g.origin[1];
-    let grid = OccupancyGrid {
-        header: fpl_engine::convert::header(T0_NS, "map"),
-        info,
-        data,
-    };
+    let grid = occupancy_grid(&scene.plan.geometry, w, h, data);
     let mut engine = Engine::new(p).unwrap();
     let out = feed(&mut engine, &scene, Some(Input::FloorplanGrid(grid)));
     assert_eq!(statuses(&out), vec!["ok"; 3]);
@@ -247,19 +253,8 @@ fn a_tracked_chunk_without_evidence_says_why_in_its_status() {
     p.apply_override("matcher.backend:=classical").unwrap();
     assert!(p.tracker.enabled);
     let g = &scene.plan.geometry;
-    let mut info = MapMetaData {
-        resolution: g.resolution_m_per_px as f32,
-        width: g.width_px,
-        height: g.height_px,
-        ..MapMetaData::default()
-    };
-    info.origin.position.x = g.origin[0];
-    info.origin.position.y = g.origin[1];
-    let grid = OccupancyGrid {
-        header: fpl_engine::convert::header(T0_NS, "map"),
-        info,
-        data: vec![0; (g.width_px * g.height_px) as usize],
-    };
+    let free = vec![0; (g.width_px * g.height_px) as usize];
+    let grid = occupancy_grid(g, g.width_px, g.height_px, free);
     let mut engine = Engine::new(p).unwrap();
     let out = feed(&mut engine, &scene, Some(Input::FloorplanGrid(grid)));
     let s = statuses(&out);

@@ -287,6 +287,21 @@ def test_polyline_bulges_are_drawn_as_the_arcs_ezdxf_computes(run_fpl, tmp_path)
     assert mask[round(v) - 2:round(v) + 3, round(u) - 3:round(u) + 2].any()
 
 
+def pixel_of(mask, chains):
+    """The pixel (u, v) of map point (x, y) on the `walls` raster of a drawing whose wall
+    geometry is `chains` (lists of (x, y)): the raster spans their extent plus the 1 m margin,
+    row 0 at the top."""
+    xs = [x for c in chains for x, _ in c]
+    ys = [y for c in chains for _, y in c]
+    origin = (min(xs) - 1.0, min(ys) - 1.0)
+
+    def px(x, y):
+        return (round((x - origin[0]) / RESOLUTION_M),
+                round(mask.shape[0] - (y - origin[1]) / RESOLUTION_M))
+
+    return px
+
+
 def test_multiline_walls_are_drawn_as_ezdxf_explodes_them(run_fpl, tmp_path):
     """Walls drawn as MLINEs (a wall's two faces from one centre line and a multiline style): a
     closed room with the faces 0.1 m either side of its vertices (Middle justification) and an
@@ -304,8 +319,8 @@ def test_multiline_walls_are_drawn_as_ezdxf_explodes_them(run_fpl, tmp_path):
                   dxfattribs={"layer": "A-WALL", "style_name": "WALL", "justification": 1})
     msp.add_mline([(2, 0), (2, 4)], dxfattribs={"layer": "A-WALL", "style_name": "WALL",
                                                 "scale_factor": 1.5, "justification": 0})
-    lines = [(e.dxf.start, e.dxf.end) for m in msp.query("MLINE") for e in m.virtual_entities()
-             if e.dxftype() == "LINE"]
+    lines = [[(e.dxf.start.x, e.dxf.start.y), (e.dxf.end.x, e.dxf.end.y)]
+             for m in msp.query("MLINE") for e in m.virtual_entities() if e.dxftype() == "LINE"]
     assert len(lines) == 2 * 4 + 2
     path = tmp_path / "mline.dxf"
     doc.saveas(path)
@@ -313,23 +328,16 @@ def test_multiline_walls_are_drawn_as_ezdxf_explodes_them(run_fpl, tmp_path):
     proc = run_fpl("walls", "--floorplan", path, "--out", out, "--resolution", RESOLUTION_M)
     assert "MLINE" not in proc.stdout, proc.stdout
     mask = cv2.imread(str(out / "walls.png"), cv2.IMREAD_GRAYSCALE) > 127
-    xs = [p.x for line in lines for p in line]
-    ys = [p.y for line in lines for p in line]
-    origin = (min(xs) - 1.0, min(ys) - 1.0)
-
-    def px(p):
-        return (round((p.x - origin[0]) / RESOLUTION_M),
-                round(mask.shape[0] - (p.y - origin[1]) / RESOLUTION_M))
-
+    px = pixel_of(mask, lines)
     truth = np.zeros(mask.shape, np.uint8)
     for a, b in lines:
-        cv2.line(truth, px(a), px(b), 1, 2)
+        cv2.line(truth, px(*a), px(*b), 1, 2)
     precision, recall, f1 = score(mask, truth)
     assert f1 >= 0.9, (precision, recall, f1, proc.stdout)
     # The partition's faces are 0.3 m apart (x = 2 and 2.3): two lines, not one.
-    u0, v = px(type(lines[0][0])(2.0, 2.0))
-    u1, _ = px(type(lines[0][0])(2.3, 2.0))
-    u_mid, _ = px(type(lines[0][0])(2.15, 2.0))
+    u0, v = px(2.0, 2.0)
+    u1, _ = px(2.3, 2.0)
+    u_mid, _ = px(2.15, 2.0)
     assert mask[v, u0 - 1:u0 + 2].any() and mask[v, u1 - 1:u1 + 2].any()
     assert not mask[v, u_mid - 1:u_mid + 2].any()
 
@@ -379,14 +387,7 @@ def test_hatched_walls_are_drawn_as_ezdxf_traces_their_boundaries(run_fpl, tmp_p
     assert vector["drawn"] == {"A-WALL": 4}, vector
     assert vector["skipped"] == {"layer A-FURN": 1}, vector
     mask = cv2.imread(str(out / "walls.png"), cv2.IMREAD_GRAYSCALE) > 127
-    xs = [x for o in outlines for x, _ in o]
-    ys = [y for o in outlines for _, y in o]
-    origin = (min(xs) - 1.0, min(ys) - 1.0)
-
-    def px(x, y):
-        return (round((x - origin[0]) / RESOLUTION_M),
-                round(mask.shape[0] - (y - origin[1]) / RESOLUTION_M))
-
+    px = pixel_of(mask, outlines)
     truth = np.zeros(mask.shape, np.uint8)
     for o in outlines:
         cv2.polylines(truth, [np.array([px(x, y) for x, y in o], np.int32)], True, 1, 2)
@@ -458,14 +459,8 @@ def test_blocks_splines_and_ellipses_are_drawn_where_ezdxf_places_them(run_fpl, 
     proc = run_fpl("walls", "--floorplan", path, "--out", out, "--resolution", RESOLUTION_M,
                    "--wall-layers", "A-WALL")
     mask = cv2.imread(str(out / "walls.png"), cv2.IMREAD_GRAYSCALE) > 127
+    px = pixel_of(mask, polylines)
     xs = [x for p in polylines for x, _ in p]
-    ys = [y for p in polylines for _, y in p]
-    origin = (min(xs) - 1.0, min(ys) - 1.0)
-
-    def px(x, y):
-        return (round((x - origin[0]) / RESOLUTION_M),
-                round(mask.shape[0] - (y - origin[1]) / RESOLUTION_M))
-
     # The raster spans the walls' extent plus the 1 m margin.
     assert abs(mask.shape[1] - ((max(xs) - min(xs)) + 2.0) / RESOLUTION_M) <= 2, mask.shape
     truth = np.zeros(mask.shape, np.uint8)
