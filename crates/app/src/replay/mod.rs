@@ -499,6 +499,13 @@ fn write_report(
         format!("matcher.backend: {}", engine.params().matcher.backend),
     ];
     notes.extend(options.overrides.iter().map(|o| format!("override: {o}")));
+    if engine.localization().is_some() {
+        notes.push(
+            "robot mode: chunks are scored on the belief, not aligned on their own: a chunk's \
+             score is the leading place's probability, and it has no RANSAC inliers (0)."
+                .to_string(),
+        );
+    }
     let input = collector.into_input(
         scene,
         Some(floorplan.image.clone()),
