@@ -275,7 +275,7 @@ def summarize(args, published, publish_s, ros, cyc, sampler, node) -> dict:
     return {
         "config": {"seconds": args.seconds, "rate_hz": args.rate,
                    "image": f"{args.width}x{args.height} 16UC1",
-                   "max_views": args.max_views, "matcher": args.matcher,
+                   "max_views": args.max_views, "matcher": args.matcher, "tracker": args.tracker,
                    "binary": str(args.binary)},
         "published_views": len(published),
         "publish_rate_hz": len(published) / publish_s if publish_s > 0 else None,

@@ -1,6 +1,7 @@
 """scripts/bench_load.py stays runnable: a 2-second, 160 x 120 run (bounded like the real
-one) must publish every frame, get every full chunk localized and report the figures. No
-timing is asserted (benchmarks measure speed; tests do not)."""
+one) of the default pipeline (classical matcher, robot mode) must publish every frame, report
+every full chunk on ~/alignment (ok once the belief localizes, a tracker state before) and
+report the figures. No timing is asserted (benchmarks measure speed; tests do not)."""
 
 from __future__ import annotations
 
@@ -23,7 +24,12 @@ def test_bench_load_short_run(loopback_only, tmp_path):
     result = json.loads(out.read_text())
     assert result["published_views"] == 60
     assert result["node_alive_at_end"]
-    assert result["alignments"] >= 10 and set(result["alignment_status"]) == {"ok"}
+    assert result["config"]["tracker"] == "on"
+    statuses = set(result["alignment_status"])
+    assert result["alignments"] >= 10 and "ok" in statuses, statuses
+    states = {s.split(":")[0] for s in statuses - {"ok"}}
+    assert states <= {"NOT_LOCALIZED", "AMBIGUOUS"}, statuses
+    assert result["chunk_latency_ms"]["count"] == result["alignments"]
     accounted = (result["views_in_chunks"] + result["views_pending_in_last_chunk"]
                  + result["dropped_views"])
     assert accounted == 60 and 0 <= result["dropped_views"] <= 5

@@ -166,7 +166,10 @@ def test_chunk_alignments_reach_the_cyclone_peer(live):
         assert [peers.stamp_ns(p.header.stamp) for p in a.view_poses] == chunk
         assert peers.stamp_ns(a.header.stamp) == chunk[-1]
         assert a.matcher == "ground_truth" and a.gravity_source == "odom"
-        assert a.num_inliers >= 10 and a.num_correspondences >= a.num_inliers
+        # Robot mode: the chunk is scored on the belief, not aligned alone (no RANSAC); its
+        # score is the leading place's probability.
+        assert (a.num_inliers, a.num_correspondences) == (0, 0)
+        assert a.state == "LOCALIZED" and a.score == a.probability and a.probability >= 0.95
         assert abs(a.scale - 1.0) < 0.02  # known scale: metric depth, resolution given
 
 

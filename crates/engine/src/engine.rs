@@ -12,7 +12,7 @@
 //! capped, the waiting queue is capped.
 
 use super::Chunk;
-use super::alignment::GroundScene;
+use super::alignment::{Alignment, GroundScene};
 use super::belief_step::{SceneFrame, evidence_of};
 use super::chunker::{ChunkEvent, Chunker, ChunkerConfig, DropReason, View};
 use super::convert::rigid_from_pose;
@@ -37,6 +37,7 @@ use crate::params::{GravitySource, MatcherBackend, Params, ReconstructionBackend
 use fpl_core::correspondence::MatchingParams;
 use fpl_core::floorplan::walls::{keep_colours, parse_colours};
 use fpl_core::frames::rigid::Rigid3;
+use fpl_core::poses::MapFromGround;
 use fpl_matcher::{
     ClassicalMatcher, ClassicalParams, GroundTruthMatcher, GroundTruthParams, LearnedMatcher,
     MatchInput, Matcher, TruthPoses, TruthSource,
@@ -776,6 +777,16 @@ impl Engine {
             run_chunk(chunk, &ctx)
         };
         let decision = self.track(&outcome, out);
+        // A published chunk is aligned by the published place: its density map, cameras and
+        // Sim(2) on the drawing (`~/alignment`'s pose fields, the overlay).
+        let placed = decision
+            .as_ref()
+            .and_then(|d| d.publish)
+            .filter(|_| matches!(outcome.result, Err(ChunkRejection::ScoredForBelief)))
+            .and_then(|p| self.placed_alignment(&outcome, &p));
+        if let Some(a) = placed {
+            outcome.result = Ok(a);
+        }
         if let Some(e) = self.evidence_error.take() {
             // The chunk brought no evidence: its status says why, before the tracker's reason.
             if matches!(outcome.result, Err(ChunkRejection::ScoredForBelief)) {
@@ -893,6 +904,38 @@ impl Engine {
                 }
             })
             .collect()
+    }
+
+    /// The chunk aligned by a published `map <- odom`: the density map -> floorplan similarity
+    /// it implies and the chain to the map (no correspondences: no residuals).
+    fn placed_alignment(
+        &self,
+        outcome: &ChunkOutcome,
+        map_from_odom: &fpl_tracking::Pose2,
+    ) -> Option<Alignment> {
+        let scene = outcome.scene.as_ref()?;
+        let camera0 = outcome.views.odom_from_cameras.first()?;
+        let (frame, plan) = self.scene_frame(scene, camera0)?;
+        let plan_from_density = frame.plan_from_density_of(map_from_odom)?;
+        let map_from_ground = MapFromGround::from_chain(
+            &scene.density.projection.density_from_ground_flipped(),
+            &plan_from_density,
+            &plan.geometry,
+            scene.floor_y,
+        )
+        .ok()?;
+        let map_from_cameras = scene
+            .ground_from_cameras
+            .iter()
+            .map(|c| map_from_ground.map_from_camera(c))
+            .collect();
+        Some(Alignment {
+            map_from_ground,
+            map_from_cameras,
+            plan_from_density,
+            inlier_residuals_map: Vec::new(),
+            inlier_targets_map: Vec::new(),
+        })
     }
 
     /// The chunk's scene placed in odom for the matcher, with the floorplan it is matched to.

@@ -99,6 +99,27 @@ pub struct ChunkDetail {
     pub truth_evidence: Option<TruthEvidence>,
 }
 
+impl ChunkDetail {
+    /// The views' cameras in the map as the chunk placed them: in robot mode the published
+    /// `map <- odom` times each view's odometry (none when nothing was published), else the
+    /// fitted alignment's (the first candidate).
+    pub fn map_from_cameras(&self) -> Vec<fpl_core::frames::rigid::Rigid3> {
+        match &self.decision {
+            Some(d) => d.publish.map_or_else(Vec::new, |p| {
+                let map_from_odom = fpl_tracking::rigid_of(&p);
+                self.odom_from_cameras
+                    .iter()
+                    .map(|c| map_from_odom * c)
+                    .collect()
+            }),
+            None => self
+                .candidates
+                .first()
+                .map_or_else(Vec::new, |c| c.map_from_cameras.clone()),
+        }
+    }
+}
+
 /// A chunk's calibrated evidence (log-likelihood ratio, right vs wrong) at the true place and
 /// at the best place away from it: does the chunk alone point at the truth?
 #[derive(Debug, Clone, Copy, PartialEq)]

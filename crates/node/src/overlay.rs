@@ -56,17 +56,13 @@ pub fn belief_image(belief: &fpl_tracking::belief::Belief, stamp_ns: i64, frame:
     mono8(stamp_ns, frame, g.width, g.height, belief.top_view())
 }
 
-/// The overlay of an aligned chunk (density and alignment known), `None` otherwise. The
-/// cameras are those of the fitted alignment (the first candidate).
+/// The overlay of an aligned chunk (density and alignment known), `None` otherwise, with the
+/// cameras where the chunk placed them ([`ChunkDetail::map_from_cameras`]).
 pub fn overlay_image(detail: &ChunkDetail, plan: &StoredFloorplan) -> Option<Image> {
     let density = detail.density.as_ref()?;
     let plan_from_density = detail.plan_from_density.as_ref()?;
     let gray = GrayImage::from_raw(density.size_px, density.size_px, density.pixels.clone())?;
-    let cameras = detail
-        .candidates
-        .first()
-        .map(|c| cameras_plan_px(&plan.geometry, &c.map_from_cameras))
-        .unwrap_or_default();
+    let cameras = cameras_plan_px(&plan.geometry, &detail.map_from_cameras());
     let rgb = draw_overlay_with_cameras(&plan.image, &gray, plan_from_density, &cameras);
     let (width, height) = rgb.dimensions();
     let stamp_ns = detail.stamps_ns.last().copied().unwrap_or(0);

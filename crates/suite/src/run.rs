@@ -143,9 +143,7 @@ pub fn write_chunk_images(run: &SceneRun, dir: &Path) -> Result<Vec<PathBuf>, Su
         gray.save(&p).map_err(|e| image_err(&p, e))?;
         files.push(p);
         if let Some(plan_from_density) = &d.plan_from_density {
-            let cameras = d.candidates.first().map_or_else(Vec::new, |c| {
-                cameras_plan_px(&run.scene.plan.geometry, &c.map_from_cameras)
-            });
+            let cameras = cameras_plan_px(&run.scene.plan.geometry, &d.map_from_cameras());
             let overlay = draw_overlay_with_cameras(
                 &run.scene.plan.image,
                 &gray,
