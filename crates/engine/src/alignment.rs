@@ -240,6 +240,26 @@ pub fn align_scene(
     }
 }
 
+/// `map <- ground` under `plan_from_density`, and the views' cameras in the map.
+fn chain_under(
+    scene: &GroundScene,
+    geometry: &MapGeometry,
+    plan_from_density: &Sim2,
+) -> Result<(MapFromGround, Vec<Rigid3>), fpl_core::poses::PoseError> {
+    let map_from_ground = MapFromGround::from_chain(
+        &scene.density.projection.density_from_ground_flipped(),
+        plan_from_density,
+        geometry,
+        scene.floor_y,
+    )?;
+    let map_from_cameras = scene
+        .ground_from_cameras
+        .iter()
+        .map(|c| map_from_ground.map_from_camera(c))
+        .collect();
+    Ok((map_from_ground, map_from_cameras))
+}
+
 /// The views' cameras in the map under `plan_from_density`; `None` when the chain is
 /// degenerate.
 pub fn cameras_under(
@@ -247,20 +267,28 @@ pub fn cameras_under(
     plan: PlanRef<'_>,
     plan_from_density: &Sim2,
 ) -> Option<Vec<Rigid3>> {
-    let map_from_ground = MapFromGround::from_chain(
-        &scene.density.projection.density_from_ground_flipped(),
+    chain_under(scene, plan.geometry, plan_from_density)
+        .ok()
+        .map(|(_, cameras)| cameras)
+}
+
+/// The scene aligned by a `plan_from_density` that did not come from correspondences (a
+/// place localization over time published): no residuals; `None` when the chain is
+/// degenerate.
+pub fn placed(
+    scene: &GroundScene,
+    geometry: &MapGeometry,
+    plan_from_density: Sim2,
+) -> Option<Alignment> {
+    let (map_from_ground, map_from_cameras) =
+        chain_under(scene, geometry, &plan_from_density).ok()?;
+    Some(Alignment {
+        map_from_ground,
+        map_from_cameras,
         plan_from_density,
-        plan.geometry,
-        scene.floor_y,
-    )
-    .ok()?;
-    Some(
-        scene
-            .ground_from_cameras
-            .iter()
-            .map(|c| map_from_ground.map_from_camera(c))
-            .collect(),
-    )
+        inlier_residuals_map: Vec::new(),
+        inlier_targets_map: Vec::new(),
+    })
 }
 
 fn align_checked(
@@ -295,17 +323,8 @@ fn align_checked(
     }
     let (plan_from_density, inliers) =
         fit_sim2(&matched.correspondences, scene, plan, config, chunk_id, fit)?;
-    let map_from_ground = MapFromGround::from_chain(
-        &density.projection.density_from_ground_flipped(),
-        &plan_from_density,
-        plan.geometry,
-        scene.floor_y,
-    )?;
-    let map_from_cameras = scene
-        .ground_from_cameras
-        .iter()
-        .map(|c| map_from_ground.map_from_camera(c))
-        .collect();
+    let (map_from_ground, map_from_cameras) =
+        chain_under(scene, plan.geometry, &plan_from_density)?;
     let (inlier_residuals_map, inlier_targets_map) = inliers
         .iter()
         .filter_map(|&i| matched.correspondences.get(i))

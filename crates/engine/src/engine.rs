@@ -37,7 +37,6 @@ use crate::params::{GravitySource, MatcherBackend, Params, ReconstructionBackend
 use fpl_core::correspondence::MatchingParams;
 use fpl_core::floorplan::walls::{keep_colours, parse_colours};
 use fpl_core::frames::rigid::Rigid3;
-use fpl_core::poses::MapFromGround;
 use fpl_matcher::{
     ClassicalMatcher, ClassicalParams, GroundTruthMatcher, GroundTruthParams, LearnedMatcher,
     MatchInput, Matcher, TruthPoses, TruthSource,
@@ -917,25 +916,7 @@ impl Engine {
         let camera0 = outcome.views.odom_from_cameras.first()?;
         let (frame, plan) = self.scene_frame(scene, camera0)?;
         let plan_from_density = frame.plan_from_density_of(map_from_odom)?;
-        let map_from_ground = MapFromGround::from_chain(
-            &scene.density.projection.density_from_ground_flipped(),
-            &plan_from_density,
-            &plan.geometry,
-            scene.floor_y,
-        )
-        .ok()?;
-        let map_from_cameras = scene
-            .ground_from_cameras
-            .iter()
-            .map(|c| map_from_ground.map_from_camera(c))
-            .collect();
-        Some(Alignment {
-            map_from_ground,
-            map_from_cameras,
-            plan_from_density,
-            inlier_residuals_map: Vec::new(),
-            inlier_targets_map: Vec::new(),
-        })
+        super::alignment::placed(scene, &plan.geometry, plan_from_density)
     }
 
     /// The chunk's scene placed in odom for the matcher, with the floorplan it is matched to.
