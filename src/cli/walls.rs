@@ -7,7 +7,7 @@
 //! raster is `DIR/plan.png`.
 
 use anyhow::{Context, Result, bail};
-use fpl_core::floorplan::walls::{WallMask, ink_colours, keep_colours, parse_colours};
+use fpl_core::floorplan::walls::{WallMask, apply_wall_colours, ink_colours, parse_wall_colours};
 use image::{GrayImage, Luma, Rgb, RgbImage};
 use serde::Serialize;
 use std::path::PathBuf;
@@ -37,7 +37,8 @@ pub struct WallsArgs {
     #[arg(long, default_value = "")]
     pub wall_layers: String,
     /// Raster drawings: keep only these colour layers as walls (`floorplan.wall_colours`,
-    /// `#rrggbb` comma separated; the summary lists the drawing's layers to choose from).
+    /// `#rrggbb` comma separated; the summary lists the drawing's layers to choose from), `all`
+    /// for every ink; empty: the layers whose strokes span the building, when there are several.
     #[arg(long, default_value = "")]
     pub wall_colours: String,
 }
@@ -63,7 +64,8 @@ struct Summary {
     ink_range: [f32; 2],
     colour_layers: Vec<ColourLayer>,
     wall_colours: String,
-    ink_kept_by_wall_colours: Option<f64>,
+    /// What `wall_colours` kept (the named layers, the layers read as walls, or why every ink).
+    wall_layers: Option<String>,
     wall_fraction: f64,
     /// DXF and SVG: entities drawn per layer, and those not drawn per reason.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -75,7 +77,7 @@ struct Summary {
 pub fn run(args: &WallsArgs) -> Result<()> {
     let vector = fpl_io::vector::VectorOptions::from_params(args.resolution, &args.wall_layers);
     let (file, contents) = fpl_io::drawing::load_drawing(&args.floorplan, &vector)?;
-    let colours = parse_colours(&args.wall_colours)
+    let setting = parse_wall_colours(&args.wall_colours)
         .map_err(|reason| anyhow::anyhow!("--wall-colours: {reason}"))?;
     let layers: Vec<ColourLayer> = ink_colours(&file.image, LISTED_LAYERS)
         .into_iter()
@@ -85,7 +87,7 @@ pub fn run(args: &WallsArgs) -> Result<()> {
         })
         .collect();
     let mut image = file.image.clone();
-    let kept = (!colours.is_empty()).then(|| keep_colours(&mut image, &colours));
+    let wall_layers = apply_wall_colours(&mut image, &setting);
     let plan = &image;
     let Some(mask) = WallMask::from_image(plan) else {
         bail!(
@@ -146,7 +148,7 @@ pub fn run(args: &WallsArgs) -> Result<()> {
         ink_range: [mask.ink_range.0, mask.ink_range.1],
         colour_layers: layers,
         wall_colours: args.wall_colours.clone(),
-        ink_kept_by_wall_colours: kept,
+        wall_layers: wall_layers.clone(),
         wall_fraction: fraction,
         vector: contents,
         warnings,
@@ -174,12 +176,8 @@ pub fn run(args: &WallsArgs) -> Result<()> {
         .map(|l| format!("{} {:.0} %", l.colour, 100.0 * l.share))
         .collect();
     println!("colour layers (share of the ink): {}", listed.join(", "));
-    if let Some(kept) = kept {
-        println!(
-            "--wall-colours {}: kept {:.0} % of the ink",
-            args.wall_colours,
-            100.0 * kept
-        );
+    if let Some(line) = &wall_layers {
+        println!("{line}");
     }
     for warning in &summary.warnings {
         eprintln!("warning: {warning}");

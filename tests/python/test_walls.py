@@ -100,14 +100,60 @@ def test_the_cad_exports_green_layer_is_listed_and_keeping_it_raises_precision(r
     small = cv2.resize(full, (1900, round(full.shape[0] / factor)), interpolation=cv2.INTER_AREA)
     plan = tmp_path / "plan.png"
     cv2.imwrite(str(plan), small)
-    scores = {}
-    for colours in ("", "#00ff00"):
+    scores, masks, lines = {}, {}, {}
+    for colours in ("all", "", "#00ff00"):
         out = tmp_path / f"walls{colours}"
         run_fpl("walls", "--floorplan", plan, "--out", out, "--wall-colours", colours)
         summary = json.loads((out / "walls.json").read_text())
         mask = cv2.imread(str(out / "walls.png"), cv2.IMREAD_GRAYSCALE) > 127
         px_per_m = meta["scale"] / factor / summary["drawing_px_per_mask_px"]
         scores[colours] = score(mask, truth_mask(rects, px_per_m, mask.shape))
+        masks[colours], lines[colours] = mask, summary["wall_layers"]
         assert "#00ff00" in [layer["colour"] for layer in summary["colour_layers"][:3]]
-    assert scores[""][0] < 0.3
-    assert scores["#00ff00"][0] > 0.55 and scores["#00ff00"][2] > scores[""][2] + 0.2, scores
+    assert scores["all"][0] < 0.3
+    assert scores["#00ff00"][0] > 0.55 and scores["#00ff00"][2] > scores["all"][2] + 0.2, scores
+    # The automatic choice cannot tell this drawing's wall layer (its walls are broken into
+    # room-sized pieces, and its facade and railing layers are the longest strokes): it says so
+    # and keeps every ink.
+    assert (masks[""] == masks["all"]).all()
+    assert lines[""].startswith("every ink read as walls: no colour layer"), lines[""]
+
+
+def test_a_cad_style_drawings_wall_layer_is_chosen_without_being_named(run_fpl, tmp_path):
+    # A CAD-style sheet drawn here with OpenCV: white double-line walls of a row of rooms on a
+    # dark screen, magenta furniture (boxes with a cross), cyan door swings and green labels,
+    # each touching the walls. Every ink read as wall takes the clutter in; the automatic
+    # choice keeps the white layer alone.
+    img = np.full((500, 900, 3), (30, 20, 20), np.uint8)
+    walls = np.zeros(img.shape[:2], np.uint8)
+    white, magenta, cyan, green = (235, 235, 235), (200, 90, 200), (220, 200, 60), (120, 230, 120)
+    def wall(p, q):
+        for m, colour in ((walls, 1), (img, white)):
+            cv2.line(m, p, q, colour, 2)
+    for y in (60, 440):
+        wall((40, y), (860, y))
+    for x in range(40, 861, 164):
+        wall((x, 60), (x, 440))
+    wall((40, 240), (400, 240))
+    wall((480, 240), (860, 240))
+    for x in range(40, 860, 164):
+        cv2.rectangle(img, (x + 2, 62), (x + 70, 130), magenta, 2)
+        cv2.line(img, (x + 2, 62), (x + 70, 130), magenta, 2)
+        cv2.line(img, (x + 70, 62), (x + 2, 130), magenta, 2)
+        cv2.ellipse(img, (x + 120, 240), (30, 30), 0, 0, 90, cyan, 2)
+        cv2.putText(img, "R%d" % x, (x + 60, 400), cv2.FONT_HERSHEY_SIMPLEX, 0.8, green, 2)
+    plan = tmp_path / "cad.png"
+    cv2.imwrite(str(plan), img)
+    results = {}
+    for colours in ("all", ""):
+        out = tmp_path / f"walls{colours}"
+        run_fpl("walls", "--floorplan", plan, "--out", out, "--wall-colours", colours)
+        summary = json.loads((out / "walls.json").read_text())
+        mask = cv2.imread(str(out / "walls.png"), cv2.IMREAD_GRAYSCALE) > 127
+        assert mask.shape == walls.shape
+        results[colours] = (score(mask, walls), summary["wall_layers"])
+    (p_all, _, _), _ = results["all"]
+    (p_auto, r_auto, _), line = results[""]
+    assert p_all < 0.85, results
+    assert p_auto > 0.98 and r_auto > 0.98, results
+    assert line.startswith("colour layers read as walls: #ffffff"), line

@@ -35,7 +35,7 @@ use super::view_intake::{IntakeEvent, PhotoBudget, ViewIntake, ViewPayload};
 use super::warnings::RateLimitedWarnings;
 use crate::params::{GravitySource, MatcherBackend, Params, ReconstructionBackend};
 use fpl_core::correspondence::MatchingParams;
-use fpl_core::floorplan::walls::{keep_colours, parse_colours};
+use fpl_core::floorplan::walls::{WallColours, apply_wall_colours, parse_wall_colours};
 use fpl_core::frames::rigid::Rigid3;
 use fpl_matcher::{
     ClassicalMatcher, ClassicalParams, GroundTruthMatcher, GroundTruthParams, LearnedMatcher,
@@ -595,18 +595,10 @@ impl Engine {
         }
         match result {
             Ok(mut stored) => {
-                let colours =
-                    parse_colours(&self.params.floorplan.wall_colours).unwrap_or_default();
-                if !colours.is_empty() {
-                    let kept = keep_colours(&mut stored.image, &colours);
-                    out.push(log(
-                        LogLevel::Info,
-                        format!(
-                            "floorplan.wall_colours {}: kept {:.0} % of the drawing's ink as walls",
-                            self.params.floorplan.wall_colours,
-                            100.0 * kept
-                        ),
-                    ));
+                let setting = parse_wall_colours(&self.params.floorplan.wall_colours)
+                    .unwrap_or(WallColours::Auto);
+                if let Some(line) = apply_wall_colours(&mut stored.image, &setting) {
+                    out.push(log(LogLevel::Info, format!("floorplan: {line}")));
                 }
                 let g = &stored.geometry;
                 out.push(log(

@@ -7,7 +7,7 @@
 
 use super::SuiteError;
 use super::split::{HELD_OUT_REAL_FLOORS, HELD_OUT_STYLES, HELD_OUT_WORLDS, Split};
-use fpl_core::floorplan::walls::{WallMask, keep_colours};
+use fpl_core::floorplan::walls::{WallColours, WallMask, apply_wall_colours, keep_colours};
 use fpl_core::metrics::{WallMaskScore, score_wall_mask};
 use fpl_sim::drawing::wall_truth;
 use fpl_sim::mlstructfp::{floor_ids, real_floor};
@@ -56,7 +56,10 @@ pub fn score_plan(
     world: &fpl_sim::world::World,
     plan: &Plan,
 ) -> (Option<WallMaskScore>, (usize, usize)) {
-    match WallMask::from_image(&plan.image) {
+    // What the engine reads: the default `floorplan.wall_colours` (automatic) on the drawing.
+    let mut image = plan.image.clone();
+    apply_wall_colours(&mut image, &WallColours::Auto);
+    match WallMask::from_image(&image) {
         None => (None, (0, 0)),
         Some(mask) => {
             let truth = wall_truth(

@@ -225,6 +225,353 @@ pub fn keep_colours(plan: &mut RgbImage, colours: &[[u8; 3]]) -> f64 {
     kept as f64 / ink.max(1) as f64
 }
 
+/// What `floorplan.wall_colours` asks for.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum WallColours {
+    /// Empty: the colour layers that draw the building's walls, chosen by
+    /// [`choose_wall_layers`] (every ink when it cannot tell).
+    Auto,
+    /// `all`: every ink is wall evidence.
+    All,
+    /// These colour layers only.
+    These(Vec<[u8; 3]>),
+}
+
+/// Parses `floorplan.wall_colours`: empty (automatic), `all`, or `#rrggbb` colours.
+pub fn parse_wall_colours(text: &str) -> Result<WallColours, String> {
+    let t = text.trim();
+    if t.is_empty() {
+        return Ok(WallColours::Auto);
+    }
+    if t.eq_ignore_ascii_case("all") {
+        return Ok(WallColours::All);
+    }
+    parse_colours(t).map(WallColours::These)
+}
+
+/// One colour layer as [`choose_wall_layers`] judged it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LayerVerdict {
+    /// Its colours at full strength (shades one step apart are one layer).
+    pub colours: Vec<[u8; 3]>,
+    /// Its share of the drawing's ink.
+    pub ink_share: f64,
+    /// The share of its mask pixels in strokes that span at least
+    /// [`SPANNING_FRACTION`] of the drawing's walls.
+    pub spanning_share: f64,
+    /// Whether it reads as walls.
+    pub walls: bool,
+}
+
+/// The automatic choice of a drawing's wall layers.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LayerChoice {
+    /// The judged layers, most ink first.
+    pub layers: Vec<LayerVerdict>,
+    /// The colours kept as walls, when the choice drops some layers; `None`: every ink stays.
+    pub kept: Option<Vec<[u8; 3]>>,
+    /// Why every ink stays, when it does.
+    pub reason: Option<String>,
+}
+
+impl LayerChoice {
+    /// One line for the log: what was kept and dropped, or why nothing was.
+    pub fn describe(&self) -> String {
+        let name = |l: &LayerVerdict| {
+            let c: Vec<String> = l.colours.iter().map(|c| hex(*c)).collect();
+            format!(
+                "{} ({:.0} % of the ink, {:.0} % in long strokes)",
+                c.join("/"),
+                100.0 * l.ink_share,
+                100.0 * l.spanning_share
+            )
+        };
+        match (&self.kept, &self.reason) {
+            (Some(_), _) => {
+                let kept: Vec<String> = self.layers.iter().filter(|l| l.walls).map(name).collect();
+                let dropped: Vec<String> =
+                    self.layers.iter().filter(|l| !l.walls).map(name).collect();
+                format!(
+                    "colour layers read as walls: {}; dropped: {} (set floorplan.wall_colours to \
+                     \"all\" or to the wall colours to choose otherwise)",
+                    kept.join(", "),
+                    dropped.join(", ")
+                )
+            }
+            (None, Some(reason)) => format!("every ink read as walls: {reason}"),
+            (None, None) => "every ink read as walls".into(),
+        }
+    }
+}
+
+/// `#rrggbb`.
+pub fn hex(c: [u8; 3]) -> String {
+    format!("#{:02x}{:02x}{:02x}", c[0], c[1], c[2])
+}
+
+/// Colour layers with less of the ink than this are not judged on their own.
+const MIN_LAYER_SHARE: f64 = 0.01;
+
+/// At most this many colour layers are judged.
+const MAX_LAYERS: usize = 8;
+
+/// A stroke spans the drawing when its bounding box's long side reaches this fraction of the
+/// long side of all the walls' bounding box (a wall network does; furniture, door swings,
+/// symbols and labels do not).
+pub const SPANNING_FRACTION: f64 = 0.15;
+
+/// A layer reads as walls when at least this share of its mask pixels is in spanning strokes.
+const WALL_LAYER_SPANNING_SHARE: f64 = 0.5;
+
+/// Layers are dropped only when the wall layers hold at least this share of the ink (a
+/// façade or dimension layer alone is not the building's walls).
+const MIN_WALL_LAYER_INK: f64 = 0.5;
+
+/// Chooses the colour layers that draw the walls of a CAD-style drawing, where walls,
+/// furniture, door swings, columns and labels each have their own colour: a layer reads as
+/// walls when most of its strokes span the building. Every ink stays (`kept: None`) when the
+/// drawing has one colour layer, when no layer or every layer reads as walls, or when the wall
+/// layers hold less than half of the ink.
+pub fn choose_wall_layers(plan: &RgbImage) -> LayerChoice {
+    let keep_all = |layers: Vec<LayerVerdict>, reason: String| LayerChoice {
+        layers,
+        kept: None,
+        reason: Some(reason),
+    };
+    let (w, h) = plan.dimensions();
+    if w == 0 || h == 0 {
+        return keep_all(Vec::new(), "the drawing is empty".into());
+    }
+    let mut groups: Vec<(Vec<[u8; 3]>, f64)> = Vec::new();
+    for (c, share) in ink_colours(plan, MAX_LAYERS) {
+        if share < MIN_LAYER_SHARE {
+            continue;
+        }
+        // Shades one quantisation step apart (an anti-aliased edge, a darker pen of the same
+        // layer) are one layer.
+        match groups
+            .iter_mut()
+            .find(|(cs, _)| cs.iter().any(|&d| colour_diff(c, d) <= 33))
+        {
+            Some(g) => {
+                g.0.push(c);
+                g.1 += share;
+            }
+            None => groups.push((vec![c], share)),
+        }
+    }
+    if groups.len() < 2 {
+        return keep_all(
+            groups
+                .into_iter()
+                .map(|(colours, ink_share)| LayerVerdict {
+                    colours,
+                    ink_share,
+                    spanning_share: 1.0,
+                    walls: true,
+                })
+                .collect(),
+            "the drawing has one colour layer".into(),
+        );
+    }
+    let bg = dominant_colour(plan);
+    let block = w.max(h).div_ceil(BASE_LONG_SIDE_PX).max(1);
+    let (bw, bh) = (w.div_ceil(block) as usize, h.div_ceil(block) as usize);
+    let range = ink_range(plan, bg);
+    let n_layers = groups.len() + 1; // the last one: ink of no judged layer
+    // The layer of every colour, on 5 bits per channel.
+    let lut: Vec<u8> = (0..1usize << 15)
+        .map(|q| {
+            let c = [
+                ((q >> 10) & 31) as u8 * 8 + 4,
+                ((q >> 5) & 31) as u8 * 8 + 4,
+                (q & 31) as u8 * 8 + 4,
+            ];
+            let fs = full_strength(c, bg);
+            let best = groups
+                .iter()
+                .enumerate()
+                .map(|(i, (cs, _))| {
+                    let d = cs.iter().map(|&d| colour_diff(fs, d)).min().unwrap_or(255);
+                    (i, d)
+                })
+                .min_by_key(|&(_, d)| d);
+            match best {
+                Some((i, d)) if d <= 33 => i as u8,
+                _ => (n_layers - 1) as u8,
+            }
+        })
+        .collect();
+    let evidence = layer_block_ink(plan, bg, range, block, (bw, bh), &lut, n_layers);
+    let cells = bw * bh;
+    let union: Vec<bool> = (0..cells)
+        .map(|i| {
+            (0..n_layers)
+                .map(|l| evidence[l * cells + i])
+                .sum::<f32>()
+                .min(1.0)
+                >= WALL_EVIDENCE
+        })
+        .collect();
+    let Some(extent) = bbox_long_side(&union, bw) else {
+        return keep_all(Vec::new(), "the drawing has no wall-like ink".into());
+    };
+    let min_span = ((extent as f64 * SPANNING_FRACTION).round() as usize).max(4);
+    let layers: Vec<LayerVerdict> = groups
+        .into_iter()
+        .enumerate()
+        .map(|(l, (colours, ink_share))| {
+            let mask: Vec<bool> = evidence[l * cells..(l + 1) * cells]
+                .iter()
+                .map(|&e| e >= WALL_EVIDENCE)
+                .collect();
+            let total = mask.iter().filter(|&&b| b).count();
+            let spanning = spanning_pixels(&mask, bw, bh, min_span);
+            let spanning_share = if total == 0 {
+                0.0
+            } else {
+                spanning as f64 / total as f64
+            };
+            LayerVerdict {
+                colours,
+                ink_share,
+                spanning_share,
+                walls: spanning_share >= WALL_LAYER_SPANNING_SHARE,
+            }
+        })
+        .collect();
+    let n_walls = layers.iter().filter(|l| l.walls).count();
+    if n_walls == 0 {
+        return keep_all(
+            layers,
+            "no colour layer draws strokes that span the building".into(),
+        );
+    }
+    if n_walls == layers.len() {
+        return keep_all(
+            layers,
+            "every colour layer draws the building's walls".into(),
+        );
+    }
+    let wall_ink: f64 = layers.iter().filter(|l| l.walls).map(|l| l.ink_share).sum();
+    if wall_ink < MIN_WALL_LAYER_INK {
+        let reason = format!(
+            "the layers whose strokes span the building hold only {:.0} % of the ink",
+            100.0 * wall_ink
+        );
+        return keep_all(layers, reason);
+    }
+    let kept = layers
+        .iter()
+        .filter(|l| l.walls)
+        .flat_map(|l| l.colours.iter().copied())
+        .collect();
+    LayerChoice {
+        layers,
+        kept: Some(kept),
+        reason: None,
+    }
+}
+
+/// Applies `floorplan.wall_colours` to a drawing before its walls are read: keeps the named
+/// layers, or the layers [`choose_wall_layers`] reads as walls, or every ink. Returns a line
+/// for the log saying what was kept (`None` for `all`).
+pub fn apply_wall_colours(plan: &mut RgbImage, setting: &WallColours) -> Option<String> {
+    match setting {
+        WallColours::All => None,
+        WallColours::These(colours) => {
+            let names: Vec<String> = colours.iter().map(|c| hex(*c)).collect();
+            let kept = keep_colours(plan, colours);
+            Some(format!(
+                "floorplan.wall_colours {}: kept {:.0} % of the drawing's ink as walls",
+                names.join(", "),
+                100.0 * kept
+            ))
+        }
+        WallColours::Auto => {
+            let choice = choose_wall_layers(plan);
+            let line = choice.describe();
+            match &choice.kept {
+                Some(colours) => {
+                    let kept = keep_colours(plan, colours);
+                    Some(format!("{line}: kept {:.0} % of the ink", 100.0 * kept))
+                }
+                None => Some(line),
+            }
+        }
+    }
+}
+
+/// [`block_ink`] per colour layer (`lut`: the layer of each 5-bit colour): `layers` planes of
+/// `bw x bh` cells.
+fn layer_block_ink(
+    plan: &RgbImage,
+    bg: [u8; 3],
+    (low, high): (f32, f32),
+    block: u32,
+    (bw, bh): (usize, usize),
+    lut: &[u8],
+    layers: usize,
+) -> Vec<f32> {
+    let (w, h) = (plan.width() as usize, plan.height() as usize);
+    let block = block as usize;
+    let span = high - low;
+    let ink: Vec<f32> = (0..=255u8)
+        .map(|d| ((f32::from(d) - low) / span).clamp(0.0, 1.0))
+        .collect();
+    let cells = bw * bh;
+    let mut sum = vec![0f32; layers * cells];
+    let raw = plan.as_raw();
+    for y in 0..h {
+        let row = &raw[y * w * 3..(y + 1) * w * 3];
+        let base = (y / block) * bw;
+        for (x, p) in row.chunks_exact(3).enumerate() {
+            let q = [p[0], p[1], p[2]];
+            let v = ink[usize::from(colour_diff(q, bg))];
+            if v <= 0.0 {
+                continue;
+            }
+            let idx = (usize::from(q[0] >> 3) << 10)
+                | (usize::from(q[1] >> 3) << 5)
+                | usize::from(q[2] >> 3);
+            let l = usize::from(lut.get(idx).copied().unwrap_or(0)).min(layers - 1);
+            if let Some(s) = sum.get_mut(l * cells + base + x / block) {
+                *s += v;
+            }
+        }
+    }
+    let gain = if block > 1 { block as f32 / 2.0 } else { 1.0 };
+    let side = |k: usize, n: usize| (n - k * block).min(block);
+    for (j, s) in sum.iter_mut().enumerate() {
+        let i = j % cells;
+        let c = side(i % bw, w) * side(i / bw, h);
+        *s = if c == 0 {
+            0.0
+        } else {
+            (*s / c as f32 * gain).min(1.0)
+        };
+    }
+    sum
+}
+
+/// The long side of the bounding box of the set pixels.
+fn bbox_long_side(mask: &[bool], w: usize) -> Option<usize> {
+    let (mut c0, mut c1, mut r0, mut r1) = (usize::MAX, 0, usize::MAX, 0);
+    for (i, _) in mask.iter().enumerate().filter(|(_, b)| **b) {
+        let (r, c) = (i / w, i % w);
+        (c0, c1, r0, r1) = (c0.min(c), c1.max(c), r0.min(r), r1.max(r));
+    }
+    (c0 != usize::MAX).then(|| (c1 - c0 + 1).max(r1 - r0 + 1))
+}
+
+/// The number of set pixels in 8-connected components whose bounding box's long side is at
+/// least `min_len`.
+fn spanning_pixels(mask: &[bool], w: usize, h: usize, min_len: usize) -> usize {
+    let mut kept = mask.to_vec();
+    drop_small_components(&mut kept, w, h, min_len);
+    kept.iter().filter(|&&b| b).count()
+}
+
 /// How far (a fraction of the layer colour's distance from the background, at full strength)
 /// a pixel may be from the blend of the background and a layer colour and still be that layer.
 const COLOUR_LAYER_TOLERANCE: f32 = 0.25;
@@ -463,6 +810,87 @@ mod tests {
             Rgb(if x % 4 == 0 { [4, 60, 4] } else { [4, 4, 4] })
         });
         assert_eq!(ink_colours(&faint, 3), vec![([0, 255, 0], 1.0)]);
+    }
+
+    /// A 300 x 200 sheet: a rectangle of 2-px `wall` lines, and `boxes` small filled squares
+    /// of `clutter` inside it.
+    fn layered(wall: [u8; 3], clutter: [u8; 3], boxes: usize) -> RgbImage {
+        let mut img = RgbImage::from_pixel(300, 200, Rgb([0, 0, 0]));
+        for t in 0..2 {
+            for x in 20..280 {
+                img.put_pixel(x, 20 + t, Rgb(wall));
+                img.put_pixel(x, 178 + t, Rgb(wall));
+            }
+            for y in 20..180 {
+                img.put_pixel(20 + t, y, Rgb(wall));
+                img.put_pixel(278 + t, y, Rgb(wall));
+            }
+        }
+        for k in 0..boxes {
+            let (x0, y0) = (30 + (k % 12) * 20, 30 + (k / 12) * 20);
+            for y in y0..y0 + 8 {
+                for x in x0..x0 + 8 {
+                    img.put_pixel(x as u32, y as u32, Rgb(clutter));
+                }
+            }
+        }
+        img
+    }
+
+    #[test]
+    fn the_layer_whose_strokes_span_the_building_is_kept_and_clutter_layers_dropped() {
+        let mut img = layered([255, 255, 255], [255, 0, 255], 12);
+        let choice = choose_wall_layers(&img);
+        assert_eq!(choice.kept, Some(vec![[255, 255, 255]]), "{choice:?}");
+        let furniture = choice.layers.iter().find(|l| !l.walls).unwrap();
+        assert_eq!(furniture.colours, vec![[255, 0, 255]]);
+        assert_eq!(furniture.spanning_share, 0.0);
+        assert!(
+            choice.describe().contains("dropped: #ff00ff"),
+            "{}",
+            choice.describe()
+        );
+        let before = WallMask::from_image(&img).unwrap();
+        let line = apply_wall_colours(&mut img, &WallColours::Auto).unwrap();
+        assert!(
+            line.starts_with("colour layers read as walls: #ffffff"),
+            "{line}"
+        );
+        let after = WallMask::from_image(&img).unwrap();
+        assert!(before.wall[35 * 300 + 35], "the box was wall before");
+        assert!(!after.wall[35 * 300 + 35], "and is not after");
+        assert!(after.wall[21 * 300 + 100], "the wall stays");
+        // `all` keeps every ink.
+        let mut all = layered([255, 255, 255], [255, 0, 255], 12);
+        assert_eq!(apply_wall_colours(&mut all, &WallColours::All), None);
+        assert_eq!(WallMask::from_image(&all).unwrap(), before);
+    }
+
+    #[test]
+    fn every_ink_stays_when_the_choice_cannot_tell() {
+        // One colour layer.
+        let one = choose_wall_layers(&thin_lines([255, 255, 0]));
+        assert_eq!(one.kept, None);
+        assert!(one.reason.unwrap().contains("one colour layer"));
+        // Two shades of one pen are one layer.
+        let shades = choose_wall_layers(&layered([255, 0, 0], [223, 0, 0], 12));
+        assert_eq!(shades.kept, None, "{shades:?}");
+        assert_eq!(shades.layers.len(), 1);
+        // The spanning layer holds less than half of the ink (clutter everywhere).
+        let cluttered = choose_wall_layers(&layered([255, 255, 255], [255, 0, 255], 84));
+        assert_eq!(cluttered.kept, None, "{cluttered:?}");
+        assert!(cluttered.reason.unwrap().contains("hold only"));
+    }
+
+    #[test]
+    fn wall_colours_settings_parse() {
+        assert_eq!(parse_wall_colours(" "), Ok(WallColours::Auto));
+        assert_eq!(parse_wall_colours("ALL"), Ok(WallColours::All));
+        assert_eq!(
+            parse_wall_colours("#00ff00"),
+            Ok(WallColours::These(vec![[0, 255, 0]]))
+        );
+        assert!(parse_wall_colours("walls").is_err());
     }
 
     #[test]
