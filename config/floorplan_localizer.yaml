@@ -18,7 +18,7 @@ floorplan_localizer:
     floorplan:
       path: ""              # PNG/JPG, map_server YAML or DXF; empty = use the floorplan topic
       wall_layers: ""       # DXF / SVG: layers (SVG: group ids) holding walls, comma separated; empty = every layer
-      wall_colours: ""      # raster: colours of the wall layers ("#00ff00, ..."; `walls` lists them), "all" = every ink; empty = the layers whose strokes span the building
+      wall_colours: ""      # raster: colours of the wall layers ("#00ff00, ..."; `walls` lists them) or "auto"; empty = all ink
       resolution: 0.0       # metres per floorplan pixel; 0 = unknown (poses in plan pixels)
       origin: [0.0, 0.0, 0.0]  # [x, y, yaw] of the image's bottom-left corner in frames.map
     reconstruction:

@@ -37,8 +37,8 @@ pub struct WallsArgs {
     #[arg(long, default_value = "")]
     pub wall_layers: String,
     /// Raster drawings: keep only these colour layers as walls (`floorplan.wall_colours`,
-    /// `#rrggbb` comma separated; the summary lists the drawing's layers to choose from), `all`
-    /// for every ink; empty: the layers whose strokes span the building, when there are several.
+    /// `#rrggbb` comma separated; the summary lists the drawing's layers to choose from), or
+    /// `auto`: the layers whose strokes span the building, when there are several; empty: all ink.
     #[arg(long, default_value = "")]
     pub wall_colours: String,
 }

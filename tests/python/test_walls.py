@@ -101,7 +101,7 @@ def test_the_cad_exports_green_layer_is_listed_and_keeping_it_raises_precision(r
     plan = tmp_path / "plan.png"
     cv2.imwrite(str(plan), small)
     scores, masks, lines = {}, {}, {}
-    for colours in ("all", "", "#00ff00"):
+    for colours in ("", "auto", "#00ff00"):
         out = tmp_path / f"walls{colours}"
         run_fpl("walls", "--floorplan", plan, "--out", out, "--wall-colours", colours)
         summary = json.loads((out / "walls.json").read_text())
@@ -110,20 +110,21 @@ def test_the_cad_exports_green_layer_is_listed_and_keeping_it_raises_precision(r
         scores[colours] = score(mask, truth_mask(rects, px_per_m, mask.shape))
         masks[colours], lines[colours] = mask, summary["wall_layers"]
         assert "#00ff00" in [layer["colour"] for layer in summary["colour_layers"][:3]]
-    assert scores["all"][0] < 0.3
-    assert scores["#00ff00"][0] > 0.55 and scores["#00ff00"][2] > scores["all"][2] + 0.2, scores
+    assert scores[""][0] < 0.3
+    assert scores["#00ff00"][0] > 0.55 and scores["#00ff00"][2] > scores[""][2] + 0.2, scores
     # The automatic choice cannot tell this drawing's wall layer (its walls are broken into
     # room-sized pieces, and its facade and railing layers are the longest strokes): it says so
     # and keeps every ink.
-    assert (masks[""] == masks["all"]).all()
-    assert lines[""].startswith("every ink read as walls: no colour layer"), lines[""]
+    assert (masks["auto"] == masks[""]).all()
+    assert lines["auto"].startswith("every ink read as walls: no colour layer"), lines["auto"]
+    assert lines[""] is None
 
 
-def test_a_cad_style_drawings_wall_layer_is_chosen_without_being_named(run_fpl, tmp_path):
+def test_auto_wall_colours_choose_a_cad_style_drawings_wall_layer(run_fpl, tmp_path):
     # A CAD-style sheet drawn here with OpenCV: white double-line walls of a row of rooms on a
     # dark screen, magenta furniture (boxes with a cross), cyan door swings and green labels,
-    # each touching the walls. Every ink read as wall takes the clutter in; the automatic
-    # choice keeps the white layer alone.
+    # each touching the walls. Every ink read as wall (the default) takes the clutter in;
+    # `--wall-colours auto` keeps the white layer alone.
     img = np.full((500, 900, 3), (30, 20, 20), np.uint8)
     walls = np.zeros(img.shape[:2], np.uint8)
     white, magenta, cyan, green = (235, 235, 235), (200, 90, 200), (220, 200, 60), (120, 230, 120)
@@ -145,15 +146,15 @@ def test_a_cad_style_drawings_wall_layer_is_chosen_without_being_named(run_fpl, 
     plan = tmp_path / "cad.png"
     cv2.imwrite(str(plan), img)
     results = {}
-    for colours in ("all", ""):
+    for colours in ("", "auto"):
         out = tmp_path / f"walls{colours}"
         run_fpl("walls", "--floorplan", plan, "--out", out, "--wall-colours", colours)
         summary = json.loads((out / "walls.json").read_text())
         mask = cv2.imread(str(out / "walls.png"), cv2.IMREAD_GRAYSCALE) > 127
         assert mask.shape == walls.shape
         results[colours] = (score(mask, walls), summary["wall_layers"])
-    (p_all, _, _), _ = results["all"]
-    (p_auto, r_auto, _), line = results[""]
+    (p_all, _, _), _ = results[""]
+    (p_auto, r_auto, _), line = results["auto"]
     assert p_all < 0.85, results
     assert p_auto > 0.98 and r_auto > 0.98, results
     assert line.startswith("colour layers read as walls: #ffffff"), line

@@ -596,7 +596,7 @@ impl Engine {
         match result {
             Ok(mut stored) => {
                 let setting = parse_wall_colours(&self.params.floorplan.wall_colours)
-                    .unwrap_or(WallColours::Auto);
+                    .unwrap_or(WallColours::All);
                 if let Some(line) = apply_wall_colours(&mut stored.image, &setting) {
                     out.push(log(LogLevel::Info, format!("floorplan: {line}")));
                 }

@@ -27,6 +27,10 @@ pub const REAL_SIDES_PX: [u32; 4] = [u32::MAX, 4096, 2048, 1024];
 /// walls are its green layer).
 pub const WALL_COLOUR_FLOORS: [(i64, [u8; 3]); 1] = [(302, [0, 255, 0])];
 
+/// The name tag of a row read with `floorplan.wall_colours: auto` (the drawings with colour
+/// layers: the CAD-style simulated styles and the CAD export 302).
+const AUTO: &str = "wall_colours auto";
+
 /// Generated buildings every simulated style is drawn of (seed 1 each).
 pub const STYLE_WORLDS: [WorldKind; 5] = [
     WorldKind::Rooms,
@@ -56,10 +60,7 @@ pub fn score_plan(
     world: &fpl_sim::world::World,
     plan: &Plan,
 ) -> (Option<WallMaskScore>, (usize, usize)) {
-    // What the engine reads: the default `floorplan.wall_colours` (automatic) on the drawing.
-    let mut image = plan.image.clone();
-    apply_wall_colours(&mut image, &WallColours::Auto);
-    match WallMask::from_image(&image) {
+    match WallMask::from_image(&plan.image) {
         None => (None, (0, 0)),
         Some(mask) => {
             let truth = wall_truth(
@@ -122,6 +123,14 @@ pub fn wall_rows(
                 let [r, g, b] = *colour;
                 let name = format!("mlstructfp-{id} (wall_colours #{r:02x}{g:02x}{b:02x})");
                 add(name, &floor.world, &layered, split);
+                let mut auto = plan.clone();
+                apply_wall_colours(&mut auto.image, &WallColours::Auto);
+                add(
+                    format!("mlstructfp-{id} ({AUTO})"),
+                    &floor.world,
+                    &auto,
+                    split,
+                );
             }
         }
     }
@@ -136,6 +145,11 @@ pub fn wall_rows(
                 Split::Train
             };
             add(format!("{name}/{kind}"), &world, &plan, split);
+            if st.colour_layers {
+                let mut auto = plan.clone();
+                apply_wall_colours(&mut auto.image, &WallColours::Auto);
+                add(format!("{name}/{kind} ({AUTO})"), &world, &auto, split);
+            }
         }
     }
     Ok(rows)
@@ -183,6 +197,27 @@ pub fn csv(rows: &[WallRow]) -> String {
     out
 }
 
+/// How a row's drawing was read.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Variant {
+    /// The defaults.
+    Default,
+    /// `floorplan.wall_colours` named.
+    Given,
+    /// `floorplan.wall_colours: auto`.
+    Auto,
+}
+
+fn variant_of(drawing: &str) -> Variant {
+    if drawing.contains(AUTO) {
+        Variant::Auto
+    } else if drawing.contains("wall_colours") {
+        Variant::Given
+    } else {
+        Variant::Default
+    }
+}
+
 fn f1_of(r: &WallRow) -> f64 {
     r.score.map_or(0.0, |s| s.f1)
 }
@@ -200,17 +235,19 @@ pub fn markdown(rows: &[WallRow]) -> String {
     );
     out.push_str("| split | drawings | min F1 | mean F1 | worst |\n|---|---|---|---|---|\n");
     for split in [Split::Train, Split::HeldOut] {
-        for (what, real, layered) in [
-            ("real floors", true, false),
-            ("real floors, wall_colours given", true, true),
-            ("simulated styles", false, false),
+        for (what, real, variant) in [
+            ("real floors", true, Variant::Default),
+            ("real floors, wall_colours given", true, Variant::Given),
+            ("real floors, wall_colours auto", true, Variant::Auto),
+            ("simulated styles", false, Variant::Default),
+            ("simulated styles, wall_colours auto", false, Variant::Auto),
         ] {
             let side: Vec<&WallRow> = rows
                 .iter()
                 .filter(|r| {
                     r.split == split
                         && r.drawing.starts_with("mlstructfp") == real
-                        && r.drawing.contains("wall_colours") == layered
+                        && variant_of(&r.drawing) == variant
                 })
                 .collect();
             if side.is_empty() {

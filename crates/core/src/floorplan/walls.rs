@@ -228,23 +228,24 @@ pub fn keep_colours(plan: &mut RgbImage, colours: &[[u8; 3]]) -> f64 {
 /// What `floorplan.wall_colours` asks for.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum WallColours {
-    /// Empty: the colour layers that draw the building's walls, chosen by
+    /// Empty: every ink is wall evidence (furniture and columns a drawing shows are there for
+    /// the cameras too).
+    All,
+    /// `auto`: the colour layers that draw the building's walls, chosen by
     /// [`choose_wall_layers`] (every ink when it cannot tell).
     Auto,
-    /// `all`: every ink is wall evidence.
-    All,
     /// These colour layers only.
     These(Vec<[u8; 3]>),
 }
 
-/// Parses `floorplan.wall_colours`: empty (automatic), `all`, or `#rrggbb` colours.
+/// Parses `floorplan.wall_colours`: empty (every ink), `auto`, or `#rrggbb` colours.
 pub fn parse_wall_colours(text: &str) -> Result<WallColours, String> {
     let t = text.trim();
     if t.is_empty() {
-        return Ok(WallColours::Auto);
-    }
-    if t.eq_ignore_ascii_case("all") {
         return Ok(WallColours::All);
+    }
+    if t.eq_ignore_ascii_case("auto") {
+        return Ok(WallColours::Auto);
     }
     parse_colours(t).map(WallColours::These)
 }
@@ -293,7 +294,7 @@ impl LayerChoice {
                     self.layers.iter().filter(|l| !l.walls).map(name).collect();
                 format!(
                     "colour layers read as walls: {}; dropped: {} (set floorplan.wall_colours to \
-                     \"all\" or to the wall colours to choose otherwise)",
+                     the wall colours to choose otherwise)",
                     kept.join(", "),
                     dropped.join(", ")
                 )
@@ -473,9 +474,9 @@ pub fn choose_wall_layers(plan: &RgbImage) -> LayerChoice {
     }
 }
 
-/// Applies `floorplan.wall_colours` to a drawing before its walls are read: keeps the named
-/// layers, or the layers [`choose_wall_layers`] reads as walls, or every ink. Returns a line
-/// for the log saying what was kept (`None` for `all`).
+/// Applies `floorplan.wall_colours` to a drawing before its walls are read: keeps every ink,
+/// the named layers, or the layers [`choose_wall_layers`] reads as walls. Returns a line for
+/// the log saying what was kept (`None` for every ink).
 pub fn apply_wall_colours(plan: &mut RgbImage, setting: &WallColours) -> Option<String> {
     match setting {
         WallColours::All => None,
@@ -860,7 +861,7 @@ mod tests {
         assert!(before.wall[35 * 300 + 35], "the box was wall before");
         assert!(!after.wall[35 * 300 + 35], "and is not after");
         assert!(after.wall[21 * 300 + 100], "the wall stays");
-        // `all` keeps every ink.
+        // The default keeps every ink.
         let mut all = layered([255, 255, 255], [255, 0, 255], 12);
         assert_eq!(apply_wall_colours(&mut all, &WallColours::All), None);
         assert_eq!(WallMask::from_image(&all).unwrap(), before);
@@ -884,8 +885,8 @@ mod tests {
 
     #[test]
     fn wall_colours_settings_parse() {
-        assert_eq!(parse_wall_colours(" "), Ok(WallColours::Auto));
-        assert_eq!(parse_wall_colours("ALL"), Ok(WallColours::All));
+        assert_eq!(parse_wall_colours(" "), Ok(WallColours::All));
+        assert_eq!(parse_wall_colours("AUTO"), Ok(WallColours::Auto));
         assert_eq!(
             parse_wall_colours("#00ff00"),
             Ok(WallColours::These(vec![[0, 255, 0]]))

@@ -109,7 +109,7 @@ param_group! {
         path: String = String::new(),
         /// DXF and SVG floorplans: the layers (SVG: group or element ids) that hold walls, comma separated (case ignored); empty = every layer.
         wall_layers: String = String::new(),
-        /// Raster floorplans: the colours of the layers that hold walls (`#rrggbb`, comma separated; `walls` lists a drawing's layers; other ink is ignored), `all` (every ink), or empty: the layers whose strokes span the building, when a drawing has several (every ink when it cannot tell).
+        /// Raster floorplans: the colours of the layers that hold walls (`#rrggbb`, comma separated; `walls` lists a drawing's layers; other ink is ignored), or `auto`: the layers whose strokes span the building, when a drawing has several (every ink when it cannot tell). Empty = all ink.
         wall_colours: String = String::new(),
         /// Metres per floorplan pixel (SVG: per user unit); 0 = unknown (poses are then in floorplan pixels).
         resolution: f64 = 0.0 => Range::closed(0.0, 1e3),
