@@ -516,10 +516,7 @@ fn layer_block_ink(
 ) -> Vec<f32> {
     let (w, h) = (plan.width() as usize, plan.height() as usize);
     let block = block as usize;
-    let span = high - low;
-    let ink: Vec<f32> = (0..=255u8)
-        .map(|d| ((f32::from(d) - low) / span).clamp(0.0, 1.0))
-        .collect();
+    let ink = ink_of_difference(low, high);
     let cells = bw * bh;
     let mut sum = vec![0f32; layers * cells];
     let raw = plan.as_raw();
@@ -541,8 +538,25 @@ fn layer_block_ink(
             }
         }
     }
+    cell_means(&mut sum, block, (bw, bh), (w, h));
+    sum
+}
+
+/// The ink of every colour difference from the background.
+fn ink_of_difference(low: f32, high: f32) -> Vec<f32> {
+    let span = high - low;
+    (0..=255u8)
+        .map(|d| ((f32::from(d) - low) / span).clamp(0.0, 1.0))
+        .collect()
+}
+
+/// Turns per-cell ink sums (one or more planes of `bw x bh` cells) into each cell's mean,
+/// scaled by `block / 2` for thin lines and clipped to 1. A cell's pixel count is `block`
+/// squared, less where the `w x h` drawing ends inside it.
+fn cell_means(sum: &mut [f32], block: usize, (bw, bh): (usize, usize), (w, h): (usize, usize)) {
     let gain = if block > 1 { block as f32 / 2.0 } else { 1.0 };
     let side = |k: usize, n: usize| (n - k * block).min(block);
+    let cells = (bw * bh).max(1);
     for (j, s) in sum.iter_mut().enumerate() {
         let i = j % cells;
         let c = side(i % bw, w) * side(i / bw, h);
@@ -552,7 +566,6 @@ fn layer_block_ink(
             (*s / c as f32 * gain).min(1.0)
         };
     }
-    sum
 }
 
 /// The long side of the bounding box of the set pixels.
@@ -633,11 +646,7 @@ fn block_ink(
 ) -> Vec<f32> {
     let (w, h) = (plan.width() as usize, plan.height() as usize);
     let block = block as usize;
-    let span = high - low;
-    // The ink of every colour difference, once.
-    let ink: Vec<f32> = (0..=255u8)
-        .map(|d| ((f32::from(d) - low) / span).clamp(0.0, 1.0))
-        .collect();
+    let ink = ink_of_difference(low, high);
     let mut sum = vec![0f32; bw * bh];
     let raw = plan.as_raw();
     for y in 0..h {
@@ -652,20 +661,8 @@ fn block_ink(
             *cell = s;
         }
     }
-    let gain = if block > 1 { block as f32 / 2.0 } else { 1.0 };
-    // A cell's pixel count: `block` squared, less where the drawing ends inside it.
-    let side = |k: usize, n: usize| (n - k * block).min(block);
-    sum.iter()
-        .enumerate()
-        .map(|(i, &s)| {
-            let c = side(i % bw, w) * side(i / bw, h);
-            if c == 0 {
-                0.0
-            } else {
-                (s / c as f32 * gain).min(1.0)
-            }
-        })
-        .collect()
+    cell_means(&mut sum, block, (bw, bh), (w, h));
+    sum
 }
 
 /// Clears 8-connected components whose bounding box's long side is below `min_len`.
