@@ -7,7 +7,9 @@
 //! raster is `DIR/plan.png`.
 
 use anyhow::{Context, Result, bail};
-use fpl_core::floorplan::walls::{WallMask, apply_wall_colours, ink_colours, parse_wall_colours};
+use fpl_core::floorplan::walls::{
+    WallColours, WallMask, apply_wall_colours, choose_wall_layers, ink_colours, parse_wall_colours,
+};
 use image::{GrayImage, Luma, Rgb, RgbImage};
 use serde::Serialize;
 use std::path::PathBuf;
@@ -66,6 +68,10 @@ struct Summary {
     wall_colours: String,
     /// What `wall_colours` kept (the named layers, the layers read as walls, or why every ink).
     wall_layers: Option<String>,
+    /// With the default (every ink) on a drawing of several colour layers: what
+    /// `--wall-colours auto` would keep, as a suggestion.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    auto_would: Option<String>,
     wall_fraction: f64,
     /// DXF and SVG: entities drawn per layer, and those not drawn per reason.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -87,6 +93,10 @@ pub fn run(args: &WallsArgs) -> Result<()> {
         })
         .collect();
     let mut image = file.image.clone();
+    let auto_would = (setting == WallColours::All && layers.len() > 1)
+        .then(|| choose_wall_layers(&image))
+        .filter(|c| c.kept.is_some())
+        .map(|c| c.describe());
     let wall_layers = apply_wall_colours(&mut image, &setting);
     let plan = &image;
     let Some(mask) = WallMask::from_image(plan) else {
@@ -149,6 +159,7 @@ pub fn run(args: &WallsArgs) -> Result<()> {
         colour_layers: layers,
         wall_colours: args.wall_colours.clone(),
         wall_layers: wall_layers.clone(),
+        auto_would: auto_would.clone(),
         wall_fraction: fraction,
         vector: contents,
         warnings,
@@ -178,6 +189,9 @@ pub fn run(args: &WallsArgs) -> Result<()> {
     println!("colour layers (share of the ink): {}", listed.join(", "));
     if let Some(line) = &wall_layers {
         println!("{line}");
+    }
+    if let Some(line) = &auto_would {
+        println!("--wall-colours auto would keep: {line}");
     }
     for warning in &summary.warnings {
         eprintln!("warning: {warning}");

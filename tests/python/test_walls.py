@@ -153,6 +153,9 @@ def test_auto_wall_colours_choose_a_cad_style_drawings_wall_layer(run_fpl, tmp_p
         mask = cv2.imread(str(out / "walls.png"), cv2.IMREAD_GRAYSCALE) > 127
         assert mask.shape == walls.shape
         results[colours] = (score(mask, walls), summary["wall_layers"])
+        if colours == "":
+            # The default keeps every ink and suggests what `auto` would keep.
+            assert summary["auto_would"].startswith("colour layers read as walls: #ffffff")
     (p_all, _, _), _ = results[""]
     (p_auto, r_auto, _), line = results["auto"]
     assert p_all < 0.85, results

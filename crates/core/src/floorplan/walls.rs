@@ -293,8 +293,7 @@ impl LayerChoice {
                 let dropped: Vec<String> =
                     self.layers.iter().filter(|l| !l.walls).map(name).collect();
                 format!(
-                    "colour layers read as walls: {}; dropped: {} (set floorplan.wall_colours to \
-                     the wall colours to choose otherwise)",
+                    "colour layers read as walls: {}; dropped: {}",
                     kept.join(", "),
                     dropped.join(", ")
                 )
