@@ -24,7 +24,7 @@ floorplan_localizer:
     reconstruction:
       backend: depth        # depth | pi3 | vggt
       model_path: ""
-      depth_stride_px: 2    # depth backend: every n-th pixel in both directions
+      depth_stride_px: 0    # depth backend: every n-th pixel in both directions; 0 = 2, or width / 160 above 320 px
       min_depth_m: 0.1
       max_depth_m: 20.0
       point_stride_px: 1    # pi3 / vggt: every n-th pixel's point

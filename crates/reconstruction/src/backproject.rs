@@ -78,9 +78,22 @@ pub fn reconstruct_depth(
     })
 }
 
+/// Columns an image keeps at `depth_stride_px: 0` once it is wider than twice this.
+const AUTO_STRIDE_COLUMNS: usize = 160;
+
+/// The stride of an image `width` pixels wide: `stride_px`, or for 0 the width over
+/// [`AUTO_STRIDE_COLUMNS`], at least 2.
+pub fn depth_stride(width: u32, stride_px: usize) -> usize {
+    if stride_px == 0 {
+        (width as usize / AUTO_STRIDE_COLUMNS).max(2)
+    } else {
+        stride_px
+    }
+}
+
 /// Number of pixels the stride visits: `ceil(width / s) * ceil(height / s)`.
 fn sampled_pixels(view: &DepthView, stride_px: usize) -> usize {
-    let s = stride_px.max(1);
+    let s = depth_stride(view.depth.width, stride_px);
     let per_axis = |n: u32| (n as usize).div_ceil(s);
     per_axis(view.depth.width) * per_axis(view.depth.height)
 }
@@ -95,7 +108,7 @@ fn backproject_view(
     points: &mut Vec<Point3<f64>>,
 ) {
     let k = &view.intrinsics;
-    let stride = params.depth_stride_px.max(1);
+    let stride = depth_stride(view.depth.width, params.depth_stride_px);
     let width = view.depth.width as usize;
     let range = params.min_depth_m..=params.max_depth_m;
     let rotation: Matrix3<f64> = reference_from_camera

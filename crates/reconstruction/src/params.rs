@@ -39,8 +39,8 @@ param_group! {
         backend: ReconstructionBackend = ReconstructionBackend::Depth,
         /// ONNX model file of the pi3 / vggt backend.
         model_path: String = String::new(),
-        /// Depth backend: back-project every n-th pixel in both directions (1 = all; 2 keeps a quarter, ample for a 512 px density map).
-        depth_stride_px: usize = 2 => Range::closed(1.0, MAX_STRIDE_PX as f64),
+        /// Depth backend: back-project every n-th pixel in both directions (1 = all); 0 = by the image's width: 2, and width / 160 for images wider than 320 px (4 for 640 x 480), the sampling the suites measure.
+        depth_stride_px: usize = 0 => Range::closed(0.0, MAX_STRIDE_PX as f64),
         /// Depth backend: ignore depths below this (sensor blind zone, the robot itself), metres.
         min_depth_m: f64 = 0.1 => Range::closed(0.0, 1e6),
         /// Depth backend: ignore depths above this (noise grows with the square of depth), metres.
@@ -79,7 +79,7 @@ mod tests {
             (
                 "depth_stride_px",
                 ReconstructionParams {
-                    depth_stride_px: 0,
+                    depth_stride_px: MAX_STRIDE_PX + 1,
                     ..ok.clone()
                 },
             ),

@@ -177,11 +177,36 @@ fn error_cases() {
         Err(ReconstructionError::InvalidFocalLength { name: "fy", .. })
     ));
     let bad_params = ReconstructionParams {
-        depth_stride_px: 0,
+        depth_stride_px: 65,
         ..params
     };
     assert!(matches!(
         reconstruct_depth(&[empty], &bad_params),
         Err(ReconstructionError::InvalidParam(e)) if e.field == "depth_stride_px"
     ));
+}
+
+#[test]
+fn stride_zero_follows_the_image_width() {
+    // What the suites set: 2 up to 320 px wide, 4 at 640 px.
+    for (width, want) in [(80, 2), (160, 2), (320, 2), (640, 4), (1280, 8)] {
+        assert_eq!(super::depth_stride(width, 0), want, "{width} px");
+    }
+    assert_eq!(super::depth_stride(640, 1), 1);
+    // A 640 x 480 view of a wall at stride 0 gives the points of stride 4.
+    let k = synthetic::intrinsics(640, 480, 320.0);
+    let pose = synthetic::level_camera(Point3::new(0.0, 0.0, 1.2), 0.9, 0.0);
+    let frame = synthetic::view(&k, pose, &[tilted_wall()], 0);
+    let view = |stride| {
+        let p = ReconstructionParams {
+            depth_stride_px: stride,
+            ..ReconstructionParams::default()
+        };
+        reconstruct_depth(std::slice::from_ref(&frame), &p)
+            .unwrap()
+            .cloud
+            .points
+    };
+    assert_eq!(view(0), view(4));
+    assert!(view(0).len() < view(2).len());
 }
