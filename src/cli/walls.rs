@@ -8,7 +8,8 @@
 
 use anyhow::{Context, Result, bail};
 use fpl_core::floorplan::walls::{
-    WallColours, WallMask, apply_wall_colours, choose_wall_layers, ink_colours, parse_wall_colours,
+    WallColours, WallMask, apply_wall_colours, choose_wall_layers, hex, ink_colours,
+    parse_wall_colours,
 };
 use image::{GrayImage, Luma, Rgb, RgbImage};
 use serde::Serialize;
@@ -88,7 +89,7 @@ pub fn run(args: &WallsArgs) -> Result<()> {
     let layers: Vec<ColourLayer> = ink_colours(&file.image, LISTED_LAYERS)
         .into_iter()
         .map(|(c, share)| ColourLayer {
-            colour: format!("#{:02x}{:02x}{:02x}", c[0], c[1], c[2]),
+            colour: hex(c),
             share,
         })
         .collect();

@@ -83,7 +83,7 @@ const AUTO_STRIDE_COLUMNS: usize = 160;
 
 /// The stride of an image `width` pixels wide: `stride_px`, or for 0 the width over
 /// [`AUTO_STRIDE_COLUMNS`], at least 2.
-pub fn depth_stride(width: u32, stride_px: usize) -> usize {
+fn depth_stride(width: u32, stride_px: usize) -> usize {
     if stride_px == 0 {
         (width as usize / AUTO_STRIDE_COLUMNS).max(2)
     } else {

@@ -7,7 +7,7 @@
 
 use super::SuiteError;
 use super::split::{HELD_OUT_REAL_FLOORS, HELD_OUT_STYLES, HELD_OUT_WORLDS, Split};
-use fpl_core::floorplan::walls::{WallColours, WallMask, apply_wall_colours, keep_colours};
+use fpl_core::floorplan::walls::{WallColours, WallMask, apply_wall_colours, hex, keep_colours};
 use fpl_core::metrics::{WallMaskScore, score_wall_mask};
 use fpl_sim::drawing::wall_truth;
 use fpl_sim::mlstructfp::{floor_ids, real_floor};
@@ -78,6 +78,13 @@ pub fn score_plan(
     }
 }
 
+/// `plan` as `floorplan.wall_colours: auto` reads it.
+fn auto_layers(plan: &Plan) -> Plan {
+    let mut auto = plan.clone();
+    apply_wall_colours(&mut auto.image, &WallColours::Auto);
+    auto
+}
+
 /// Every row of the benchmark: real floors at each size, then every style of every world.
 pub fn wall_rows(
     data_dir: &Path,
@@ -120,17 +127,10 @@ pub fn wall_rows(
             for (_, colour) in WALL_COLOUR_FLOORS.iter().filter(|(f, _)| *f == id) {
                 let mut layered = plan.clone();
                 keep_colours(&mut layered.image, &[*colour]);
-                let [r, g, b] = *colour;
-                let name = format!("mlstructfp-{id} (wall_colours #{r:02x}{g:02x}{b:02x})");
+                let name = format!("mlstructfp-{id} (wall_colours {})", hex(*colour));
                 add(name, &floor.world, &layered, split);
-                let mut auto = plan.clone();
-                apply_wall_colours(&mut auto.image, &WallColours::Auto);
-                add(
-                    format!("mlstructfp-{id} ({AUTO})"),
-                    &floor.world,
-                    &auto,
-                    split,
-                );
+                let name = format!("mlstructfp-{id} ({AUTO})");
+                add(name, &floor.world, &auto_layers(&plan), split);
             }
         }
     }
@@ -146,9 +146,12 @@ pub fn wall_rows(
             };
             add(format!("{name}/{kind}"), &world, &plan, split);
             if st.colour_layers {
-                let mut auto = plan.clone();
-                apply_wall_colours(&mut auto.image, &WallColours::Auto);
-                add(format!("{name}/{kind} ({AUTO})"), &world, &auto, split);
+                add(
+                    format!("{name}/{kind} ({AUTO})"),
+                    &world,
+                    &auto_layers(&plan),
+                    split,
+                );
             }
         }
     }

@@ -309,6 +309,19 @@ pub fn hex(c: [u8; 3]) -> String {
     format!("#{:02x}{:02x}{:02x}", c[0], c[1], c[2])
 }
 
+/// Full-strength colours at most this far apart (one eighth of the range, the quantisation of
+/// [`ink_colours`]) are shades of one layer.
+const SHADE_STEP: u8 = 33;
+
+/// The largest channel difference between `c` and the nearest of `colours`.
+fn shade_distance(c: [u8; 3], colours: &[[u8; 3]]) -> u8 {
+    colours
+        .iter()
+        .map(|&d| colour_diff(c, d))
+        .min()
+        .unwrap_or(u8::MAX)
+}
+
 /// Colour layers with less of the ink than this are not judged on their own.
 const MIN_LAYER_SHARE: f64 = 0.01;
 
@@ -351,7 +364,7 @@ pub fn choose_wall_layers(plan: &RgbImage) -> LayerChoice {
         // layer) are one layer.
         match groups
             .iter_mut()
-            .find(|(cs, _)| cs.iter().any(|&d| colour_diff(c, d) <= 33))
+            .find(|(cs, _)| shade_distance(c, cs) <= SHADE_STEP)
         {
             Some(g) => {
                 g.0.push(c);
@@ -391,13 +404,10 @@ pub fn choose_wall_layers(plan: &RgbImage) -> LayerChoice {
             let best = groups
                 .iter()
                 .enumerate()
-                .map(|(i, (cs, _))| {
-                    let d = cs.iter().map(|&d| colour_diff(fs, d)).min().unwrap_or(255);
-                    (i, d)
-                })
+                .map(|(i, (cs, _))| (i, shade_distance(fs, cs)))
                 .min_by_key(|&(_, d)| d);
             match best {
-                Some((i, d)) if d <= 33 => i as u8,
+                Some((i, d)) if d <= SHADE_STEP => i as u8,
                 _ => (n_layers - 1) as u8,
             }
         })
